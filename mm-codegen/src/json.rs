@@ -1,0 +1,283 @@
+//! The project's JSON description format.
+//!
+//! A JSON description either describes a robot on its own (`links` and `joints`) or references
+//! a URDF file (`urdf`, relative to the JSON file) and adds overrides. Either way it may set the
+//! platform options. Unknown fields are errors.
+//!
+//! ```json
+//! {
+//!   "name": "tiago_dual",
+//!   "urdf": "tiago_dual.urdf",
+//!   "platform": {
+//!     "drive_wheels": ["wheel_right_joint", "wheel_left_joint"],
+//!     "wheel_radius": 0.0985
+//!   },
+//!   "lock": { "suspension_right_joint": 0.0, "hand_left_*": 0.0 },
+//!   "actuated": [],
+//!   "inertials": {
+//!     "base_link": { "mass": 28.0, "origin": { "xyz": [0, 0, 0.1] },
+//!                    "inertia": { "ixx": 1, "iyy": 1, "izz": 1 } }
+//!   }
+//! }
+//! ```
+//!
+//! A self-contained description lists the links and joints in the same vocabulary as URDF:
+//!
+//! ```json
+//! {
+//!   "name": "two_wheels",
+//!   "links": [
+//!     { "name": "base", "inertial": { "mass": 10, "inertia": { "ixx": 1, "iyy": 1, "izz": 1 } } },
+//!     { "name": "wheel", "inertial": { "mass": 1, "inertia": { "ixx": 0.1, "iyy": 0.2, "izz": 0.1 } },
+//!       "collision": [ { "cylinder": { "radius": 0.1, "length": 0.02 },
+//!                        "origin": { "rpy": [1.5707963267948966, 0, 0] } } ] }
+//!   ],
+//!   "joints": [
+//!     { "name": "wheel_joint", "type": "continuous", "parent": "base", "child": "wheel",
+//!       "origin": { "xyz": [0, -0.2, 0.1] }, "axis": [0, 1, 0] }
+//!   ]
+//! }
+//! ```
+//!
+//! Fields: `links[].inertial` has `mass`, `origin` (pose of the mass-centre frame) and
+//! `inertia` (`ixx ixy ixz iyy iyz izz`, missing entries are zero); `links[].collision[]` has a
+//! `cylinder` (`radius`, `length`) and an `origin`; `joints[]` has `name`, `type` (`fixed`,
+//! `revolute`, `continuous`, `prismatic`), `parent`, `child`, `origin`, `axis` (default x),
+//! `limits` (`[lower, upper]`) and `mimic` (`joint`, `multiplier`, `offset`).
+//! `platform.drive_wheels` names the two drive-wheel joints, right wheel first;
+//! `platform.wheel_radius` overrides the radius read from the collision cylinders; `lock` maps
+//! joint names (with `*` wildcards) to the value they are locked at; `actuated` lists continuous
+//! joints on the platform that belong to the manipulator rather than to a caster; `inertials`
+//! replaces the inertial of named links of a referenced URDF.
+
+use crate::description::{
+    Cylinder, Description, Inertial, Joint, JointKind, Link, Mimic, Options, Pose,
+};
+use crate::error::{Error, Result};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonDescription {
+    name: Option<String>,
+    urdf: Option<String>,
+    #[serde(default)]
+    links: Vec<JsonLink>,
+    #[serde(default)]
+    joints: Vec<JsonJoint>,
+    #[serde(default)]
+    platform: JsonPlatform,
+    #[serde(default)]
+    lock: BTreeMap<String, f64>,
+    #[serde(default)]
+    actuated: Vec<String>,
+    #[serde(default)]
+    inertials: BTreeMap<String, JsonInertial>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct JsonPlatform {
+    drive_wheels: Option<[String; 2]>,
+    wheel_radius: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonLink {
+    name: String,
+    inertial: Option<JsonInertial>,
+    #[serde(default)]
+    collision: Vec<JsonCollision>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonInertial {
+    mass: f64,
+    #[serde(default)]
+    origin: Pose,
+    inertia: JsonInertia,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonInertia {
+    #[serde(default)]
+    ixx: f64,
+    #[serde(default)]
+    ixy: f64,
+    #[serde(default)]
+    ixz: f64,
+    #[serde(default)]
+    iyy: f64,
+    #[serde(default)]
+    iyz: f64,
+    #[serde(default)]
+    izz: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonCollision {
+    cylinder: JsonCylinder,
+    #[serde(default)]
+    origin: Pose,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonCylinder {
+    radius: f64,
+    length: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonJoint {
+    name: String,
+    #[serde(rename = "type")]
+    kind: String,
+    parent: String,
+    child: String,
+    #[serde(default)]
+    origin: Pose,
+    axis: Option<[f64; 3]>,
+    limits: Option<[f64; 2]>,
+    mimic: Option<JsonMimic>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JsonMimic {
+    joint: String,
+    #[serde(default = "one")]
+    multiplier: f64,
+    #[serde(default)]
+    offset: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl JsonInertial {
+    fn to_inertial(&self) -> Inertial {
+        let t = &self.inertia;
+        Inertial {
+            origin: self.origin,
+            mass: self.mass,
+            inertia: [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz],
+        }
+    }
+}
+
+/// Parses a JSON description; `path` locates a referenced URDF and names the file in errors.
+/// `read` reads a referenced file.
+pub fn parse_json(
+    text: &str,
+    path: &Path,
+    read: &dyn Fn(&Path) -> Result<String>,
+) -> Result<Description> {
+    let d: JsonDescription = serde_json::from_str(text).map_err(|e| Error::syntax(path, e))?;
+    let mut desc = if let Some(urdf) = &d.urdf {
+        if !d.links.is_empty() || !d.joints.is_empty() {
+            return Err(Error::invalid(
+                path,
+                "field 'urdf'",
+                "a description that references a URDF cannot also list links or joints",
+            ));
+        }
+        let urdf_path = path.parent().unwrap_or(Path::new(".")).join(urdf);
+        let text = read(&urdf_path)?;
+        crate::urdf::parse_urdf(&text, &urdf_path)?
+    } else {
+        let links = d
+            .links
+            .iter()
+            .map(|l| Link {
+                name: l.name.clone(),
+                inertial: l.inertial.as_ref().map(JsonInertial::to_inertial),
+                cylinders: l
+                    .collision
+                    .iter()
+                    .map(|c| Cylinder {
+                        origin: c.origin,
+                        radius: c.cylinder.radius,
+                        length: c.cylinder.length,
+                    })
+                    .collect(),
+            })
+            .collect();
+        let mut joints = Vec::new();
+        for j in &d.joints {
+            let kind = match j.kind.as_str() {
+                "fixed" => JointKind::Fixed,
+                "revolute" => JointKind::Revolute,
+                "continuous" => JointKind::Continuous,
+                "prismatic" => JointKind::Prismatic,
+                "floating" => JointKind::Floating,
+                "planar" => JointKind::Planar,
+                "spherical" => JointKind::Spherical,
+                other => {
+                    return Err(Error::invalid(
+                        path,
+                        format!("joint '{}'", j.name),
+                        format!("unknown joint type '{other}'"),
+                    ))
+                }
+            };
+            joints.push(Joint {
+                name: j.name.clone(),
+                kind,
+                parent: j.parent.clone(),
+                child: j.child.clone(),
+                origin: j.origin,
+                axis: j.axis.unwrap_or([1.0, 0.0, 0.0]),
+                limits: j.limits,
+                mimic: j.mimic.as_ref().map(|m| Mimic {
+                    joint: m.joint.clone(),
+                    multiplier: m.multiplier,
+                    offset: m.offset,
+                }),
+            });
+        }
+        Description {
+            name: String::new(),
+            source: path.to_path_buf(),
+            links,
+            joints,
+            options: Options::default(),
+        }
+    };
+    if let Some(name) = d.name {
+        desc.name = name;
+    }
+    if desc.name.is_empty() {
+        desc.name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "robot".into());
+    }
+    for (link, inertial) in &d.inertials {
+        let Some(l) = desc.links.iter_mut().find(|l| &l.name == link) else {
+            return Err(Error::invalid(
+                path,
+                format!("inertials '{link}'"),
+                "no link of that name in the description",
+            ));
+        };
+        l.inertial = Some(inertial.to_inertial());
+    }
+    desc.options = Options {
+        drive_wheels: d.platform.drive_wheels,
+        wheel_radius: d.platform.wheel_radius,
+        lock: d.lock.into_iter().collect(),
+        actuated: d.actuated,
+    };
+    // Errors about the model name the JSON file, which is what the user pointed us at.
+    desc.source = path.to_path_buf();
+    Ok(desc)
+}

@@ -1,0 +1,379 @@
+//! What the `mm inspect` and `mm eval` commands print.
+
+use crate::error::{Error, Result};
+use crate::expr::OpCount;
+use crate::mechanism::LockedJoint;
+use crate::model::{Model, ParamSet};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// One parameter with its value.
+#[derive(Serialize)]
+pub struct NamedValue {
+    /// Name.
+    pub name: String,
+    /// Value from the description.
+    pub value: f64,
+}
+
+/// One base parameter.
+#[derive(Serialize)]
+pub struct BaseParam {
+    /// Name (the standard parameter whose regressor column it keeps).
+    pub name: String,
+    /// Value from the description.
+    pub value: f64,
+    /// The combination of standard parameters it stands for.
+    pub definition: String,
+}
+
+/// A body after merging.
+#[derive(Serialize)]
+pub struct BodyReport {
+    /// Body name (its frame's link).
+    pub name: String,
+    /// The joint that moves it (`None` for the platform).
+    pub joint: Option<String>,
+    /// The links merged into it.
+    pub links: Vec<String>,
+}
+
+/// Everything `mm inspect` reports.
+#[derive(Serialize)]
+pub struct Inspection {
+    /// Robot name.
+    pub robot: String,
+    /// Description file.
+    pub source: String,
+    /// The root link (its frame's planar pose is (x, y, theta)).
+    pub root_link: String,
+    /// q.
+    pub coordinates: Vec<String>,
+    /// z = (eta, qdot_r).
+    pub z: Vec<String>,
+    /// The drive-wheel joints, right first.
+    pub drive_wheels: Vec<String>,
+    /// Wheel radius r.
+    pub wheel_radius: f64,
+    /// Distance between the wheel centres (2 b).
+    pub track: f64,
+    /// The axle midpoint in the root frame.
+    pub axle_midpoint: [f64; 3],
+    /// Root-frame (v_x, v_y, omega) per unit wheel rate (rows), one column per wheel.
+    pub platform_velocity_map: [[f64; 2]; 3],
+    /// Locked joints.
+    pub locked_joints: Vec<LockedJoint>,
+    /// Warnings about the description.
+    pub warnings: Vec<String>,
+    /// Bodies after merging.
+    pub bodies: Vec<BodyReport>,
+    /// Standard parameters with their values.
+    pub parameters: Vec<NamedValue>,
+    /// Number of base parameters.
+    pub base_parameter_count: usize,
+    /// Relative tolerance of the base-parameter rank decision.
+    pub base_parameter_tolerance: f64,
+    /// The base parameters.
+    pub base_parameters: Vec<BaseParam>,
+    /// The Property 2 verdict.
+    pub property2: crate::model::Property2,
+    /// Operation counts per quantity.
+    pub op_counts: BTreeMap<String, OpCount>,
+    /// Generation times, milliseconds.
+    pub generation_ms: BTreeMap<String, f64>,
+    /// Number of nodes in the expression DAG.
+    pub dag_nodes: usize,
+}
+
+/// Builds the inspection report of a model.
+pub fn inspect(model: &Model) -> Inspection {
+    let m = &model.mechanism;
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let t = &model.timings;
+    Inspection {
+        robot: m.name.clone(),
+        source: m.source.display().to_string(),
+        root_link: m.root_link.clone(),
+        coordinates: m.coords.clone(),
+        z: m.z_names(),
+        drive_wheels: m.platform.wheels.to_vec(),
+        wheel_radius: m.platform.radius,
+        track: m.platform.track,
+        axle_midpoint: m.platform.axle_midpoint.into(),
+        platform_velocity_map: m.platform.velocity_map,
+        locked_joints: m.locked.clone(),
+        warnings: m.warnings.clone(),
+        bodies: m
+            .bodies
+            .iter()
+            .map(|b| BodyReport {
+                name: b.name.clone(),
+                joint: b.joint.as_ref().map(|j| j.name.clone()),
+                links: b.links.clone(),
+            })
+            .collect(),
+        parameters: model
+            .param_names
+            .iter()
+            .zip(&model.param_values)
+            .map(|(n, &v)| NamedValue {
+                name: n.clone(),
+                value: v,
+            })
+            .collect(),
+        base_parameter_count: model.base.independent.len(),
+        base_parameter_tolerance: model.base.tolerance,
+        base_parameters: model
+            .base_param_names()
+            .into_iter()
+            .zip(model.base_param_values())
+            .zip(model.base_param_definitions())
+            .map(|((name, value), definition)| BaseParam {
+                name,
+                value,
+                definition,
+            })
+            .collect(),
+        property2: model.property2.clone(),
+        op_counts: model
+            .op_counts()
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect(),
+        generation_ms: [
+            ("derive", ms(t.derive)),
+            ("property2", ms(t.property2)),
+            ("regressor", ms(t.regressor)),
+            ("base_parameters", ms(t.base_params)),
+            ("total", ms(t.total)),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect(),
+        dag_nodes: model.graph.len(),
+    }
+}
+
+impl Inspection {
+    /// The human-readable form.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(s, "robot {} ({})", self.robot, self.source);
+        let _ = writeln!(
+            s,
+            "coordinates q (N = {}): {}",
+            self.coordinates.len(),
+            self.coordinates.join(", ")
+        );
+        let _ = writeln!(
+            s,
+            "velocities z (m + p = {}): {}",
+            self.z.len(),
+            self.z.join(", ")
+        );
+        let _ = writeln!(
+            s,
+            "drive wheels (right first): {}; radius r = {}; track 2b = {}; axle midpoint in {} frame = ({}, {}, {})",
+            self.drive_wheels.join(", "),
+            self.wheel_radius,
+            self.track,
+            self.root_link,
+            self.axle_midpoint[0],
+            self.axle_midpoint[1],
+            self.axle_midpoint[2]
+        );
+        let vm = &self.platform_velocity_map;
+        let _ = writeln!(
+            s,
+            "platform velocity per wheel rate: v_x = {} eta_1 + {} eta_2, v_y = {} eta_1 + {} eta_2, omega = {} eta_1 + {} eta_2",
+            vm[0][0], vm[0][1], vm[1][0], vm[1][1], vm[2][0], vm[2][1]
+        );
+        if self.locked_joints.is_empty() {
+            let _ = writeln!(s, "locked joints: none");
+        } else {
+            let _ = writeln!(s, "locked joints:");
+            for l in &self.locked_joints {
+                let _ = writeln!(s, "  {} at {} ({:?})", l.joint, l.value, l.reason);
+            }
+        }
+        for w in &self.warnings {
+            let _ = writeln!(s, "warning: {w}");
+        }
+        let _ = writeln!(s, "bodies ({}):", self.bodies.len());
+        for b in &self.bodies {
+            let _ = writeln!(
+                s,
+                "  {} [{}] links: {}",
+                b.name,
+                b.joint.as_deref().unwrap_or("x, y, theta"),
+                b.links.join(", ")
+            );
+        }
+        let _ = writeln!(s, "standard parameters ({}):", self.parameters.len());
+        for p in &self.parameters {
+            let _ = writeln!(s, "  {:<32} {:>14.8}", p.name, p.value);
+        }
+        let _ = writeln!(
+            s,
+            "base parameters: {} (rank-revealing QR, relative tolerance {:e})",
+            self.base_parameter_count, self.base_parameter_tolerance
+        );
+        for p in &self.base_parameters {
+            let _ = writeln!(s, "  {:<32} {:>14.8} = {}", p.name, p.value, p.definition);
+        }
+        let p2 = &self.property2;
+        let _ = writeln!(
+            s,
+            "Property 2: dQ*/dt = (C* + C_k) + (C* + C_k)^T {}; C_k {} (max |C_k| / max |C*| = {:.1e} over {} random states and parameter vectors)",
+            if p2.holds { "holds" } else { "FAILS" },
+            if p2.c_k_is_zero {
+                "= 0 identically (Christoffel factorization), emitted as zero"
+            } else {
+                "is nonzero and emitted as derived"
+            },
+            p2.max_relative_c_k,
+            p2.samples
+        );
+        let _ = writeln!(s, "operation counts (adds, muls, trig):");
+        for (k, v) in &self.op_counts {
+            let _ = writeln!(s, "  {:<8} {:>8} {:>8} {:>6}", k, v.adds, v.muls, v.trig);
+        }
+        let _ = writeln!(s, "expression DAG: {} nodes", self.dag_nodes);
+        let _ = write!(s, "generation time (ms):");
+        for (k, v) in &self.generation_ms {
+            let _ = write!(s, " {k} {v:.1};");
+        }
+        s.push('\n');
+        s
+    }
+}
+
+/// One state of an `mm eval` input file.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct State {
+    /// q (N).
+    pub q: Vec<f64>,
+    /// z (m+p).
+    pub z: Vec<f64>,
+    /// zd (m+p).
+    pub zd: Vec<f64>,
+    /// zd_dot (m+p).
+    pub zd_dot: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StatesFile {
+    states: Vec<State>,
+}
+
+/// One evaluation in `mm eval`'s output.
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+pub struct EvalOut {
+    /// Gbar, N x (m+p).
+    pub G: Vec<Vec<f64>>,
+    /// Q*.
+    pub Q_star: Vec<Vec<f64>>,
+    /// C*.
+    pub C_star: Vec<Vec<f64>>,
+    /// D*.
+    pub D_star: Vec<f64>,
+    /// B*.
+    pub B_star: Vec<Vec<f64>>,
+    /// C_k.
+    pub C_k: Vec<Vec<f64>>,
+    /// Y_k.
+    pub Y_k: Vec<Vec<f64>>,
+}
+
+/// `mm eval`'s output.
+#[derive(Serialize)]
+pub struct EvalReport {
+    /// Robot name.
+    pub robot: String,
+    /// q names.
+    pub q_names: Vec<String>,
+    /// z names.
+    pub z_names: Vec<String>,
+    /// Parameter names (standard or base).
+    pub param_names: Vec<String>,
+    /// Their values.
+    pub param_values: Vec<f64>,
+    /// Wheel radius.
+    pub wheel_radius: f64,
+    /// One entry per state.
+    pub evaluations: Vec<EvalOut>,
+}
+
+fn rows(v: &[f64], cols: usize) -> Vec<Vec<f64>> {
+    if cols == 0 {
+        return Vec::new();
+    }
+    v.chunks(cols).map(|c| c.to_vec()).collect()
+}
+
+/// Parses an `mm eval` states file; `path` names the file in errors.
+pub fn parse_states(text: &str, path: &Path) -> Result<Vec<State>> {
+    let f: StatesFile = serde_json::from_str(text).map_err(|e| Error::Syntax {
+        path: path.to_path_buf(),
+        message: crate::error::one_line(e),
+    })?;
+    Ok(f.states)
+}
+
+/// Evaluates a model at states, as `mm eval` prints it.
+pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> Result<EvalReport> {
+    let m = &model.mechanism;
+    let (n, nz) = (m.n(), m.n() - 3);
+    let (param_names, param_values) = model.params(set);
+    let evaluator = model.evaluator(set);
+    let mut evaluations = Vec::with_capacity(states.len());
+    for (i, s) in states.iter().enumerate() {
+        for (what, v, len) in [
+            ("q", &s.q, n),
+            ("z", &s.z, nz),
+            ("zd", &s.zd, nz),
+            ("zd_dot", &s.zd_dot, nz),
+        ] {
+            if v.len() != len {
+                return Err(Error::Input {
+                    path: path.to_path_buf(),
+                    message: format!(
+                        "state {i}: '{what}' has {} entries, the model needs {len}",
+                        v.len()
+                    ),
+                });
+            }
+        }
+        let mut inputs = Vec::with_capacity(model.layout().len());
+        inputs.extend_from_slice(&s.q);
+        inputs.extend_from_slice(&s.z);
+        inputs.extend_from_slice(&s.zd);
+        inputs.extend_from_slice(&s.zd_dot);
+        inputs.extend(s.z.iter().zip(&s.zd).map(|(z, zd)| z - zd));
+        let e = evaluator.eval(&inputs, &model.param_values);
+        evaluations.push(EvalOut {
+            G: rows(&e.gbar, nz),
+            Q_star: rows(&e.q_star, nz),
+            C_star: rows(&e.c_star, nz),
+            D_star: e.d_star,
+            B_star: rows(&e.b_star, nz),
+            C_k: rows(&e.c_k, nz),
+            Y_k: rows(&e.y_k, evaluator.y_cols()),
+        });
+    }
+    let _ = &param_values;
+    Ok(EvalReport {
+        robot: m.name.clone(),
+        q_names: m.coords.clone(),
+        z_names: m.z_names(),
+        param_names,
+        param_values,
+        wheel_radius: m.platform.radius,
+        evaluations,
+    })
+}
