@@ -25,6 +25,7 @@
 pub mod base_params;
 pub mod description;
 pub mod dynamics;
+pub mod emit;
 pub mod error;
 pub mod eval;
 pub mod expr;
@@ -85,4 +86,123 @@ pub fn load_mechanism(path: impl AsRef<Path>) -> Result<Mechanism> {
 /// Reads a description and derives its model.
 pub fn load_model(path: impl AsRef<Path>) -> Result<Model> {
     Ok(Model::build(load_mechanism(path)?))
+}
+
+/// Options of [`generate_model_code`] (the arguments of `robot_model!`).
+#[derive(Clone, Debug, Default)]
+pub struct GenerateOptions {
+    /// Name of the model type; from the robot's name when `None` (`rtr_2_0` -> `Rtr20`).
+    pub type_name: Option<String>,
+    /// The drive-wheel joints, right wheel first, overriding the detection.
+    pub drive_wheels: Option<[String; 2]>,
+    /// The parameter set the type names as its default (`PARAM_SET`).
+    pub param_set: ParamSet,
+}
+
+/// Resolves a description path given to `robot_model!`: relative to `manifest_dir`, then to its
+/// ancestors (the workspace root). Absolute paths and paths with `..` are refused.
+pub fn resolve_description_path(manifest_dir: &Path, rel: &str) -> Result<std::path::PathBuf> {
+    let p = Path::new(rel);
+    let refuse = |message: &str| Error::Invalid {
+        path: p.to_path_buf(),
+        element: "robot_model! path".into(),
+        message: message.into(),
+    };
+    if p.is_absolute() || rel.starts_with('/') || rel.starts_with('\\') {
+        return Err(refuse(
+            "absolute paths are refused; give a path relative to the crate or the workspace",
+        ));
+    }
+    if p.components().any(|c| {
+        matches!(
+            c,
+            std::path::Component::ParentDir | std::path::Component::Prefix(_)
+        )
+    }) {
+        return Err(refuse(
+            "paths that leave the crate (`..`) are refused; give a path relative to the crate or the workspace",
+        ));
+    }
+    for dir in manifest_dir.ancestors() {
+        let candidate = dir.join(p);
+        if candidate.is_file() {
+            return Ok(candidate);
+        }
+    }
+    Err(Error::Io {
+        path: p.to_path_buf(),
+        message: format!(
+            "file not found in {} or its parent directories",
+            manifest_dir.display()
+        ),
+    })
+}
+
+/// A short hex digest of a file's bytes (FNV-1a, 64 bits), for generated-code headers.
+pub fn content_hash(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The files a description reads: itself and, for a JSON description, the URDF it references.
+pub fn description_files(path: &Path) -> Vec<std::path::PathBuf> {
+    let mut files = vec![path.to_path_buf()];
+    if path.extension().is_some_and(|e| e == "json") {
+        if let Some(urdf) = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v.get("urdf").and_then(|u| u.as_str()).map(str::to_string))
+        {
+            files.push(path.parent().unwrap_or(Path::new(".")).join(urdf));
+        }
+    }
+    files
+}
+
+/// Loads a description with the macro's overrides and derives its model.
+pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Model> {
+    let mut desc = load_description(path)?;
+    if let Some(w) = &options.drive_wheels {
+        desc.options.drive_wheels = Some(w.clone());
+    }
+    Ok(Model::build(mechanism::build(&desc)?))
+}
+
+/// The code `robot_model!` expands to: the model type, its `RobotModel` implementation, and
+/// `include_bytes!` of the description files so that cargo rebuilds on change.
+pub fn generate_model_code(path: &Path, options: &GenerateOptions) -> Result<String> {
+    let model = model_with_options(path, options)?;
+    let abs = std::fs::canonicalize(path).map_err(|e| Error::io(path, &e))?;
+    let bytes = std::fs::read(&abs).map_err(|e| Error::io(path, &e))?;
+    let type_name = options
+        .type_name
+        .clone()
+        .unwrap_or_else(|| emit::type_name_for(&model.mechanism.name));
+    let opts = emit::EmitOptions {
+        type_name: type_name.clone(),
+        runtime: "::mm_runtime".into(),
+        source: format!("`{}` (FNV-1a {})", path.display(), content_hash(&bytes)),
+    };
+    let mut code = String::new();
+    for f in description_files(path) {
+        if let Ok(a) = std::fs::canonicalize(&f) {
+            code.push_str(&format!(
+                "const _: &[u8] = include_bytes!({:?});\n",
+                a.display().to_string()
+            ));
+        }
+    }
+    code.push_str(&emit::emit(&model, &opts));
+    let set = match options.param_set {
+        ParamSet::Standard => "Standard",
+        ParamSet::Base => "Base",
+    };
+    code.push_str(&format!(
+        "impl {type_name} {{\n    /// The parameter set this model was generated to use by default.\n    pub const PARAM_SET: ::mm_runtime::ParamSet = ::mm_runtime::ParamSet::{set};\n}}\n"
+    ));
+    Ok(code)
 }

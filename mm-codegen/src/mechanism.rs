@@ -850,7 +850,11 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
 
     // Mass properties of each body.
     let mut acc = vec![MassAcc::zero(); bodies.len()];
-    for (&l, &(b, f)) in &body_of_link {
+    // In link order, so that the sums (and so the parameter values) are deterministic.
+    let mut members: Vec<(usize, (usize, Frame))> =
+        body_of_link.iter().map(|(&l, &bf)| (l, bf)).collect();
+    members.sort_by_key(|&(l, _)| l);
+    for (l, (b, f)) in members {
         if let Some(inr) = &desc.links[l].inertial {
             let (m, mc, io) = link_params(inr);
             acc[b].add(&f, m, mc, io);

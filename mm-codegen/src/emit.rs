@@ -1,0 +1,697 @@
+//! The emitter: closed-form Rust for a [`Model`].
+//!
+//! Each quantity becomes one function over statically sized nalgebra types. Its body is the
+//! quantity's sub-DAG walked in arena (topological) order as flat `let` statements with typed
+//! float literals; shared nodes are computed once (common-subexpression elimination by
+//! construction); `sin` and `cos` of one argument share one `sin_cos` call. A quantity with more
+//! than [`CHUNK`] statements is split into `#[inline(never)]` chunk functions that fill a scratch
+//! array, so rustc never sees one huge function. The emitted code allocates nothing and has no
+//! panicking operation (array indices are constants into fixed-size arrays).
+//!
+//! The emitted code refers to `::mm_runtime` (for nalgebra, the trigonometry and the
+//! `RobotModel` trait); the root path can be changed with [`EmitOptions::runtime`].
+
+use crate::expr::{Graph, Id, Node};
+use crate::linear::Lin;
+use crate::model::Model;
+use std::collections::HashMap;
+use std::fmt::Write;
+
+/// Largest number of statements in one emitted function before it is split into chunks.
+pub const CHUNK: usize = 1500;
+
+/// Options of the emitter.
+#[derive(Clone, Debug)]
+pub struct EmitOptions {
+    /// Name of the model type.
+    pub type_name: String,
+    /// Path of the runtime crate in the emitted code.
+    pub runtime: String,
+    /// Description of the source, for the doc comment (a path and a hash).
+    pub source: String,
+}
+
+/// The default type name of a robot: `rtr_2_0` -> `Rtr20`.
+pub fn type_name_for(robot: &str) -> String {
+    let mut s = String::new();
+    for part in robot.split(|c: char| !c.is_ascii_alphanumeric()) {
+        let mut cs = part.chars();
+        if let Some(f) = cs.next() {
+            s.push(f.to_ascii_uppercase());
+            s.extend(cs);
+        }
+    }
+    if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
+        s.insert_str(0, "Robot");
+    }
+    s
+}
+
+fn lit(x: f64) -> String {
+    if x.is_finite() {
+        let s = format!("{x:?}");
+        if x < 0.0 {
+            format!("({s}_f64)")
+        } else {
+            format!("{s}_f64")
+        }
+    } else {
+        // Never produced by a validated description; keep the code compiling regardless.
+        "0.0_f64".to_string()
+    }
+}
+
+/// One input group of a function: its name and the first symbol index.
+#[derive(Clone)]
+struct Input {
+    name: &'static str,
+    first: usize,
+    len: usize,
+}
+
+/// Emits the statements that compute `roots`, returning the code and an expression string for
+/// each root.
+struct Body {
+    code: String,
+    chunks: String,
+}
+
+struct FnEmitter<'a> {
+    g: &'a Graph,
+    inputs: Vec<Input>,
+    names: HashMap<Id, String>,
+}
+
+impl<'a> FnEmitter<'a> {
+    fn sym_name(&self, s: u32) -> String {
+        let s = s as usize;
+        for inp in &self.inputs {
+            if s >= inp.first && s < inp.first + inp.len {
+                return format!("{}[{}]", inp.name, s - inp.first);
+            }
+        }
+        unreachable!("symbol {s} is not an input of this function")
+    }
+
+    fn atom(&self, id: Id) -> String {
+        match self.g.node(id) {
+            Node::Num(b) => lit(f64::from_bits(*b)),
+            Node::Sym(s) => self.sym_name(*s),
+            _ => self.names[&id].clone(),
+        }
+    }
+
+    fn rhs(&self, id: Id, sincos: &HashMap<Id, (Id, Id)>) -> Option<String> {
+        Some(match self.g.node(id) {
+            Node::Num(_) | Node::Sym(_) => return None,
+            Node::Sin(a) | Node::Cos(a) => {
+                if sincos.contains_key(a) {
+                    return None;
+                }
+                let f = if matches!(self.g.node(id), Node::Sin(_)) {
+                    "sin"
+                } else {
+                    "cos"
+                };
+                format!("{f}({})", self.atom(*a))
+            }
+            Node::Pow(b, e) => {
+                let b = self.atom(*b);
+                let n = e.unsigned_abs() as usize;
+                let prod = if n <= 4 {
+                    vec![b.as_str(); n].join(" * ")
+                } else {
+                    format!("powi({b}, {n})")
+                };
+                if *e < 0 {
+                    format!("1.0_f64 / ({prod})")
+                } else {
+                    prod
+                }
+            }
+            Node::Mul(fs) => fs
+                .iter()
+                .map(|&f| self.atom(f))
+                .collect::<Vec<_>>()
+                .join(" * "),
+            Node::Add(k, ts) => {
+                let mut s = String::new();
+                for (i, &(t, c)) in ts.iter().enumerate() {
+                    let c = f64::from_bits(c);
+                    let a = self.atom(t);
+                    let (neg, mag) = (c < 0.0, c.abs());
+                    if i == 0 {
+                        if neg {
+                            s.push('-');
+                        }
+                    } else {
+                        s.push_str(if neg { " - " } else { " + " });
+                    }
+                    if mag == 1.0 {
+                        s.push_str(&a);
+                    } else {
+                        let _ = write!(s, "{} * {a}", lit(mag));
+                    }
+                }
+                let k = f64::from_bits(*k);
+                if k != 0.0 {
+                    let _ = write!(s, " {} {}", if k < 0.0 { "-" } else { "+" }, lit(k.abs()));
+                }
+                s
+            }
+        })
+    }
+
+    /// Statements computing every non-atomic node reachable from `roots`.
+    fn body(
+        &mut self,
+        roots: &[Id],
+        chunk_prefix: &str,
+        signature_args: &str,
+        call_args: &str,
+        runtime: &str,
+    ) -> Body {
+        let order = self.g.reachable(roots);
+        // sin/cos pairs of one argument share a sin_cos call.
+        let mut has_sin: HashMap<Id, Id> = HashMap::new();
+        let mut has_cos: HashMap<Id, Id> = HashMap::new();
+        for &id in &order {
+            match self.g.node(id) {
+                Node::Sin(a) => {
+                    has_sin.insert(*a, id);
+                }
+                Node::Cos(a) => {
+                    has_cos.insert(*a, id);
+                }
+                _ => {}
+            }
+        }
+        let sincos: HashMap<Id, (Id, Id)> = has_sin
+            .iter()
+            .filter_map(|(a, &s)| has_cos.get(a).map(|&c| (*a, (s, c))))
+            .collect();
+        let stmts_needed = order
+            .iter()
+            .filter(|id| !matches!(self.g.node(**id), Node::Num(_) | Node::Sym(_)))
+            .count();
+        let chunked = stmts_needed > CHUNK;
+        let mut code = String::new();
+        let mut chunks = String::new();
+        let mut slot = 0usize;
+        // In chunked mode every value lives in the scratch array `t`.
+        for &id in &order {
+            if matches!(self.g.node(id), Node::Num(_) | Node::Sym(_)) {
+                continue;
+            }
+            let name = if chunked {
+                let n = format!("t[{slot}]");
+                slot += 1;
+                n
+            } else {
+                format!("t{}", id.0)
+            };
+            self.names.insert(id, name);
+        }
+        let mut stmts: Vec<String> = Vec::with_capacity(stmts_needed);
+        let mut emitted_pairs: std::collections::HashSet<Id> = Default::default();
+        for &id in &order {
+            if let Node::Sin(a) | Node::Cos(a) = self.g.node(id) {
+                if let Some(&(s, c)) = sincos.get(a) {
+                    if emitted_pairs.insert(*a) {
+                        let arg = self.atom(*a);
+                        let (sn, cn) = (self.names[&s].clone(), self.names[&c].clone());
+                        if chunked {
+                            stmts.push(format!("({sn}, {cn}) = sin_cos({arg});"));
+                        } else {
+                            stmts.push(format!("let ({sn}, {cn}) = sin_cos({arg});"));
+                        }
+                    }
+                    continue;
+                }
+            }
+            if let Some(rhs) = self.rhs(id, &sincos) {
+                let name = &self.names[&id];
+                if chunked {
+                    stmts.push(format!("{name} = {rhs};"));
+                } else {
+                    stmts.push(format!("let {name}: f64 = {rhs};"));
+                }
+            }
+        }
+        if chunked {
+            let _ = writeln!(code, "let mut t = [0.0_f64; {slot}];");
+            for (k, part) in stmts.chunks(CHUNK).enumerate() {
+                let fname = format!("{chunk_prefix}_{k}");
+                let _ = writeln!(code, "{fname}(&mut t, {call_args});");
+                let _ = writeln!(
+                    chunks,
+                    "#[inline(never)]\n#[allow(clippy::all, unused_parens, unused_variables)]\nfn {fname}(t: &mut [f64; {slot}], {signature_args}) {{\n    use {runtime}::math::*;"
+                );
+                for s in part {
+                    let _ = writeln!(chunks, "    {s}");
+                }
+                let _ = writeln!(chunks, "}}");
+            }
+        } else {
+            for s in stmts {
+                let _ = writeln!(code, "{s}");
+            }
+        }
+        Body { code, chunks }
+    }
+}
+
+/// The emitted Rust source of a model.
+pub fn emit(model: &Model, opts: &EmitOptions) -> String {
+    let m = &model.mechanism;
+    let l = model.layout();
+    let (n, nz) = (l.n_q, l.n_z);
+    let p = model.param_names.len();
+    let pb = model.base.independent.len();
+    let ty = &opts.type_name;
+    let rt = &opts.runtime;
+    let g = &model.graph;
+    let mut out = String::new();
+    let mut helpers = String::new();
+
+    let strs = |v: &[String]| -> String {
+        v.iter()
+            .map(|s| format!("{s:?}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let floats = |v: &[f64]| -> String { v.iter().map(|&x| lit(x)).collect::<Vec<_>>().join(", ") };
+    let base_names = model.base_param_names();
+    let base_values = model.base_param_values();
+    let map: Vec<f64> = (0..pb)
+        .flat_map(|i| (0..p).map(move |j| (i, j)))
+        .map(|(i, j)| model.base.map[(i, j)])
+        .collect();
+    let pl = &m.platform;
+
+    let _ = writeln!(
+        out,
+        r#"/// The generated dynamics of the mobile manipulator `{name}`.
+///
+/// Generated by mm-codegen from {source}. Coordinates q = ({qn}); velocities
+/// z = (eta, qdot_r) = ({zn}); {p} standard inertial parameters (10 per body) and {pb} base
+/// parameters. Every function is closed-form: flat arithmetic, no allocation, no panics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct {ty};
+
+#[allow(clippy::all, clippy::pedantic, unused_parens, non_snake_case, unused_variables)]
+impl {ty} {{
+    /// Number of generalized coordinates N.
+    pub const N: usize = {n};
+    /// Size of z = (eta, qdot_r): m + p.
+    pub const NZ: usize = {nz};
+    /// Number of standard parameters.
+    pub const P: usize = {p};
+    /// Number of base parameters.
+    pub const P_BASE: usize = {pb};
+    /// The robot's name.
+    pub const NAME: &'static str = {name:?};
+    /// Names of q.
+    pub const Q_NAMES: [&'static str; {n}] = [{qnames}];
+    /// Names of z.
+    pub const Z_NAMES: [&'static str; {nz}] = [{znames}];
+    /// Names of the standard parameters a.
+    pub const PARAM_NAMES: [&'static str; {p}] = [{pnames}];
+    /// The description's standard parameter values.
+    pub const PARAM_VALUES: [f64; {p}] = [{pvalues}];
+    /// Names of the base parameters.
+    pub const BASE_PARAM_NAMES: [&'static str; {pb}] = [{bnames}];
+    /// The description's base parameter values (`BASE_MAP * PARAM_VALUES`).
+    pub const BASE_PARAM_VALUES: [f64; {pb}] = [{bvalues}];
+    /// The standard-to-base map K, row-major ({pb} x {p}): a_base = K a.
+    pub const BASE_MAP: [f64; {pbp}] = [{map}];
+    /// Drive-wheel radius r.
+    pub const WHEEL_RADIUS: f64 = {r};
+    /// Distance between the drive-wheel centres (2 b).
+    pub const TRACK: f64 = {track};
+    /// Root-frame (v_x, v_y, omega) per unit wheel rate, row-major 3 x 2.
+    pub const VELOCITY_MAP: [f64; 6] = [{vmap}];
+    /// The axle midpoint in the root frame.
+    pub const AXLE_MIDPOINT: [f64; 3] = [{axle}];
+"#,
+        name = m.name,
+        source = opts.source,
+        qn = m.coords.join(", "),
+        zn = m.z_names().join(", "),
+        qnames = strs(&m.coords),
+        znames = strs(&m.z_names()),
+        pnames = strs(&model.param_names),
+        pvalues = floats(&model.param_values),
+        bnames = strs(&base_names),
+        bvalues = floats(&base_values),
+        pbp = pb * p,
+        map = floats(&map),
+        r = lit(pl.radius),
+        track = lit(pl.track),
+        vmap = floats(
+            &pl.velocity_map
+                .iter()
+                .flatten()
+                .copied()
+                .collect::<Vec<_>>()
+        ),
+        axle = floats(&[pl.axle_midpoint.x, pl.axle_midpoint.y, pl.axle_midpoint.z]),
+    );
+
+    let q_in = Input {
+        name: "q",
+        first: 0,
+        len: n,
+    };
+    let z_in = Input {
+        name: "z",
+        first: l.z(),
+        len: nz,
+    };
+    let zd_in = Input {
+        name: "zd",
+        first: l.zd(),
+        len: nz,
+    };
+    let zdd_in = Input {
+        name: "zd_dot",
+        first: l.zd_dot(),
+        len: nz,
+    };
+    let ez_in = Input {
+        name: "e_z",
+        first: l.e_z(),
+        len: nz,
+    };
+    let vec_ty = |k: usize| format!("{rt}::nalgebra::SVector<f64, {k}>");
+    let mat_ty = |r: usize, c: usize| format!("{rt}::nalgebra::SMatrix<f64, {r}, {c}>");
+
+    // One function over a set of (row, col, expression) outputs.
+    struct Spec<'s> {
+        name: &'static str,
+        doc: &'static str,
+        inputs: Vec<Input>,
+        with_params: bool,
+        rows: usize,
+        cols: usize,
+        // Either plain expressions or parameter-linear ones.
+        plain: Option<&'s [Id]>,
+        lin: Option<&'s [Lin]>,
+    }
+    let y_base: Vec<Id> = (0..nz)
+        .flat_map(|r| {
+            model
+                .base
+                .independent
+                .iter()
+                .map(move |&c| model.y_k[r * p + c])
+        })
+        .collect();
+    let specs = vec![
+        Spec {
+            name: "gbar",
+            doc: "Gbar(q) (N x (m+p)): qdot = Gbar(q) z, the rolling constraints' null space G in the platform block, the identity for the manipulator (paper (2), (7)).",
+            inputs: vec![q_in.clone()],
+            with_params: false,
+            rows: n,
+            cols: nz,
+            plain: Some(&model.sym.gbar),
+            lin: None,
+        },
+        Spec {
+            name: "q_star",
+            doc: "Q*(q, a) = Gbar^T Q Gbar: the reduced inertia matrix of model (6).",
+            inputs: vec![q_in.clone()],
+            with_params: true,
+            rows: nz,
+            cols: nz,
+            plain: None,
+            lin: Some(&model.sym.q_star),
+        },
+        Spec {
+            name: "c_star",
+            doc: "C*(q, z, a) = Gbar^T (C Gbar + Q dGbar/dt): the reduced Coriolis matrix of model (6), C from Christoffel symbols (with the Q21 dG/dt term of the lower-left block).",
+            inputs: vec![q_in.clone(), z_in.clone()],
+            with_params: true,
+            rows: nz,
+            cols: nz,
+            plain: None,
+            lin: Some(&model.sym.c_star),
+        },
+        Spec {
+            name: "d_star",
+            doc: "D*(q, a) = Gbar^T D: the reduced gravity vector of model (6).",
+            inputs: vec![q_in.clone()],
+            with_params: true,
+            rows: nz,
+            cols: 1,
+            plain: None,
+            lin: Some(&model.sym.d_star),
+        },
+        Spec {
+            name: "b_star",
+            doc: "B*(q) = Gbar^T B: the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r).",
+            inputs: vec![q_in.clone()],
+            with_params: false,
+            rows: nz,
+            cols: nz,
+            plain: Some(&model.sym.b_star),
+            lin: None,
+        },
+        Spec {
+            name: "c_k",
+            doc: "C_k(q, z, a): the Property 2 correction, dQ*/dt = (C* + C_k) + (C* + C_k)^T.",
+            inputs: vec![q_in.clone(), z_in.clone()],
+            with_params: true,
+            rows: nz,
+            cols: nz,
+            plain: None,
+            lin: Some(&model.c_k),
+        },
+        Spec {
+            name: "y_k",
+            doc: "Y_k(zd_dot, zd, e_z, z, q) in the standard parameters: Y_k a = Q* zd_dot + C* zd + D* - C_k e_z (paper section 2.2).",
+            inputs: vec![zdd_in.clone(), zd_in.clone(), ez_in.clone(), z_in.clone(), q_in.clone()],
+            with_params: false,
+            rows: nz,
+            cols: p,
+            plain: Some(&model.y_k),
+            lin: None,
+        },
+        Spec {
+            name: "y_k_base",
+            doc: "Y_k in the base parameters: Y_k_base (K a) = Y_k a.",
+            inputs: vec![zdd_in, zd_in, ez_in, z_in, q_in],
+            with_params: false,
+            rows: nz,
+            cols: pb,
+            plain: None,
+            lin: None,
+        },
+    ];
+
+    for spec in &specs {
+        let plain: &[Id] = match (spec.name, spec.plain) {
+            ("y_k_base", _) => &y_base,
+            (_, Some(p)) => p,
+            _ => &[],
+        };
+        let mut fe = FnEmitter {
+            g,
+            inputs: spec.inputs.clone(),
+            names: HashMap::new(),
+        };
+        let mut roots: Vec<Id> = plain.to_vec();
+        if let Some(lin) = spec.lin {
+            roots.extend(lin.iter().flat_map(|x| x.ids()));
+        }
+        let mut args: Vec<String> = spec
+            .inputs
+            .iter()
+            .map(|i| format!("{}: &[f64; {}]", i.name, i.len))
+            .collect();
+        if spec.with_params {
+            args.push(format!("a: &[f64; {p}]"));
+        }
+        let sig = args.join(", ");
+        let call = spec
+            .inputs
+            .iter()
+            .map(|i| i.name.to_string())
+            .chain(spec.with_params.then(|| "a".to_string()))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let body = fe.body(
+            &roots,
+            &format!("__{}_{}", ty.to_lowercase(), spec.name),
+            &sig,
+            &call,
+            rt,
+        );
+        helpers.push_str(&body.chunks);
+        let ret = if spec.cols == 1 {
+            vec_ty(spec.rows)
+        } else {
+            mat_ty(spec.rows, spec.cols)
+        };
+        let typed_args: Vec<String> = spec
+            .inputs
+            .iter()
+            .map(|i| format!("{}: &{}", i.name, vec_ty(i.len)))
+            .chain(spec.with_params.then(|| format!("a: &{}", vec_ty(p))))
+            .collect();
+        let _ = writeln!(out, "    /// {}", spec.doc);
+        let _ = writeln!(out, "    #[inline]");
+        let _ = writeln!(
+            out,
+            "    pub fn {}({}) -> {ret} {{",
+            spec.name,
+            typed_args.join(", ")
+        );
+        let _ = writeln!(
+            out,
+            "        let mut out = [0.0_f64; {}];",
+            spec.rows * spec.cols
+        );
+        let _ = writeln!(
+            out,
+            "        Self::{}_into({}, &mut out);",
+            spec.name,
+            spec.inputs
+                .iter()
+                .map(|i| format!("&{}.data.0[0]", i.name))
+                .chain(spec.with_params.then(|| "&a.data.0[0]".to_string()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        let _ = writeln!(out, "        <{ret}>::from_row_slice(&out)\n    }}");
+        let _ = writeln!(out, "    /// {} Row-major output.", spec.doc);
+        let _ = writeln!(
+            out,
+            "    pub fn {}_into({sig}, out: &mut [f64; {}]) {{",
+            spec.name,
+            spec.rows * spec.cols
+        );
+        let _ = writeln!(out, "        use {rt}::math::*;");
+        for line in body.code.lines() {
+            let _ = writeln!(out, "        {line}");
+        }
+        // Outputs.
+        let entry = |k: usize| -> Option<String> {
+            if let Some(lin) = spec.lin {
+                let terms = &lin[k].0;
+                if terms.is_empty() {
+                    return None;
+                }
+                Some(
+                    terms
+                        .iter()
+                        .map(|&(pi, id)| format!("a[{pi}] * {}", fe.atom(id)))
+                        .collect::<Vec<_>>()
+                        .join(" + "),
+                )
+            } else {
+                let id = plain[k];
+                if g.is_zero(id) {
+                    None
+                } else {
+                    Some(fe.atom(id))
+                }
+            }
+        };
+        let symmetric = spec.name == "q_star";
+        for r in 0..spec.rows {
+            for c in 0..spec.cols {
+                let k = r * spec.cols + c;
+                if symmetric && c < r {
+                    if spec
+                        .lin
+                        .map(|l| l[k] == l[c * spec.cols + r])
+                        .unwrap_or(false)
+                    {
+                        let _ = writeln!(out, "        out[{k}] = out[{}];", c * spec.cols + r);
+                        continue;
+                    }
+                }
+                if let Some(e) = entry(k) {
+                    let _ = writeln!(out, "        out[{k}] = {e};");
+                }
+            }
+        }
+        let _ = writeln!(out, "    }}");
+    }
+    let _ = writeln!(out, "}}\n");
+    out.push_str(&helpers);
+
+    // The runtime trait.
+    let _ = writeln!(
+        out,
+        r#"
+impl {rt}::RobotModel for {ty} {{
+    fn name(&self) -> &str {{ Self::NAME }}
+    fn dims(&self) -> {rt}::Dims {{ {rt}::Dims {{ n: {n}, nz: {nz}, p: {p}, p_base: {pb} }} }}
+    fn q_names(&self) -> &[&str] {{ &Self::Q_NAMES }}
+    fn z_names(&self) -> &[&str] {{ &Self::Z_NAMES }}
+    fn param_names(&self, set: {rt}::ParamSet) -> &[&str] {{
+        match set {{ {rt}::ParamSet::Standard => &Self::PARAM_NAMES, {rt}::ParamSet::Base => &Self::BASE_PARAM_NAMES }}
+    }}
+    fn param_values(&self, set: {rt}::ParamSet) -> &[f64] {{
+        match set {{ {rt}::ParamSet::Standard => &Self::PARAM_VALUES, {rt}::ParamSet::Base => &Self::BASE_PARAM_VALUES }}
+    }}
+    fn base_map(&self) -> &[f64] {{ &Self::BASE_MAP }}
+    fn platform(&self) -> {rt}::PlatformGeometry {{
+        {rt}::PlatformGeometry {{ radius: Self::WHEEL_RADIUS, track: Self::TRACK, velocity_map: Self::VELOCITY_MAP, axle_midpoint: Self::AXLE_MIDPOINT }}
+    }}
+    fn gbar(&self, q: &[f64], out: &mut [f64]) {{
+        let mut o = [0.0_f64; {gn}];
+        Self::gbar_into({rt}::fixed(q), &mut o);
+        out[..{gn}].copy_from_slice(&o);
+    }}
+    fn q_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {{
+        let mut o = [0.0_f64; {nn}];
+        Self::q_star_into({rt}::fixed(q), {rt}::fixed(a), &mut o);
+        out[..{nn}].copy_from_slice(&o);
+    }}
+    fn c_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {{
+        let mut o = [0.0_f64; {nn}];
+        Self::c_star_into({rt}::fixed(q), {rt}::fixed(z), {rt}::fixed(a), &mut o);
+        out[..{nn}].copy_from_slice(&o);
+    }}
+    fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {{
+        let mut o = [0.0_f64; {nz}];
+        Self::d_star_into({rt}::fixed(q), {rt}::fixed(a), &mut o);
+        out[..{nz}].copy_from_slice(&o);
+    }}
+    fn b_star(&self, q: &[f64], out: &mut [f64]) {{
+        let mut o = [0.0_f64; {nn}];
+        Self::b_star_into({rt}::fixed(q), &mut o);
+        out[..{nn}].copy_from_slice(&o);
+    }}
+    fn c_k(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {{
+        let mut o = [0.0_f64; {nn}];
+        Self::c_k_into({rt}::fixed(q), {rt}::fixed(z), {rt}::fixed(a), &mut o);
+        out[..{nn}].copy_from_slice(&o);
+    }}
+    fn y_k(&self, set: {rt}::ParamSet, zd_dot: &[f64], zd: &[f64], e_z: &[f64], z: &[f64], q: &[f64], out: &mut [f64]) {{
+        match set {{
+            {rt}::ParamSet::Standard => {{
+                let mut o = [0.0_f64; {yn}];
+                Self::y_k_into({rt}::fixed(zd_dot), {rt}::fixed(zd), {rt}::fixed(e_z), {rt}::fixed(z), {rt}::fixed(q), &mut o);
+                out[..{yn}].copy_from_slice(&o);
+            }}
+            {rt}::ParamSet::Base => {{
+                let mut o = [0.0_f64; {ybn}];
+                Self::y_k_base_into({rt}::fixed(zd_dot), {rt}::fixed(zd), {rt}::fixed(e_z), {rt}::fixed(z), {rt}::fixed(q), &mut o);
+                out[..{ybn}].copy_from_slice(&o);
+            }}
+        }}
+    }}
+}}
+"#,
+        gn = n * nz,
+        nn = nz * nz,
+        yn = nz * p,
+        ybn = nz * pb,
+    );
+    out
+}

@@ -1,0 +1,113 @@
+//! The model trait that generated code implements.
+//!
+//! Quantities are passed as row-major slices so that the trait works the same for a model
+//! emitted by `robot_model!` (statically sized underneath) and for one evaluated at run time
+//! from a description. Slices must be at least as long as the model's dimensions ([`Dims`]);
+//! the emitted implementations panic on shorter slices (a programming error, not an input
+//! value).
+
+/// Which parameter vector a regressor is expressed in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ParamSet {
+    /// The standard inertial parameters (10 per body).
+    #[default]
+    Standard,
+    /// The base (minimal) parameters.
+    Base,
+}
+
+/// The model's dimensions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Dims {
+    /// Number of generalized coordinates N.
+    pub n: usize,
+    /// Size of z = (eta, qdot_r): m + p (m = 2 drive wheels).
+    pub nz: usize,
+    /// Number of standard parameters.
+    pub p: usize,
+    /// Number of base parameters.
+    pub p_base: usize,
+}
+
+impl Dims {
+    /// Number of parameters of a parameter set.
+    pub fn params(&self, set: ParamSet) -> usize {
+        match set {
+            ParamSet::Standard => self.p,
+            ParamSet::Base => self.p_base,
+        }
+    }
+}
+
+/// The (2,0) platform's geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlatformGeometry {
+    /// Drive-wheel radius r.
+    pub radius: f64,
+    /// Distance between the wheel centres (2 b).
+    pub track: f64,
+    /// Root-frame (v_x, v_y, omega) per unit wheel rate, row-major 3 x 2 (column i: eta_i).
+    pub velocity_map: [f64; 6],
+    /// The axle midpoint in the root frame (the unicycle point).
+    pub axle_midpoint: [f64; 3],
+}
+
+/// A mobile manipulator's reduced dynamics, model (6)-(7) of the paper:
+/// `Q*(q) zdot + C*(q, z) z + D*(q) = B*(q) u`, `qdot = Gbar(q) z`.
+///
+/// All matrices are row-major. `a` is a standard parameter vector.
+pub trait RobotModel {
+    /// The robot's name.
+    fn name(&self) -> &str;
+    /// Dimensions.
+    fn dims(&self) -> Dims;
+    /// Names of q: `x`, `y`, `theta`, then joint names.
+    fn q_names(&self) -> &[&str];
+    /// Names of z: the drive-wheel and manipulator joint names.
+    fn z_names(&self) -> &[&str];
+    /// Names of a parameter set.
+    fn param_names(&self, set: ParamSet) -> &[&str];
+    /// The description's values of a parameter set.
+    fn param_values(&self, set: ParamSet) -> &[f64];
+    /// The standard-to-base map K (p_base x p, row-major): a_base = K a.
+    fn base_map(&self) -> &[f64];
+    /// The platform geometry.
+    fn platform(&self) -> PlatformGeometry;
+    /// Gbar(q), N x (m+p): qdot = Gbar(q) z.
+    fn gbar(&self, q: &[f64], out: &mut [f64]);
+    /// Q*(q, a), (m+p) x (m+p).
+    fn q_star(&self, q: &[f64], a: &[f64], out: &mut [f64]);
+    /// C*(q, z, a), (m+p) x (m+p).
+    fn c_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]);
+    /// D*(q, a), m+p.
+    fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]);
+    /// B*(q), (m+p) x (m+p).
+    fn b_star(&self, q: &[f64], out: &mut [f64]);
+    /// C_k(q, z, a), (m+p) x (m+p): dQ*/dt = (C* + C_k) + (C* + C_k)^T.
+    fn c_k(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]);
+    /// Y_k(zd_dot, zd, e_z, z, q), (m+p) x P in the given parameter set:
+    /// `Y_k a = Q* zd_dot + C* zd + D* - C_k e_z`.
+    #[allow(clippy::too_many_arguments)]
+    fn y_k(
+        &self,
+        set: ParamSet,
+        zd_dot: &[f64],
+        zd: &[f64],
+        e_z: &[f64],
+        z: &[f64],
+        q: &[f64],
+        out: &mut [f64],
+    );
+}
+
+/// The first `K` entries of a slice as an array reference.
+///
+/// # Panics
+/// If the slice is shorter than `K`.
+#[inline(always)]
+pub fn fixed<const K: usize>(s: &[f64]) -> &[f64; K] {
+    match s.get(..K).and_then(|h| <&[f64; K]>::try_from(h).ok()) {
+        Some(a) => a,
+        None => panic!("slice shorter than the model dimension"),
+    }
+}

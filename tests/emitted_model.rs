@@ -1,0 +1,129 @@
+//! The code `robot_model!` emits equals the generator's evaluator, to 1e-12 relative, at random
+//! states and random parameter vectors, for rtr_2_0 and a public 15-coordinate robot.
+
+use mm_codegen::model::{random_inputs, SplitMix};
+use mm_codegen::{load_model, ParamSet};
+use mm_runtime::RobotModel;
+
+mm_macros::robot_model!("robots/rtr_2_0.urdf");
+mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = Tiago);
+
+fn root() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn close(what: &str, a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "{what}: length");
+    let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / scale)
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-12, "{what}: relative difference {worst:e}");
+    worst
+}
+
+fn check<M: RobotModel>(model: &M, file: &str) {
+    let reference = load_model(root().join(file)).unwrap();
+    let d = model.dims();
+    assert_eq!(d.n, reference.mechanism.n());
+    assert_eq!(
+        model.q_names(),
+        reference
+            .mechanism
+            .coords
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(
+        model.param_values(ParamSet::Standard.into_rt()),
+        reference.param_values.as_slice()
+    );
+    let std_eval = reference.evaluator(ParamSet::Standard);
+    let base_eval = reference.evaluator(ParamSet::Base);
+    let layout = reference.layout();
+    let mut rng = SplitMix::new(42);
+    let mut worst: f64 = 0.0;
+    for _ in 0..20 {
+        let x = random_inputs(&reference.mechanism, layout, &mut rng);
+        let a: Vec<f64> = (0..d.p).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let r = std_eval.eval(&x, &a);
+        let rb = base_eval.eval(&x, &a);
+        let (q, rest) = x.split_at(d.n);
+        let (z, rest) = rest.split_at(d.nz);
+        let (zd, rest) = rest.split_at(d.nz);
+        let (zd_dot, e_z) = rest.split_at(d.nz);
+        let mut out = vec![0.0; d.n * d.nz];
+        model.gbar(q, &mut out);
+        worst = worst.max(close("Gbar", &out, &r.gbar));
+        let mut out = vec![0.0; d.nz * d.nz];
+        model.q_star(q, &a, &mut out);
+        worst = worst.max(close("Q*", &out, &r.q_star));
+        model.c_star(q, z, &a, &mut out);
+        worst = worst.max(close("C*", &out, &r.c_star));
+        model.b_star(q, &mut out);
+        worst = worst.max(close("B*", &out, &r.b_star));
+        model.c_k(q, z, &a, &mut out);
+        worst = worst.max(close("C_k", &out, &r.c_k));
+        let mut out = vec![0.0; d.nz];
+        model.d_star(q, &a, &mut out);
+        worst = worst.max(close("D*", &out, &r.d_star));
+        let mut out = vec![0.0; d.nz * d.p];
+        model.y_k(
+            mm_runtime::ParamSet::Standard,
+            zd_dot,
+            zd,
+            e_z,
+            z,
+            q,
+            &mut out,
+        );
+        worst = worst.max(close("Y_k", &out, &r.y_k));
+        let mut out = vec![0.0; d.nz * d.p_base];
+        model.y_k(mm_runtime::ParamSet::Base, zd_dot, zd, e_z, z, q, &mut out);
+        worst = worst.max(close("Y_k base", &out, &rb.y_k));
+    }
+    eprintln!("{file}: worst relative difference {worst:e}");
+}
+
+trait IntoRt {
+    fn into_rt(self) -> mm_runtime::ParamSet;
+}
+impl IntoRt for ParamSet {
+    fn into_rt(self) -> mm_runtime::ParamSet {
+        match self {
+            ParamSet::Standard => mm_runtime::ParamSet::Standard,
+            ParamSet::Base => mm_runtime::ParamSet::Base,
+        }
+    }
+}
+
+#[test]
+fn rtr_2_0_emitted_equals_evaluator() {
+    check(&Rtr20, "robots/rtr_2_0.urdf");
+}
+
+#[test]
+fn tiago_emitted_equals_evaluator() {
+    check(&Tiago, "robots/tiago_no_hand.urdf");
+}
+
+#[test]
+fn static_api_matches_trait() {
+    use mm_runtime::nalgebra::SVector;
+    let q = SVector::<f64, 8>::from_fn(|i, _| 0.1 * i as f64);
+    let a = SVector::<f64, 60>::from_column_slice(&Rtr20::PARAM_VALUES);
+    let qs = Rtr20::q_star(&q, &a);
+    let mut out = [0.0; 25];
+    Rtr20.q_star(q.as_slice(), a.as_slice(), &mut out);
+    for r in 0..5 {
+        for c in 0..5 {
+            assert_eq!(qs[(r, c)], out[r * 5 + c]);
+        }
+    }
+    assert_eq!(Rtr20::N, 8);
+    assert_eq!(Rtr20::NZ, 5);
+    assert_eq!(Tiago::N, 15);
+}
