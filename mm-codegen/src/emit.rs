@@ -603,15 +603,10 @@ impl {ty} {{
         for r in 0..spec.rows {
             for c in 0..spec.cols {
                 let k = r * spec.cols + c;
-                if symmetric && c < r {
-                    if spec
-                        .lin
-                        .map(|l| l[k] == l[c * spec.cols + r])
-                        .unwrap_or(false)
-                    {
-                        let _ = writeln!(out, "        out[{k}] = out[{}];", c * spec.cols + r);
-                        continue;
-                    }
+                let mirrored = c * spec.cols + r;
+                if symmetric && c < r && spec.lin.is_some_and(|l| l[k] == l[mirrored]) {
+                    let _ = writeln!(out, "        out[{k}] = out[{mirrored}];");
+                    continue;
                 }
                 if let Some(e) = entry(k) {
                     let _ = writeln!(out, "        out[{k}] = {e};");

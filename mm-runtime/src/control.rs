@@ -1,0 +1,645 @@
+//! The paper's control algorithms on a [`RobotModel`] plant (DESIGN.md section 5), as one
+//! closed-loop ODE each.
+//!
+//! - [`Algorithm::Adaptive`]: Theorem 1. `e = q_r - q_rd`, `qdot_ref = qdot_rd - Lambda e`,
+//!   `z_d = (eta_r, qdot_ref)`, `e_z = z - z_d`, `zd_dot = (d eta_r/dt, qddot_rd - Lambda edot)`,
+//!   `u = B*^-1 (Y_k(zd_dot, z_d, e_z, z, q) a_hat - K e_z)`, `dK_i/dt = e_z,i^2`,
+//!   `d a_hat/dt = -Gamma^-1 Y_k^T e_z`; the state is (q, z, K, a_hat).
+//! - [`Algorithm::ExactLinearization`]: the same u with the true parameters and constant K
+//!   (computed torque); the state is (q, z).
+//! - [`Algorithm::Kinematic`]: Lee-Lee-Teng alone, the platform following eta_r exactly and the
+//!   arm qdot_ref; the state is q.
+//!
+//! The plant is the same model with the true parameters: `Q* zdot = B* u - C* z - D*`,
+//! `qdot = Gbar z`. d(eta_r)/dt is taken by forward-mode AD along the measured motion.
+
+// Small dense linear algebra over several parallel slices reads best with index loops.
+#![allow(clippy::needless_range_loop)]
+
+use crate::kinematic::{lee_lee_teng, LltGains, Unicycle};
+use crate::trajectory::{arm_state, desired_platform, ArmTrajectory, PlatformTrajectory};
+use crate::{ParamSet, RobotModel};
+use nalgebra::{DMatrix, DVector};
+
+use num_dual::Dual64;
+
+/// Which controller runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Algorithm {
+    /// The adaptive law of Theorem 1.
+    Adaptive,
+    /// Exact linearization (computed torque with the true parameters).
+    ExactLinearization,
+    /// Lee-Lee-Teng alone; the platform follows eta_r exactly.
+    Kinematic,
+}
+
+impl Algorithm {
+    /// The algorithm's name in logs and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Adaptive => "adaptive",
+            Algorithm::ExactLinearization => "exact_linearization",
+            Algorithm::Kinematic => "kinematic",
+        }
+    }
+}
+
+/// Gains and initial estimates of the dynamic layer.
+#[derive(Clone, Debug)]
+pub struct DynamicGains {
+    /// Lambda (diagonal), one per manipulator joint.
+    pub lambda: Vec<f64>,
+    /// K(0) (diagonal), one per entry of z; also the constant K of exact linearization.
+    pub k0: Vec<f64>,
+    /// Gamma (diagonal), one per parameter of the chosen set.
+    pub gamma: Vec<f64>,
+    /// The parameter set of the regressor.
+    pub params: ParamSet,
+}
+
+/// Everything the closed loop reports at one instant (for logs).
+#[derive(Clone, Debug, Default)]
+pub struct Sample {
+    /// Time.
+    pub t: f64,
+    /// Platform errors of the unicycle point in the world frame: (x_d - x, y_d - y, theta_d - theta).
+    pub platform_error: [f64; 3],
+    /// Unicycle pose.
+    pub pose: [f64; 3],
+    /// Desired unicycle pose.
+    pub desired: [f64; 3],
+    /// Arm errors e = q_r - q_rd.
+    pub arm_error: Vec<f64>,
+    /// e_z.
+    pub e_z: Vec<f64>,
+    /// Input torques u.
+    pub u: Vec<f64>,
+    /// K(t).
+    pub k: Vec<f64>,
+    /// a_hat(t).
+    pub a_hat: Vec<f64>,
+    /// V = 1/2 e_z^T Q* e_z + 1/2 a_tilde^T Gamma a_tilde.
+    pub v: f64,
+    /// z^T B* u, the power of the inputs.
+    pub input_power: f64,
+    /// z^T D*, the power of gravity.
+    pub gravity_power: f64,
+    /// 1/2 z^T Q* z, the kinetic energy.
+    pub kinetic_energy: f64,
+    /// q.
+    pub q: Vec<f64>,
+    /// z.
+    pub z: Vec<f64>,
+    /// dK/dt.
+    pub k_dot: Vec<f64>,
+    /// d a_hat/dt.
+    pub a_hat_dot: Vec<f64>,
+}
+
+/// Controller outputs held between samples (zero-order hold).
+#[derive(Clone, Debug)]
+pub struct Held {
+    /// u.
+    pub u: Vec<f64>,
+    /// dK/dt.
+    pub k_dot: Vec<f64>,
+    /// d a_hat/dt.
+    pub a_hat_dot: Vec<f64>,
+}
+
+/// A closed loop: model, trajectories, gains, true parameters.
+pub struct ClosedLoop<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> {
+    /// The plant and controller model.
+    pub model: &'a M,
+    /// Desired platform motion.
+    pub platform: &'a T,
+    /// Desired arm motion.
+    pub arm: &'a A,
+    /// Kinematic gains.
+    pub llt: LltGains,
+    /// Dynamic gains.
+    pub gains: DynamicGains,
+    /// The algorithm.
+    pub algorithm: Algorithm,
+    /// The plant's true standard parameters.
+    pub a_true: Vec<f64>,
+    /// An extra disturbance torque added to u at the plant (none by default).
+    pub disturbance: Option<Box<dyn Fn(f64) -> Vec<f64> + 'a>>,
+    /// Sampled-data mode: the controller's outputs held since the last sample (u, dK/dt,
+    /// d a_hat/dt); `None` for continuous control.
+    pub hold: Option<Held>,
+    unicycle: Unicycle,
+    a_true_set: Vec<f64>,
+    dims: crate::Dims,
+    work: Work,
+}
+
+fn bad(t: f64, what: &str, value: f64) -> String {
+    format!("t = {t:.6} s: {what} = {value}")
+}
+
+impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, M, T, A> {
+    /// Sets up a closed loop, checking gains and dimensions.
+    pub fn new(
+        model: &'a M,
+        platform: &'a T,
+        arm: &'a A,
+        llt: LltGains,
+        gains: DynamicGains,
+        algorithm: Algorithm,
+        a_true: Vec<f64>,
+    ) -> Result<Self, String> {
+        llt.validate()?;
+        let d = model.dims();
+        let p = d.params(gains.params);
+        if arm.len() != d.nz - 2 {
+            return Err(format!(
+                "the arm trajectory has {} joints, the model {}",
+                arm.len(),
+                d.nz - 2
+            ));
+        }
+        if gains.lambda.len() != d.nz - 2 || gains.k0.len() != d.nz || gains.gamma.len() != p {
+            return Err(format!(
+                "gain sizes: lambda {} (need {}), K(0) {} (need {}), Gamma {} (need {})",
+                gains.lambda.len(),
+                d.nz - 2,
+                gains.k0.len(),
+                d.nz,
+                gains.gamma.len(),
+                p
+            ));
+        }
+        for (name, v, strict) in [
+            ("Lambda", &gains.lambda, true),
+            ("K(0)", &gains.k0, true),
+            ("Gamma", &gains.gamma, true),
+        ] {
+            if let Some(x) = v
+                .iter()
+                .find(|x| !(x.is_finite() && (**x > 0.0 || !strict)))
+            {
+                return Err(format!(
+                    "gain {name} has entry {x}: must be positive and finite"
+                ));
+            }
+        }
+        if a_true.len() != d.p {
+            return Err(format!(
+                "true parameters: {} values, the model has {}",
+                a_true.len(),
+                d.p
+            ));
+        }
+        let a_true_set = match gains.params {
+            ParamSet::Standard => a_true.clone(),
+            ParamSet::Base => {
+                let k = DMatrix::from_row_slice(d.p_base, d.p, model.base_map());
+                (k * DVector::from_column_slice(&a_true))
+                    .iter()
+                    .copied()
+                    .collect()
+            }
+        };
+        Ok(ClosedLoop {
+            model,
+            platform,
+            arm,
+            llt,
+            gains,
+            algorithm,
+            a_true,
+            disturbance: None,
+            hold: None,
+            unicycle: Unicycle::new(&model.platform())?,
+            a_true_set,
+            dims: d,
+            work: Work::default(),
+        })
+    }
+
+    /// The true parameters in the controller's parameter set.
+    pub fn a_true_set(&self) -> &[f64] {
+        &self.a_true_set
+    }
+
+    /// Size of the closed-loop state.
+    pub fn state_len(&self) -> usize {
+        let d = self.dims;
+        match self.algorithm {
+            Algorithm::Adaptive => d.n + 2 * d.nz + d.params(self.gains.params),
+            Algorithm::ExactLinearization => d.n + d.nz,
+            Algorithm::Kinematic => d.n,
+        }
+    }
+
+    /// The initial closed-loop state from q(0), z(0) and a_hat(0).
+    pub fn initial_state(
+        &self,
+        q0: &[f64],
+        z0: &[f64],
+        a_hat0: &[f64],
+    ) -> Result<Vec<f64>, String> {
+        let d = self.dims;
+        if q0.len() != d.n || z0.len() != d.nz {
+            return Err(format!(
+                "initial state: q has {}, z has {} entries; the model needs {} and {}",
+                q0.len(),
+                z0.len(),
+                d.n,
+                d.nz
+            ));
+        }
+        let mut x = q0.to_vec();
+        match self.algorithm {
+            Algorithm::Adaptive => {
+                if a_hat0.len() != d.params(self.gains.params) {
+                    return Err(format!(
+                        "a_hat(0) has {} entries, the parameter set {}",
+                        a_hat0.len(),
+                        d.params(self.gains.params)
+                    ));
+                }
+                x.extend_from_slice(z0);
+                x.extend_from_slice(&self.gains.k0);
+                x.extend_from_slice(a_hat0);
+            }
+            Algorithm::ExactLinearization => x.extend_from_slice(z0),
+            Algorithm::Kinematic => {}
+        }
+        Ok(x)
+    }
+
+    /// The kinematic layer: eta_r and d(eta_r)/dt along the motion qdot, with the errors.
+    fn eta_r(&self, t: f64, q: &[f64], qdot: &[f64]) -> KinematicReference {
+        let td = Dual64::new(t, 1.0);
+        let root = [
+            Dual64::new(q[0], qdot[0]),
+            Dual64::new(q[1], qdot[1]),
+            Dual64::new(q[2], qdot[2]),
+        ];
+        let pose = self.unicycle.pose(root);
+        let des = desired_platform(self.platform, td);
+        let out = lee_lee_teng(&self.llt, td, pose, &des);
+        let eta = self.unicycle.eta(out.v_r, out.w_r);
+        KinematicReference {
+            eta: [eta[0].re, eta[1].re],
+            eta_dot: [eta[0].eps, eta[1].eps],
+            error: [
+                des.x.re - pose[0].re,
+                des.y.re - pose[1].re,
+                des.theta.re - pose[2].re,
+            ],
+            pose: [pose[0].re, pose[1].re, pose[2].re],
+            desired: [des.x.re, des.y.re, des.theta.re],
+        }
+    }
+
+    /// Evaluates the closed loop at (t, x): writes xdot when `dx` is given and returns the
+    /// logged quantities when `want_sample` is set.
+    pub fn evaluate(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        dx: Option<&mut [f64]>,
+        want_sample: bool,
+    ) -> Result<Option<Sample>, String> {
+        let d = self.dims;
+        let (n, nz, p) = (d.n, d.nz, d.params(self.gains.params));
+        let np = nz - 2;
+        if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(bad(t, &format!("state[{i}]"), *v));
+        }
+        let mut w = std::mem::take(&mut self.work);
+        w.resize(n, nz, p, d.p);
+        let q = &x[..n];
+        self.model.gbar(q, &mut w.gbar);
+        let (qa, qad, qadd) = arm_state(self.arm, t);
+        let lam = &self.gains.lambda;
+        for i in 0..np {
+            w.e[i] = q[5 + i] - qa[i];
+            w.zd[2 + i] = qad[i] - lam[i] * w.e[i];
+        }
+
+        // The velocity z: measured (dynamic algorithms) or the reference itself (kinematic).
+        if self.algorithm == Algorithm::Kinematic {
+            // eta_r depends on q only; first with the arm's part of the motion, then along the
+            // whole motion it generates.
+            w.z.fill(0.0);
+            w.z[2..].copy_from_slice(&w.zd[2..]);
+            mat_vec(&w.gbar, n, nz, &w.z, &mut w.qdot);
+            let k = self.eta_r(t, q, &w.qdot);
+            w.z[..2].copy_from_slice(&k.eta);
+        } else {
+            w.z.copy_from_slice(&x[n..n + nz]);
+        }
+        mat_vec(&w.gbar, n, nz, &w.z, &mut w.qdot);
+        let kref = self.eta_r(t, q, &w.qdot);
+        w.zd[..2].copy_from_slice(&kref.eta);
+        for i in 0..nz {
+            w.e_z[i] = w.z[i] - w.zd[i];
+        }
+        w.zd_dot[..2].copy_from_slice(&kref.eta_dot);
+        for i in 0..np {
+            let edot = w.z[2 + i] - qad[i];
+            w.zd_dot[2 + i] = qadd[i] - lam[i] * edot;
+        }
+        self.model.q_star(q, &self.a_true, &mut w.q_star);
+        self.model.b_star(q, &mut w.b_star);
+        let ez_q_ez = quad(&w.q_star, nz, &w.e_z);
+
+        let mut sample = want_sample.then(|| Sample {
+            t,
+            platform_error: kref.error,
+            pose: kref.pose,
+            desired: kref.desired,
+            arm_error: w.e.clone(),
+            e_z: w.e_z.clone(),
+            kinetic_energy: 0.5 * quad(&w.q_star, nz, &w.z),
+            q: q.to_vec(),
+            z: w.z.clone(),
+            v: 0.5 * ez_q_ez,
+            ..Default::default()
+        });
+
+        if self.algorithm == Algorithm::Kinematic {
+            if let Some(dx) = dx {
+                dx.copy_from_slice(&w.qdot);
+            }
+            if let Some(s) = sample.as_mut() {
+                // The torque the dynamics would need to follow z_d exactly (for the summary).
+                w.zeros.fill(0.0);
+                self.model.y_k(
+                    ParamSet::Standard,
+                    &w.zd_dot,
+                    &w.zd,
+                    &w.zeros,
+                    &w.z,
+                    q,
+                    &mut w.y_std,
+                );
+                mat_vec(&w.y_std, nz, d.p, &self.a_true, &mut w.tau);
+                w.lu.copy_from_slice(&w.b_star);
+                if !lu_solve(&mut w.lu, nz, &mut w.tau) {
+                    return Err(bad(t, "B* is singular; smallest pivot", 0.0));
+                }
+                s.u = w.tau.clone();
+            }
+            self.work = w;
+            return Ok(sample);
+        }
+
+        // Controller: u = B*^-1 (Y_k a_hat - K e_z), dK/dt = e_z^2, d a_hat/dt = -Gamma^-1 Y_k^T e_z.
+        let (k, a_hat): (&[f64], &[f64]) = match self.algorithm {
+            Algorithm::Adaptive => (&x[n + nz..n + 2 * nz], &x[n + 2 * nz..]),
+            _ => (&self.gains.k0, &self.a_true_set),
+        };
+        self.model.y_k(
+            self.gains.params,
+            &w.zd_dot,
+            &w.zd,
+            &w.e_z,
+            &w.z,
+            q,
+            &mut w.y,
+        );
+        mat_vec(&w.y, nz, p, a_hat, &mut w.tau);
+        for i in 0..nz {
+            w.tau[i] -= k[i] * w.e_z[i];
+        }
+        w.u.copy_from_slice(&w.tau);
+        w.lu.copy_from_slice(&w.b_star);
+        if !lu_solve(&mut w.lu, nz, &mut w.u) {
+            return Err(bad(t, "B* is singular; smallest pivot", 0.0));
+        }
+        for i in 0..nz {
+            w.k_dot[i] = w.e_z[i] * w.e_z[i];
+        }
+        let gam = &self.gains.gamma;
+        for j in 0..p {
+            let mut acc = 0.0;
+            for i in 0..nz {
+                acc += w.y[i * p + j] * w.e_z[i];
+            }
+            w.a_hat_dot[j] = -acc / gam[j];
+        }
+        if let Some(h) = &self.hold {
+            w.u.copy_from_slice(&h.u);
+            w.k_dot.copy_from_slice(&h.k_dot);
+            w.a_hat_dot.copy_from_slice(&h.a_hat_dot);
+        }
+        if let Some((i, v)) = w.u.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(bad(t, &format!("u[{i}]"), *v));
+        }
+
+        // Plant: Q* zdot = B* u + disturbance - C* z - D*.
+        self.model.c_star(q, &w.z, &self.a_true, &mut w.c_star);
+        self.model.d_star(q, &self.a_true, &mut w.d_star);
+        mat_vec(&w.b_star, nz, nz, &w.u, &mut w.force);
+        mat_vec(&w.c_star, nz, nz, &w.z, &mut w.tau);
+        for i in 0..nz {
+            w.force[i] -= w.tau[i] + w.d_star[i];
+        }
+        if let Some(dist) = &self.disturbance {
+            for (f, v) in w.force.iter_mut().zip(dist(t)) {
+                *f += v;
+            }
+        }
+        w.lu.copy_from_slice(&w.q_star);
+        if let Err(pivot) = cholesky_solve(&mut w.lu, nz, &mut w.force) {
+            return Err(bad(t, "Q* is not positive definite; Cholesky pivot", pivot));
+        }
+
+        if let Some(s) = sample.as_mut() {
+            let v_param: f64 = if self.algorithm == Algorithm::Adaptive {
+                0.5 * (0..p)
+                    .map(|i| gam[i] * (a_hat[i] - self.a_true_set[i]).powi(2))
+                    .sum::<f64>()
+            } else {
+                0.0
+            };
+            s.v = 0.5 * ez_q_ez + v_param;
+            s.u = w.u.clone();
+            s.k = k.to_vec();
+            s.a_hat = a_hat.to_vec();
+            mat_vec(&w.b_star, nz, nz, &w.u, &mut w.tau);
+            s.input_power = dot(&w.z, &w.tau);
+            s.gravity_power = dot(&w.z, &w.d_star);
+            s.k_dot = w.k_dot.clone();
+            s.a_hat_dot = w.a_hat_dot.clone();
+        }
+        if let Some(dx) = dx {
+            dx[..n].copy_from_slice(&w.qdot);
+            dx[n..n + nz].copy_from_slice(&w.force);
+            if self.algorithm == Algorithm::Adaptive {
+                dx[n + nz..n + 2 * nz].copy_from_slice(&w.k_dot);
+                dx[n + 2 * nz..].copy_from_slice(&w.a_hat_dot);
+            }
+        }
+        self.work = w;
+        Ok(sample)
+    }
+}
+
+/// The kinematic layer's outputs at one instant.
+struct KinematicReference {
+    eta: [f64; 2],
+    eta_dot: [f64; 2],
+    error: [f64; 3],
+    pose: [f64; 3],
+    desired: [f64; 3],
+}
+
+/// Scratch buffers of one closed-loop evaluation (no allocation per step).
+#[derive(Default)]
+struct Work {
+    gbar: Vec<f64>,
+    q_star: Vec<f64>,
+    b_star: Vec<f64>,
+    c_star: Vec<f64>,
+    d_star: Vec<f64>,
+    lu: Vec<f64>,
+    y: Vec<f64>,
+    y_std: Vec<f64>,
+    z: Vec<f64>,
+    zd: Vec<f64>,
+    zd_dot: Vec<f64>,
+    e_z: Vec<f64>,
+    e: Vec<f64>,
+    qdot: Vec<f64>,
+    tau: Vec<f64>,
+    u: Vec<f64>,
+    force: Vec<f64>,
+    k_dot: Vec<f64>,
+    a_hat_dot: Vec<f64>,
+    zeros: Vec<f64>,
+}
+
+impl Work {
+    fn resize(&mut self, n: usize, nz: usize, p: usize, p_std: usize) {
+        let sizes: [(&mut Vec<f64>, usize); 20] = [
+            (&mut self.gbar, n * nz),
+            (&mut self.q_star, nz * nz),
+            (&mut self.b_star, nz * nz),
+            (&mut self.c_star, nz * nz),
+            (&mut self.d_star, nz),
+            (&mut self.lu, nz * nz),
+            (&mut self.y, nz * p),
+            (&mut self.y_std, nz * p_std),
+            (&mut self.z, nz),
+            (&mut self.zd, nz),
+            (&mut self.zd_dot, nz),
+            (&mut self.e_z, nz),
+            (&mut self.e, nz - 2),
+            (&mut self.qdot, n),
+            (&mut self.tau, nz),
+            (&mut self.u, nz),
+            (&mut self.force, nz),
+            (&mut self.k_dot, nz),
+            (&mut self.a_hat_dot, p),
+            (&mut self.zeros, nz),
+        ];
+        for (v, len) in sizes {
+            if v.len() != len {
+                v.resize(len, 0.0);
+            }
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `v^T M v` for a row-major square matrix.
+fn quad(m: &[f64], n: usize, v: &[f64]) -> f64 {
+    (0..n)
+        .map(|i| v[i] * (0..n).map(|j| m[i * n + j] * v[j]).sum::<f64>())
+        .sum()
+}
+
+/// Solves `A x = b` in place by LU with partial pivoting; false when A is singular.
+fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
+    for k in 0..n {
+        let piv = (k..n)
+            .max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs()))
+            .unwrap_or(k);
+        if a[piv * n + k].abs() < 1e-300 || !a[piv * n + k].is_finite() {
+            return false;
+        }
+        if piv != k {
+            for c in 0..n {
+                a.swap(k * n + c, piv * n + c);
+            }
+            b.swap(k, piv);
+        }
+        for i in k + 1..n {
+            let f = a[i * n + k] / a[k * n + k];
+            for c in k..n {
+                a[i * n + c] -= f * a[k * n + c];
+            }
+            b[i] -= f * b[k];
+        }
+    }
+    for k in (0..n).rev() {
+        let mut s = b[k];
+        for c in k + 1..n {
+            s -= a[k * n + c] * b[c];
+        }
+        b[k] = s / a[k * n + k];
+    }
+    true
+}
+
+/// Solves `A x = b` in place for a symmetric positive definite A (Cholesky); on failure returns
+/// the offending pivot.
+fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> Result<(), f64> {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if d <= 0.0 || !d.is_finite() {
+            return Err(d);
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[i * n + k] * b[k];
+        }
+        b[i] = s / a[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= a[k * n + i] * b[k];
+        }
+        b[i] = s / a[i * n + i];
+    }
+    Ok(())
+}
+
+fn mat_vec(m: &[f64], rows: usize, cols: usize, v: &[f64], out: &mut [f64]) {
+    for (r, o) in out.iter_mut().enumerate().take(rows) {
+        *o = (0..cols).map(|c| m[r * cols + c] * v[c]).sum();
+    }
+}
+
+impl<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> crate::integrate::Ode
+    for ClosedLoop<'_, M, T, A>
+{
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+        self.evaluate(t, x, Some(dx), false).map(|_| ())
+    }
+}

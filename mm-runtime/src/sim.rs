@@ -1,0 +1,149 @@
+//! The simulator: integrates a closed loop and logs it.
+
+use crate::control::{Algorithm, ClosedLoop, Held, Sample};
+use crate::integrate::{dormand_prince, rk4_step, Integrator, StepControl};
+use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
+use crate::RobotModel;
+
+/// Largest state magnitude before a run counts as diverged.
+pub const DIVERGENCE_LIMIT: f64 = 1e8;
+
+/// How a run is integrated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// End time, s.
+    pub t_end: f64,
+    /// The integrator.
+    pub integrator: Integrator,
+    /// Sampled-data control at this rate (Hz) with zero-order hold; continuous when `None`.
+    pub control_rate: Option<f64>,
+    /// Interval between logged samples, s.
+    pub log_interval: f64,
+}
+
+/// The result of a run.
+#[derive(Clone, Debug)]
+pub struct RunLog {
+    /// The algorithm.
+    pub algorithm: Algorithm,
+    /// Logged samples at the log interval (and at the end).
+    pub samples: Vec<Sample>,
+    /// The final closed-loop state.
+    pub final_state: Vec<f64>,
+    /// Integrator steps taken.
+    pub steps: usize,
+}
+
+fn check(t: f64, x: &[f64]) -> Result<(), String> {
+    for (i, v) in x.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(format!("t = {t:.6} s: state[{i}] = {v}"));
+        }
+        if v.abs() > DIVERGENCE_LIMIT {
+            return Err(format!(
+                "t = {t:.6} s: diverged, |state[{i}]| = {:.3e} exceeds {DIVERGENCE_LIMIT:e}",
+                v.abs()
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn sample<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
+    cl: &mut ClosedLoop<'_, M, T, A>,
+    t: f64,
+    x: &[f64],
+) -> Result<Sample, String> {
+    cl.evaluate(t, x, None, true)
+        .map(|s| s.expect("a requested sample is returned"))
+}
+
+/// Integrates a closed loop from `x0` and logs it.
+pub fn simulate<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
+    cl: &mut ClosedLoop<'_, M, T, A>,
+    x0: Vec<f64>,
+    opts: &SimOptions,
+) -> Result<RunLog, String> {
+    if !(opts.t_end > 0.0 && opts.t_end.is_finite() && opts.log_interval > 0.0) {
+        return Err(format!(
+            "invalid run length {} s or log interval {} s",
+            opts.t_end, opts.log_interval
+        ));
+    }
+    let mut x = x0;
+    check(0.0, &x)?;
+    let mut samples = vec![sample(cl, 0.0, &x)?];
+    let mut steps = 0;
+    // Segments: between control samples (sampled-data) or between log instants.
+    let seg = match opts.control_rate {
+        Some(rate) if rate > 0.0 && rate.is_finite() => 1.0 / rate,
+        Some(rate) => return Err(format!("invalid control rate {rate} Hz")),
+        None => opts.log_interval,
+    };
+    let nseg = (opts.t_end / seg - 1e-9).ceil() as usize;
+    let every = ((opts.log_interval / seg).round() as usize).max(1);
+    let mut ctl = match opts.integrator {
+        Integrator::DormandPrince {
+            rtol,
+            atol,
+            max_step,
+        } => StepControl {
+            rtol,
+            atol,
+            max_step,
+            h: max_step.min(1e-3),
+        },
+        Integrator::Rk4 { dt } => StepControl {
+            rtol: 0.0,
+            atol: 0.0,
+            max_step: dt,
+            h: dt,
+        },
+    };
+    for k in 0..nseg {
+        let t0 = k as f64 * seg;
+        let t1 = ((k + 1) as f64 * seg).min(opts.t_end);
+        if opts.control_rate.is_some() {
+            cl.hold = None;
+            let s = sample(cl, t0, &x)?;
+            cl.hold = Some(Held {
+                u: s.u,
+                k_dot: s.k_dot,
+                a_hat_dot: s.a_hat_dot,
+            });
+        }
+        match opts.integrator {
+            Integrator::Rk4 { dt } => {
+                if dt.is_nan() || dt <= 0.0 {
+                    return Err(format!("invalid RK4 step {dt}"));
+                }
+                let n = ((t1 - t0) / dt).ceil().max(1.0) as usize;
+                let h = (t1 - t0) / n as f64;
+                let mut out = vec![0.0; x.len()];
+                for i in 0..n {
+                    let t = t0 + i as f64 * h;
+                    rk4_step(cl, t, &x, h, &mut out)?;
+                    std::mem::swap(&mut x, &mut out);
+                    check(t + h, &x)?;
+                    steps += 1;
+                }
+            }
+            Integrator::DormandPrince { .. } => {
+                steps += dormand_prince(cl, t0, t1, &mut x, &mut ctl, &mut |t, x| check(t, x))?;
+            }
+        }
+        // Logged samples sit on segment ends, every `every` segments.
+        if (k + 1) % every == 0 || k + 1 == nseg {
+            let held = cl.hold.take();
+            samples.push(sample(cl, t1, &x)?);
+            cl.hold = held;
+        }
+    }
+    cl.hold = None;
+    Ok(RunLog {
+        algorithm: cl.algorithm,
+        samples,
+        final_state: x,
+        steps,
+    })
+}

@@ -1,0 +1,337 @@
+//! The paper's simulation study (section 6) as one reusable run: the three algorithms on one
+//! model, trajectory and initial offset, with CSV logs, PNG figures and a summary.
+//!
+//! The paper gives no masses, gains or initial state; [`CircleStudy::paper`] fixes them here,
+//! in one place.
+
+use crate::control::{Algorithm, ClosedLoop, DynamicGains};
+use crate::integrate::Integrator;
+use crate::kinematic::LltGains;
+use crate::report::{plot_panels, summarize, write_csv, AlgorithmSummary, Curve, Panel};
+use crate::sim::{simulate, RunLog, SimOptions};
+use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
+use crate::{ParamSet, RobotModel};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Everything a study run needs besides the model and the trajectories.
+#[derive(Clone, Debug)]
+pub struct CircleStudy {
+    /// Initial root pose (x, y, theta) of the platform.
+    pub root_pose0: [f64; 3],
+    /// Initial manipulator joint positions.
+    pub arm0: Vec<f64>,
+    /// Kinematic gains.
+    pub llt: LltGains,
+    /// Lambda (one value for every joint).
+    pub lambda: f64,
+    /// K(0) of the two wheel entries of z.
+    pub k0_wheels: f64,
+    /// K(0) of the manipulator entries of z.
+    pub k0_arm: f64,
+    /// Initial wheel rates eta(0) (the manipulator starts at rest).
+    pub eta0: [f64; 2],
+    /// Gamma (one value for every parameter).
+    pub gamma: f64,
+    /// The parameter set of the adaptive law.
+    pub params: ParamSet,
+    /// The controller's initial estimate is `guess_factor` times the true parameter vector.
+    pub guess_factor: f64,
+    /// Run options.
+    pub sim: SimOptions,
+}
+
+impl CircleStudy {
+    /// The settings of this project's reproduction of the paper's study.
+    pub fn paper() -> CircleStudy {
+        CircleStudy {
+            // The desired unicycle point starts at (0, -10) heading 0; the robot starts 0.5 m
+            // behind, 0.4 m outside the circle and turned by -0.3 rad.
+            root_pose0: [-0.8, -10.4, -0.3],
+            // Desired (pi/2, 1, pi/2); start at (pi/2 - 0.5, 0.7, pi/2 + 0.5).
+            arm0: vec![
+                std::f64::consts::FRAC_PI_2 - 0.5,
+                0.7,
+                std::f64::consts::FRAC_PI_2 + 0.5,
+            ],
+            llt: LltGains {
+                k0: 2.0,
+                k1: 2.0,
+                eps: 0.2,
+                gamma: 0.0,
+                t0: 0.0,
+                delta: 1e-6,
+            },
+            lambda: 2.0,
+            k0_wheels: 300.0,
+            k0_arm: 20.0,
+            // Rolling at the desired speed, v = 10 m/s and w = 1 rad/s: with r = 2 and b = 1,
+            // eta = ((v + w) / 2, (v - w) / 2).
+            eta0: [5.5, 4.5],
+            gamma: 0.2,
+            params: ParamSet::Base,
+            guess_factor: 0.6,
+            sim: SimOptions {
+                t_end: 60.0,
+                integrator: Integrator::DormandPrince {
+                    rtol: 1e-7,
+                    atol: 1e-10,
+                    max_step: 0.05,
+                },
+                control_rate: None,
+                log_interval: 0.02,
+            },
+        }
+    }
+}
+
+/// The summary the study writes as JSON.
+#[derive(Clone, Debug, Serialize)]
+pub struct StudySummary {
+    /// Per algorithm.
+    pub algorithms: BTreeMap<String, AlgorithmSummary>,
+    /// Simulated time per algorithm, s.
+    pub sim_seconds: f64,
+    /// Wall-clock time of the three runs, s.
+    pub wall_seconds: f64,
+}
+
+/// Runs one algorithm of the study.
+pub fn run_algorithm<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
+    model: &M,
+    platform: &T,
+    arm: &A,
+    study: &CircleStudy,
+    algorithm: Algorithm,
+) -> Result<RunLog, String> {
+    let d = model.dims();
+    let a_true = model.param_values(ParamSet::Standard).to_vec();
+    let p = d.params(study.params);
+    let gains = DynamicGains {
+        lambda: vec![study.lambda; d.nz - 2],
+        k0: (0..d.nz)
+            .map(|i| if i < 2 { study.k0_wheels } else { study.k0_arm })
+            .collect(),
+        gamma: vec![study.gamma; p],
+        params: study.params,
+    };
+    let mut cl = ClosedLoop::new(model, platform, arm, study.llt, gains, algorithm, a_true)?;
+    let a_hat0: Vec<f64> = cl
+        .a_true_set()
+        .iter()
+        .map(|a| a * study.guess_factor)
+        .collect();
+    let mut q0 = vec![0.0; d.n];
+    q0[..3].copy_from_slice(&study.root_pose0);
+    if study.arm0.len() != d.nz - 2 {
+        return Err(format!(
+            "the initial arm posture has {} joints, the model {}",
+            study.arm0.len(),
+            d.nz - 2
+        ));
+    }
+    q0[5..].copy_from_slice(&study.arm0);
+    let mut z0 = vec![0.0; d.nz];
+    z0[..2].copy_from_slice(&study.eta0);
+    let x0 = cl.initial_state(&q0, &z0, &a_hat0)?;
+    simulate(&mut cl, x0, &study.sim).map_err(|e| format!("{}: {e}", algorithm.name()))
+}
+
+fn series(log: &RunLog, f: impl Fn(&crate::control::Sample) -> f64) -> Vec<(f64, f64)> {
+    log.samples.iter().map(|s| (s.t, f(s))).collect()
+}
+
+/// Writes the study's CSV logs and figures into `out`.
+pub fn write_outputs(logs: &[RunLog], out: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    for log in logs {
+        let p = out.join(format!("{}.csv", log.algorithm.name()));
+        write_csv(log, &p).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    let label = |a: Algorithm| match a {
+        Algorithm::Adaptive => "a) new adaptive control",
+        Algorithm::ExactLinearization => "b) exact linearization",
+        Algorithm::Kinematic => "c) Lee, Lee & Teng without the dynamics",
+    };
+    for (fig, idx, name, sym) in [
+        (2, 0, "fig2_e_x.png", "e_x [m]"),
+        (3, 1, "fig3_e_y.png", "e_y [m]"),
+        (4, 2, "fig4_e_theta.png", "e_theta [rad]"),
+    ] {
+        let data: Vec<Vec<(f64, f64)>> = logs
+            .iter()
+            .map(|l| series(l, |s| s.platform_error[idx]))
+            .collect();
+        let panels: Vec<Panel> = logs
+            .iter()
+            .zip(&data)
+            .map(|(l, d)| Panel {
+                title: format!(
+                    "Figure {fig}: {}, {}",
+                    sym.split(' ').next().unwrap_or(sym),
+                    label(l.algorithm)
+                ),
+                x_label: "t [s]",
+                y_label: sym.to_string(),
+                curves: vec![Curve {
+                    label: l.algorithm.name().into(),
+                    points: d,
+                }],
+            })
+            .collect();
+        plot_panels(&out.join(name), &panels, false)?;
+    }
+    if let Some(ad) = logs.iter().find(|l| l.algorithm == Algorithm::Adaptive) {
+        let np = ad.samples[0].arm_error.len();
+        let arm: Vec<Vec<(f64, f64)>> = (0..np).map(|i| series(ad, |s| s.arm_error[i])).collect();
+        let panels: Vec<Panel> = arm
+            .iter()
+            .enumerate()
+            .map(|(i, d)| Panel {
+                title: format!(
+                    "Figure 5{}: arm joint error e_{} (adaptive)",
+                    (b'a' + i as u8) as char,
+                    i + 1
+                ),
+                x_label: "t [s]",
+                y_label: format!("e_{}", i + 1),
+                curves: vec![Curve {
+                    label: format!("e_{}", i + 1),
+                    points: d,
+                }],
+            })
+            .collect();
+        plot_panels(&out.join("fig5_arm_errors.png"), &panels, false)?;
+
+        let v = series(ad, |s| s.v);
+        plot_panels(
+            &out.join("lyapunov.png"),
+            &[Panel {
+                title: "V = 1/2 e_z' Q* e_z + 1/2 a~' Gamma a~ (adaptive)".into(),
+                x_label: "t [s]",
+                y_label: "V".into(),
+                curves: vec![Curve {
+                    label: "V".into(),
+                    points: &v,
+                }],
+            }],
+            false,
+        )?;
+        let nk = ad.samples[0].k.len();
+        let ks: Vec<Vec<(f64, f64)>> = (0..nk).map(|i| series(ad, |s| s.k[i])).collect();
+        plot_panels(
+            &out.join("gains.png"),
+            &[Panel {
+                title: "universal gains K_i(t) (adaptive)".into(),
+                x_label: "t [s]",
+                y_label: "K_i".into(),
+                curves: ks
+                    .iter()
+                    .enumerate()
+                    .map(|(i, d)| Curve {
+                        label: format!("K_{}", i + 1),
+                        points: d,
+                    })
+                    .collect(),
+            }],
+            false,
+        )?;
+        let na = ad.samples[0].a_hat.len();
+        let a0: Vec<f64> = ad.samples[0].a_hat.clone();
+        // Estimates relative to their start, for a readable common scale.
+        let ah: Vec<Vec<(f64, f64)>> = (0..na)
+            .map(|i| series(ad, |s| s.a_hat[i] - a0[i]))
+            .collect();
+        plot_panels(
+            &out.join("parameters.png"),
+            &[Panel {
+                title: "parameter estimates a_hat_i(t) - a_hat_i(0) (adaptive)".into(),
+                x_label: "t [s]",
+                y_label: "a_hat - a_hat(0)".into(),
+                curves: ah
+                    .iter()
+                    .enumerate()
+                    .take(6)
+                    .map(|(i, d)| Curve {
+                        label: format!("a_hat_{}", i + 1),
+                        points: d,
+                    })
+                    .chain(ah.iter().skip(6).map(|d| Curve {
+                        label: String::new(),
+                        points: d,
+                    }))
+                    .collect(),
+            }],
+            false,
+        )?;
+    }
+    let desired: Vec<(f64, f64)> = logs[0]
+        .samples
+        .iter()
+        .map(|s| (s.desired[0], s.desired[1]))
+        .collect();
+    let paths: Vec<Vec<(f64, f64)>> = logs
+        .iter()
+        .map(|l| l.samples.iter().map(|s| (s.pose[0], s.pose[1])).collect())
+        .collect();
+    let mut curves = vec![Curve {
+        label: "desired".into(),
+        points: &desired,
+    }];
+    for (l, p) in logs.iter().zip(&paths) {
+        curves.push(Curve {
+            label: l.algorithm.name().into(),
+            points: p,
+        });
+    }
+    plot_panels(
+        &out.join("path.png"),
+        &[Panel {
+            title: "x-y path of the unicycle point against the desired circle".into(),
+            x_label: "x [m]",
+            y_label: "y [m]".into(),
+            curves,
+        }],
+        true,
+    )?;
+    Ok(())
+}
+
+/// Runs the three algorithms, writes logs, figures and `summary.json` into `out`, and returns
+/// the summary.
+pub fn run_study<M: RobotModel + Sync, T: PlatformTrajectory, A: ArmTrajectory>(
+    model: &M,
+    platform: &T,
+    arm: &A,
+    study: &CircleStudy,
+    out: &Path,
+) -> Result<(StudySummary, Vec<RunLog>), String> {
+    let start = std::time::Instant::now();
+    let mut logs = Vec::new();
+    for alg in [
+        Algorithm::Adaptive,
+        Algorithm::ExactLinearization,
+        Algorithm::Kinematic,
+    ] {
+        logs.push(run_algorithm(model, platform, arm, study, alg)?);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let tol = match study.sim.integrator {
+        Integrator::DormandPrince { rtol, .. } => 100.0 * rtol,
+        Integrator::Rk4 { .. } => 1e-6,
+    };
+    let summary = StudySummary {
+        algorithms: logs
+            .iter()
+            .map(|l| (l.algorithm.name().to_string(), summarize(l, tol)))
+            .collect(),
+        sim_seconds: study.sim.t_end,
+        wall_seconds: wall,
+    };
+    write_outputs(&logs, out)?;
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    std::fs::write(out.join("summary.json"), json)
+        .map_err(|e| format!("{}: {e}", out.display()))?;
+    Ok((summary, logs))
+}

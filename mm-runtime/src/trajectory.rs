@@ -1,0 +1,337 @@
+//! Desired trajectories with exact time derivatives by forward-mode automatic differentiation.
+//!
+//! A platform trajectory gives the desired pose (x_d, y_d, theta_d) of the unicycle point (the
+//! axle midpoint) as a function of time, generic over dual numbers; [`desired_platform`]
+//! differentiates it to get v_d and w_d of the nonholonomic constraint (20),
+//! `xdot_d = cos(theta_d) v_d`, `ydot_d = sin(theta_d) v_d`, `thetadot_d = w_d`, and
+//! [`constraint_violation`] measures how far a trajectory is from satisfying it.
+
+use crate::Scalar;
+use num_dual::{Dual, Dual2, DualNum};
+use std::f64::consts::PI;
+
+/// A desired platform motion (x_d(t), y_d(t), theta_d(t)).
+pub trait PlatformTrajectory: Send + Sync {
+    /// The desired pose at time `t`, for any dual-number scalar.
+    fn pose<D: Scalar>(&self, t: D) -> [D; 3];
+}
+
+/// A desired manipulator motion q_rd(t).
+pub trait ArmTrajectory: Send + Sync {
+    /// Number of joints.
+    fn len(&self) -> usize;
+    /// Whether there are no joints.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The desired joint positions at time `t`.
+    fn position<D: Scalar>(&self, t: D, out: &mut [D]);
+}
+
+/// The desired platform state at one time: pose, v_d, w_d (and their derivative parts when the
+/// scalar is dual).
+#[derive(Clone, Copy, Debug)]
+pub struct DesiredPlatform<D> {
+    /// x_d.
+    pub x: D,
+    /// y_d.
+    pub y: D,
+    /// theta_d.
+    pub theta: D,
+    /// Forward velocity v_d = xdot_d cos(theta_d) + ydot_d sin(theta_d).
+    pub v: D,
+    /// Angular velocity w_d = thetadot_d.
+    pub w: D,
+}
+
+/// Evaluates a platform trajectory with its first derivative (by dual numbers over `D`).
+pub fn desired_platform<T: PlatformTrajectory, D: Scalar>(traj: &T, t: D) -> DesiredPlatform<D> {
+    let p = traj.pose(Dual::new(t, D::from(1.0)));
+    let (x, y, th) = (p[0].re, p[1].re, p[2].re);
+    let (xd, yd, thd) = (p[0].eps, p[1].eps, p[2].eps);
+    DesiredPlatform {
+        x,
+        y,
+        theta: th,
+        v: xd * th.cos() + yd * th.sin(),
+        w: thd,
+    }
+}
+
+/// The lateral velocity `-xdot_d sin(theta_d) + ydot_d cos(theta_d)` of a trajectory at `t`:
+/// zero exactly when the nonholonomic constraint (20) holds.
+pub fn constraint_violation<T: PlatformTrajectory>(traj: &T, t: f64) -> f64 {
+    let p = traj.pose(Dual::new(t, 1.0));
+    -p[0].eps * p[2].re.sin() + p[1].eps * p[2].re.cos()
+}
+
+/// Position, velocity and acceleration of an arm trajectory at `t` (by second-order duals).
+pub fn arm_state<T: ArmTrajectory>(traj: &T, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let n = traj.len();
+    let mut v = vec![Dual2::from(0.0); n];
+    traj.position(Dual2::new(t, 1.0, 0.0), &mut v);
+    (
+        v.iter().map(|d| d.re).collect(),
+        v.iter().map(|d| d.v1).collect(),
+        v.iter().map(|d| d.v2).collect(),
+    )
+}
+
+/// The paper's circle: x_d = R sin(w t), y_d = -R cos(w t), theta_d = w t (R = 10, w = 1 in
+/// the paper's study).
+#[derive(Clone, Copy, Debug)]
+pub struct Circle {
+    /// Radius R.
+    pub radius: f64,
+    /// Angular rate w.
+    pub rate: f64,
+}
+
+impl Default for Circle {
+    fn default() -> Self {
+        Circle {
+            radius: 10.0,
+            rate: 1.0,
+        }
+    }
+}
+
+impl PlatformTrajectory for Circle {
+    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+        let a = t * self.rate;
+        [a.sin() * self.radius, -a.cos() * self.radius, a]
+    }
+}
+
+/// A straight line from (x0, y0) along heading theta at constant speed v.
+#[derive(Clone, Copy, Debug)]
+pub struct Line {
+    /// Start point.
+    pub start: [f64; 2],
+    /// Heading.
+    pub heading: f64,
+    /// Speed.
+    pub speed: f64,
+}
+
+impl PlatformTrajectory for Line {
+    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+        let s = t * self.speed;
+        [
+            s * self.heading.cos() + self.start[0],
+            s * self.heading.sin() + self.start[1],
+            D::from(self.heading),
+        ]
+    }
+}
+
+/// A figure eight (lemniscate of Gerono), x = A sin(w t), y = A sin(w t) cos(w t), with the
+/// heading along the path tangent, so that the constraint (20) holds exactly.
+#[derive(Clone, Copy, Debug)]
+pub struct FigureEight {
+    /// Size A.
+    pub size: f64,
+    /// Rate w.
+    pub rate: f64,
+}
+
+impl PlatformTrajectory for FigureEight {
+    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+        // Differentiate the position once more inside to get the tangent direction.
+        let p = |s: Dual<D>| {
+            let a = s * self.rate;
+            (a.sin() * self.size, a.sin() * a.cos() * self.size)
+        };
+        let (x, y) = p(Dual::new(t, D::from(1.0)));
+        // The tangent (x', y') never vanishes for this curve (x' = A w cos, y' = A w cos 2).
+        let heading = y.eps.atan2(x.eps);
+        [x.re, y.re, heading]
+    }
+}
+
+/// A piecewise quintic through waypoints (x, y, theta) at given times, with zero velocity and
+/// acceleration at the first and last waypoint and velocities at the inner waypoints from the
+/// neighbouring slopes. Each coordinate is interpolated on its own, so the nonholonomic
+/// constraint (20) holds only where the waypoints are consistent with it: check it with
+/// [`constraint_violation`].
+#[derive(Clone, Debug)]
+pub struct Waypoints {
+    times: Vec<f64>,
+    // Per segment, per coordinate: quintic coefficients c0..c5 in the local time s = t - t_k.
+    coefs: Vec<[[f64; 6]; 3]>,
+}
+
+impl Waypoints {
+    /// A trajectory through `points` at `times` (strictly increasing, at least two).
+    pub fn new(times: &[f64], points: &[[f64; 3]]) -> Result<Waypoints, String> {
+        if times.len() < 2 || times.len() != points.len() {
+            return Err("waypoints need at least two times and one point per time".into());
+        }
+        if times.windows(2).any(|w| w[1] <= w[0]) || times.iter().any(|t| !t.is_finite()) {
+            return Err("waypoint times must be finite and strictly increasing".into());
+        }
+        let n = times.len();
+        let mut vel = vec![[0.0; 3]; n];
+        for k in 1..n - 1 {
+            for c in 0..3 {
+                let s0 = (points[k][c] - points[k - 1][c]) / (times[k] - times[k - 1]);
+                let s1 = (points[k + 1][c] - points[k][c]) / (times[k + 1] - times[k]);
+                vel[k][c] = 0.5 * (s0 + s1);
+            }
+        }
+        let mut coefs = Vec::with_capacity(n - 1);
+        for k in 0..n - 1 {
+            let h = times[k + 1] - times[k];
+            let mut seg = [[0.0; 6]; 3];
+            for c in 0..3 {
+                let (p0, p1, v0, v1) = (points[k][c], points[k + 1][c], vel[k][c], vel[k + 1][c]);
+                // Quintic with zero end accelerations.
+                let d = p1 - p0 - v0 * h;
+                let e = v1 - v0;
+                let c3 = (10.0 * d - 4.0 * e * h) / h.powi(3);
+                let c4 = (-15.0 * d + 7.0 * e * h) / h.powi(4);
+                let c5 = (6.0 * d - 3.0 * e * h) / h.powi(5);
+                seg[c] = [p0, v0, 0.0, c3, c4, c5];
+            }
+            coefs.push(seg);
+        }
+        Ok(Waypoints {
+            times: times.to_vec(),
+            coefs,
+        })
+    }
+}
+
+impl PlatformTrajectory for Waypoints {
+    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+        let tr = t.re();
+        let k = match self.times.iter().rposition(|&tk| tk <= tr) {
+            Some(k) => k.min(self.coefs.len() - 1),
+            None => 0,
+        };
+        let s = t - self.times[k];
+        let mut out = [D::from(0.0); 3];
+        for (c, o) in out.iter_mut().enumerate() {
+            let a = &self.coefs[k][c];
+            let mut acc = D::from(a[5]);
+            for i in (0..5).rev() {
+                acc = acc * s + a[i];
+            }
+            *o = acc;
+        }
+        out
+    }
+}
+
+/// A constant arm posture.
+#[derive(Clone, Debug)]
+pub struct ConstantArm(pub Vec<f64>);
+
+impl ArmTrajectory for ConstantArm {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn position<D: Scalar>(&self, _t: D, out: &mut [D]) {
+        for (o, &v) in out.iter_mut().zip(&self.0) {
+            *o = D::from(v);
+        }
+    }
+}
+
+/// A sinusoidal arm motion q_i = c_i + A_i sin(w_i t).
+#[derive(Clone, Debug)]
+pub struct SineArm {
+    /// Centres c_i.
+    pub centre: Vec<f64>,
+    /// Amplitudes A_i.
+    pub amplitude: Vec<f64>,
+    /// Rates w_i.
+    pub rate: Vec<f64>,
+}
+
+impl ArmTrajectory for SineArm {
+    fn len(&self) -> usize {
+        self.centre.len()
+    }
+    fn position<D: Scalar>(&self, t: D, out: &mut [D]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (t * self.rate[i]).sin() * self.amplitude[i] + self.centre[i];
+        }
+    }
+}
+
+/// The paper's desired arm posture (pi/2, 1, pi/2).
+pub fn paper_arm() -> ConstantArm {
+    ConstantArm(vec![PI / 2.0, 1.0, PI / 2.0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circle_satisfies_the_constraint_with_v_10_w_1() {
+        let c = Circle::default();
+        for k in 0..50 {
+            let t = k as f64 * 0.37;
+            assert!(constraint_violation(&c, t).abs() < 1e-12);
+            let d = desired_platform(&c, t);
+            assert!((d.v - 10.0).abs() < 1e-12);
+            assert!((d.w - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn line_and_eight_satisfy_the_constraint() {
+        let l = Line {
+            start: [1.0, 2.0],
+            heading: 0.7,
+            speed: 0.5,
+        };
+        let e = FigureEight {
+            size: 3.0,
+            rate: 0.2,
+        };
+        for k in 0..50 {
+            let t = k as f64 * 0.61;
+            assert!(constraint_violation(&l, t).abs() < 1e-12);
+            assert!(constraint_violation(&e, t).abs() < 1e-12, "eight at {t}");
+        }
+    }
+
+    #[test]
+    fn waypoints_interpolate_and_violations_are_measured() {
+        let w = Waypoints::new(
+            &[0.0, 2.0, 4.0, 7.0],
+            &[
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [3.0, 1.0, 0.5],
+            ],
+        )
+        .unwrap();
+        let p = w.pose(2.0f64);
+        assert!((p[0] - 1.0).abs() < 1e-12 && p[1].abs() < 1e-12);
+        let p = w.pose(7.0f64);
+        assert!((p[0] - 3.0).abs() < 1e-12 && (p[2] - 0.5).abs() < 1e-12);
+        // The first segment moves along x with theta = 0: consistent with (20).
+        assert!(constraint_violation(&w, 1.0).abs() < 1e-12);
+        // The last one turns by interpolating theta on its own: not consistent.
+        assert!(constraint_violation(&w, 5.5).abs() > 1e-3);
+        assert!(Waypoints::new(&[0.0, 0.0], &[[0.0; 3], [1.0; 3]]).is_err());
+    }
+
+    #[test]
+    fn arm_derivatives_are_exact() {
+        let a = SineArm {
+            centre: vec![1.0],
+            amplitude: vec![0.5],
+            rate: vec![2.0],
+        };
+        let (q, qd, qdd) = arm_state(&a, 0.3);
+        assert!((q[0] - (1.0 + 0.5 * (0.6f64).sin())).abs() < 1e-15);
+        assert!((qd[0] - (1.0 * (0.6f64).cos())).abs() < 1e-15);
+        assert!((qdd[0] + 2.0 * (0.6f64).sin()).abs() < 1e-14);
+    }
+}
