@@ -5,12 +5,13 @@ use std::path::{Path, PathBuf};
 /// Everything that can go wrong between a robot description and its model.
 ///
 /// Every variant prints as one line that names the file and, where there is one, the element of
-/// the description at fault.
+/// the description at fault. Control characters in any part (a newline in a link name, say) are
+/// printed escaped (`\n`), so the line stays one line whatever the description holds.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
     /// A file could not be read.
-    #[error("{}: cannot read file: {message}", path.display())]
+    #[error("{}: cannot read file: {}", esc(path.display()), esc(message))]
     Io {
         /// The file.
         path: PathBuf,
@@ -18,7 +19,7 @@ pub enum Error {
         message: String,
     },
     /// The file is not well-formed XML or JSON, or does not have the expected shape.
-    #[error("{}: {message}", path.display())]
+    #[error("{}: {}", esc(path.display()), esc(message))]
     Syntax {
         /// The file.
         path: PathBuf,
@@ -26,7 +27,7 @@ pub enum Error {
         message: String,
     },
     /// The description is well-formed but describes something invalid or unsupported.
-    #[error("{}: {element}: {message}", path.display())]
+    #[error("{}: {}: {}", esc(path.display()), esc(element), esc(message))]
     Invalid {
         /// The file.
         path: PathBuf,
@@ -36,7 +37,7 @@ pub enum Error {
         message: String,
     },
     /// Input to an evaluation (a states file) does not fit the model.
-    #[error("{}: {message}", path.display())]
+    #[error("{}: {}", esc(path.display()), esc(message))]
     Input {
         /// The input file.
         path: PathBuf,
@@ -47,6 +48,23 @@ pub enum Error {
 
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Escapes control characters (newlines, tabs, ...) so that text prints on one line.
+fn esc(s: impl std::fmt::Display) -> String {
+    let s = s.to_string();
+    if !s.chars().any(char::is_control) {
+        return s;
+    }
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
 
 /// Folds a multi-line message from a third-party parser into one line.
 pub(crate) fn one_line(s: impl std::fmt::Display) -> String {
@@ -81,5 +99,19 @@ impl Error {
             path: path.to_path_buf(),
             message: one_line(e),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Error;
+    use std::path::Path;
+
+    #[test]
+    fn messages_stay_on_one_line() {
+        let e = Error::invalid(Path::new("a\nb.urdf"), "link 'x\ny'", "bad\r\tvalue");
+        assert_eq!(e.to_string(), r"a\nb.urdf: link 'x\ny': bad\r\tvalue");
+        let e = Error::syntax(Path::new("r.urdf"), "line 1\n  more");
+        assert_eq!(e.to_string(), "r.urdf: line 1 more");
     }
 }

@@ -163,6 +163,24 @@ fn one() -> f64 {
     1.0
 }
 
+/// A serde_json error as `line L, column C: message`, the position first as for XML.
+fn syntax_error(path: &Path, e: &serde_json::Error) -> Error {
+    let full = e.to_string();
+    if e.line() == 0 {
+        return Error::syntax(path, full);
+    }
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    let message = full.strip_suffix(&suffix).unwrap_or(&full);
+    let message = match e.classify() {
+        serde_json::error::Category::Eof => format!("{message} (the file is cut short)"),
+        _ => message.to_string(),
+    };
+    Error::syntax(
+        path,
+        format!("line {}, column {}: {message}", e.line(), e.column()),
+    )
+}
+
 impl JsonInertial {
     fn to_inertial(&self) -> Inertial {
         let t = &self.inertia;
@@ -181,7 +199,7 @@ pub fn parse_json(
     path: &Path,
     read: &dyn Fn(&Path) -> Result<String>,
 ) -> Result<Description> {
-    let d: JsonDescription = serde_json::from_str(text).map_err(|e| Error::syntax(path, e))?;
+    let d: JsonDescription = serde_json::from_str(text).map_err(|e| syntax_error(path, &e))?;
     let mut desc = if let Some(urdf) = &d.urdf {
         if !d.links.is_empty() || !d.joints.is_empty() {
             return Err(Error::invalid(
@@ -191,7 +209,16 @@ pub fn parse_json(
             ));
         }
         let urdf_path = path.parent().unwrap_or(Path::new(".")).join(urdf);
-        let text = read(&urdf_path)?;
+        // A referenced file that cannot be read is a fault of the JSON file's `urdf` field;
+        // faults inside the URDF name the URDF.
+        let text = read(&urdf_path).map_err(|e| match e {
+            Error::Io { path: p, message } => Error::invalid(
+                path,
+                "field 'urdf'",
+                format!("cannot read '{}': {message}", p.display()),
+            ),
+            e => e,
+        })?;
         crate::urdf::parse_urdf(&text, &urdf_path)?
     } else {
         let links = d

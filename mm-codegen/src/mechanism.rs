@@ -349,6 +349,29 @@ impl JointInfo {
     }
 }
 
+/// The value a mimic joint is locked at: `multiplier * leader + offset`, the leader at its locked
+/// value when the lock table locks it (or when it is itself a mimic), at zero otherwise. Mimic
+/// chains are known to be loop-free.
+fn mimic_value(
+    desc: &Description,
+    infos: &[JointInfo],
+    index: &HashMap<&str, usize>,
+    k: usize,
+) -> f64 {
+    match &desc.joints[k].mimic {
+        Some(m) => {
+            let leader = index[m.joint.as_str()];
+            let lv = match &infos[leader].lock {
+                Some((v, LockReason::Requested)) => *v,
+                _ if desc.joints[leader].mimic.is_some() => mimic_value(desc, infos, index, leader),
+                _ => 0.0,
+            };
+            m.multiplier * lv + m.offset
+        }
+        None => 0.0,
+    }
+}
+
 /// Builds the mechanism of a description, validating it on the way.
 pub fn build(desc: &Description) -> Result<Mechanism> {
     let path = desc.source.as_path();
@@ -491,14 +514,36 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
         .map(|l| l.name.as_str())
         .filter(|n| !parent_joint.contains_key(n))
         .collect();
+    // The links of the loop above `link`, if its chain of parents closes on itself.
+    let loop_above = |link: usize| -> Option<String> {
+        let mut seen: Vec<usize> = Vec::new();
+        let mut l = link;
+        while let Some(&k) = parent_joint.get(desc.links[l].name.as_str()) {
+            if let Some(i) = seen.iter().position(|&s| s == l) {
+                let mut names: Vec<&str> = seen[i..]
+                    .iter()
+                    .map(|&s| desc.links[s].name.as_str())
+                    .collect();
+                names.reverse();
+                names.push(names[0]);
+                return Some(format!("'{}'", names.join("' -> '")));
+            }
+            seen.push(l);
+            l = link_index[desc.joints[k].parent.as_str()];
+        }
+        None
+    };
     let root = match roots.as_slice() {
         [r] => link_index[r],
         [] => {
+            let detail = loop_above(0).unwrap_or_default();
             return Err(Error::invalid(
                 path,
                 "robot",
-                "every link is the child of a joint: kinematic loop",
-            ))
+                format!(
+                    "every link is the child of a joint: kinematic loop through links {detail}"
+                ),
+            ));
         }
         _ => {
             return Err(Error::invalid(
@@ -525,10 +570,16 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
         let k = (0..desc.joints.len())
             .find(|k| !reached.contains(k))
             .unwrap_or(0);
+        let detail = loop_above(link_index[desc.joints[k].child.as_str()])
+            .map(|l| format!(" through links {l}"))
+            .unwrap_or_default();
         return Err(Error::invalid(
             path,
             format!("joint '{}'", desc.joints[k].name),
-            "is part of a kinematic loop (not reachable from the root link)",
+            format!(
+                "is part of a kinematic loop{detail}, not connected to the root link '{}'",
+                desc.links[root].name
+            ),
         ));
     }
 
@@ -549,19 +600,50 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
             return Err(Error::invalid(path, el, "matches no joint"));
         }
     }
-    // Mimic joints: locked at their value for a leader at zero.
-    for (k, j) in desc.joints.iter().enumerate() {
+    // Mimic joints: locked at `multiplier * leader + offset` for the leader's locked value, or
+    // for a leader at zero when the leader moves (the report lists them with reason Mimic).
+    for j in &desc.joints {
         if let Some(m) = &j.mimic {
+            let el = format!("joint '{}'", j.name);
             if !joint_index.contains_key(m.joint.as_str()) {
                 return Err(Error::invalid(
                     path,
-                    format!("joint '{}'", j.name),
+                    el,
                     format!("mimics joint '{}', which does not exist", m.joint),
                 ));
             }
-            if infos[k].lock.is_none() && j.kind != JointKind::Fixed {
-                infos[k].lock = Some((m.offset, LockReason::Mimic));
+            if m.joint == j.name {
+                return Err(Error::invalid(path, el, "mimics itself"));
             }
+        }
+    }
+    for k in 0..desc.joints.len() {
+        let mut chain = vec![k];
+        while let Some(m) = &desc.joints[*chain.last().expect("chain is not empty")].mimic {
+            let leader = joint_index[m.joint.as_str()];
+            if chain.contains(&leader) {
+                let names: Vec<&str> = chain
+                    .iter()
+                    .chain(std::iter::once(&leader))
+                    .map(|&c| desc.joints[c].name.as_str())
+                    .collect();
+                return Err(Error::invalid(
+                    path,
+                    format!("joint '{}'", desc.joints[k].name),
+                    format!(
+                        "mimic joints follow each other in a loop: '{}'",
+                        names.join("' -> '")
+                    ),
+                ));
+            }
+            chain.push(leader);
+        }
+    }
+    for (k, j) in desc.joints.iter().enumerate() {
+        if j.mimic.is_some() && infos[k].lock.is_none() && j.kind != JointKind::Fixed {
+            let v = mimic_value(desc, &infos, &joint_index, k);
+            check_finite(path, &format!("joint '{}'", j.name), "mimic value", &[v])?;
+            infos[k].lock = Some((v, LockReason::Mimic));
         }
     }
     for name in &desc.options.actuated {
@@ -645,6 +727,16 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
             }
             ks[i] = k;
         }
+        if ks[0] == ks[1] {
+            return Err(Error::invalid(
+                path,
+                "platform.drive_wheels",
+                format!(
+                    "names joint '{}' twice; name the right and the left wheel",
+                    names[0]
+                ),
+            ));
+        }
         let (w1, w2) = (world_axis(ks[0], &poses), world_axis(ks[1], &poses));
         if !horizontal(&w1.1) || !horizontal(&w2.1) {
             return Err(Error::invalid(
@@ -705,15 +797,86 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
             }
             [] => {
                 let detail = if cands.is_empty() {
-                    "no continuous joint is attached to the root body".to_string()
-                } else if horiz.len() < cands.len() && horiz.len() < 2 {
+                    // Say where the continuous joints are, if there are any.
+                    let continuous = |f: &dyn Fn(usize) -> bool| -> Vec<usize> {
+                        order
+                            .iter()
+                            .copied()
+                            .filter(|&k| infos[k].kind == JointKind::Continuous && f(k))
+                            .collect()
+                    };
+                    let mut notes = Vec::new();
+                    let locked = continuous(&|k| {
+                        on_platform(k, &poses)
+                            && matches!(infos[k].lock, Some((_, LockReason::Requested)))
+                    });
+                    if !locked.is_empty() {
+                        notes.push(format!("locked by the lock table: {}", names(&locked)));
+                    }
+                    let listed = continuous(&|k| {
+                        on_platform(k, &poses)
+                            && desc.options.actuated.contains(&desc.joints[k].name)
+                    });
+                    if !listed.is_empty() {
+                        notes.push(format!("listed as actuated: {}", names(&listed)));
+                    }
+                    let elsewhere = continuous(&|k| !on_platform(k, &poses));
+                    if !elsewhere.is_empty() {
+                        notes.push(format!(
+                            "on links that move relative to the root: {}",
+                            elsewhere
+                                .iter()
+                                .map(|&k| format!(
+                                    "'{}' (on '{}')",
+                                    desc.joints[k].name, desc.joints[k].parent
+                                ))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ));
+                    }
+                    let notes = if notes.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (continuous joints {})", notes.join("; "))
+                    };
                     format!(
-                        "continuous joints on the root body: {} (fewer than two with a horizontal axis)",
+                        "no continuous joint is attached to the root link '{}'{notes}",
+                        desc.links[root].name
+                    )
+                } else if cands.len() == 1 {
+                    format!(
+                        "only one continuous joint is attached to the root link '{}': {}",
+                        desc.links[root].name,
                         names(&cands)
+                    )
+                } else if horiz.len() < 2 {
+                    format!(
+                        "continuous joints attached to the root link '{}': {}, {} with a horizontal axis",
+                        desc.links[root].name,
+                        names(&cands),
+                        if horiz.is_empty() {
+                            "none".to_string()
+                        } else {
+                            format!("only {}", names(&horiz))
+                        }
+                    )
+                } else if let Some((a, b)) = horiz.iter().enumerate().find_map(|(i, &a)| {
+                    horiz[i + 1..]
+                        .iter()
+                        .find(|&&b| {
+                            (world_axis(a, &poses).0 - world_axis(b, &poses).0).norm() <= 1e-6
+                        })
+                        .map(|&b| (a, b))
+                }) {
+                    format!(
+                        "continuous joints {} attached to the root link '{}' are at the same place",
+                        names(&[a, b]),
+                        desc.links[root].name
                     )
                 } else {
                     format!(
-                        "continuous joints on the root body with horizontal axes: {} (no two are coaxial)",
+                        "continuous joints attached to the root link '{}' with horizontal axes: {}, no two of them coaxial",
+                        desc.links[root].name,
                         names(&horiz)
                     )
                 };
@@ -724,12 +887,18 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                 ));
             }
             _ => {
-                let flat: Vec<usize> = pairs.iter().flatten().copied().collect();
+                let mut flat: Vec<usize> = Vec::new();
+                for &k in pairs.iter().flatten() {
+                    if !flat.contains(&k) {
+                        flat.push(k);
+                    }
+                }
                 return Err(Error::invalid(
                     path,
                     "platform",
                     format!(
-                        "ambiguous drive wheels: several coaxial pairs among {}; name them in platform.drive_wheels of a JSON description",
+                        "ambiguous drive wheels: {} coaxial pairs among {}; name the two in platform.drive_wheels of a JSON description",
+                        pairs.len(),
                         names(&flat)
                     ),
                 ));
@@ -886,8 +1055,16 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                 "a moving body must have positive mass (missing or empty inertial)",
             ));
         }
+        let params = acc[b].params();
+        if params.iter().any(|x| !x.is_finite()) {
+            return Err(Error::invalid(
+                path,
+                el,
+                "mass properties are not finite once expressed in the body frame (numbers too large)",
+            ));
+        }
         check_inertia(path, &el, &acc[b].central())?;
-        body.params = acc[b].params();
+        body.params = params;
     }
 
     // Platform geometry.
@@ -1012,6 +1189,18 @@ fn platform_geometry(
             "the rolling constraints of the drive wheels are degenerate",
         ));
     };
+    if rows
+        .iter()
+        .flatten()
+        .chain(inv.iter())
+        .any(|x| !x.is_finite())
+    {
+        return Err(Error::invalid(
+            path,
+            "platform",
+            "the drive-wheel geometry is not finite (numbers too large)",
+        ));
+    }
     let mut velocity_map = [[0.0; 2]; 3];
     for (r, row) in velocity_map.iter_mut().enumerate() {
         for (i, v) in row.iter_mut().enumerate() {

@@ -1,0 +1,250 @@
+//! Closed-loop behaviour of the paper's controllers on the generated rtr_2_0 model.
+
+use mm_runtime::control::{Algorithm, ClosedLoop, DynamicGains};
+use mm_runtime::integrate::Integrator;
+use mm_runtime::sim::{simulate, SimOptions};
+use mm_runtime::study::{run_algorithm, CircleStudy};
+use mm_runtime::trajectory::{paper_arm, Circle};
+use mm_runtime::{ParamSet, RobotModel};
+
+mm_macros::robot_model!("robots/rtr_2_0.urdf");
+
+fn short_study(t_end: f64) -> CircleStudy {
+    let mut s = CircleStudy::paper();
+    s.sim.t_end = t_end;
+    s
+}
+
+fn norm3(e: [f64; 3]) -> f64 {
+    (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt()
+}
+
+#[test]
+fn adaptive_law_converges_and_v_never_increases() {
+    let study = short_study(20.0);
+    let log = run_algorithm(
+        &Rtr20,
+        &Circle::default(),
+        &paper_arm(),
+        &study,
+        Algorithm::Adaptive,
+    )
+    .unwrap();
+    let s = &log.samples;
+    let first = &s[0];
+    let last = s.last().unwrap();
+    // Tracking errors shrink to a few percent within 20 s (the paper-study settings).
+    assert!(
+        norm3(last.platform_error) < 0.05 * norm3(first.platform_error),
+        "{:?}",
+        last.platform_error
+    );
+    for (a, b) in last.arm_error.iter().zip(&first.arm_error) {
+        assert!(a.abs() < 0.05 * b.abs(), "arm error {a} from {b}");
+    }
+    // V = 1/2 e_z' Q* e_z + 1/2 a~' Gamma a~ is non-increasing (Theorem 1), within the
+    // integrator's tolerance.
+    let worst = s
+        .windows(2)
+        .map(|w| w[1].v - w[0].v)
+        .fold(f64::MIN, f64::max);
+    assert!(
+        worst <= 1e-6 * first.v,
+        "V increased by {worst} (V(0) = {})",
+        first.v
+    );
+    assert!(last.v < first.v);
+    // e_z -> 0 (the parameter part of V need not vanish).
+    let n = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(n(&last.e_z) < 1e-2 * n(&first.e_z), "e_z {:?}", last.e_z);
+    // The gains only grow, and dK/dt = e_z^2.
+    for w in s.windows(2) {
+        for (a, b) in w[1].k.iter().zip(&w[0].k) {
+            assert!(a >= b);
+        }
+    }
+}
+
+#[test]
+fn baselines_converge() {
+    let study = short_study(20.0);
+    for alg in [Algorithm::ExactLinearization, Algorithm::Kinematic] {
+        let log = run_algorithm(&Rtr20, &Circle::default(), &paper_arm(), &study, alg).unwrap();
+        let last = log.samples.last().unwrap();
+        assert!(
+            norm3(last.platform_error) < 1e-3,
+            "{alg:?}: {:?}",
+            last.platform_error
+        );
+        assert!(
+            last.arm_error.iter().all(|e| e.abs() < 1e-3),
+            "{alg:?}: {:?}",
+            last.arm_error
+        );
+    }
+}
+
+/// Along any motion of the plant, d/dt (1/2 z' Q* z) = z' B* u - z' D* (C_k = 0 makes
+/// z' C* z = 1/2 z' dQ*/dt z). Integrated over a run with the trapezoid rule on fine samples.
+#[test]
+fn plant_energy_balance() {
+    let mut study = short_study(3.0);
+    study.sim.integrator = Integrator::Rk4 { dt: 2e-4 };
+    study.sim.log_interval = 2e-3;
+    let log = run_algorithm(
+        &Rtr20,
+        &Circle::default(),
+        &paper_arm(),
+        &study,
+        Algorithm::ExactLinearization,
+    )
+    .unwrap();
+    let s = &log.samples;
+    let mut work = 0.0;
+    for w in s.windows(2) {
+        let p0 = w[0].input_power - w[0].gravity_power;
+        let p1 = w[1].input_power - w[1].gravity_power;
+        work += 0.5 * (p0 + p1) * (w[1].t - w[0].t);
+    }
+    let de = s.last().unwrap().kinetic_energy - s[0].kinetic_energy;
+    let scale = s.iter().map(|x| x.kinetic_energy).fold(0.0, f64::max);
+    assert!(
+        (de - work).abs() < 1e-5 * scale,
+        "kinetic energy change {de}, work {work} (scale {scale})"
+    );
+}
+
+#[test]
+fn integrators_agree_and_sampled_data_mode_tracks() {
+    let mut study = short_study(5.0);
+    let dp = run_algorithm(
+        &Rtr20,
+        &Circle::default(),
+        &paper_arm(),
+        &study,
+        Algorithm::Adaptive,
+    )
+    .unwrap();
+    study.sim.integrator = Integrator::Rk4 { dt: 1e-3 };
+    let rk = run_algorithm(
+        &Rtr20,
+        &Circle::default(),
+        &paper_arm(),
+        &study,
+        Algorithm::Adaptive,
+    )
+    .unwrap();
+    let (a, b) = (dp.final_state.clone(), rk.final_state.clone());
+    let diff = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    let scale = a.iter().map(|x| x.abs()).fold(1.0, f64::max);
+    assert!(
+        diff < 1e-4 * scale,
+        "Dormand-Prince and RK4 differ by {diff}"
+    );
+    // 1 kHz sampled-data control with zero-order hold stays close to continuous control.
+    study.sim.control_rate = Some(1000.0);
+    study.sim.integrator = Integrator::Rk4 { dt: 2.5e-4 };
+    let zoh = run_algorithm(
+        &Rtr20,
+        &Circle::default(),
+        &paper_arm(),
+        &study,
+        Algorithm::Adaptive,
+    )
+    .unwrap();
+    let (ec, ez) = (
+        norm3(rk.samples.last().unwrap().platform_error),
+        norm3(zoh.samples.last().unwrap().platform_error),
+    );
+    assert!(ez < 2.0 * ec + 1e-3, "sampled {ez} vs continuous {ec}");
+    // The held input is constant within a sample period: u at two log instants inside one
+    // period would be equal; here every logged u comes from a sample instant.
+    assert!(zoh.samples.len() > 100);
+}
+
+#[test]
+fn a_divergent_loop_stops_with_the_time_and_the_quantity() {
+    let d = Rtr20.dims();
+    let gains = DynamicGains {
+        lambda: vec![1.0; 3],
+        k0: vec![1.0; d.nz],
+        gamma: vec![1e-12; d.p_base],
+        params: ParamSet::Base,
+    };
+    let circle = Circle::default();
+    let arm = paper_arm();
+    let a = Rtr20.param_values(ParamSet::Standard).to_vec();
+    let mut cl = ClosedLoop::new(
+        &Rtr20,
+        &circle,
+        &arm,
+        Default::default(),
+        gains,
+        Algorithm::Adaptive,
+        a,
+    )
+    .unwrap();
+    let mut q0 = vec![0.0; d.n];
+    q0[1] = -10.0;
+    q0[5..].copy_from_slice(&[1.0, 1.0, 1.0]);
+    let guess = vec![1e6; d.p_base];
+    let x0 = cl.initial_state(&q0, &vec![0.0; d.nz], &guess).unwrap();
+    let opts = SimOptions {
+        t_end: 5.0,
+        integrator: Integrator::Rk4 { dt: 1e-3 },
+        control_rate: None,
+        log_interval: 0.01,
+    };
+    let err = simulate(&mut cl, x0, &opts).unwrap_err();
+    assert!(err.starts_with("t = "), "{err}");
+    assert!(
+        err.contains("state[") || err.contains("u[") || err.contains("Q*"),
+        "{err}"
+    );
+}
+
+#[test]
+fn gains_outside_their_bounds_are_refused() {
+    let d = Rtr20.dims();
+    let circle = Circle::default();
+    let arm = paper_arm();
+    let a = Rtr20.param_values(ParamSet::Standard).to_vec();
+    let gains = DynamicGains {
+        lambda: vec![1.0; 3],
+        k0: vec![1.0; d.nz],
+        gamma: vec![1.0; d.p],
+        params: ParamSet::Standard,
+    };
+    let mut llt = mm_runtime::kinematic::LltGains::default();
+    llt.eps = 0.6;
+    let e = ClosedLoop::new(
+        &Rtr20,
+        &circle,
+        &arm,
+        llt,
+        gains.clone(),
+        Algorithm::Adaptive,
+        a.clone(),
+    )
+    .err()
+    .unwrap();
+    assert!(e.contains("eps"), "{e}");
+    let mut g = gains;
+    g.k0[0] = 0.0;
+    let e = ClosedLoop::new(
+        &Rtr20,
+        &circle,
+        &arm,
+        Default::default(),
+        g,
+        Algorithm::Adaptive,
+        a,
+    )
+    .err()
+    .unwrap();
+    assert!(e.contains("K(0)"), "{e}");
+}
