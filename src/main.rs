@@ -1,6 +1,7 @@
 //! `mm`: the mobile-manipulator toolkit's command-line tool.
 //!
 //! - `mm inspect ROBOT [--json]`: what the generator derived from a description.
+//! - `mm generate ROBOT -o FILE`: the generated model as a standalone Rust file.
 //! - `mm eval ROBOT --states FILE [--params standard|base]`: the model's quantities at states, as
 //!   JSON, for external checks.
 //!
@@ -40,6 +41,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Write the generated model as a standalone Rust file (what `robot_model!` expands to).
+    Generate {
+        /// Robot description (.urdf or .json).
+        robot: PathBuf,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Name of the model type (default: from the robot's name, rtr_2_0 -> Rtr20).
+        #[arg(long)]
+        name: Option<String>,
+    },
     /// Evaluate G, Q*, C*, D*, B*, C_k and Y_k at the states of a JSON file.
     Eval {
         /// Robot description (.urdf or .json).
@@ -63,6 +75,20 @@ fn run(cli: Cli) -> Result<String, String> {
             } else {
                 Ok(r.to_text())
             }
+        }
+        Command::Generate {
+            robot,
+            output,
+            name,
+        } => {
+            let opts = mm_codegen::GenerateOptions {
+                type_name: name,
+                ..Default::default()
+            };
+            let code = mm_codegen::generate_file(&robot, &opts).map_err(|e| e.to_string())?;
+            std::fs::write(&output, code)
+                .map_err(|e| format!("{}: cannot write file: {e}", output.display()))?;
+            Ok(format!("wrote {}", output.display()))
         }
         Command::Eval {
             robot,

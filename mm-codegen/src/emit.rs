@@ -245,8 +245,11 @@ impl<'a> FnEmitter<'a> {
                 let _ = writeln!(code, "{fname}(&mut t, {call_args});");
                 let _ = writeln!(
                     chunks,
-                    "#[inline(never)]\n#[allow(clippy::all, unused_parens, unused_variables)]\nfn {fname}(t: &mut [f64; {slot}], {signature_args}) {{\n    use {runtime}::math::*;"
+                    "#[inline(never)]\n#[allow(clippy::all, unused_parens, unused_variables)]\nfn {fname}(t: &mut [f64; {slot}], {signature_args}) {{"
                 );
+                if part.iter().any(|s| uses_math(s)) {
+                    let _ = writeln!(chunks, "    use {runtime}::math::*;");
+                }
                 for s in part {
                     let _ = writeln!(chunks, "    {s}");
                 }
@@ -259,6 +262,13 @@ impl<'a> FnEmitter<'a> {
         }
         Body { code, chunks }
     }
+}
+
+/// Whether emitted statements call the math shims.
+fn uses_math(code: &str) -> bool {
+    ["sin(", "cos(", "sin_cos(", "powi("]
+        .iter()
+        .any(|f| code.contains(f))
 }
 
 /// The emitted Rust source of a model.
@@ -572,7 +582,9 @@ impl {ty} {{
             spec.name,
             spec.rows * spec.cols
         );
-        let _ = writeln!(out, "        use {rt}::math::*;");
+        if uses_math(&body.code) {
+            let _ = writeln!(out, "        use {rt}::math::*;");
+        }
         for line in body.code.lines() {
             let _ = writeln!(out, "        {line}");
         }
