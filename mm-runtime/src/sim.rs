@@ -64,6 +64,16 @@ pub fn simulate<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     x0: Vec<f64>,
     opts: &SimOptions,
 ) -> Result<RunLog, String> {
+    simulate_with_progress(cl, x0, opts, &mut |_| {})
+}
+
+/// [`simulate`], calling `progress` with the simulated time after every logged sample.
+pub fn simulate_with_progress<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
+    cl: &mut ClosedLoop<'_, M, T, A>,
+    x0: Vec<f64>,
+    opts: &SimOptions,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunLog, String> {
     if !(opts.t_end > 0.0 && opts.t_end.is_finite() && opts.log_interval > 0.0) {
         return Err(format!(
             "invalid run length {} s or log interval {} s",
@@ -136,6 +146,7 @@ pub fn simulate<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         if (k + 1) % every == 0 || k + 1 == nseg {
             let held = cl.hold.take();
             samples.push(sample(cl, t1, &x)?);
+            progress(t1);
             cl.hold = held;
         }
     }

@@ -8,7 +8,7 @@ use crate::control::{Algorithm, ClosedLoop, DynamicGains};
 use crate::integrate::Integrator;
 use crate::kinematic::LltGains;
 use crate::report::{plot_panels, summarize, write_csv, AlgorithmSummary, Curve, Panel};
-use crate::sim::{simulate, RunLog, SimOptions};
+use crate::sim::{simulate_with_progress, RunLog, SimOptions};
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::{ParamSet, RobotModel};
 use serde::Serialize;
@@ -105,6 +105,18 @@ pub fn run_algorithm<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     study: &CircleStudy,
     algorithm: Algorithm,
 ) -> Result<RunLog, String> {
+    run_algorithm_with_progress(model, platform, arm, study, algorithm, &mut |_| {})
+}
+
+/// [`run_algorithm`], reporting the simulated time to `progress`.
+pub fn run_algorithm_with_progress<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
+    model: &M,
+    platform: &T,
+    arm: &A,
+    study: &CircleStudy,
+    algorithm: Algorithm,
+    progress: &mut dyn FnMut(f64),
+) -> Result<RunLog, String> {
     let d = model.dims();
     let a_true = model.param_values(ParamSet::Standard).to_vec();
     let p = d.params(study.params);
@@ -135,7 +147,8 @@ pub fn run_algorithm<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     let mut z0 = vec![0.0; d.nz];
     z0[..2].copy_from_slice(&study.eta0);
     let x0 = cl.initial_state(&q0, &z0, &a_hat0)?;
-    simulate(&mut cl, x0, &study.sim).map_err(|e| format!("{}: {e}", algorithm.name()))
+    simulate_with_progress(&mut cl, x0, &study.sim, progress)
+        .map_err(|e| format!("{}: {e}", algorithm.name()))
 }
 
 fn series(log: &RunLog, f: impl Fn(&crate::control::Sample) -> f64) -> Vec<(f64, f64)> {
@@ -275,16 +288,19 @@ pub fn write_outputs(logs: &[RunLog], out: &Path) -> Result<(), String> {
         .iter()
         .map(|l| l.samples.iter().map(|s| (s.pose[0], s.pose[1])).collect())
         .collect();
-    let mut curves = vec![Curve {
-        label: "desired".into(),
-        points: &desired,
-    }];
-    for (l, p) in logs.iter().zip(&paths) {
-        curves.push(Curve {
+    // The desired circle last, so that it is drawn on top.
+    let mut curves: Vec<Curve> = logs
+        .iter()
+        .zip(&paths)
+        .map(|(l, p)| Curve {
             label: l.algorithm.name().into(),
             points: p,
-        });
-    }
+        })
+        .collect();
+    curves.push(Curve {
+        label: "desired".into(),
+        points: &desired,
+    });
     plot_panels(
         &out.join("path.png"),
         &[Panel {
@@ -300,21 +316,46 @@ pub fn write_outputs(logs: &[RunLog], out: &Path) -> Result<(), String> {
 
 /// Runs the three algorithms, writes logs, figures and `summary.json` into `out`, and returns
 /// the summary.
-pub fn run_study<M: RobotModel + Sync, T: PlatformTrajectory, A: ArmTrajectory>(
+pub fn run_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     model: &M,
     platform: &T,
     arm: &A,
     study: &CircleStudy,
     out: &Path,
 ) -> Result<(StudySummary, Vec<RunLog>), String> {
-    let start = std::time::Instant::now();
-    let mut logs = Vec::new();
-    for alg in [
+    let all = [
         Algorithm::Adaptive,
         Algorithm::ExactLinearization,
         Algorithm::Kinematic,
-    ] {
-        logs.push(run_algorithm(model, platform, arm, study, alg)?);
+    ];
+    run_study_with(model, platform, arm, study, &all, out, &mut |_, _| {})
+}
+
+/// [`run_study`] for a choice of algorithms, reporting (algorithm, simulated time) to
+/// `progress`.
+pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
+    model: &M,
+    platform: &T,
+    arm: &A,
+    study: &CircleStudy,
+    algorithms: &[Algorithm],
+    out: &Path,
+    progress: &mut dyn FnMut(Algorithm, f64),
+) -> Result<(StudySummary, Vec<RunLog>), String> {
+    if algorithms.is_empty() {
+        return Err("no algorithm to run".into());
+    }
+    let start = std::time::Instant::now();
+    let mut logs = Vec::new();
+    for &alg in algorithms {
+        logs.push(run_algorithm_with_progress(
+            model,
+            platform,
+            arm,
+            study,
+            alg,
+            &mut |t| progress(alg, t),
+        )?);
     }
     let wall = start.elapsed().as_secs_f64();
     let tol = match study.sim.integrator {

@@ -1,0 +1,407 @@
+//! Simulation scenarios (`mm simulate SCENARIO.toml`): a robot description, a desired
+//! trajectory, the controllers and their gains, the initial state and the run options.
+//!
+//! ```toml
+//! robot = "../robots/rtr_2_0.urdf"      # relative to the scenario file
+//! output = "../target/circle"           # optional; default target/<scenario name>
+//! algorithms = ["adaptive", "exact_linearization", "kinematic"]
+//!
+//! [trajectory]                           # circle | line | figure_eight | waypoints
+//! kind = "circle"
+//! radius = 10.0
+//! rate = 1.0
+//!
+//! [arm]                                  # constant | sine
+//! kind = "constant"
+//! position = [1.5707963267948966, 1.0, 1.5707963267948966]
+//!
+//! [initial]
+//! root_pose = [-0.8, -10.4, -0.3]
+//! arm = [1.0707963267948966, 0.7, 2.0707963267948966]
+//! eta = [5.5, 4.5]
+//!
+//! [kinematic]                            # Lee-Lee-Teng gains
+//! k0 = 2.0
+//! k1 = 2.0
+//! eps = 0.2
+//! gamma = 0.0
+//!
+//! [dynamic]
+//! lambda = 2.0
+//! k0_wheels = 300.0
+//! k0_arm = 20.0
+//! gamma = 0.2
+//! params = "base"
+//! guess_factor = 0.6
+//!
+//! [simulation]
+//! t_end = 60.0
+//! integrator = "dormand_prince"         # or "rk4" with dt
+//! rtol = 1e-7
+//! atol = 1e-10
+//! max_step = 0.05
+//! log_interval = 0.02
+//! # control_rate = 1000.0              # sampled-data control with zero-order hold
+//! ```
+
+use mm_runtime::control::Algorithm;
+use mm_runtime::integrate::Integrator;
+use mm_runtime::kinematic::LltGains;
+use mm_runtime::sim::SimOptions;
+use mm_runtime::study::CircleStudy;
+use mm_runtime::trajectory::{Circle, ConstantArm, FigureEight, Line, SineArm, Waypoints};
+use mm_runtime::ParamSet;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// A whole scenario file.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Robot description, relative to the scenario file.
+    pub robot: PathBuf,
+    /// Output directory, relative to the scenario file.
+    pub output: Option<PathBuf>,
+    /// Algorithms to run.
+    #[serde(default = "all_algorithms")]
+    pub algorithms: Vec<String>,
+    /// Desired platform trajectory.
+    pub trajectory: TrajectorySpec,
+    /// Desired arm trajectory.
+    pub arm: ArmSpec,
+    /// Initial state.
+    pub initial: InitialSpec,
+    /// Kinematic gains.
+    #[serde(default)]
+    pub kinematic: KinematicSpec,
+    /// Dynamic gains.
+    pub dynamic: DynamicSpec,
+    /// Run options.
+    pub simulation: SimulationSpec,
+}
+
+fn all_algorithms() -> Vec<String> {
+    vec![
+        "adaptive".into(),
+        "exact_linearization".into(),
+        "kinematic".into(),
+    ]
+}
+
+/// The desired platform trajectory.
+#[derive(Deserialize, Debug)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TrajectorySpec {
+    /// x = R sin(w t), y = -R cos(w t), theta = w t.
+    Circle {
+        /// R.
+        radius: f64,
+        /// w.
+        rate: f64,
+    },
+    /// A straight line.
+    Line {
+        /// Start point.
+        start: [f64; 2],
+        /// Heading.
+        heading: f64,
+        /// Speed.
+        speed: f64,
+    },
+    /// A figure eight.
+    FigureEight {
+        /// Size.
+        size: f64,
+        /// Rate.
+        rate: f64,
+    },
+    /// Piecewise quintic through waypoints.
+    Waypoints {
+        /// Times.
+        times: Vec<f64>,
+        /// Poses (x, y, theta).
+        points: Vec<[f64; 3]>,
+    },
+}
+
+/// The desired arm trajectory.
+#[derive(Deserialize, Debug)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ArmSpec {
+    /// A constant posture.
+    Constant {
+        /// Joint positions.
+        position: Vec<f64>,
+    },
+    /// q_i = c_i + A_i sin(w_i t).
+    Sine {
+        /// Centres.
+        centre: Vec<f64>,
+        /// Amplitudes.
+        amplitude: Vec<f64>,
+        /// Rates.
+        rate: Vec<f64>,
+    },
+}
+
+/// The initial state.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// Root pose (x, y, theta).
+    pub root_pose: [f64; 3],
+    /// Manipulator joint positions.
+    pub arm: Vec<f64>,
+    /// Initial wheel rates.
+    #[serde(default)]
+    pub eta: [f64; 2],
+}
+
+/// Lee-Lee-Teng gains (defaults: k0 = k1 = 2, eps = 0.2, gamma = 0, t0 = 0, delta = 1e-6).
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields, default)]
+pub struct KinematicSpec {
+    /// k0.
+    pub k0: f64,
+    /// k1.
+    pub k1: f64,
+    /// eps.
+    pub eps: f64,
+    /// gamma.
+    pub gamma: f64,
+    /// t0.
+    pub t0: f64,
+    /// delta.
+    pub delta: f64,
+}
+
+impl Default for KinematicSpec {
+    fn default() -> Self {
+        let g = LltGains::default();
+        KinematicSpec {
+            k0: g.k0,
+            k1: g.k1,
+            eps: g.eps,
+            gamma: g.gamma,
+            t0: g.t0,
+            delta: g.delta,
+        }
+    }
+}
+
+/// Dynamic gains.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct DynamicSpec {
+    /// Lambda.
+    pub lambda: f64,
+    /// K(0) of the wheels.
+    pub k0_wheels: f64,
+    /// K(0) of the arm.
+    pub k0_arm: f64,
+    /// Gamma.
+    pub gamma: f64,
+    /// "standard" or "base".
+    #[serde(default = "base")]
+    pub params: String,
+    /// a_hat(0) = guess_factor * a.
+    pub guess_factor: f64,
+}
+
+fn base() -> String {
+    "base".into()
+}
+
+/// Run options.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// End time.
+    pub t_end: f64,
+    /// "dormand_prince" or "rk4".
+    pub integrator: String,
+    /// Relative tolerance (Dormand-Prince).
+    pub rtol: Option<f64>,
+    /// Absolute tolerance (Dormand-Prince).
+    pub atol: Option<f64>,
+    /// Largest step (Dormand-Prince).
+    pub max_step: Option<f64>,
+    /// Step (RK4).
+    pub dt: Option<f64>,
+    /// Sampled-data control rate, Hz.
+    pub control_rate: Option<f64>,
+    /// Log interval.
+    pub log_interval: f64,
+}
+
+/// A platform trajectory of any supported kind.
+pub enum AnyTrajectory {
+    /// Circle.
+    Circle(Circle),
+    /// Line.
+    Line(Line),
+    /// Figure eight.
+    FigureEight(FigureEight),
+    /// Waypoints.
+    Waypoints(Waypoints),
+}
+
+/// An arm trajectory of any supported kind.
+pub enum AnyArm {
+    /// Constant.
+    Constant(ConstantArm),
+    /// Sine.
+    Sine(SineArm),
+}
+
+/// A parsed scenario, ready to run.
+pub struct Prepared {
+    /// The robot description's path.
+    pub robot: PathBuf,
+    /// Output directory.
+    pub output: PathBuf,
+    /// Algorithms.
+    pub algorithms: Vec<Algorithm>,
+    /// The study settings.
+    pub study: CircleStudy,
+    /// Platform trajectory.
+    pub trajectory: AnyTrajectory,
+    /// Arm trajectory.
+    pub arm: AnyArm,
+}
+
+/// Reads and checks a scenario file; errors name the file.
+pub fn load(path: &Path) -> Result<Prepared, String> {
+    let here = |m: String| format!("{}: {m}", path.display());
+    let text = std::fs::read_to_string(path).map_err(|e| here(format!("cannot read file: {e}")))?;
+    let s: Scenario = toml::from_str(&text).map_err(|e| {
+        here(
+            e.to_string()
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" "),
+        )
+    })?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let algorithms = s
+        .algorithms
+        .iter()
+        .map(|a| match a.as_str() {
+            "adaptive" => Ok(Algorithm::Adaptive),
+            "exact_linearization" => Ok(Algorithm::ExactLinearization),
+            "kinematic" => Ok(Algorithm::Kinematic),
+            other => Err(here(format!(
+                "algorithms: unknown algorithm '{other}' (adaptive, exact_linearization, kinematic)"
+            ))),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let params = match s.dynamic.params.as_str() {
+        "standard" => ParamSet::Standard,
+        "base" => ParamSet::Base,
+        other => {
+            return Err(here(format!(
+                "dynamic.params: unknown parameter set '{other}' (standard, base)"
+            )))
+        }
+    };
+    let sim = &s.simulation;
+    let integrator = match sim.integrator.as_str() {
+        "dormand_prince" => Integrator::DormandPrince {
+            rtol: sim.rtol.unwrap_or(1e-7),
+            atol: sim.atol.unwrap_or(1e-10),
+            max_step: sim.max_step.unwrap_or(0.05),
+        },
+        "rk4" => Integrator::Rk4 {
+            dt: sim
+                .dt
+                .ok_or_else(|| here("simulation.dt: the rk4 integrator needs a step".into()))?,
+        },
+        other => {
+            return Err(here(format!(
+                "simulation.integrator: unknown integrator '{other}' (dormand_prince, rk4)"
+            )))
+        }
+    };
+    let k = &s.kinematic;
+    let study = CircleStudy {
+        root_pose0: s.initial.root_pose,
+        arm0: s.initial.arm.clone(),
+        llt: LltGains {
+            k0: k.k0,
+            k1: k.k1,
+            eps: k.eps,
+            gamma: k.gamma,
+            t0: k.t0,
+            delta: k.delta,
+        },
+        lambda: s.dynamic.lambda,
+        k0_wheels: s.dynamic.k0_wheels,
+        k0_arm: s.dynamic.k0_arm,
+        eta0: s.initial.eta,
+        gamma: s.dynamic.gamma,
+        params,
+        guess_factor: s.dynamic.guess_factor,
+        sim: SimOptions {
+            t_end: sim.t_end,
+            integrator,
+            control_rate: sim.control_rate,
+            log_interval: sim.log_interval,
+        },
+    };
+    study
+        .llt
+        .validate()
+        .map_err(|e| here(format!("kinematic: {e}")))?;
+    let trajectory = match s.trajectory {
+        TrajectorySpec::Circle { radius, rate } => AnyTrajectory::Circle(Circle { radius, rate }),
+        TrajectorySpec::Line {
+            start,
+            heading,
+            speed,
+        } => AnyTrajectory::Line(Line {
+            start,
+            heading,
+            speed,
+        }),
+        TrajectorySpec::FigureEight { size, rate } => {
+            AnyTrajectory::FigureEight(FigureEight { size, rate })
+        }
+        TrajectorySpec::Waypoints { times, points } => AnyTrajectory::Waypoints(
+            Waypoints::new(&times, &points).map_err(|e| here(format!("trajectory: {e}")))?,
+        ),
+    };
+    let arm = match s.arm {
+        ArmSpec::Constant { position } => AnyArm::Constant(ConstantArm(position)),
+        ArmSpec::Sine {
+            centre,
+            amplitude,
+            rate,
+        } => {
+            if amplitude.len() != centre.len() || rate.len() != centre.len() {
+                return Err(here(
+                    "arm: centre, amplitude and rate need one entry per joint".into(),
+                ));
+            }
+            AnyArm::Sine(SineArm {
+                centre,
+                amplitude,
+                rate,
+            })
+        }
+    };
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scenario".into());
+    Ok(Prepared {
+        robot: dir.join(&s.robot),
+        output: s
+            .output
+            .map(|o| dir.join(o))
+            .unwrap_or_else(|| PathBuf::from("target").join(stem)),
+        algorithms,
+        study,
+        trajectory,
+        arm,
+    })
+}

@@ -1,0 +1,113 @@
+//! `mm simulate`: the shipped circle scenario, and the evaluator-backed path for a description
+//! that is not compiled in (the JSON twin of rtr_2_0) against the compiled-in model.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn scenario(dir: &Path, robot: &str, name: &str, t_end: f64) -> PathBuf {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/circle.toml"),
+    )
+    .unwrap()
+    .replace(
+        "robot = \"../robots/rtr_2_0.urdf\"",
+        &format!("robot = {robot:?}"),
+    )
+    .replace(
+        "output = \"../target/circle-scenario\"",
+        &format!("output = {:?}", dir.join(name).display().to_string()),
+    )
+    .replace("t_end = 60.0", &format!("t_end = {t_end}"));
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run(p: &Path) -> serde_json::Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_mm"))
+        .args(["simulate", "--quiet"])
+        .arg(p)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dir = p.with_extension("");
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    for f in [
+        "adaptive.csv",
+        "fig2_e_x.png",
+        "fig3_e_y.png",
+        "fig4_e_theta.png",
+        "fig5_arm_errors.png",
+        "lyapunov.png",
+        "gains.png",
+        "parameters.png",
+        "path.png",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn evaluated_and_compiled_models_simulate_alike() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("simulate_cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let compiled = run(&scenario(
+        &dir,
+        &root.join("robots/rtr_2_0.urdf").display().to_string(),
+        "compiled",
+        2.0,
+    ));
+    let evaluated = run(&scenario(
+        &dir,
+        &root.join("robots/rtr_2_0.json").display().to_string(),
+        "evaluated",
+        2.0,
+    ));
+    for alg in ["adaptive", "exact_linearization", "kinematic"] {
+        for k in ["x", "y", "theta"] {
+            let a = compiled["algorithms"][alg]["final_abs_error"][k]
+                .as_f64()
+                .unwrap();
+            let b = evaluated["algorithms"][alg]["final_abs_error"][k]
+                .as_f64()
+                .unwrap();
+            assert!(
+                (a - b).abs() <= 1e-8 * a.abs().max(1e-3),
+                "{alg} {k}: {a} vs {b}"
+            );
+        }
+        let ka = &compiled["algorithms"][alg]["K_final"];
+        let kb = &evaluated["algorithms"][alg]["K_final"];
+        for (a, b) in ka.as_array().unwrap().iter().zip(kb.as_array().unwrap()) {
+            assert!((a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-8);
+        }
+    }
+    assert_eq!(compiled["sim_seconds"].as_f64(), Some(2.0));
+}
+
+#[test]
+fn bad_scenarios_are_refused_with_the_file_named() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("simulate_cli_bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = scenario(&dir, "../robots/rtr_2_0.urdf", "bad", 1.0);
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("eps = 0.2", "eps = 0.7");
+    std::fs::write(&p, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mm"))
+        .args(["simulate", "--quiet"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml") && err.contains("eps"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
