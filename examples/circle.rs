@@ -16,7 +16,7 @@ fn main() {
     let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/circle");
     let study = CircleStudy::paper();
     match run_study(&Rtr20, &Circle::default(), &paper_arm(), &study, &out) {
-        Ok((summary, _)) => {
+        Ok((summary, logs)) => {
             println!(
                 "{:<20} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>12}",
                 "algorithm", "|e_x|", "|e_y|", "|e_theta|", "|e_1|", "|e_2|", "|e_3|", "max|u|"
@@ -39,6 +39,20 @@ fn main() {
                 ad.v_nonincreasing,
                 ad.v_max_increase
             );
+            // K settled: relative change over the last tenth of the run.
+            if let Some(ad) = logs.iter().find(|l| l.algorithm.name() == "adaptive") {
+                let s = &ad.samples;
+                let end = s.last().expect("samples");
+                let t90 = 0.9 * end.t;
+                let at90 = s.iter().find(|x| x.t >= t90).expect("samples");
+                let change = end
+                    .k
+                    .iter()
+                    .zip(&at90.k)
+                    .map(|(a, b)| (a - b).abs() / a.abs())
+                    .fold(0.0, f64::max);
+                println!("adaptive: K changed by at most {:.2e} (relative) over the last tenth of the run", change);
+            }
             println!(
                 "{} s simulated per algorithm in {:.2} s wall; logs, figures and summary.json in {}",
                 summary.sim_seconds,
