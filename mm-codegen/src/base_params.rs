@@ -71,6 +71,28 @@ fn pivoted_qr(mut a: DMatrix<f64>) -> (Vec<usize>, Vec<f64>) {
     (perm, diag)
 }
 
+/// Columns of `a` kept in order when independent of those kept before (Gram-Schmidt with
+/// re-orthogonalization; a column is independent when its residual norm exceeds `tol`).
+fn natural_order_columns(a: &DMatrix<f64>, tol: f64) -> Vec<usize> {
+    let mut basis: Vec<nalgebra::DVector<f64>> = Vec::new();
+    let mut kept = Vec::new();
+    for j in 0..a.ncols() {
+        let mut r = a.column(j).clone_owned();
+        for _ in 0..2 {
+            for b in &basis {
+                let c = b.dot(&r);
+                r.axpy(-c, b, 1.0);
+            }
+        }
+        let n = r.norm();
+        if n > tol {
+            basis.push(r / n);
+            kept.push(j);
+        }
+    }
+    kept
+}
+
 /// Finds the base parameters of a regressor sampled as the rows of `y` (samples x P).
 pub fn base_parameters(y: &DMatrix<f64>) -> BaseParams {
     let p = y.ncols();
@@ -88,13 +110,24 @@ pub fn base_parameters(y: &DMatrix<f64>) -> BaseParams {
             scaled.column_mut(j).fill(0.0);
         }
     }
+    let scaled_copy = scaled.clone();
     let (perm, diag) = pivoted_qr(scaled);
     let r00 = diag.first().copied().unwrap_or(0.0);
     let rank = diag
         .iter()
         .take_while(|&&d| r00 > 0.0 && d > BASE_TOLERANCE * r00)
         .count();
-    let mut independent: Vec<usize> = perm[..rank].to_vec();
+    // The rank comes from the pivoted QR; the columns themselves are chosen in the natural
+    // parameter order (a column is kept when it is independent of the columns kept before
+    // it), so that each base parameter is named after the first standard parameter of its
+    // group, as identification tools usually present them. Should the greedy pass disagree
+    // with the rank, the pivoted set is used.
+    let greedy = natural_order_columns(&scaled_copy, BASE_TOLERANCE * r00);
+    let mut independent: Vec<usize> = if greedy.len() == rank {
+        greedy
+    } else {
+        perm[..rank].to_vec()
+    };
     independent.sort_unstable();
     let dependent: Vec<usize> = (0..p).filter(|j| !independent.contains(j)).collect();
 

@@ -265,8 +265,15 @@ impl Model {
         (&self.base.map * a).iter().copied().collect()
     }
 
-    /// Each base parameter written as a combination of standard parameters.
+    /// Each base parameter written as a combination of standard parameters (coefficients shown
+    /// with 12 significant digits).
     pub fn base_param_definitions(&self) -> Vec<String> {
+        let show = |c: f64| -> String {
+            let s = format!("{:.11e}", c);
+            // Round to 12 significant digits, then print in the shortest plain form.
+            let v: f64 = s.parse().unwrap_or(c);
+            format!("{v}")
+        };
         (0..self.base.map.nrows())
             .map(|i| {
                 let mut s = String::new();
@@ -276,20 +283,20 @@ impl Model {
                         continue;
                     }
                     let name = &self.param_names[j];
-                    if s.is_empty() {
-                        if c == 1.0 {
-                            s.push_str(name);
-                        } else {
-                            s.push_str(&format!("{c}*{name}"));
-                        }
-                    } else if c == 1.0 {
-                        s.push_str(&format!(" + {name}"));
-                    } else if c == -1.0 {
-                        s.push_str(&format!(" - {name}"));
-                    } else if c < 0.0 {
-                        s.push_str(&format!(" - {}*{name}", -c));
+                    let mag = show(c.abs());
+                    let term = if mag == "1" {
+                        name.clone()
                     } else {
-                        s.push_str(&format!(" + {c}*{name}"));
+                        format!("{mag}*{name}")
+                    };
+                    if s.is_empty() {
+                        if c < 0.0 {
+                            s.push('-');
+                        }
+                        s.push_str(&term);
+                    } else {
+                        s.push_str(if c < 0.0 { " - " } else { " + " });
+                        s.push_str(&term);
                     }
                 }
                 s

@@ -1,0 +1,159 @@
+//! `mm eval`: the exact output shape external checks rely on, and its numbers.
+
+use serde_json::Value;
+use std::path::Path;
+use std::process::Command;
+
+fn mm_eval(name: &str, robot: &str, states: &str, extra: &[&str]) -> Value {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("eval_cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("{name}.json"));
+    std::fs::write(&file, states).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mm"))
+        .arg("eval")
+        .arg(robot)
+        .arg("--states")
+        .arg(&file)
+        .args(extra)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn keys(v: &Value) -> Vec<String> {
+    let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+    k.sort();
+    k
+}
+
+#[test]
+fn output_has_exactly_the_documented_fields() {
+    let v = mm_eval("empty", "robots/rtr_2_0.urdf", r#"{"states": []}"#, &[]);
+    assert_eq!(
+        keys(&v),
+        [
+            "evaluations",
+            "param_names",
+            "param_values",
+            "q_names",
+            "robot",
+            "wheel_radius",
+            "z_names"
+        ]
+    );
+    assert_eq!(v["robot"], "rtr_2_0");
+    assert_eq!(v["evaluations"].as_array().unwrap().len(), 0);
+    assert_eq!(v["q_names"].as_array().unwrap().len(), 8);
+    assert_eq!(v["q_names"][0], "x");
+    assert_eq!(v["q_names"][2], "theta");
+    assert_eq!(v["z_names"][0], "wheel_right_joint");
+    assert_eq!(v["param_names"].as_array().unwrap().len(), 60);
+    assert_eq!(v["param_names"][0], "chassis.m");
+    assert_eq!(v["wheel_radius"].as_f64(), Some(2.0));
+}
+
+#[test]
+fn evaluations_match_the_pinocchio_fixture_and_base_params_agree() {
+    let fx: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/pinocchio/rtr_2_0.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    // The fixture uses the same q and z order for rtr_2_0 (checked here), so states pass as is.
+    let states = serde_json::json!({ "states": fx["states"] });
+    let v = mm_eval("standard", "robots/rtr_2_0.urdf", &states.to_string(), &[]);
+    assert_eq!(v["q_names"], fx["q_names"]);
+    assert_eq!(v["z_names"], fx["z_names"]);
+    let evals = v["evaluations"].as_array().unwrap();
+    assert_eq!(evals.len(), fx["states"].as_array().unwrap().len());
+    for (ours, theirs) in evals.iter().zip(fx["evaluations"].as_array().unwrap()) {
+        assert_eq!(
+            keys(ours),
+            ["B_star", "C_k", "C_star", "D_star", "G", "Q_star", "Y_k"]
+        );
+        for k in ["G", "Q_star", "C_star", "B_star"] {
+            let (a, b) = (ours[k].as_array().unwrap(), theirs[k].as_array().unwrap());
+            assert_eq!(a.len(), b.len(), "{k} rows");
+            for (ra, rb) in a.iter().zip(b) {
+                for (x, y) in ra.as_array().unwrap().iter().zip(rb.as_array().unwrap()) {
+                    let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+                    assert!((x - y).abs() <= 1e-8 * y.abs().max(1.0), "{k}: {x} vs {y}");
+                }
+            }
+        }
+    }
+    // Base parameters: Y_base a_base == Y a.
+    let base = mm_eval(
+        "base",
+        "robots/rtr_2_0.urdf",
+        &states.to_string(),
+        &["--params", "base"],
+    );
+    let nb = base["param_names"].as_array().unwrap().len();
+    assert!(nb < 60 && nb > 10);
+    let a: Vec<f64> = v["param_values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let ab: Vec<f64> = base["param_values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    for (es, eb) in evals.iter().zip(base["evaluations"].as_array().unwrap()) {
+        for (rs, rb) in es["Y_k"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(eb["Y_k"].as_array().unwrap())
+        {
+            let ts: f64 = rs
+                .as_array()
+                .unwrap()
+                .iter()
+                .zip(&a)
+                .map(|(y, p)| y.as_f64().unwrap() * p)
+                .sum();
+            let tb: f64 = rb
+                .as_array()
+                .unwrap()
+                .iter()
+                .zip(&ab)
+                .map(|(y, p)| y.as_f64().unwrap() * p)
+                .sum();
+            assert!((ts - tb).abs() <= 1e-9 * ts.abs().max(1.0), "{ts} vs {tb}");
+        }
+    }
+}
+
+#[test]
+fn wrong_state_sizes_are_an_error_naming_the_file() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("eval_cli_bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("short.json");
+    std::fs::write(&file, r#"{"states": [{"q": [0, 0], "z": [0, 0, 0, 0, 0], "zd": [0, 0, 0, 0, 0], "zd_dot": [0, 0, 0, 0, 0]}]}"#).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mm"))
+        .args(["eval", "robots/rtr_2_0.urdf", "--states"])
+        .arg(&file)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("short.json") && err.contains("'q' has 2 entries, the model needs 8"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1);
+}
