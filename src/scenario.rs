@@ -347,6 +347,9 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
             control_rate: sim.control_rate,
             log_interval: sim.log_interval,
         },
+        robust: Default::default(),
+        noise: None,
+        disturbance: Vec::new(),
     };
     study
         .llt

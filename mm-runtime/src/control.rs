@@ -17,7 +17,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::kinematic::{lee_lee_teng, LltGains, Unicycle};
-use crate::trajectory::{arm_state, desired_platform, ArmTrajectory, PlatformTrajectory};
+use crate::trajectory::{
+    arm_state, constraint_violation, desired_platform, ArmTrajectory, PlatformTrajectory,
+};
 use crate::{ParamSet, RobotModel};
 use nalgebra::{DMatrix, DVector};
 
@@ -97,6 +99,64 @@ pub struct Sample {
     pub a_hat_dot: Vec<f64>,
 }
 
+/// Relative tolerance on the lateral velocity of a desired trajectory (constraint (20)).
+pub const NONHOLONOMIC_TOLERANCE: f64 = 1e-6;
+
+/// Smallest |alpha| of the kinematic law accepted (the gain bounds keep it near 1).
+pub const MIN_ALPHA: f64 = 1e-3;
+
+/// Opt-in robust modifications of the adaptive law; all off by default, so that the paper's law
+/// stays the baseline.
+#[derive(Clone, Debug, Default)]
+pub struct Robust {
+    /// sigma-modification of the gains: dK_i/dt = e_z,i^2 - sigma_k (K_i - K_i(0)); 0 is off.
+    pub sigma_k: f64,
+    /// sigma-modification of the estimates: d a_hat/dt = -Gamma^-1 (Y_k^T e_z + sigma_a
+    /// (a_hat - a_hat(0))); 0 is off.
+    pub sigma_a: f64,
+    /// Dead zone: dK_i/dt = 0 while |e_z,i| <= dead_zone; 0 is off.
+    pub dead_zone: f64,
+    /// Projection of a_hat onto the box [lower, upper] (a rate that would leave it is zeroed).
+    pub projection: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// Physical bounds of the standard parameters for [`Robust::projection`]: masses at least
+/// `min_mass`, diagonal inertias non-negative, every parameter within `spread` times the larger
+/// of |a_i| and the body's mass scale of its description value `a`.
+pub fn physical_bounds(a: &[f64], min_mass: f64, spread: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut lo = Vec::with_capacity(a.len());
+    let mut hi = Vec::with_capacity(a.len());
+    for (body, chunk) in a.chunks(10).enumerate() {
+        let scale = chunk.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for (k, &v) in chunk.iter().enumerate() {
+            let r = spread * v.abs().max(scale);
+            let (mut l, h) = (v - r, v + r);
+            if k == 0 {
+                l = l.max(min_mass);
+            }
+            if k == 4 || k == 6 || k == 9 {
+                l = l.max(0.0);
+            }
+            let _ = body;
+            lo.push(l);
+            hi.push(h.max(l));
+        }
+    }
+    (lo, hi)
+}
+
+/// Measurement noise on q and z seen by the controller (sampled-data mode only): independent
+/// zero-mean Gaussian samples drawn at every control instant.
+#[derive(Clone, Debug)]
+pub struct Noise {
+    /// Standard deviation on q.
+    pub q_std: f64,
+    /// Standard deviation on z.
+    pub z_std: f64,
+    /// Seed of the generator.
+    pub seed: u64,
+}
+
 /// Controller outputs held between samples (zero-order hold).
 #[derive(Clone, Debug)]
 pub struct Held {
@@ -129,6 +189,11 @@ pub struct ClosedLoop<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory
     /// Sampled-data mode: the controller's outputs held since the last sample (u, dK/dt,
     /// d a_hat/dt); `None` for continuous control.
     pub hold: Option<Held>,
+    /// Opt-in robust modifications of the adaptive law.
+    pub robust: Robust,
+    /// Measurement noise (sampled-data mode only).
+    pub noise: Option<Noise>,
+    a_hat0: Vec<f64>,
     unicycle: Unicycle,
     a_true_set: Vec<f64>,
     dims: crate::Dims,
@@ -212,6 +277,9 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             a_true,
             disturbance: None,
             hold: None,
+            robust: Robust::default(),
+            noise: None,
+            a_hat0: Vec::new(),
             unicycle: Unicycle::new(&model.platform())?,
             a_true_set,
             dims: d,
@@ -236,7 +304,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
 
     /// The initial closed-loop state from q(0), z(0) and a_hat(0).
     pub fn initial_state(
-        &self,
+        &mut self,
         q0: &[f64],
         z0: &[f64],
         a_hat0: &[f64],
@@ -264,6 +332,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
                 x.extend_from_slice(z0);
                 x.extend_from_slice(&self.gains.k0);
                 x.extend_from_slice(a_hat0);
+                self.a_hat0 = a_hat0.to_vec();
             }
             Algorithm::ExactLinearization => x.extend_from_slice(z0),
             Algorithm::Kinematic => {}
@@ -271,8 +340,10 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
         Ok(x)
     }
 
-    /// The kinematic layer: eta_r and d(eta_r)/dt along the motion qdot, with the errors.
-    fn eta_r(&self, t: f64, q: &[f64], qdot: &[f64]) -> KinematicReference {
+    /// The kinematic layer: eta_r and d(eta_r)/dt along the motion qdot, with the errors. Stops
+    /// on a desired trajectory that breaks the nonholonomic constraint (20) and on alpha near
+    /// zero.
+    fn eta_r(&self, t: f64, q: &[f64], qdot: &[f64]) -> Result<KinematicReference, String> {
         let td = Dual64::new(t, 1.0);
         let root = [
             Dual64::new(q[0], qdot[0]),
@@ -281,9 +352,30 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
         ];
         let pose = self.unicycle.pose(root);
         let des = desired_platform(self.platform, td);
+        let lateral = constraint_violation(self.platform, t);
+        if lateral.abs() > NONHOLONOMIC_TOLERANCE * des.v.re.abs().max(1.0) || !lateral.is_finite()
+        {
+            return Err(bad(
+                t,
+                "the desired trajectory breaks the nonholonomic constraint (20): lateral velocity -xdot_d sin(theta_d) + ydot_d cos(theta_d)",
+                lateral,
+            ));
+        }
         let out = lee_lee_teng(&self.llt, td, pose, &des);
+        if out.alpha.re.is_nan() || out.alpha.re.abs() <= MIN_ALPHA {
+            return Err(bad(
+                t,
+                "alpha of the kinematic law is near zero: alpha",
+                out.alpha.re,
+            ));
+        }
         let eta = self.unicycle.eta(out.v_r, out.w_r);
-        KinematicReference {
+        for v in [eta[0].re, eta[1].re, eta[0].eps, eta[1].eps] {
+            if !v.is_finite() {
+                return Err(bad(t, "eta_r (kinematic layer)", v));
+            }
+        }
+        Ok(KinematicReference {
             eta: [eta[0].re, eta[1].re],
             eta_dot: [eta[0].eps, eta[1].eps],
             error: [
@@ -293,7 +385,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             ],
             pose: [pose[0].re, pose[1].re, pose[2].re],
             desired: [des.x.re, des.y.re, des.theta.re],
-        }
+        })
     }
 
     /// Evaluates the closed loop at (t, x): writes xdot when `dx` is given and returns the
@@ -329,13 +421,25 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             w.z.fill(0.0);
             w.z[2..].copy_from_slice(&w.zd[2..]);
             mat_vec(&w.gbar, n, nz, &w.z, &mut w.qdot);
-            let k = self.eta_r(t, q, &w.qdot);
+            let k = match self.eta_r(t, q, &w.qdot) {
+                Ok(k) => k,
+                Err(e) => {
+                    self.work = w;
+                    return Err(e);
+                }
+            };
             w.z[..2].copy_from_slice(&k.eta);
         } else {
             w.z.copy_from_slice(&x[n..n + nz]);
         }
         mat_vec(&w.gbar, n, nz, &w.z, &mut w.qdot);
-        let kref = self.eta_r(t, q, &w.qdot);
+        let kref = match self.eta_r(t, q, &w.qdot) {
+            Ok(k) => k,
+            Err(e) => {
+                self.work = w;
+                return Err(e);
+            }
+        };
         w.zd[..2].copy_from_slice(&kref.eta);
         for i in 0..nz {
             w.e_z[i] = w.z[i] - w.zd[i];
@@ -381,8 +485,13 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
                 );
                 mat_vec(&w.y_std, nz, d.p, &self.a_true, &mut w.tau);
                 w.lu.copy_from_slice(&w.b_star);
-                if !lu_solve(&mut w.lu, nz, &mut w.tau) {
-                    return Err(bad(t, "B* is singular; smallest pivot", 0.0));
+                let cond = lu_solve(&mut w.lu, nz, &mut w.tau);
+                if cond > MAX_B_STAR_CONDITION {
+                    return Err(bad(
+                        t,
+                        "B* is singular or ill-conditioned; pivot ratio",
+                        cond,
+                    ));
                 }
                 s.u = w.tau.clone();
             }
@@ -391,10 +500,23 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
         }
 
         // Controller: u = B*^-1 (Y_k a_hat - K e_z), dK/dt = e_z^2, d a_hat/dt = -Gamma^-1 Y_k^T e_z.
-        let (k, a_hat): (&[f64], &[f64]) = match self.algorithm {
+        let (k, a_state): (&[f64], &[f64]) = match self.algorithm {
             Algorithm::Adaptive => (&x[n + nz..n + 2 * nz], &x[n + 2 * nz..]),
             _ => (&self.gains.k0, &self.a_true_set),
         };
+        // With projection, the estimate the controller uses is the state projected onto the
+        // box (the integrator can step slightly past a bound within one step).
+        let projected: Option<Vec<f64>> = match (&self.robust.projection, self.algorithm) {
+            (Some((lo, hi)), Algorithm::Adaptive) => Some(
+                a_state
+                    .iter()
+                    .zip(lo.iter().zip(hi))
+                    .map(|(a, (l, h))| a.clamp(*l, *h))
+                    .collect(),
+            ),
+            _ => None,
+        };
+        let a_hat: &[f64] = projected.as_deref().unwrap_or(a_state);
         self.model.y_k(
             self.gains.params,
             &w.zd_dot,
@@ -410,11 +532,23 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
         }
         w.u.copy_from_slice(&w.tau);
         w.lu.copy_from_slice(&w.b_star);
-        if !lu_solve(&mut w.lu, nz, &mut w.u) {
-            return Err(bad(t, "B* is singular; smallest pivot", 0.0));
+        let cond = lu_solve(&mut w.lu, nz, &mut w.u);
+        if cond > MAX_B_STAR_CONDITION {
+            return Err(bad(
+                t,
+                "B* is singular or ill-conditioned; pivot ratio",
+                cond,
+            ));
         }
+        // The paper's laws dK_i/dt = e_z,i^2 and d a_hat/dt = -Gamma^-1 Y_k^T e_z, with the
+        // opt-in robust modifications (all off by default).
+        let rb = &self.robust;
         for i in 0..nz {
-            w.k_dot[i] = w.e_z[i] * w.e_z[i];
+            let e = w.e_z[i];
+            w.k_dot[i] = if e.abs() > rb.dead_zone { e * e } else { 0.0 };
+            if rb.sigma_k > 0.0 {
+                w.k_dot[i] -= rb.sigma_k * (k[i] - self.gains.k0[i]);
+            }
         }
         let gam = &self.gains.gamma;
         for j in 0..p {
@@ -422,12 +556,30 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             for i in 0..nz {
                 acc += w.y[i * p + j] * w.e_z[i];
             }
-            w.a_hat_dot[j] = -acc / gam[j];
+            if rb.sigma_a > 0.0 && !self.a_hat0.is_empty() {
+                acc += rb.sigma_a * (a_hat[j] - self.a_hat0[j]);
+            }
+            let mut rate = -acc / gam[j];
+            if let Some((lo, hi)) = &rb.projection {
+                if (a_hat[j] <= lo[j] && rate < 0.0) || (a_hat[j] >= hi[j] && rate > 0.0) {
+                    rate = 0.0;
+                }
+            }
+            w.a_hat_dot[j] = rate;
         }
         if let Some(h) = &self.hold {
             w.u.copy_from_slice(&h.u);
             w.k_dot.copy_from_slice(&h.k_dot);
             w.a_hat_dot.copy_from_slice(&h.a_hat_dot);
+            // A held rate must not push the estimate further out of its box.
+            if let Some((lo, hi)) = &self.robust.projection {
+                for j in 0..p {
+                    let r = w.a_hat_dot[j];
+                    if (a_state[j] <= lo[j] && r < 0.0) || (a_state[j] >= hi[j] && r > 0.0) {
+                        w.a_hat_dot[j] = 0.0;
+                    }
+                }
+            }
         }
         if let Some((i, v)) = w.u.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(bad(t, &format!("u[{i}]"), *v));
@@ -559,15 +711,23 @@ fn quad(m: &[f64], n: usize, v: &[f64]) -> f64 {
         .sum()
 }
 
-/// Solves `A x = b` in place by LU with partial pivoting; false when A is singular.
-fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
+/// Largest pivot ratio of B* accepted before it counts as ill-conditioned.
+pub const MAX_B_STAR_CONDITION: f64 = 1e12;
+
+/// Solves `A x = b` in place by LU with partial pivoting. Returns the ratio of the largest to
+/// the smallest pivot (a cheap condition estimate; infinite when A is singular).
+fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> f64 {
+    let (mut pmax, mut pmin) = (0.0f64, f64::INFINITY);
     for k in 0..n {
         let piv = (k..n)
             .max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs()))
             .unwrap_or(k);
-        if a[piv * n + k].abs() < 1e-300 || !a[piv * n + k].is_finite() {
-            return false;
+        let pv = a[piv * n + k].abs();
+        if pv < 1e-300 || !pv.is_finite() {
+            return f64::INFINITY;
         }
+        pmax = pmax.max(pv);
+        pmin = pmin.min(pv);
         if piv != k {
             for c in 0..n {
                 a.swap(k * n + c, piv * n + c);
@@ -589,7 +749,7 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> bool {
         }
         b[k] = s / a[k * n + k];
     }
-    true
+    pmax / pmin
 }
 
 /// Solves `A x = b` in place for a symmetric positive definite A (Cholesky); on failure returns

@@ -34,6 +34,27 @@ pub struct RunLog {
     pub steps: usize,
 }
 
+/// A small deterministic Gaussian generator (SplitMix64 + Box-Muller).
+struct Gaussian(u64);
+
+impl Gaussian {
+    fn new(seed: u64) -> Self {
+        Gaussian(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn gaussian(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
 fn check(t: f64, x: &[f64]) -> Result<(), String> {
     for (i, v) in x.iter().enumerate() {
         if !v.is_finite() {
@@ -54,8 +75,27 @@ fn sample<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     t: f64,
     x: &[f64],
 ) -> Result<Sample, String> {
-    cl.evaluate(t, x, None, true)
-        .map(|s| s.expect("a requested sample is returned"))
+    let s = cl
+        .evaluate(t, x, None, true)?
+        .expect("a requested sample is returned");
+    // Nothing non-finite goes into a log.
+    let fields: [(&str, &[f64]); 6] = [
+        ("u", &s.u),
+        ("e_z", &s.e_z),
+        ("K", &s.k),
+        ("a_hat", &s.a_hat),
+        ("q", &s.q),
+        ("z", &s.z),
+    ];
+    for (name, v) in fields {
+        if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(format!("t = {t:.6} s: {name}[{i}] = {x}"));
+        }
+    }
+    if !s.v.is_finite() {
+        return Err(format!("t = {t:.6} s: V = {}", s.v));
+    }
+    Ok(s)
 }
 
 /// Integrates a closed loop from `x0` and logs it.
@@ -110,12 +150,33 @@ pub fn simulate_with_progress<M: RobotModel, T: PlatformTrajectory, A: ArmTrajec
             h: dt,
         },
     };
+    if cl.noise.is_some() && opts.control_rate.is_none() {
+        return Err("measurement noise needs sampled-data control (set a control rate)".into());
+    }
+    let mut rng = Gaussian::new(cl.noise.as_ref().map(|n| n.seed).unwrap_or(0));
     for k in 0..nseg {
         let t0 = k as f64 * seg;
         let t1 = ((k + 1) as f64 * seg).min(opts.t_end);
         if opts.control_rate.is_some() {
             cl.hold = None;
-            let s = sample(cl, t0, &x)?;
+            // The controller sees the measured state: the true one plus noise, if any.
+            let measured = match &cl.noise {
+                Some(nz) => {
+                    let n = cl.model.dims().n;
+                    let nzs = cl.model.dims().nz;
+                    let mut m = x.clone();
+                    for (i, v) in m.iter_mut().enumerate().take(n + nzs) {
+                        let std = if i < n { nz.q_std } else { nz.z_std };
+                        *v += std * rng.gaussian();
+                    }
+                    if cl.algorithm == Algorithm::Kinematic {
+                        m.truncate(x.len());
+                    }
+                    m
+                }
+                None => x.clone(),
+            };
+            let s = sample(cl, t0, &measured)?;
             cl.hold = Some(Held {
                 u: s.u,
                 k_dot: s.k_dot,
