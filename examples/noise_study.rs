@@ -50,11 +50,12 @@ fn main() {
     );
     for (r, _) in &results {
         println!(
-            "{:<24} {:>12.3} {:>16.3e} {:>16.3e} {:>14.3e} {:>14.3e}",
+            "{:<24} {:>12.3} {:>16.3e} {:>16.3e} {:>16.3e} {:>14.3e} {:>14.3e}",
             r.name,
             r.k_final_max,
             r.k_growth_last_quarter,
             r.max_param_error,
+            r.param_drift_last_half,
             r.platform_rms_last_tenth,
             r.arm_rms_last_tenth
         );
