@@ -63,20 +63,24 @@ impl Parse for Args {
                     options.param_set = match v.to_string().as_str() {
                         "standard" => mm_codegen::ParamSet::Standard,
                         "base" => mm_codegen::ParamSet::Base,
-                        other => return Err(syn::Error::new(
-                            v.span(),
-                            format!(
+                        other => {
+                            return Err(syn::Error::new(
+                                v.span(),
+                                format!(
                                 "unknown parameter set `{other}`: expected `standard` or `base`"
                             ),
-                        )),
+                            ))
+                        }
                     };
                 }
-                other => return Err(syn::Error::new(
-                    key.span(),
-                    format!(
+                other => {
+                    return Err(syn::Error::new(
+                        key.span(),
+                        format!(
                         "unknown argument `{other}`: expected `name`, `drive_wheels` or `params`"
                     ),
-                )),
+                    ))
+                }
             }
         }
         Ok(Args { path, options })
