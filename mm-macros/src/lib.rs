@@ -15,51 +15,102 @@
 //! ```
 //!
 //! The path is relative to the calling crate's `CARGO_MANIFEST_DIR`, then to its ancestors (the
-//! workspace root); absolute paths and paths with `..` are refused. The expansion includes the
-//! description with `include_bytes!`, so cargo rebuilds the crate when the file changes. Every
-//! error of the generator is a compile error on the macro argument.
+//! workspace root); failing those (with Rust 1.88 or newer), to the directory of the source file
+//! that invokes the macro and its ancestors, which covers crates that cargo builds away from
+//! their sources (trybuild's test crates under the target directory). Absolute paths and paths
+//! with `..` are refused. The expansion includes the description with `include_bytes!`, so cargo
+//! rebuilds the crate when the file changes.
+//!
+//! Every error is a compile error of one line, spanned on the macro argument at fault: the path
+//! for the generator's errors (the same line as `mm inspect` prints, with the path as written in
+//! the macro call, never an absolute one), a drive-wheel name for errors about that wheel, the
+//! argument itself for malformed arguments. The generator never makes the macro panic: a panic
+//! inside it is caught and reported as a compile error too.
 #![warn(missing_docs)]
 
 use proc_macro::TokenStream;
+use proc_macro2::Span;
+use std::path::{Path, PathBuf};
 use syn::parse::{Parse, ParseStream};
 use syn::{Ident, LitStr, Token};
 
+/// The macro's arguments.
 struct Args {
+    /// The description path, as written.
     path: LitStr,
+    /// The options for the generator.
     options: mm_codegen::GenerateOptions,
+    /// The `drive_wheels` argument: its span and its two names, for errors about them.
+    wheels: Option<(Span, [LitStr; 2])>,
 }
+
+const USAGE: &str = "robot_model!(\"robots/rtr_2_0.urdf\", name = Type, drive_wheels = [\"right\", \"left\"], params = base|standard)";
 
 impl Parse for Args {
     fn parse(input: ParseStream) -> syn::Result<Self> {
-        let path: LitStr = input.parse()?;
+        let path: LitStr = input.parse().map_err(|e| {
+            syn::Error::new(
+                e.span(),
+                format!("expected the path of a robot description as a string literal: {USAGE}"),
+            )
+        })?;
         let mut options = mm_codegen::GenerateOptions::default();
+        let mut wheels = None;
+        let mut seen: Vec<String> = Vec::new();
         while !input.is_empty() {
             input.parse::<Token![,]>()?;
             if input.is_empty() {
                 break;
             }
-            let key: Ident = input.parse()?;
+            let key: Ident = input.parse().map_err(|e| {
+                syn::Error::new(
+                    e.span(),
+                    "expected an argument `name = Type`, `drive_wheels = [\"right\", \"left\"]` or `params = base|standard`",
+                )
+            })?;
+            let key_name = key.to_string();
             input.parse::<Token![=]>()?;
-            match key.to_string().as_str() {
+            match key_name.as_str() {
                 "name" => {
-                    let v: Ident = input.parse()?;
+                    let v: Ident = input.parse().map_err(|e| {
+                        syn::Error::new(
+                            e.span(),
+                            "`name` takes the name of the model type, such as `name = MyRobot`",
+                        )
+                    })?;
                     options.type_name = Some(v.to_string());
                 }
                 "drive_wheels" => {
+                    let take_two = "`drive_wheels` takes the two drive-wheel joint names, right wheel first, such as `drive_wheels = [\"wheel_right_joint\", \"wheel_left_joint\"]`";
+                    if !input.peek(syn::token::Bracket) {
+                        return Err(syn::Error::new(input.span(), take_two));
+                    }
                     let content;
-                    syn::bracketed!(content in input);
-                    let names = content.parse_terminated(|p| p.parse::<LitStr>(), Token![,])?;
-                    let names: Vec<String> = names.iter().map(|l| l.value()).collect();
+                    let bracket = syn::bracketed!(content in input);
+                    let names = content
+                        .parse_terminated(|p| p.parse::<LitStr>(), Token![,])
+                        .map_err(|e| syn::Error::new(e.span(), take_two))?;
+                    let names: Vec<LitStr> = names.into_iter().collect();
                     let [r, l] = names.as_slice() else {
                         return Err(syn::Error::new(
-                            key.span(),
-                            "drive_wheels takes two joint names, right wheel first",
+                            bracket.span.join(),
+                            format!(
+                                "{take_two}; got {}",
+                                match names.len() {
+                                    0 => "none".to_string(),
+                                    1 => "one".to_string(),
+                                    n => format!("{n}"),
+                                }
+                            ),
                         ));
                     };
-                    options.drive_wheels = Some([r.clone(), l.clone()]);
+                    options.drive_wheels = Some([r.value(), l.value()]);
+                    wheels = Some((bracket.span.join(), [r.clone(), l.clone()]));
                 }
                 "params" => {
-                    let v: Ident = input.parse()?;
+                    let v: Ident = input.parse().map_err(|e| {
+                        syn::Error::new(e.span(), "`params` takes `base` or `standard`")
+                    })?;
                     options.param_set = match v.to_string().as_str() {
                         "standard" => mm_codegen::ParamSet::Standard,
                         "base" => mm_codegen::ParamSet::Base,
@@ -67,8 +118,8 @@ impl Parse for Args {
                             return Err(syn::Error::new(
                                 v.span(),
                                 format!(
-                                "unknown parameter set `{other}`: expected `standard` or `base`"
-                            ),
+                                    "unknown parameter set `{other}`: expected `standard` or `base`"
+                                ),
                             ))
                         }
                     };
@@ -82,8 +133,19 @@ impl Parse for Args {
                     ))
                 }
             }
+            if seen.contains(&key_name) {
+                return Err(syn::Error::new(
+                    key.span(),
+                    format!("argument `{key_name}` is given twice"),
+                ));
+            }
+            seen.push(key_name);
         }
-        Ok(Args { path, options })
+        Ok(Args {
+            path,
+            options,
+            wheels,
+        })
     }
 }
 
@@ -92,22 +154,154 @@ impl Parse for Args {
 #[proc_macro]
 pub fn robot_model(input: TokenStream) -> TokenStream {
     let args = syn::parse_macro_input!(input as Args);
-    let manifest = std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into());
-    let result =
-        mm_codegen::resolve_description_path(std::path::Path::new(&manifest), &args.path.value())
-            .and_then(|path| mm_codegen::generate_model_code(&path, &args.options));
-    match result {
-        Ok(code) => match code.parse::<proc_macro2::TokenStream>() {
-            Ok(ts) => ts.into(),
-            Err(e) => syn::Error::new(
+    let source_file = invoking_file();
+    let expanded =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| expand(&args, source_file)));
+    match expanded {
+        Ok(Ok(tokens)) => tokens.into(),
+        Ok(Err(e)) => e.to_compile_error().into(),
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            syn::Error::new(
                 args.path.span(),
-                format!("generated code does not parse: {e}"),
+                format!(
+                    "{}: internal error of the generator (please report it): {}",
+                    one_line(&args.path.value()),
+                    one_line(&what)
+                ),
             )
             .to_compile_error()
-            .into(),
-        },
-        Err(e) => syn::Error::new(args.path.span(), e.to_string())
-            .to_compile_error()
-            .into(),
+            .into()
+        }
     }
+}
+
+/// `s` on one line: control characters escaped, as the generator prints them.
+fn one_line(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// The source file that invokes the macro, absolute, where the compiler knows it.
+#[cfg(mm_span_local_file)]
+fn invoking_file() -> Option<PathBuf> {
+    let file = proc_macro::Span::call_site().local_file()?;
+    if file.is_absolute() {
+        Some(file)
+    } else {
+        Some(std::env::current_dir().ok()?.join(file))
+    }
+}
+
+/// The source file that invokes the macro: unknown before Rust 1.88.
+#[cfg(not(mm_span_local_file))]
+fn invoking_file() -> Option<PathBuf> {
+    None
+}
+
+/// Resolves the description, runs the generator and parses its code.
+fn expand(args: &Args, source_file: Option<PathBuf>) -> syn::Result<proc_macro2::TokenStream> {
+    let rel = args.path.value();
+    let span = args.path.span();
+    let (root, path) = resolve(&rel, source_file).map_err(|e| syn::Error::new(span, e))?;
+    let code = mm_codegen::generate_model_code(&path, &args.options)
+        .map_err(|e| generator_error(args, &e, &root))?;
+    code.parse::<proc_macro2::TokenStream>().map_err(|e| {
+        syn::Error::new(
+            span,
+            format!(
+                "{}: internal error of the generator (please report it): the generated code does not parse: {}",
+                one_line(&rel),
+                one_line(&e.to_string())
+            ),
+        )
+    })
+}
+
+/// The directories a description path is resolved against, in order: the calling crate's
+/// manifest directory, then that of the invoking source file (both with their ancestors).
+fn bases(source_file: Option<PathBuf>) -> Vec<PathBuf> {
+    let manifest = std::env::var_os("CARGO_MANIFEST_DIR")
+        .map(PathBuf::from)
+        .or_else(|| std::env::current_dir().ok())
+        .unwrap_or_else(|| PathBuf::from("."));
+    let mut bases = vec![manifest];
+    if let Some(dir) = source_file.as_deref().and_then(Path::parent) {
+        bases.push(dir.to_path_buf());
+    }
+    bases
+}
+
+/// Finds the description: the directory it was found relative to, and its path there. Errors
+/// are one line naming the path as written.
+fn resolve(rel: &str, source_file: Option<PathBuf>) -> Result<(PathBuf, PathBuf), String> {
+    let bases = bases(source_file);
+    for base in &bases {
+        match mm_codegen::resolve_description_path(base, rel) {
+            Ok(path) => {
+                let root = base
+                    .ancestors()
+                    .find(|dir| dir.join(rel) == path)
+                    .unwrap_or(base)
+                    .to_path_buf();
+                return Ok((root, path));
+            }
+            // Not found under this base (its message names the absolute base: not ours).
+            Err(mm_codegen::Error::Io { .. }) => continue,
+            // Refused (absolute, `..`): the message names the path as written.
+            Err(e) => return Err(e.to_string()),
+        }
+    }
+    let where_ = if bases.len() > 1 {
+        "the crate's directory (CARGO_MANIFEST_DIR), the invoking source file's directory or their parent directories"
+    } else {
+        "the crate's directory (CARGO_MANIFEST_DIR) or its parent directories"
+    };
+    Err(mm_codegen::Error::Io {
+        path: PathBuf::from(rel),
+        message: format!("not found in {where_}"),
+    }
+    .to_string())
+}
+
+/// A generator error as a compile error: its text with the paths relative to `root` (as written
+/// in the macro call), spanned on the drive-wheel name it is about, if the macro named that
+/// wheel, else on the description path.
+fn generator_error(args: &Args, e: &mm_codegen::Error, root: &Path) -> syn::Error {
+    let mut span = args.path.span();
+    if let (mm_codegen::Error::Invalid { element, .. }, Some((all, names))) = (e, &args.wheels) {
+        if let Some(name) = names
+            .iter()
+            .find(|n| *element == format!("drive wheel '{}'", n.value()))
+        {
+            span = name.span();
+        } else if element == "platform.drive_wheels" {
+            span = *all;
+        }
+    }
+    syn::Error::new(span, relative_to(&e.to_string(), root))
+}
+
+/// `text` with every path under `root` written relative to it.
+fn relative_to(text: &str, root: &Path) -> String {
+    if root.parent().is_none() {
+        // A filesystem root (or an empty path): nothing to strip.
+        return text.to_string();
+    }
+    let mut prefix = root.display().to_string();
+    if !prefix.ends_with(std::path::MAIN_SEPARATOR) {
+        prefix.push(std::path::MAIN_SEPARATOR);
+    }
+    text.replace(&prefix, "")
 }

@@ -1,0 +1,4 @@
+// An absolute path (refused).
+mm_macros::robot_model!("/etc/passwd");
+
+fn main() {}

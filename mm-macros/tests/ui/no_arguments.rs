@@ -1,0 +1,4 @@
+// No path at all.
+mm_macros::robot_model!();
+
+fn main() {}

@@ -1,0 +1,4 @@
+// A path that leaves the crate with .. (refused).
+mm_macros::robot_model!("../../etc/passwd");
+
+fn main() {}
