@@ -219,8 +219,10 @@ fn gains_outside_their_bounds_are_refused() {
         gamma: vec![1.0; d.p],
         params: ParamSet::Standard,
     };
-    let mut llt = mm_runtime::kinematic::LltGains::default();
-    llt.eps = 0.6;
+    let llt = mm_runtime::kinematic::LltGains {
+        eps: 0.6,
+        ..Default::default()
+    };
     let e = ClosedLoop::new(
         &Rtr20,
         &circle,
