@@ -3,6 +3,8 @@
 //! - `mm inspect ROBOT [--json]`: what the generator derived from a description.
 //! - `mm generate ROBOT -o FILE`: the generated model as a standalone Rust file.
 //! - `mm simulate SCENARIO.toml`: run controllers on a robot and write logs, figures, summary.
+//! - `mm sweep SCENARIO.toml --runs N [--shard K/N]`: Monte Carlo over the initial estimate,
+//!   the initial offset and the noise level, in parallel; `mm sweep merge` combines slices.
 //! - `mm eval ROBOT --states FILE [--params standard|base]`: the model's quantities at states, as
 //!   JSON, for external checks.
 //!
@@ -62,6 +64,37 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Monte Carlo over the initial parameter estimate, initial offset and noise level: the
+    /// success rate and the distribution of final errors (`mm sweep merge` combines slices).
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+    Sweep {
+        #[command(subcommand)]
+        merge: Option<SweepCommand>,
+        /// Scenario file (TOML), optionally with a [sweep] table; see scenarios/sweep_circle.toml.
+        #[arg(required = true)]
+        scenario: Option<PathBuf>,
+        /// Number of runs (default: the [sweep] table's runs, else 100).
+        #[arg(long)]
+        runs: Option<usize>,
+        /// Run one slice K/N (1-based): the runs with index % N == K - 1.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Base seed (default: the [sweep] table's seed, else 1).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Success threshold on the final |platform error| and |arm error| (default 1e-2).
+        #[arg(long)]
+        tolerance: Option<f64>,
+        /// Simulated time per run (default: the scenario's t_end).
+        #[arg(long)]
+        t_end: Option<f64>,
+        /// Output directory (default: <scenario output>/sweep).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Evaluate G, Q*, C*, D*, B*, C_k and Y_k at the states of a JSON file.
     Eval {
         /// Robot description (.urdf or .json).
@@ -72,6 +105,19 @@ enum Command {
         /// Parameter set of Y_k and param_values.
         #[arg(long, value_enum, default_value = "standard")]
         params: Params,
+    },
+}
+
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// Combine shard files (or directories of shard-*.jsonl) into the sweep's report.
+    Merge {
+        /// Shard files or directories.
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// Where report.json and histogram.png go (default: the first file's directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -101,6 +147,44 @@ fn run(cli: Cli) -> Result<String, String> {
             Ok(format!("wrote {}", output.display()))
         }
         Command::Simulate { scenario, quiet } => simulate(&scenario, quiet),
+        Command::Sweep {
+            merge: Some(SweepCommand::Merge { paths, out }),
+            ..
+        } => {
+            let (header, records, dir) = mm_tool::sweep::merge(&paths)?;
+            let dir = out.unwrap_or(dir);
+            let r = mm_tool::sweep::write_report(&dir, &header, &records)?;
+            Ok(format!(
+                "{}report and histogram in {}",
+                mm_tool::sweep::to_text(&r),
+                dir.display()
+            ))
+        }
+        Command::Sweep {
+            merge: None,
+            scenario,
+            runs,
+            shard,
+            seed,
+            tolerance,
+            t_end,
+            out,
+            quiet,
+        } => {
+            let opts = mm_tool::sweep::Options {
+                runs,
+                shard: shard
+                    .as_deref()
+                    .map(mm_tool::sweep::Shard::parse)
+                    .transpose()?,
+                seed,
+                tolerance,
+                t_end,
+                out,
+            };
+            let scenario = scenario.ok_or("sweep: a scenario file is needed")?;
+            sweep(&scenario, &opts, quiet)
+        }
         Command::Eval {
             robot,
             states,
@@ -272,6 +356,70 @@ fn simulate(path: &std::path::Path, quiet: bool) -> Result<String, String> {
     }
     out.push_str(&format!("outputs in {}", prep.output.display()));
     Ok(out)
+}
+
+fn sweep(
+    path: &std::path::Path,
+    opts: &mm_tool::sweep::Options,
+    quiet: bool,
+) -> Result<String, String> {
+    use mm_tool::sweep;
+    let prep = mm_tool::scenario::load(path)?;
+    let bytes = std::fs::read(&prep.robot)
+        .map_err(|e| format!("{}: cannot read file: {e}", prep.robot.display()))?;
+    let plan = sweep::plan(path, &prep, &bytes, opts)?;
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(0)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} runs [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
+        )
+        .map_err(|e| e.to_string())?
+        .progress_chars("=> "),
+    );
+    let start = std::time::Instant::now();
+    let records = if bytes == RTR_2_0_URDF {
+        sweep::execute(&Rtr20, &prep, &plan, &bar)
+    } else {
+        let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
+        let evaluated = mm_tool::evaluated::EvaluatedModel::new(&model);
+        sweep::execute(&evaluated, &prep, &plan, &bar)
+    };
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let file = sweep::write_shard(&plan.out, &plan.header, &records)?;
+    let mut text = String::new();
+    if let Some(n) = &plan.note {
+        text.push_str(&format!("note: {n}\n"));
+    }
+    let h = &plan.header;
+    if h.shards == 1 {
+        // The report from the file as written, so that it equals a merge's to the last digit
+        // (serde_json's float parsing is not always correctly rounded).
+        let (_, records) = sweep::read_shard(&file)?;
+        let r = sweep::write_report(&plan.out, h, &records)?;
+        text.push_str(&sweep::to_text(&r));
+        text.push_str(&format!(
+            "{} runs in {wall:.2} s; runs in {}, report and histogram in {}",
+            records.len(),
+            file.display(),
+            plan.out.display()
+        ));
+    } else {
+        let r = sweep::report(h, &records);
+        text.push_str(&format!("shard {}/{}: ", h.shard, h.shards));
+        text.push_str(&sweep::to_text(&r));
+        text.push_str(&format!(
+            "{} runs in {wall:.2} s; runs in {}; combine the shards with `mm sweep merge {}`",
+            records.len(),
+            file.display(),
+            plan.out.display()
+        ));
+    }
+    Ok(text)
 }
 
 fn main() -> ExitCode {

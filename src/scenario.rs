@@ -78,6 +78,9 @@ pub struct Scenario {
     pub dynamic: DynamicSpec,
     /// Run options.
     pub simulation: SimulationSpec,
+    /// Monte Carlo settings of `mm sweep` (see [`crate::sweep`]).
+    #[serde(default)]
+    pub sweep: Option<crate::sweep::SweepSpec>,
 }
 
 fn all_algorithms() -> Vec<String> {
@@ -268,6 +271,8 @@ pub struct Prepared {
     pub trajectory: AnyTrajectory,
     /// Arm trajectory.
     pub arm: AnyArm,
+    /// The `[sweep]` table, if any.
+    pub sweep: Option<crate::sweep::SweepSpec>,
 }
 
 /// Reads and checks a scenario file; errors name the file.
@@ -406,5 +411,6 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
         study,
         trajectory,
         arm,
+        sweep: s.sweep,
     })
 }

@@ -1,0 +1,946 @@
+//! Monte Carlo sweeps (`mm sweep SCENARIO.toml --runs N`): many runs of one controller with the
+//! initial parameter estimate, the initial offset and the measurement noise drawn at random, run
+//! in parallel; the success rate and the distribution of the final errors.
+//!
+//! Run `i` draws everything from a seed derived from `(seed, i)` only, so its result does not
+//! depend on the thread count or on sharding: `--shard K/N` runs the runs with
+//! `i % N == K - 1`, and `mm sweep merge` combines the slices' files into the same report as a
+//! whole run.
+//!
+//! The optional `[sweep]` table of a scenario (all keys optional):
+//!
+//! ```toml
+//! [sweep]
+//! runs = 100                     # default for --runs
+//! seed = 1                       # default for --seed
+//! tolerance = 1e-2               # success: final |platform error| and |arm error| below this
+//! algorithm = "adaptive"         # adaptive | exact_linearization | kinematic
+//! guess_factor = [0.3, 1.5]      # a_hat(0) = f a, f uniform in this range
+//! position_offset = 0.5          # root x, y perturbed uniformly by +- this (m)
+//! heading_offset = 0.3           # root theta perturbed by +- this (rad)
+//! arm_offset = 0.3               # each arm joint perturbed by +- this
+//! noise = [[0.0, 0.0], [1e-4, 1e-3], [1e-3, 1e-2]]   # (q_std, z_std) levels, one drawn per run
+//! ```
+//!
+//! Noise needs sampled-data control: without `simulation.control_rate` the runs are noise-free
+//! and the report says so.
+//!
+//! Files: `OUT/shard-K-of-N.jsonl` (a header line, then one line per run), and for a whole sweep
+//! or a merge `OUT/report.json` and `OUT/histogram.png`; OUT is `<scenario output>/sweep`
+//! unless given.
+
+use crate::scenario::{AnyArm, AnyTrajectory, Prepared};
+use mm_runtime::control::{Algorithm, Noise};
+use mm_runtime::report::{plot_panels, Curve, Panel};
+use mm_runtime::study::{run_algorithm, CircleStudy};
+use mm_runtime::trajectory::{ArmTrajectory, PlatformTrajectory};
+use mm_runtime::RobotModel;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The `[sweep]` table of a scenario.
+#[derive(Deserialize, Serialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SweepSpec {
+    /// Default run count.
+    pub runs: usize,
+    /// Default base seed.
+    pub seed: u64,
+    /// Success threshold on the final error norms.
+    pub tolerance: f64,
+    /// The controller.
+    pub algorithm: String,
+    /// Range of the initial-estimate factor.
+    pub guess_factor: [f64; 2],
+    /// Half-width of the uniform root x, y offset (m).
+    pub position_offset: f64,
+    /// Half-width of the uniform root heading offset (rad).
+    pub heading_offset: f64,
+    /// Half-width of the uniform offset of each arm joint.
+    pub arm_offset: f64,
+    /// Noise levels (q_std, z_std); one drawn uniformly per run.
+    pub noise: Vec<[f64; 2]>,
+}
+
+impl Default for SweepSpec {
+    fn default() -> Self {
+        SweepSpec {
+            runs: 100,
+            seed: 1,
+            tolerance: 1e-2,
+            algorithm: "adaptive".into(),
+            guess_factor: [0.3, 1.5],
+            position_offset: 0.5,
+            heading_offset: 0.3,
+            arm_offset: 0.3,
+            noise: vec![[0.0, 0.0], [1e-4, 1e-3], [1e-3, 1e-2]],
+        }
+    }
+}
+
+impl SweepSpec {
+    fn validate(&self) -> Result<(), String> {
+        let [lo, hi] = self.guess_factor;
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            return Err(format!(
+                "sweep.guess_factor: need lo <= hi, got [{lo}, {hi}]"
+            ));
+        }
+        for (name, v) in [
+            ("position_offset", self.position_offset),
+            ("heading_offset", self.heading_offset),
+            ("arm_offset", self.arm_offset),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("sweep.{name}: need a finite value >= 0, got {v}"));
+            }
+        }
+        if self
+            .noise
+            .iter()
+            .flatten()
+            .any(|v| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err("sweep.noise: standard deviations must be finite and >= 0".into());
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(format!(
+                "tolerance: need a positive value, got {}",
+                self.tolerance
+            ));
+        }
+        algorithm(&self.algorithm).map(|_| ())
+    }
+}
+
+fn algorithm(name: &str) -> Result<Algorithm, String> {
+    match name {
+        "adaptive" => Ok(Algorithm::Adaptive),
+        "exact_linearization" => Ok(Algorithm::ExactLinearization),
+        "kinematic" => Ok(Algorithm::Kinematic),
+        other => Err(format!(
+            "sweep.algorithm: unknown algorithm '{other}' (adaptive, exact_linearization, kinematic)"
+        )),
+    }
+}
+
+/// A `--shard K/N` slice (1-based K).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// K, 1..=N.
+    pub k: usize,
+    /// N.
+    pub n: usize,
+}
+
+impl Shard {
+    /// The whole sweep.
+    pub const WHOLE: Shard = Shard { k: 1, n: 1 };
+
+    /// Parses `K/N` with 1 <= K <= N.
+    pub fn parse(s: &str) -> Result<Shard, String> {
+        let bad = || format!("--shard: expected K/N with 1 <= K <= N, got '{s}'");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let k: usize = k.trim().parse().map_err(|_| bad())?;
+        let n: usize = n.trim().parse().map_err(|_| bad())?;
+        if n == 0 || k == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Shard { k, n })
+    }
+
+    /// Whether run `index` belongs to this slice.
+    pub fn contains(&self, index: usize) -> bool {
+        index % self.n == self.k - 1
+    }
+}
+
+/// Command-line options of a sweep.
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    /// Run count (default: the `[sweep]` table's).
+    pub runs: Option<usize>,
+    /// The slice to run (default: whole).
+    pub shard: Option<Shard>,
+    /// Base seed.
+    pub seed: Option<u64>,
+    /// Success threshold.
+    pub tolerance: Option<f64>,
+    /// End time override.
+    pub t_end: Option<f64>,
+    /// Output directory (default `<scenario output>/sweep`).
+    pub out: Option<PathBuf>,
+}
+
+/// What identifies a sweep; the first line of every shard file.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct Header {
+    /// Always "header".
+    pub kind: String,
+    /// The scenario file as given.
+    pub scenario: String,
+    /// FNV-1a 64 of the scenario file and the robot description, hex.
+    pub scenario_hash: String,
+    /// Total run count.
+    pub runs: usize,
+    /// N of the slicing.
+    pub shards: usize,
+    /// K of this file (1-based).
+    pub shard: usize,
+    /// Base seed.
+    pub seed: u64,
+    /// Success threshold.
+    pub tolerance: f64,
+    /// Simulated time per run.
+    pub t_end: f64,
+    /// The controller.
+    pub algorithm: String,
+    /// The draw settings.
+    pub spec: SweepSpec,
+    /// Whether noise was applied (needs simulation.control_rate).
+    pub noise_applied: bool,
+}
+
+impl Header {
+    fn same_sweep(&self, o: &Header) -> bool {
+        self.scenario_hash == o.scenario_hash
+            && self.runs == o.runs
+            && self.shards == o.shards
+            && self.seed == o.seed
+            && self.tolerance == o.tolerance
+            && self.t_end == o.t_end
+            && self.algorithm == o.algorithm
+            && self.spec == o.spec
+            && self.noise_applied == o.noise_applied
+    }
+}
+
+/// Parameters drawn for one run.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct Drawn {
+    /// a_hat(0) = guess_factor * a.
+    pub guess_factor: f64,
+    /// Initial root pose.
+    pub root_pose0: [f64; 3],
+    /// Initial arm posture.
+    pub arm0: Vec<f64>,
+    /// (q_std, z_std) drawn; applied only with sampled-data control.
+    pub noise: [f64; 2],
+    /// Seed of the noise generator.
+    pub noise_seed: u64,
+}
+
+/// One run's result; one line of a shard file.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    /// Always "run".
+    pub kind: String,
+    /// Run index, 0-based.
+    pub index: usize,
+    /// The run's seed, from (base seed, index).
+    pub seed: u64,
+    /// What was drawn.
+    pub drawn: Drawn,
+    /// Completed and both final error norms below the tolerance.
+    pub success: bool,
+    /// Final platform error (x, y, theta), if the run completed.
+    pub final_platform_error: Option<[f64; 3]>,
+    /// Final arm error, if the run completed.
+    pub final_arm_error: Option<Vec<f64>>,
+    /// |final platform error|.
+    pub platform_error_norm: Option<f64>,
+    /// |final arm error|.
+    pub arm_error_norm: Option<f64>,
+    /// Why the run stopped, if it failed.
+    pub error: Option<String>,
+}
+
+/// Quantiles of a distribution.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct Quantiles {
+    /// Sample count.
+    pub count: usize,
+    /// Minimum.
+    pub min: f64,
+    /// 10 %.
+    pub p10: f64,
+    /// Median.
+    pub p50: f64,
+    /// 90 %.
+    pub p90: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+/// The sweep's report (report.json).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct Report {
+    /// FNV-1a hash of the scenario and robot.
+    pub scenario_hash: String,
+    /// Runs.
+    pub runs: usize,
+    /// Base seed.
+    pub seed: u64,
+    /// Success threshold.
+    pub tolerance: f64,
+    /// Simulated time per run.
+    pub t_end: f64,
+    /// The controller.
+    pub algorithm: String,
+    /// Whether noise was applied.
+    pub noise_applied: bool,
+    /// Successful runs.
+    pub successes: usize,
+    /// Runs that stopped with an error.
+    pub errors: usize,
+    /// successes / runs.
+    pub success_rate: f64,
+    /// Final |platform error| over the completed runs.
+    pub platform_error: Option<Quantiles>,
+    /// Final |arm error| over the completed runs.
+    pub arm_error: Option<Quantiles>,
+    /// Index and message of each run that stopped with an error.
+    pub failures: Vec<(usize, String)>,
+}
+
+/// FNV-1a, 64 bits.
+pub fn fnv1a(parts: &[&[u8]]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for p in parts {
+        for &b in *p {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        // Separator, so that ("ab", "c") and ("a", "bc") differ.
+        h ^= 0xff;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+fn splitmix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The seed of run `index` of a sweep with base seed `seed`.
+pub fn run_seed(seed: u64, index: usize) -> u64 {
+    splitmix(splitmix(seed) ^ splitmix(index as u64 ^ 0x5EED_5EED_5EED_5EED))
+}
+
+/// SplitMix64 stream.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+    fn sym(&mut self, half: f64) -> f64 {
+        self.uniform(-half, half)
+    }
+}
+
+/// The draws of run `index` (fixed order, so a run's draws depend on its seed only).
+pub fn draw(spec: &SweepSpec, base: &CircleStudy, seed: u64) -> Drawn {
+    let mut r = Rng(seed);
+    let guess_factor = r.uniform(spec.guess_factor[0], spec.guess_factor[1]);
+    let p = base.root_pose0;
+    let root_pose0 = [
+        p[0] + r.sym(spec.position_offset),
+        p[1] + r.sym(spec.position_offset),
+        p[2] + r.sym(spec.heading_offset),
+    ];
+    let arm0 = base
+        .arm0
+        .iter()
+        .map(|q| q + r.sym(spec.arm_offset))
+        .collect();
+    let noise = if spec.noise.is_empty() {
+        [0.0, 0.0]
+    } else {
+        spec.noise[(r.next() % spec.noise.len() as u64) as usize]
+    };
+    let noise_seed = r.next();
+    Drawn {
+        guess_factor,
+        root_pose0,
+        arm0,
+        noise,
+        noise_seed,
+    }
+}
+
+/// A sweep ready to run: the scenario, the header and the indices of this slice.
+pub struct Plan {
+    /// The header of the shard file.
+    pub header: Header,
+    /// The base study (t_end applied).
+    pub study: CircleStudy,
+    /// Where the files go.
+    pub out: PathBuf,
+    /// A note for the user (noise off), if any.
+    pub note: Option<String>,
+}
+
+/// Builds the plan from a loaded scenario and the options.
+pub fn plan(
+    path: &Path,
+    prep: &Prepared,
+    robot_bytes: &[u8],
+    opts: &Options,
+) -> Result<Plan, String> {
+    let scenario_bytes =
+        std::fs::read(path).map_err(|e| format!("{}: cannot read file: {e}", path.display()))?;
+    let mut spec = prep.sweep.clone().unwrap_or_default();
+    if let Some(t) = opts.tolerance {
+        spec.tolerance = t;
+    }
+    spec.validate()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let runs = opts.runs.unwrap_or(spec.runs);
+    if runs == 0 {
+        return Err("--runs: need at least one run".into());
+    }
+    let seed = opts.seed.unwrap_or(spec.seed);
+    let shard = opts.shard.unwrap_or(Shard::WHOLE);
+    let mut study = prep.study.clone();
+    if let Some(t) = opts.t_end {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(format!("--t-end: need a positive time, got {t}"));
+        }
+        study.sim.t_end = t;
+    }
+    let noise_applied =
+        study.sim.control_rate.is_some() && spec.noise.iter().flatten().any(|v| *v > 0.0);
+    let note = if study.sim.control_rate.is_none() && spec.noise.iter().flatten().any(|v| *v > 0.0)
+    {
+        Some(
+            "noise off: the scenario has no simulation.control_rate (measurement noise needs \
+             sampled-data control)"
+                .to_string(),
+        )
+    } else {
+        None
+    };
+    let header = Header {
+        kind: "header".into(),
+        scenario: path.display().to_string(),
+        scenario_hash: format!("{:016x}", fnv1a(&[&scenario_bytes, robot_bytes])),
+        runs,
+        shards: shard.n,
+        shard: shard.k,
+        seed,
+        tolerance: spec.tolerance,
+        t_end: study.sim.t_end,
+        algorithm: spec.algorithm.clone(),
+        spec,
+        noise_applied,
+    };
+    Ok(Plan {
+        header,
+        study,
+        out: opts
+            .out
+            .clone()
+            .unwrap_or_else(|| prep.output.join("sweep")),
+        note,
+    })
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn one_run<M, T, A>(model: &M, platform: &T, arm: &A, plan: &Plan, index: usize) -> RunRecord
+where
+    M: RobotModel,
+    T: PlatformTrajectory,
+    A: ArmTrajectory,
+{
+    let h = &plan.header;
+    let seed = run_seed(h.seed, index);
+    let drawn = draw(&h.spec, &plan.study, seed);
+    let mut study = plan.study.clone();
+    study.guess_factor = drawn.guess_factor;
+    study.root_pose0 = drawn.root_pose0;
+    study.arm0 = drawn.arm0.clone();
+    study.noise = if h.noise_applied && drawn.noise.iter().any(|v| *v > 0.0) {
+        Some(Noise {
+            q_std: drawn.noise[0],
+            z_std: drawn.noise[1],
+            seed: drawn.noise_seed,
+        })
+    } else {
+        None
+    };
+    let alg = algorithm(&h.algorithm).unwrap_or(Algorithm::Adaptive);
+    let mut rec = RunRecord {
+        kind: "run".into(),
+        index,
+        seed,
+        drawn,
+        success: false,
+        final_platform_error: None,
+        final_arm_error: None,
+        platform_error_norm: None,
+        arm_error_norm: None,
+        error: None,
+    };
+    match run_algorithm(model, platform, arm, &study, alg) {
+        Ok(log) => match log.samples.last() {
+            Some(s) => {
+                let pe = norm(&s.platform_error);
+                let ae = norm(&s.arm_error);
+                rec.success =
+                    pe.is_finite() && ae.is_finite() && pe < h.tolerance && ae < h.tolerance;
+                rec.final_platform_error = Some(s.platform_error);
+                rec.final_arm_error = Some(s.arm_error.clone());
+                rec.platform_error_norm = Some(pe);
+                rec.arm_error_norm = Some(ae);
+            }
+            None => rec.error = Some("the run logged no samples".into()),
+        },
+        Err(e) => rec.error = Some(e.split_whitespace().collect::<Vec<_>>().join(" ")),
+    }
+    rec
+}
+
+fn run_indices<M, T, A>(
+    model: &M,
+    platform: &T,
+    arm: &A,
+    plan: &Plan,
+    indices: &[usize],
+    bar: &indicatif::ProgressBar,
+) -> Vec<RunRecord>
+where
+    M: RobotModel + Sync,
+    T: PlatformTrajectory + Sync,
+    A: ArmTrajectory + Sync,
+{
+    indices
+        .par_iter()
+        .map(|&i| {
+            let r = one_run(model, platform, arm, plan, i);
+            bar.inc(1);
+            r
+        })
+        .collect()
+}
+
+/// Runs this plan's slice on `model` in parallel; records in index order.
+pub fn execute<M: RobotModel + Sync>(
+    model: &M,
+    prep: &Prepared,
+    plan: &Plan,
+    bar: &indicatif::ProgressBar,
+) -> Vec<RunRecord> {
+    let shard = Shard {
+        k: plan.header.shard,
+        n: plan.header.shards,
+    };
+    let indices: Vec<usize> = (0..plan.header.runs)
+        .filter(|&i| shard.contains(i))
+        .collect();
+    bar.set_length(indices.len() as u64);
+    macro_rules! go {
+        ($t:expr, $a:expr) => {
+            run_indices(model, $t, $a, plan, &indices, bar)
+        };
+    }
+    match (&prep.trajectory, &prep.arm) {
+        (AnyTrajectory::Circle(t), AnyArm::Constant(a)) => go!(t, a),
+        (AnyTrajectory::Circle(t), AnyArm::Sine(a)) => go!(t, a),
+        (AnyTrajectory::Line(t), AnyArm::Constant(a)) => go!(t, a),
+        (AnyTrajectory::Line(t), AnyArm::Sine(a)) => go!(t, a),
+        (AnyTrajectory::FigureEight(t), AnyArm::Constant(a)) => go!(t, a),
+        (AnyTrajectory::FigureEight(t), AnyArm::Sine(a)) => go!(t, a),
+        (AnyTrajectory::Waypoints(t), AnyArm::Constant(a)) => go!(t, a),
+        (AnyTrajectory::Waypoints(t), AnyArm::Sine(a)) => go!(t, a),
+    }
+}
+
+/// The shard file's name.
+pub fn shard_file_name(h: &Header) -> String {
+    format!("shard-{}-of-{}.jsonl", h.shard, h.shards)
+}
+
+/// Writes the shard file (header line, then one line per run); returns its path.
+pub fn write_shard(out: &Path, header: &Header, records: &[RunRecord]) -> Result<PathBuf, String> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| format!("{}: cannot create directory: {e}", out.display()))?;
+    let path = out.join(shard_file_name(header));
+    let mut text = serde_json::to_string(header).map_err(|e| e.to_string())?;
+    text.push('\n');
+    for r in records {
+        text.push_str(&serde_json::to_string(r).map_err(|e| e.to_string())?);
+        text.push('\n');
+    }
+    std::fs::write(&path, text)
+        .map_err(|e| format!("{}: cannot write file: {e}", path.display()))?;
+    Ok(path)
+}
+
+/// Reads one shard file.
+pub fn read_shard(path: &Path) -> Result<(Header, Vec<RunRecord>), String> {
+    let here = |m: String| format!("{}: {m}", path.display());
+    let text = std::fs::read_to_string(path).map_err(|e| here(format!("cannot read file: {e}")))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let (_, first) = lines
+        .next()
+        .ok_or_else(|| here("empty file, expected a sweep header line".into()))?;
+    let header: Header = serde_json::from_str(first)
+        .map_err(|e| here(format!("line 1: not a sweep header: {e}")))?;
+    if header.kind != "header" {
+        return Err(here("line 1: not a sweep header".into()));
+    }
+    let mut records = Vec::new();
+    for (n, l) in lines {
+        let r: RunRecord =
+            serde_json::from_str(l).map_err(|e| here(format!("line {}: {e}", n + 1)))?;
+        records.push(r);
+    }
+    Ok((header, records))
+}
+
+/// Combines shard files (or directories holding `shard-*.jsonl`): checks they come from one
+/// sweep, that every slice is there once and every run index exactly once.
+pub fn merge(paths: &[PathBuf]) -> Result<(Header, Vec<RunRecord>, PathBuf), String> {
+    let mut files = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| format!("{}: cannot read directory: {e}", p.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| {
+                    f.file_name()
+                        .and_then(|n| n.to_str())
+                        .is_some_and(|n| n.starts_with("shard-") && n.ends_with(".jsonl"))
+                })
+                .collect();
+            if found.is_empty() {
+                return Err(format!("{}: no shard-*.jsonl files", p.display()));
+            }
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(p.clone());
+        }
+    }
+    if files.is_empty() {
+        return Err("merge: no shard files given".into());
+    }
+    let mut header: Option<Header> = None;
+    let mut seen_shards = Vec::new();
+    let mut all: Vec<RunRecord> = Vec::new();
+    for f in &files {
+        let (h, recs) = read_shard(f)?;
+        if let Some(h0) = &header {
+            if !h0.same_sweep(&h) {
+                return Err(format!(
+                    "{}: from another sweep (scenario hash {}, {} runs in {} shards, seed {}) than {} (scenario hash {}, {} runs in {} shards, seed {})",
+                    f.display(), h.scenario_hash, h.runs, h.shards, h.seed,
+                    files[0].display(), h0.scenario_hash, h0.runs, h0.shards, h0.seed
+                ));
+            }
+        }
+        if seen_shards.contains(&h.shard) {
+            return Err(format!(
+                "{}: shard {}/{} given twice",
+                f.display(),
+                h.shard,
+                h.shards
+            ));
+        }
+        seen_shards.push(h.shard);
+        let shard = Shard {
+            k: h.shard,
+            n: h.shards,
+        };
+        for r in &recs {
+            if r.index >= h.runs || !shard.contains(r.index) {
+                return Err(format!(
+                    "{}: run {} does not belong to shard {}/{} of {} runs",
+                    f.display(),
+                    r.index,
+                    h.shard,
+                    h.shards,
+                    h.runs
+                ));
+            }
+        }
+        all.extend(recs);
+        header.get_or_insert(h);
+    }
+    let header = header.expect("at least one file");
+    all.sort_by_key(|r| r.index);
+    for w in all.windows(2) {
+        if w[0].index == w[1].index {
+            return Err(format!("merge: run {} appears more than once", w[0].index));
+        }
+    }
+    if all.len() != header.runs {
+        let missing: Vec<String> = (0..header.runs)
+            .filter(|i| all.binary_search_by_key(i, |r| r.index).is_err())
+            .take(10)
+            .map(|i| i.to_string())
+            .collect();
+        let mut shards: Vec<String> = (1..=header.shards)
+            .filter(|k| !seen_shards.contains(k))
+            .map(|k| format!("{k}/{}", header.shards))
+            .collect();
+        shards.truncate(10);
+        return Err(format!(
+            "merge: {} of {} runs missing (runs {}{}; shards not given: {})",
+            header.runs - all.len(),
+            header.runs,
+            missing.join(", "),
+            if header.runs - all.len() > missing.len() {
+                ", ..."
+            } else {
+                ""
+            },
+            if shards.is_empty() {
+                "none".into()
+            } else {
+                shards.join(", ")
+            }
+        ));
+    }
+    let dir = files[0]
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    Ok((header, all, dir))
+}
+
+/// Quantile by linear interpolation between order statistics.
+fn quantiles(mut v: Vec<f64>) -> Option<Quantiles> {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        let x = p * (v.len() - 1) as f64;
+        let (i, f) = (x.floor() as usize, x - x.floor());
+        if i + 1 < v.len() {
+            v[i] + f * (v[i + 1] - v[i])
+        } else {
+            v[i]
+        }
+    };
+    Some(Quantiles {
+        count: v.len(),
+        min: v[0],
+        p10: q(0.1),
+        p50: q(0.5),
+        p90: q(0.9),
+        max: v[v.len() - 1],
+    })
+}
+
+/// The report of a set of runs (a whole sweep, a merge, or one slice).
+pub fn report(h: &Header, records: &[RunRecord]) -> Report {
+    let successes = records.iter().filter(|r| r.success).count();
+    let failures: Vec<(usize, String)> = records
+        .iter()
+        .filter_map(|r| r.error.clone().map(|e| (r.index, e)))
+        .collect();
+    Report {
+        scenario_hash: h.scenario_hash.clone(),
+        runs: records.len(),
+        seed: h.seed,
+        tolerance: h.tolerance,
+        t_end: h.t_end,
+        algorithm: h.algorithm.clone(),
+        noise_applied: h.noise_applied,
+        successes,
+        errors: failures.len(),
+        success_rate: if records.is_empty() {
+            0.0
+        } else {
+            successes as f64 / records.len() as f64
+        },
+        platform_error: quantiles(
+            records
+                .iter()
+                .filter_map(|r| r.platform_error_norm)
+                .collect(),
+        ),
+        arm_error: quantiles(records.iter().filter_map(|r| r.arm_error_norm).collect()),
+        failures,
+    }
+}
+
+/// The report as a table.
+pub fn to_text(r: &Report) -> String {
+    let mut s = format!(
+        "{} runs of {} (t_end {} s, seed {}, tolerance {:e}{}): {} succeeded ({:.1} %), {} stopped with an error\n",
+        r.runs,
+        r.algorithm,
+        r.t_end,
+        r.seed,
+        r.tolerance,
+        if r.noise_applied { ", with noise" } else { ", no noise" },
+        r.successes,
+        100.0 * r.success_rate,
+        r.errors
+    );
+    s.push_str(&format!(
+        "{:<18} {:>6} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
+        "final error", "runs", "min", "10%", "50%", "90%", "max"
+    ));
+    for (name, q) in [
+        ("|platform error|", &r.platform_error),
+        ("|arm error|", &r.arm_error),
+    ] {
+        match q {
+            Some(q) => s.push_str(&format!(
+                "{:<18} {:>6} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e}\n",
+                name, q.count, q.min, q.p10, q.p50, q.p90, q.max
+            )),
+            None => s.push_str(&format!("{name:<18} {:>6} (no completed runs)\n", 0)),
+        }
+    }
+    for (i, e) in r.failures.iter().take(5) {
+        s.push_str(&format!("run {i}: {e}\n"));
+    }
+    if r.failures.len() > 5 {
+        s.push_str(&format!("... and {} more errors\n", r.failures.len() - 5));
+    }
+    s
+}
+
+/// A histogram of log10 values as a step curve, with 20 bins spanning the data.
+fn histogram(values: &[f64], bins: usize) -> Vec<(f64, f64)> {
+    let logs: Vec<f64> = values
+        .iter()
+        .filter(|v| v.is_finite() && **v > 0.0)
+        .map(|v| v.log10())
+        .collect();
+    if logs.is_empty() {
+        return Vec::new();
+    }
+    let lo = logs.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if hi - lo < 1e-9 {
+        (lo - 0.5, hi + 0.5)
+    } else {
+        (lo, hi)
+    };
+    let w = (hi - lo) / bins as f64;
+    let mut counts = vec![0usize; bins];
+    for x in &logs {
+        let b = (((x - lo) / w) as usize).min(bins - 1);
+        counts[b] += 1;
+    }
+    let mut pts = vec![(lo, 0.0)];
+    for (b, c) in counts.iter().enumerate() {
+        let (a, z) = (lo + b as f64 * w, lo + (b + 1) as f64 * w);
+        pts.push((a, *c as f64));
+        pts.push((z, *c as f64));
+    }
+    pts.push((hi, 0.0));
+    pts
+}
+
+/// Writes report.json and histogram.png into `dir`; returns the report.
+pub fn write_report(dir: &Path, h: &Header, records: &[RunRecord]) -> Result<Report, String> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("{}: cannot create directory: {e}", dir.display()))?;
+    let r = report(h, records);
+    let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
+    let path = dir.join("report.json");
+    std::fs::write(&path, json + "\n")
+        .map_err(|e| format!("{}: cannot write file: {e}", path.display()))?;
+    let pe: Vec<f64> = records
+        .iter()
+        .filter_map(|r| r.platform_error_norm)
+        .collect();
+    let ae: Vec<f64> = records.iter().filter_map(|r| r.arm_error_norm).collect();
+    let (hp, ha) = (histogram(&pe, 20), histogram(&ae, 20));
+    let tol = h.tolerance.log10();
+    let top = |pts: &[(f64, f64)]| pts.iter().map(|p| p.1).fold(1.0, f64::max);
+    let (lp, la) = ([(tol, 0.0), (tol, top(&hp))], [(tol, 0.0), (tol, top(&ha))]);
+    let panels = [
+        Panel {
+            title: format!("final |platform error|, {} completed runs", pe.len()),
+            x_label: "log10 |e|",
+            y_label: "runs".into(),
+            curves: vec![
+                Curve {
+                    label: "runs".into(),
+                    points: &hp,
+                },
+                Curve {
+                    label: "tolerance".into(),
+                    points: &lp,
+                },
+            ],
+        },
+        Panel {
+            title: format!("final |arm error|, {} completed runs", ae.len()),
+            x_label: "log10 |e|",
+            y_label: "runs".into(),
+            curves: vec![
+                Curve {
+                    label: "runs".into(),
+                    points: &ha,
+                },
+                Curve {
+                    label: "tolerance".into(),
+                    points: &la,
+                },
+            ],
+        },
+    ];
+    plot_panels(&dir.join("histogram.png"), &panels, false)?;
+    Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_specs() {
+        assert_eq!(Shard::parse("2/3"), Ok(Shard { k: 2, n: 3 }));
+        for bad in ["0/3", "4/3", "1/0", "x/2", "3", "1/2/3", ""] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+        let s = Shard { k: 2, n: 3 };
+        assert!(s.contains(1) && s.contains(4) && !s.contains(0));
+    }
+
+    #[test]
+    fn quantiles_interpolate() {
+        let q = quantiles(vec![4.0, 1.0, 3.0, 2.0, 5.0]).unwrap();
+        assert_eq!((q.min, q.p50, q.max), (1.0, 3.0, 5.0));
+        assert!((q.p10 - 1.4).abs() < 1e-12 && (q.p90 - 4.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn seeds_depend_on_index_and_base() {
+        assert_ne!(run_seed(1, 0), run_seed(1, 1));
+        assert_ne!(run_seed(1, 0), run_seed(2, 0));
+        assert_eq!(run_seed(7, 5), run_seed(7, 5));
+    }
+}
