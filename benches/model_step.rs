@@ -7,7 +7,8 @@
 //!
 //!     cargo bench --bench model_step
 //!
-//! Groups: `step` (the whole step, through the nalgebra API and through the `_into` array API)
+//! Groups: `step` (the whole step, through the nalgebra API, through the `_into` array API, and
+//! as the fused `step_terms` evaluation)
 //! and `parts` (each function alone, nalgebra API).
 use std::hint::black_box;
 
@@ -131,6 +132,46 @@ fn bench_step(c: &mut Criterion) {
                 &mut yk,
             );
             black_box((&gbar, &qs, &cs, &ds, &bs, &yk));
+        })
+    });
+    // The fused step: one evaluation of every term, sharing trigonometry and subexpressions.
+    g.bench_function("fused", |b| {
+        b.iter(|| {
+            black_box(Rtr20::step_terms(
+                black_box(&s.q),
+                black_box(&s.z),
+                black_box(&s.zd),
+                black_box(&s.zd_dot),
+                black_box(&s.e_z),
+                black_box(&s.a),
+            ))
+        })
+    });
+    let mut terms = mm_runtime::StepTerms::default();
+    g.bench_function("fused_into", |b| {
+        b.iter(|| {
+            Rtr20::step_terms_into(
+                black_box(&q),
+                black_box(&z),
+                black_box(&zd),
+                black_box(&zd_dot),
+                black_box(&e_z),
+                black_box(&a),
+                &mut terms,
+            );
+            black_box(&terms);
+        })
+    });
+    g.bench_function("fused_base", |b| {
+        b.iter(|| {
+            black_box(Rtr20::step_terms_base(
+                black_box(&s.q),
+                black_box(&s.z),
+                black_box(&s.zd),
+                black_box(&s.zd_dot),
+                black_box(&s.e_z),
+                black_box(&s.a),
+            ))
         })
     });
     g.finish();

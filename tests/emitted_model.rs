@@ -127,3 +127,88 @@ fn static_api_matches_trait() {
     assert_eq!(Rtr20::NZ, 5);
     assert_eq!(Tiago::N, 15);
 }
+
+/// The fused `step_terms` (and `step_terms_base`) equal the separate functions exactly, at
+/// random states and parameters, and overwrite every entry of a reused output buffer.
+macro_rules! fused_equals_separate {
+    ($test:ident, $ty:ident, $file:expr) => {
+        #[test]
+        fn $test() {
+            use mm_runtime::nalgebra::SVector;
+            const N: usize = $ty::N;
+            const NZ: usize = $ty::NZ;
+            const P: usize = $ty::P;
+            let reference = load_model(root().join($file)).unwrap();
+            let layout = reference.layout();
+            let mut rng = SplitMix::new(7);
+            let mut terms = mm_runtime::StepTerms::<N, NZ, P>::default();
+            let mut terms_base = mm_runtime::StepTerms::<N, NZ, { $ty::P_BASE }>::default();
+            for _ in 0..10 {
+                let x = random_inputs(&reference.mechanism, layout, &mut rng);
+                let q = SVector::<f64, N>::from_column_slice(&x[..N]);
+                let z = SVector::<f64, NZ>::from_column_slice(&x[N..N + NZ]);
+                let zd = SVector::<f64, NZ>::from_column_slice(&x[N + NZ..N + 2 * NZ]);
+                let zd_dot = SVector::<f64, NZ>::from_column_slice(&x[N + 2 * NZ..N + 3 * NZ]);
+                let e_z = SVector::<f64, NZ>::from_column_slice(&x[N + 3 * NZ..N + 4 * NZ]);
+                let a = SVector::<f64, P>::from_fn(|_, _| rng.uniform(-2.0, 2.0));
+                // A reused buffer holding garbage: every entry must be overwritten.
+                terms.gbar.fill(f64::NAN);
+                terms.q_star.fill(f64::NAN);
+                terms.c_star.fill(f64::NAN);
+                terms.d_star.fill(f64::NAN);
+                terms.b_star.fill(f64::NAN);
+                terms.y_k.fill(f64::NAN);
+                terms_base.y_k.fill(f64::NAN);
+                $ty::step_terms_into(
+                    &x[..N].try_into().unwrap(),
+                    &x[N..N + NZ].try_into().unwrap(),
+                    &x[N + NZ..N + 2 * NZ].try_into().unwrap(),
+                    &x[N + 2 * NZ..N + 3 * NZ].try_into().unwrap(),
+                    &x[N + 3 * NZ..N + 4 * NZ].try_into().unwrap(),
+                    &a.data.0[0],
+                    &mut terms,
+                );
+                assert_eq!(terms.gbar, $ty::gbar(&q));
+                assert_eq!(terms.q_star, $ty::q_star(&q, &a));
+                assert_eq!(terms.c_star, $ty::c_star(&q, &z, &a));
+                assert_eq!(terms.d_star, $ty::d_star(&q, &a));
+                assert_eq!(terms.b_star, $ty::b_star(&q));
+                assert_eq!(terms.y_k, $ty::y_k(&zd_dot, &zd, &e_z, &z, &q));
+                assert_eq!(terms, $ty::step_terms(&q, &z, &zd, &zd_dot, &e_z, &a));
+                $ty::step_terms_base_into(
+                    &x[..N].try_into().unwrap(),
+                    &x[N..N + NZ].try_into().unwrap(),
+                    &x[N + NZ..N + 2 * NZ].try_into().unwrap(),
+                    &x[N + 2 * NZ..N + 3 * NZ].try_into().unwrap(),
+                    &x[N + 3 * NZ..N + 4 * NZ].try_into().unwrap(),
+                    &a.data.0[0],
+                    &mut terms_base,
+                );
+                assert_eq!(terms_base.y_k, $ty::y_k_base(&zd_dot, &zd, &e_z, &z, &q));
+                assert_eq!(terms_base.q_star, terms.q_star);
+                // The `_into` API overwrites a garbage buffer too (structural zeros included).
+                let mut out = [f64::NAN; NZ * P];
+                $ty::y_k_into(
+                    &zd_dot.data.0[0],
+                    &zd.data.0[0],
+                    &e_z.data.0[0],
+                    &z.data.0[0],
+                    &q.data.0[0],
+                    &mut out,
+                );
+                assert!(out.iter().all(|v| v.is_finite()));
+            }
+        }
+    };
+}
+
+fused_equals_separate!(
+    rtr_2_0_fused_step_equals_separate_functions,
+    Rtr20,
+    "robots/rtr_2_0.urdf"
+);
+fused_equals_separate!(
+    tiago_fused_step_equals_separate_functions,
+    Tiago,
+    "robots/tiago_no_hand.urdf"
+);

@@ -7,6 +7,8 @@
 use mm_runtime::nalgebra::SVector;
 use std::path::Path;
 
+// Not every function of the checked-in file is called here.
+#[allow(dead_code)]
 mod golden {
     include!("golden/rtr_2_0.rs");
 }

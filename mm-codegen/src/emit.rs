@@ -76,6 +76,76 @@ struct Body {
     chunks: String,
 }
 
+/// One emitted quantity: a set of (row, col, expression) outputs.
+struct Spec<'s> {
+    name: &'static str,
+    doc: &'static str,
+    inputs: Vec<Input>,
+    with_params: bool,
+    rows: usize,
+    cols: usize,
+    /// Either plain expressions or parameter-linear ones.
+    plain: Option<&'s [Id]>,
+    lin: Option<&'s [Lin]>,
+}
+
+impl Spec<'_> {
+    /// The expression nodes the outputs read.
+    fn roots(&self) -> Vec<Id> {
+        let mut roots: Vec<Id> = self.plain.unwrap_or(&[]).to_vec();
+        if let Some(lin) = self.lin {
+            roots.extend(lin.iter().flat_map(|x| x.ids()));
+        }
+        roots
+    }
+
+    /// Writes one statement per output entry (row-major index `k`), `lvalue(r, c) = ...;`,
+    /// explicit zeros included, so that a reused output buffer is overwritten entirely.
+    fn write_outputs(
+        &self,
+        out: &mut String,
+        fe: &FnEmitter,
+        indent: &str,
+        lvalue: &dyn Fn(usize, usize) -> String,
+    ) {
+        let entry = |k: usize| -> Option<String> {
+            if let Some(lin) = self.lin {
+                let terms = &lin[k].0;
+                if terms.is_empty() {
+                    return None;
+                }
+                Some(
+                    terms
+                        .iter()
+                        .map(|&(pi, id)| format!("a[{pi}] * {}", fe.atom(id)))
+                        .collect::<Vec<_>>()
+                        .join(" + "),
+                )
+            } else {
+                let id = self.plain.expect("a plain quantity")[k];
+                if fe.g.is_zero(id) {
+                    None
+                } else {
+                    Some(fe.atom(id))
+                }
+            }
+        };
+        let symmetric = self.name == "q_star";
+        for r in 0..self.rows {
+            for c in 0..self.cols {
+                let k = r * self.cols + c;
+                let mirrored = c * self.cols + r;
+                if symmetric && c < r && self.lin.is_some_and(|l| l[k] == l[mirrored]) {
+                    let _ = writeln!(out, "{indent}{} = {};", lvalue(r, c), lvalue(c, r));
+                    continue;
+                }
+                let e = entry(k).unwrap_or_else(|| "0.0_f64".to_string());
+                let _ = writeln!(out, "{indent}{} = {e};", lvalue(r, c));
+            }
+        }
+    }
+}
+
 struct FnEmitter<'a> {
     g: &'a Graph,
     inputs: Vec<Input>,
@@ -190,54 +260,101 @@ impl<'a> FnEmitter<'a> {
             .iter()
             .filter_map(|(a, &s)| has_cos.get(a).map(|&c| (*a, (s, c))))
             .collect();
-        let stmts_needed = order
-            .iter()
-            .filter(|id| !matches!(self.g.node(**id), Node::Num(_) | Node::Sym(_)))
-            .count();
-        let chunked = stmts_needed > CHUNK;
-        let mut code = String::new();
-        let mut chunks = String::new();
+        // Statement units in topological order: one node, or a sin/cos pair sharing sin_cos.
+        enum Unit {
+            One(Id),
+            Pair(Id, Id, Id),
+        }
+        let mut units: Vec<Unit> = Vec::new();
+        let mut emitted_pairs: std::collections::HashSet<Id> = Default::default();
+        for &id in &order {
+            match self.g.node(id) {
+                Node::Num(_) | Node::Sym(_) => {}
+                Node::Sin(a) | Node::Cos(a) if sincos.contains_key(a) => {
+                    if emitted_pairs.insert(*a) {
+                        let (s, c) = sincos[a];
+                        units.push(Unit::Pair(*a, s, c));
+                    }
+                }
+                _ => units.push(Unit::One(id)),
+            }
+        }
+        let chunked = units.len() > CHUNK;
+        // In chunked mode, a value lives in the scratch array `t` only when a later chunk or the
+        // caller reads it; every other value is a local of its chunk.
+        let mut exported: std::collections::HashSet<Id> = Default::default();
+        if chunked {
+            let mut chunk_of: HashMap<Id, usize> = HashMap::new();
+            for (i, u) in units.iter().enumerate() {
+                match u {
+                    Unit::One(id) => {
+                        chunk_of.insert(*id, i / CHUNK);
+                    }
+                    Unit::Pair(_, s, c) => {
+                        chunk_of.insert(*s, i / CHUNK);
+                        chunk_of.insert(*c, i / CHUNK);
+                    }
+                }
+            }
+            for (i, u) in units.iter().enumerate() {
+                let operands: Vec<Id> = match u {
+                    Unit::Pair(a, _, _) => vec![*a],
+                    Unit::One(id) => match self.g.node(*id) {
+                        Node::Num(_) | Node::Sym(_) => vec![],
+                        Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => vec![*a],
+                        Node::Mul(fs) => fs.to_vec(),
+                        Node::Add(_, ts) => ts.iter().map(|&(t, _)| t).collect(),
+                    },
+                };
+                for o in operands {
+                    if chunk_of.get(&o).is_some_and(|&k| k < i / CHUNK) {
+                        exported.insert(o);
+                    }
+                }
+            }
+            exported.extend(roots.iter().copied().filter(|r| chunk_of.contains_key(r)));
+        }
         let mut slot = 0usize;
-        // In chunked mode every value lives in the scratch array `t`.
         for &id in &order {
             if matches!(self.g.node(id), Node::Num(_) | Node::Sym(_)) {
                 continue;
             }
-            let name = if chunked {
-                let n = format!("t[{slot}]");
+            let name = if exported.contains(&id) {
                 slot += 1;
-                n
+                format!("t[{}]", slot - 1)
             } else {
                 format!("t{}", id.0)
             };
             self.names.insert(id, name);
         }
-        let mut stmts: Vec<String> = Vec::with_capacity(stmts_needed);
-        let mut emitted_pairs: std::collections::HashSet<Id> = Default::default();
-        for &id in &order {
-            if let Node::Sin(a) | Node::Cos(a) = self.g.node(id) {
-                if let Some(&(s, c)) = sincos.get(a) {
-                    if emitted_pairs.insert(*a) {
-                        let arg = self.atom(*a);
-                        let (sn, cn) = (self.names[&s].clone(), self.names[&c].clone());
-                        if chunked {
-                            stmts.push(format!("({sn}, {cn}) = sin_cos({arg});"));
-                        } else {
-                            stmts.push(format!("let ({sn}, {cn}) = sin_cos({arg});"));
+        let mut stmts: Vec<String> = Vec::with_capacity(units.len());
+        for u in &units {
+            match *u {
+                Unit::Pair(a, s, c) => {
+                    let arg = self.atom(a);
+                    let (ls, lc) = (format!("t{}", s.0), format!("t{}", c.0));
+                    let mut st = format!("let ({ls}, {lc}) = sin_cos({arg});");
+                    for (id, local) in [(s, &ls), (c, &lc)] {
+                        if exported.contains(&id) {
+                            let _ = write!(st, " {} = {local};", self.names[&id]);
                         }
                     }
-                    continue;
+                    stmts.push(st);
                 }
-            }
-            if let Some(rhs) = self.rhs(id, &sincos) {
-                let name = &self.names[&id];
-                if chunked {
-                    stmts.push(format!("{name} = {rhs};"));
-                } else {
-                    stmts.push(format!("let {name}: f64 = {rhs};"));
+                Unit::One(id) => {
+                    if let Some(rhs) = self.rhs(id, &sincos) {
+                        let name = &self.names[&id];
+                        if exported.contains(&id) {
+                            stmts.push(format!("{name} = {rhs};"));
+                        } else {
+                            stmts.push(format!("let {name}: f64 = {rhs};"));
+                        }
+                    }
                 }
             }
         }
+        let mut code = String::new();
+        let mut chunks = String::new();
         if chunked {
             let _ = writeln!(code, "let mut t = [0.0_f64; {slot}];");
             for (k, part) in stmts.chunks(CHUNK).enumerate() {
@@ -396,18 +513,6 @@ impl {ty} {{
     let vec_ty = |k: usize| format!("{rt}::nalgebra::SVector<f64, {k}>");
     let mat_ty = |r: usize, c: usize| format!("{rt}::nalgebra::SMatrix<f64, {r}, {c}>");
 
-    // One function over a set of (row, col, expression) outputs.
-    struct Spec<'s> {
-        name: &'static str,
-        doc: &'static str,
-        inputs: Vec<Input>,
-        with_params: bool,
-        rows: usize,
-        cols: usize,
-        // Either plain expressions or parameter-linear ones.
-        plain: Option<&'s [Id]>,
-        lin: Option<&'s [Lin]>,
-    }
     let y_base: Vec<Id> = (0..nz)
         .flat_map(|r| {
             model
@@ -495,26 +600,18 @@ impl {ty} {{
             with_params: false,
             rows: nz,
             cols: pb,
-            plain: None,
+            plain: Some(&y_base),
             lin: None,
         },
     ];
 
     for spec in &specs {
-        let plain: &[Id] = match (spec.name, spec.plain) {
-            ("y_k_base", _) => &y_base,
-            (_, Some(p)) => p,
-            _ => &[],
-        };
         let mut fe = FnEmitter {
             g,
             inputs: spec.inputs.clone(),
             names: HashMap::new(),
         };
-        let mut roots: Vec<Id> = plain.to_vec();
-        if let Some(lin) = spec.lin {
-            roots.extend(lin.iter().flat_map(|x| x.ids()));
-        }
+        let roots = spec.roots();
         let mut args: Vec<String> = spec
             .inputs
             .iter()
@@ -588,42 +685,112 @@ impl {ty} {{
         for line in body.code.lines() {
             let _ = writeln!(out, "        {line}");
         }
-        // Outputs.
-        let entry = |k: usize| -> Option<String> {
-            if let Some(lin) = spec.lin {
-                let terms = &lin[k].0;
-                if terms.is_empty() {
-                    return None;
-                }
-                Some(
-                    terms
-                        .iter()
-                        .map(|&(pi, id)| format!("a[{pi}] * {}", fe.atom(id)))
-                        .collect::<Vec<_>>()
-                        .join(" + "),
-                )
-            } else {
-                let id = plain[k];
-                if g.is_zero(id) {
-                    None
-                } else {
-                    Some(fe.atom(id))
-                }
-            }
+        spec.write_outputs(&mut out, &fe, "        ", &|r, c| {
+            format!("out[{}]", r * spec.cols + c)
+        });
+        let _ = writeln!(out, "    }}");
+    }
+    // The fused step: every term of one control step from one body, so that the trigonometry
+    // and the kinematic subexpressions the quantities share are computed once.
+    let all_inputs = vec![
+        Input {
+            name: "q",
+            first: 0,
+            len: n,
+        },
+        Input {
+            name: "z",
+            first: l.z(),
+            len: nz,
+        },
+        Input {
+            name: "zd",
+            first: l.zd(),
+            len: nz,
+        },
+        Input {
+            name: "zd_dot",
+            first: l.zd_dot(),
+            len: nz,
+        },
+        Input {
+            name: "e_z",
+            first: l.e_z(),
+            len: nz,
+        },
+    ];
+    for (fname, y_idx, py, which) in [
+        ("step_terms", 6usize, p, "the standard parameters"),
+        ("step_terms_base", 7usize, pb, "the base parameters"),
+    ] {
+        let parts: Vec<(&str, &Spec)> = vec![
+            ("gbar", &specs[0]),
+            ("q_star", &specs[1]),
+            ("c_star", &specs[2]),
+            ("d_star", &specs[3]),
+            ("b_star", &specs[4]),
+            ("y_k", &specs[y_idx]),
+        ];
+        let mut fe = FnEmitter {
+            g,
+            inputs: all_inputs.clone(),
+            names: HashMap::new(),
         };
-        let symmetric = spec.name == "q_star";
-        for r in 0..spec.rows {
-            for c in 0..spec.cols {
-                let k = r * spec.cols + c;
-                let mirrored = c * spec.cols + r;
-                if symmetric && c < r && spec.lin.is_some_and(|l| l[k] == l[mirrored]) {
-                    let _ = writeln!(out, "        out[{k}] = out[{mirrored}];");
-                    continue;
-                }
-                if let Some(e) = entry(k) {
-                    let _ = writeln!(out, "        out[{k}] = {e};");
-                }
-            }
+        let roots: Vec<Id> = parts.iter().flat_map(|(_, sp)| sp.roots()).collect();
+        let mut args: Vec<String> = all_inputs
+            .iter()
+            .map(|i| format!("{}: &[f64; {}]", i.name, i.len))
+            .collect();
+        args.push(format!("a: &[f64; {p}]"));
+        let sig = args.join(", ");
+        let call = "q, z, zd, zd_dot, e_z, a";
+        let body = fe.body(
+            &roots,
+            &format!("__{}_{fname}", ty.to_lowercase()),
+            &sig,
+            call,
+            rt,
+        );
+        helpers.push_str(&body.chunks);
+        let terms_ty = format!("{rt}::StepTerms<{n}, {nz}, {py}>");
+        let _ = writeln!(
+            out,
+            "    /// Every model term of one adaptive control step in one evaluation, the regressor in {which}:\n    /// Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), B*(q) and Y_k(zd_dot, zd, e_z, z, q) (model (6)-(7),\n    /// section 2.2). Equal to the separate functions; faster, because trigonometry and\n    /// subexpressions shared by the quantities are computed once."
+        );
+        let typed: Vec<String> = all_inputs
+            .iter()
+            .map(|i| format!("{}: &{}", i.name, vec_ty(i.len)))
+            .chain(std::iter::once(format!("a: &{}", vec_ty(p))))
+            .collect();
+        let _ = writeln!(out, "    #[inline]");
+        let _ = writeln!(
+            out,
+            "    pub fn {fname}({}) -> {terms_ty} {{",
+            typed.join(", ")
+        );
+        let _ = writeln!(out, "        let mut out = <{terms_ty}>::default();");
+        let _ = writeln!(
+            out,
+            "        Self::{fname}_into(&q.data.0[0], &z.data.0[0], &zd.data.0[0], &zd_dot.data.0[0], &e_z.data.0[0], &a.data.0[0], &mut out);\n        out\n    }}"
+        );
+        let _ = writeln!(
+            out,
+            "    /// Every model term of one adaptive control step in one evaluation, the regressor in {which}, over fixed-size arrays (see [`Self::{fname}`])."
+        );
+        let _ = writeln!(
+            out,
+            "    pub fn {fname}_into({sig}, out: &mut {terms_ty}) {{"
+        );
+        if uses_math(&body.code) {
+            let _ = writeln!(out, "        use {rt}::math::*;");
+        }
+        for line in body.code.lines() {
+            let _ = writeln!(out, "        {line}");
+        }
+        for (field, sp) in &parts {
+            sp.write_outputs(&mut out, &fe, "        ", &|r, c| {
+                format!("out.{field}.data.0[{c}][{r}]")
+            });
         }
         let _ = writeln!(out, "    }}");
     }

@@ -288,15 +288,20 @@ pub fn parse_json(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "robot".into());
     }
+    // The first link of each name (a duplicate is the mechanism's error to report).
+    let mut index: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    for (i, l) in desc.links.iter().enumerate() {
+        index.entry(l.name.clone()).or_insert(i);
+    }
     for (link, inertial) in &d.inertials {
-        let Some(l) = desc.links.iter_mut().find(|l| &l.name == link) else {
+        let Some(&i) = index.get(link) else {
             return Err(Error::invalid(
                 path,
                 format!("inertials '{link}'"),
                 "no link of that name in the description",
             ));
         };
-        l.inertial = Some(inertial.to_inertial());
+        desc.links[i].inertial = Some(inertial.to_inertial());
     }
     desc.options = Options {
         drive_wheels: d.platform.drive_wheels,

@@ -14,6 +14,14 @@ use std::path::{Path, PathBuf};
 /// Largest number of generalized coordinates the generator accepts.
 pub const MAX_COORDINATES: usize = 100;
 
+/// Largest number of continuous joints with horizontal axes on the platform among which the
+/// drive wheels are detected (every pair is compared); beyond it the description must name them.
+pub const MAX_WHEEL_CANDIDATES: usize = 1000;
+
+/// Largest number of `lock` patterns with a `*` (each is matched against every joint name);
+/// patterns without one are looked up by name and not limited.
+pub const MAX_LOCK_WILDCARDS: usize = 1000;
+
 /// Geometric residues below this are rounded to zero (URDF angles such as 1.57079632679 leave
 /// 1e-12 residues in rotation matrices).
 pub const GEOMETRY_EPS: f64 = 1e-10;
@@ -349,27 +357,53 @@ impl JointInfo {
     }
 }
 
-/// The value a mimic joint is locked at: `multiplier * leader + offset`, the leader at its locked
-/// value when the lock table locks it (or when it is itself a mimic), at zero otherwise. Mimic
-/// chains are known to be loop-free.
+/// The values mimic joints are locked at: `multiplier * leader + offset`, the leader at its
+/// locked value when the lock table locks it (or when it is itself a mimic), at zero otherwise.
+/// Mimic chains are known to be loop-free. Iterative and memoized (`values`), so that a chain of
+/// any length takes linear time and no stack.
 fn mimic_value(
     desc: &Description,
     infos: &[JointInfo],
     index: &HashMap<&str, usize>,
+    values: &mut [Option<f64>],
     k: usize,
 ) -> f64 {
-    match &desc.joints[k].mimic {
-        Some(m) => {
-            let leader = index[m.joint.as_str()];
-            let lv = match &infos[leader].lock {
-                Some((v, LockReason::Requested)) => *v,
-                _ if desc.joints[leader].mimic.is_some() => mimic_value(desc, infos, index, leader),
-                _ => 0.0,
-            };
-            m.multiplier * lv + m.offset
-        }
-        None => 0.0,
+    if desc.joints[k].mimic.is_none() {
+        return 0.0;
     }
+    // The chain k -> leader -> ... up to a joint whose value is known.
+    let mut chain = vec![k];
+    let mut base = 0.0;
+    loop {
+        let cur = *chain.last().expect("chain is not empty");
+        if let Some(v) = values[cur] {
+            chain.pop();
+            base = v;
+            break;
+        }
+        let m = desc.joints[cur]
+            .mimic
+            .as_ref()
+            .expect("chain holds mimic joints");
+        let leader = index[m.joint.as_str()];
+        match &infos[leader].lock {
+            Some((v, LockReason::Requested)) => {
+                base = *v;
+                break;
+            }
+            _ if desc.joints[leader].mimic.is_some() => chain.push(leader),
+            _ => break,
+        }
+    }
+    for &c in chain.iter().rev() {
+        let m = desc.joints[c]
+            .mimic
+            .as_ref()
+            .expect("chain holds mimic joints");
+        base = m.multiplier * base + m.offset;
+        values[c] = Some(base);
+    }
+    base
 }
 
 /// Builds the mechanism of a description, validating it on the way.
@@ -517,9 +551,10 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
     // The links of the loop above `link`, if its chain of parents closes on itself.
     let loop_above = |link: usize| -> Option<String> {
         let mut seen: Vec<usize> = Vec::new();
+        let mut position: HashMap<usize, usize> = HashMap::new();
         let mut l = link;
         while let Some(&k) = parent_joint.get(desc.links[l].name.as_str()) {
-            if let Some(i) = seen.iter().position(|&s| s == l) {
+            if let Some(&i) = position.get(&l) {
                 let mut names: Vec<&str> = seen[i..]
                     .iter()
                     .map(|&s| desc.links[s].name.as_str())
@@ -528,6 +563,7 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                 names.push(names[0]);
                 return Some(format!("'{}'", names.join("' -> '")));
             }
+            position.insert(l, seen.len());
             seen.push(l);
             l = link_index[desc.joints[k].parent.as_str()];
         }
@@ -583,17 +619,40 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
         ));
     }
 
-    // Requested locks.
+    // Requested locks: names are looked up, patterns with `*` matched against every joint.
+    let wildcards = desc
+        .options
+        .lock
+        .iter()
+        .filter(|(p, _)| p.contains('*'))
+        .count();
+    if wildcards > MAX_LOCK_WILDCARDS {
+        return Err(Error::invalid(
+            path,
+            "lock",
+            format!(
+                "{wildcards} patterns with '*' exceed the limit of {MAX_LOCK_WILDCARDS}; name the joints without '*'"
+            ),
+        ));
+    }
     for (pattern, value) in &desc.options.lock {
         let el = format!("lock '{pattern}'");
         check_finite(path, &el, "lock value", &[*value])?;
-        let mut any = false;
-        for (k, j) in desc.joints.iter().enumerate() {
-            if pattern_matches(pattern, &j.name) {
-                any = true;
-                if j.kind != JointKind::Fixed {
-                    infos[k].lock = Some((*value, LockReason::Requested));
-                }
+        let matching: Vec<usize> = if pattern.contains('*') {
+            (0..desc.joints.len())
+                .filter(|&k| pattern_matches(pattern, &desc.joints[k].name))
+                .collect()
+        } else {
+            joint_index
+                .get(pattern.as_str())
+                .copied()
+                .into_iter()
+                .collect()
+        };
+        let any = !matching.is_empty();
+        for k in matching {
+            if desc.joints[k].kind != JointKind::Fixed {
+                infos[k].lock = Some((*value, LockReason::Requested));
             }
         }
         if !any {
@@ -617,11 +676,21 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
             }
         }
     }
+    // Loops of mimic joints. Each joint has at most one leader, so following leaders from each
+    // joint in file order, and stopping at joints already known to lead out of any loop
+    // (`done`), visits every joint once; the loop reported is the one met from the first joint
+    // in file order whose chain of leaders closes.
+    let mut done = vec![false; desc.joints.len()];
+    let mut on_chain = vec![false; desc.joints.len()];
     for k in 0..desc.joints.len() {
         let mut chain = vec![k];
+        on_chain[k] = true;
         while let Some(m) = &desc.joints[*chain.last().expect("chain is not empty")].mimic {
             let leader = joint_index[m.joint.as_str()];
-            if chain.contains(&leader) {
+            if done[leader] {
+                break;
+            }
+            if on_chain[leader] {
                 let names: Vec<&str> = chain
                     .iter()
                     .chain(std::iter::once(&leader))
@@ -636,16 +705,23 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                     ),
                 ));
             }
+            on_chain[leader] = true;
             chain.push(leader);
         }
+        for &c in &chain {
+            on_chain[c] = false;
+            done[c] = true;
+        }
     }
+    let mut mimic_values: Vec<Option<f64>> = vec![None; desc.joints.len()];
     for (k, j) in desc.joints.iter().enumerate() {
         if j.mimic.is_some() && infos[k].lock.is_none() && j.kind != JointKind::Fixed {
-            let v = mimic_value(desc, &infos, &joint_index, k);
+            let v = mimic_value(desc, &infos, &joint_index, &mut mimic_values, k);
             check_finite(path, &format!("joint '{}'", j.name), "mimic value", &[v])?;
             infos[k].lock = Some((v, LockReason::Mimic));
         }
     }
+    let actuated: HashSet<&str> = desc.options.actuated.iter().map(String::as_str).collect();
     for name in &desc.options.actuated {
         if !joint_index.contains_key(name.as_str()) {
             return Err(Error::invalid(
@@ -764,7 +840,7 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                 infos[k].kind == JointKind::Continuous
                     && infos[k].lock.is_none()
                     && on_platform(k, &poses)
-                    && !desc.options.actuated.contains(&desc.joints[k].name)
+                    && !actuated.contains(desc.joints[k].name.as_str())
             })
             .collect();
         let horiz: Vec<usize> = cands
@@ -772,11 +848,25 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
             .copied()
             .filter(|&k| horizontal(&world_axis(k, &poses).1))
             .collect();
+        // Every pair is compared: bound the quadratic work.
+        if horiz.len() > MAX_WHEEL_CANDIDATES {
+            return Err(Error::invalid(
+                path,
+                "platform",
+                format!(
+                    "{} continuous joints with horizontal axes are attached to the root link '{}', more than the {MAX_WHEEL_CANDIDATES} the drive-wheel detection compares; name the two in platform.drive_wheels of a JSON description",
+                    horiz.len(),
+                    desc.links[root].name
+                ),
+            ));
+        }
+        let horiz_axes: Vec<(Vector3<f64>, Vector3<f64>)> =
+            horiz.iter().map(|&k| world_axis(k, &poses)).collect();
         let mut pairs = Vec::new();
-        for (i, &a) in horiz.iter().enumerate() {
-            for &b in &horiz[i + 1..] {
-                if coaxial(&world_axis(a, &poses), &world_axis(b, &poses)) {
-                    pairs.push([a, b]);
+        for (i, a) in horiz_axes.iter().enumerate() {
+            for (j, b) in horiz_axes.iter().enumerate().skip(i + 1) {
+                if coaxial(a, b) {
+                    pairs.push([horiz[i], horiz[j]]);
                 }
             }
         }
@@ -814,8 +904,7 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                         notes.push(format!("locked by the lock table: {}", names(&locked)));
                     }
                     let listed = continuous(&|k| {
-                        on_platform(k, &poses)
-                            && desc.options.actuated.contains(&desc.joints[k].name)
+                        on_platform(k, &poses) && actuated.contains(desc.joints[k].name.as_str())
                     });
                     if !listed.is_empty() {
                         notes.push(format!("listed as actuated: {}", names(&listed)));
@@ -888,8 +977,9 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
             }
             _ => {
                 let mut flat: Vec<usize> = Vec::new();
+                let mut listed: HashSet<usize> = HashSet::new();
                 for &k in pairs.iter().flatten() {
-                    if !flat.contains(&k) {
+                    if listed.insert(k) {
                         flat.push(k);
                     }
                 }
@@ -906,19 +996,29 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
         }
     };
 
-    // Casters: other continuous joints on the platform, locked at 0.
-    loop {
-        let poses = platform_links(&infos);
-        let caster = order.iter().copied().find(|&k| {
-            infos[k].kind == JointKind::Continuous
+    // Casters: other continuous joints on the platform, locked at 0. Locking a caster puts the
+    // links below it on the platform, which can make casters of the continuous joints there;
+    // the depth-first order visits a joint's parent link before the joint, so one pass that
+    // extends the platform as it locks finds them all.
+    {
+        let mut poses: HashMap<usize, Frame> = HashMap::new();
+        poses.insert(root, Frame::identity());
+        for &k in &order {
+            let j = &desc.joints[k];
+            let Some(fp) = poses.get(&link_index[j.parent.as_str()]).copied() else {
+                continue;
+            };
+            if infos[k].kind == JointKind::Continuous
                 && infos[k].lock.is_none()
                 && !wheels.contains(&k)
-                && !desc.options.actuated.contains(&desc.joints[k].name)
-                && on_platform(k, &poses)
-        });
-        match caster {
-            Some(k) => infos[k].lock = Some((0.0, LockReason::Caster)),
-            None => break,
+                && !actuated.contains(j.name.as_str())
+            {
+                infos[k].lock = Some((0.0, LockReason::Caster));
+            }
+            if rigid(&infos, k) {
+                let v = infos[k].lock.as_ref().map(|l| l.0).unwrap_or(0.0);
+                poses.insert(link_index[j.child.as_str()], fp.then(&infos[k].at(v)));
+            }
         }
     }
 

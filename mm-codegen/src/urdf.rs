@@ -571,6 +571,7 @@ mod xml {
         }
 
         fn name(&mut self, what: &str) -> Res<String> {
+            let start = self.pos();
             let mut s = String::new();
             match self.peek() {
                 Some(c) if is_name_start(c) => {}
@@ -582,6 +583,15 @@ mod xml {
             while let Some(c) = self.peek() {
                 if !is_name_char(c) {
                     break;
+                }
+                if s.len() >= MAX_NAME_BYTES {
+                    return Err(self.error_at(
+                        start,
+                        format!(
+                            "the name '{}' is longer than the limit of {MAX_NAME_BYTES} bytes",
+                            shorten(&s)
+                        ),
+                    ));
                 }
                 s.push(c);
                 self.bump();
@@ -670,6 +680,7 @@ mod xml {
                 line: start.0,
                 col: start.1,
             };
+            let mut names: std::collections::HashSet<String> = std::collections::HashSet::new();
             loop {
                 let ws = self.skip_ws();
                 match self.peek() {
@@ -705,6 +716,15 @@ mod xml {
                     }
                 }
                 let apos = self.pos();
+                if e.attrs.len() >= MAX_ATTRIBUTES {
+                    return Err(self.error_at(
+                        apos,
+                        format!(
+                            "<{}> has more than the limit of {MAX_ATTRIBUTES} attributes",
+                            e.name
+                        ),
+                    ));
+                }
                 let attr = self.name("an attribute name")?;
                 self.skip_ws();
                 if self.peek() != Some('=') {
@@ -750,7 +770,17 @@ mod xml {
                         }
                     }
                 }
-                if e.attrs.iter().any(|(n, _)| *n == attr) {
+                // A linear scan for the usual few attributes, a set beyond (quadratic time
+                // otherwise for a tag with very many).
+                let duplicate = if e.attrs.len() < 16 {
+                    e.attrs.iter().any(|(n, _)| *n == attr)
+                } else {
+                    if names.is_empty() {
+                        names.extend(e.attrs.iter().map(|(n, _)| n.clone()));
+                    }
+                    !names.insert(attr.clone())
+                };
+                if duplicate {
                     return Err(self.error_at(
                         apos,
                         format!("duplicate attribute '{attr}' in <{}>", e.name),
@@ -780,6 +810,14 @@ mod xml {
     /// Deepest element nesting accepted (deeper trees would overflow the stack of recursive
     /// consumers such as `urdf-rs`).
     pub const MAX_DEPTH: usize = 256;
+
+    /// Most attributes of one element (the limit of `xml-rs`, which `urdf-rs` uses, and which
+    /// reports it without a position).
+    pub const MAX_ATTRIBUTES: usize = 1 << 16;
+
+    /// Longest element or attribute name, bytes (below the limit of `xml-rs`, 2^18, which it
+    /// also reports without a position).
+    pub const MAX_NAME_BYTES: usize = 1 << 16;
 
     /// Parses `text` into its root element.
     pub fn parse(text: &str) -> Result<Element, SyntaxError> {

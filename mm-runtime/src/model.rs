@@ -6,6 +6,8 @@
 //! the emitted implementations panic on shorter slices (a programming error, not an input
 //! value).
 
+use nalgebra::{SMatrix, SVector};
+
 /// Which parameter vector a regressor is expressed in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum ParamSet {
@@ -50,6 +52,39 @@ pub struct PlatformGeometry {
     pub velocity_map: [f64; 6],
     /// The axle midpoint in the root frame (the unicycle point).
     pub axle_midpoint: [f64; 3],
+}
+
+/// Every model term of one adaptive control step, as the emitted `step_terms` functions compute
+/// them in one evaluation that shares trigonometry and subexpressions across the quantities:
+/// Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), B*(q) and the regressor
+/// Y_k(zd_dot, zd, e_z, z, q) (`PY` columns: the standard or the base parameters).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepTerms<const N: usize, const NZ: usize, const PY: usize> {
+    /// Gbar(q), N x (m+p): qdot = Gbar(q) z.
+    pub gbar: SMatrix<f64, N, NZ>,
+    /// Q*(q, a): the reduced inertia matrix.
+    pub q_star: SMatrix<f64, NZ, NZ>,
+    /// C*(q, z, a): the reduced Coriolis matrix.
+    pub c_star: SMatrix<f64, NZ, NZ>,
+    /// D*(q, a): the reduced gravity vector.
+    pub d_star: SVector<f64, NZ>,
+    /// B*(q): the reduced input matrix.
+    pub b_star: SMatrix<f64, NZ, NZ>,
+    /// Y_k(zd_dot, zd, e_z, z, q): Y_k a = Q* zd_dot + C* zd + D* - C_k e_z.
+    pub y_k: SMatrix<f64, NZ, PY>,
+}
+
+impl<const N: usize, const NZ: usize, const PY: usize> Default for StepTerms<N, NZ, PY> {
+    fn default() -> Self {
+        Self {
+            gbar: SMatrix::zeros(),
+            q_star: SMatrix::zeros(),
+            c_star: SMatrix::zeros(),
+            d_star: SVector::zeros(),
+            b_star: SMatrix::zeros(),
+            y_k: SMatrix::zeros(),
+        }
+    }
 }
 
 /// A mobile manipulator's reduced dynamics, model (6)-(7) of the paper:

@@ -1,0 +1,193 @@
+//! # mm-nostd-check
+//!
+//! The emitted models and the [`RobotModel`] trait in a `#![no_std]` crate: what an embedded
+//! motor controller would run. The crate depends on `mm-runtime` without its default `std`
+//! feature and expands `robot_model!` for the paper's robot (`rtr_2_0`) and for a public
+//! 15-coordinate robot with a 7-DoF arm (`tiago_no_hand`). Its functions compute one
+//! computed-torque (adaptive control) step,
+//!
+//! ```text
+//! tau = Y_k(zd_dot, zd, e_z, z, q) a - K_d e_z,      B*(q) u = tau,      e_z = z - zd,
+//! ```
+//!
+//! with fixed-size arrays on the stack: no std, no allocator, no heap.
+//!
+//! `tests/no_std.rs` proves that nothing in this crate's dependency graph links `std` (or
+//! `alloc`): it checks the resolved features with `cargo tree` and builds the crate as a
+//! `panic = "abort"` staticlib with its own `#[panic_handler]` (`--cfg mm_bare_metal`), which
+//! compiles only when `std` is absent from the whole graph.
+#![no_std]
+#![warn(missing_docs)]
+
+pub use mm_runtime::{Dims, ParamSet, RobotModel};
+
+use mm_runtime::nalgebra::SMatrix;
+
+mm_macros::robot_model!("robots/rtr_2_0.urdf", name = Rtr20);
+mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = Tiago);
+
+/// Why a control step gave no torque.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepError {
+    /// B*(q) is singular at this configuration.
+    SingularInput,
+    /// A scratch or output buffer is shorter than the model needs.
+    BufferTooShort,
+}
+
+/// One computed-torque step for a model type emitted by `robot_model!`, over its fixed-size
+/// `*_into` functions: `tau = Y_k_base a_base - kd e_z`, then `u` solves `B*(q) u = tau` (LU with
+/// partial pivoting on a statically sized matrix).
+macro_rules! control_step {
+    ($(#[$doc:meta])* $fn_name:ident, $ty:ident) => {
+        $(#[$doc])*
+        #[allow(clippy::too_many_arguments)]
+        pub fn $fn_name(
+            q: &[f64; $ty::N],
+            z: &[f64; $ty::NZ],
+            zd: &[f64; $ty::NZ],
+            zd_dot: &[f64; $ty::NZ],
+            a_base: &[f64; $ty::P_BASE],
+            kd: f64,
+            u: &mut [f64; $ty::NZ],
+        ) -> Result<(), StepError> {
+            const NZ: usize = $ty::NZ;
+            let mut e_z = [0.0_f64; NZ];
+            for i in 0..NZ {
+                e_z[i] = z[i] - zd[i];
+            }
+            let mut y = [0.0_f64; $ty::NZ * $ty::P_BASE];
+            $ty::y_k_base_into(zd_dot, zd, &e_z, z, q, &mut y);
+            let mut tau = [0.0_f64; NZ];
+            for (i, row) in y.chunks_exact($ty::P_BASE).enumerate() {
+                let ya: f64 = row.iter().zip(a_base).map(|(yi, ai)| yi * ai).sum();
+                tau[i] = ya - kd * e_z[i];
+            }
+            let mut b = [0.0_f64; NZ * NZ];
+            $ty::b_star_into(q, &mut b);
+            let b = SMatrix::<f64, NZ, NZ>::from_row_slice(&b);
+            let tau = SMatrix::<f64, NZ, 1>::from_column_slice(&tau);
+            let sol = b.lu().solve(&tau).ok_or(StepError::SingularInput)?;
+            u.copy_from_slice(sol.as_slice());
+            Ok(())
+        }
+    };
+}
+
+control_step!(
+    /// One computed-torque step of `rtr_2_0` (the paper's robot): wheel and joint torques `u`
+    /// from the state (`q`, `z`), the desired `zd`, `zd_dot`, the base-parameter estimate and the
+    /// damping gain `kd`.
+    ///
+    /// # Errors
+    /// [`StepError::SingularInput`] when B*(q) is singular.
+    rtr_2_0_step,
+    Rtr20
+);
+
+control_step!(
+    /// One computed-torque step of TIAGo without its hand (15 coordinates, 7-DoF arm): wheel and
+    /// joint torques `u` from the state (`q`, `z`), the desired `zd`, `zd_dot`, the
+    /// base-parameter estimate and the damping gain `kd`.
+    ///
+    /// # Errors
+    /// [`StepError::SingularInput`] when B*(q) is singular.
+    tiago_step,
+    Tiago
+);
+
+/// The same step through the [`RobotModel`] trait (`&dyn`-compatible, slices in and out), for a
+/// controller that holds its model behind the trait: the caller lends the scratch memory (a
+/// `static` buffer on a microcontroller), so nothing is allocated.
+///
+/// `scratch` needs `nz * p_base` entries; `u` needs `nz`. Returns `tau = Y_k_base a_base - kd
+/// e_z` in `u` (the generalized forces; map them through B*(q) as [`rtr_2_0_step`] does).
+///
+/// # Errors
+/// [`StepError::BufferTooShort`] when a slice is shorter than the model's dimensions.
+#[allow(clippy::too_many_arguments)]
+pub fn regressor_force(
+    model: &dyn RobotModel,
+    q: &[f64],
+    z: &[f64],
+    zd: &[f64],
+    zd_dot: &[f64],
+    a_base: &[f64],
+    kd: f64,
+    e_z: &mut [f64],
+    scratch: &mut [f64],
+    u: &mut [f64],
+) -> Result<(), StepError> {
+    let d = model.dims();
+    let (nz, pb) = (d.nz, d.p_base);
+    if q.len() < d.n
+        || z.len() < nz
+        || zd.len() < nz
+        || zd_dot.len() < nz
+        || a_base.len() < pb
+        || e_z.len() < nz
+        || scratch.len() < nz * pb
+        || u.len() < nz
+    {
+        return Err(StepError::BufferTooShort);
+    }
+    for i in 0..nz {
+        e_z[i] = z[i] - zd[i];
+    }
+    model.y_k(
+        ParamSet::Base,
+        zd_dot,
+        zd,
+        e_z,
+        z,
+        q,
+        &mut scratch[..nz * pb],
+    );
+    for i in 0..nz {
+        let row = &scratch[i * pb..(i + 1) * pb];
+        let ya: f64 = row.iter().zip(a_base).map(|(yi, ai)| yi * ai).sum();
+        u[i] = ya - kd * e_z[i];
+    }
+    Ok(())
+}
+
+/// The bare-metal build of `tests/no_std.rs`: a `#[panic_handler]`, which is a duplicate lang
+/// item (a compile error) as soon as any crate in the graph links `std`.
+#[cfg(mm_bare_metal)]
+mod bare_metal {
+    #[panic_handler]
+    fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
+        loop {}
+    }
+
+    /// An exported entry point, so the staticlib keeps the step's code: what a motor
+    /// controller's C firmware would call every control period.
+    ///
+    /// # Safety
+    /// The pointers must be valid for the model's dimensions (`u` for writing).
+    #[no_mangle]
+    pub unsafe extern "C" fn mm_rtr_2_0_step(
+        q: *const f64,
+        z: *const f64,
+        zd: *const f64,
+        zd_dot: *const f64,
+        a_base: *const f64,
+        kd: f64,
+        u: *mut f64,
+    ) -> i32 {
+        use crate::Rtr20 as M;
+        let r = super::rtr_2_0_step(
+            &*(q as *const [f64; M::N]),
+            &*(z as *const [f64; M::NZ]),
+            &*(zd as *const [f64; M::NZ]),
+            &*(zd_dot as *const [f64; M::NZ]),
+            &*(a_base as *const [f64; M::P_BASE]),
+            kd,
+            &mut *(u as *mut [f64; M::NZ]),
+        );
+        match r {
+            Ok(()) => 0,
+            Err(_) => -1,
+        }
+    }
+}

@@ -1,0 +1,305 @@
+//! Proof that `mm-nostd-check` (the emitted models and the `RobotModel` trait) builds without
+//! `std` and without `alloc`.
+//!
+//! Only the host target is installed here, so the proof cannot be a build for an embedded
+//! target. `#![no_std]` on a crate alone proves little: a dependency may still link `std`.
+//! Three checks instead:
+//!
+//! 1. `bare_metal_staticlib_builds_without_std`: the crate is built as a `panic = "abort"`
+//!    staticlib with its own `#[panic_handler]` (`--cfg mm_bare_metal`). `std` defines the
+//!    `panic_impl` lang item, so if any crate in the graph links `std`, even transitively, this
+//!    is error E0152 (`panic_handler_detects_a_transitive_std` shows that on a two-crate
+//!    example). The archive is then read: its object files come from `core`,
+//!    `compiler_builtins`, libm, nalgebra and its no_std dependencies, mm-runtime and this crate,
+//!    and from no `std` or `alloc`.
+//! 2. `dependency_graph_enables_no_std_feature`: `cargo tree` on this package alone (as
+//!    `cargo build -p mm-nostd-check` resolves it, resolver 2, proc-macro and build-script
+//!    dependencies left out because they run on the host and do not link into the artifact)
+//!    shows no `std` or `alloc` feature anywhere and no default features of mm-runtime: nothing
+//!    leaks in through feature unification.
+//! 3. `cargo_tree_check_sees_std`: the same query with `--features mm-runtime/std` does report
+//!    `std` features, so the check in 2 is not vacuous.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("the crate lies in the workspace")
+        .to_path_buf()
+}
+
+/// The cargo that runs this test (cargo sets `CARGO`), in the workspace root, with the same
+/// environment (so the same target directory).
+fn cargo() -> Command {
+    let mut c = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
+    c.current_dir(workspace_root());
+    c
+}
+
+fn run(mut c: Command) -> (bool, String, String) {
+    let out = c.output().expect("cannot run cargo");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The packages and the `(package, feature)` pairs of `cargo tree -e
+/// normal,features,no-proc-macro` for `-p package` (what `cargo build -p package` resolves,
+/// for every target platform), plus mm-runtime's own features from the inverted tree (a feature
+/// given on the command line shows only there).
+fn enabled_features(package: &str, extra: &[&str]) -> (Vec<String>, Vec<(String, String)>) {
+    let mut packages = Vec::new();
+    let mut features = Vec::new();
+    for invert in [None, Some("mm-runtime")] {
+        let mut c = cargo();
+        c.args(["tree", "-p", package, "-e", "normal,features,no-proc-macro"])
+            .args(["--prefix", "none", "--target", "all"])
+            .args(extra);
+        if let Some(i) = invert {
+            c.args(["-i", i]);
+        }
+        let (ok, stdout, stderr) = run(c);
+        assert!(ok, "cargo tree failed:\n{stderr}");
+        for line in stdout.lines() {
+            let line = line
+                .trim_end_matches(" (*)")
+                .trim_end_matches(" (command-line)")
+                .trim();
+            if let Some((pkg, rest)) = line.split_once(" feature \"") {
+                let feat = rest.trim_end_matches('"');
+                features.push((pkg.to_string(), feat.to_string()));
+            } else if let Some((pkg, _version)) = line.split_once(' ') {
+                packages.push(pkg.to_string());
+            }
+        }
+    }
+    packages.sort();
+    packages.dedup();
+    features.sort();
+    features.dedup();
+    (packages, features)
+}
+
+#[test]
+fn dependency_graph_enables_no_std_feature() {
+    let (packages, features) = enabled_features("mm-nostd-check", &[]);
+    assert!(
+        packages.iter().any(|p| p == "mm-runtime") && packages.iter().any(|p| p == "nalgebra"),
+        "unexpected cargo tree output: {packages:?}"
+    );
+    let bad: Vec<_> = features
+        .iter()
+        .filter(|(p, f)| f == "std" || f == "alloc" || (p == "mm-runtime" && f == "default"))
+        .collect();
+    assert!(
+        bad.is_empty(),
+        "std or alloc reaches mm-nostd-check's dependency graph: {bad:?}\nall: {features:?}"
+    );
+    // The std-only optional dependencies of mm-runtime stay out.
+    for p in ["num-dual", "plotters", "serde", "serde_json", "thiserror"] {
+        assert!(
+            !packages.iter().any(|q| q == p),
+            "{p} is in mm-nostd-check's dependency graph: {packages:?}"
+        );
+    }
+}
+
+#[test]
+fn cargo_tree_check_sees_std() {
+    // The leak the check guards against: mm-runtime's `std` turned on for this package.
+    let (_, features) = enabled_features("mm-nostd-check", &["--features", "mm-runtime/std"]);
+    for (p, f) in [
+        ("mm-runtime", "std"),
+        ("nalgebra", "std"),
+        ("num-traits", "std"),
+    ] {
+        assert!(
+            features.iter().any(|(q, g)| q == p && g == f),
+            "cargo tree does not report {p}/{f} with mm-runtime/std on: {features:?}"
+        );
+    }
+}
+
+/// The names of the members of an ar archive (System V / GNU format, as rustc writes
+/// staticlibs on Linux).
+fn ar_members(bytes: &[u8]) -> Vec<String> {
+    assert!(bytes.starts_with(b"!<arch>\n"), "not an ar archive");
+    let mut names = Vec::new();
+    let mut long_names: &[u8] = &[];
+    let mut pos = 8;
+    while pos + 60 <= bytes.len() {
+        let header = &bytes[pos..pos + 60];
+        let name = String::from_utf8_lossy(&header[..16])
+            .trim_end()
+            .to_string();
+        let size: usize = String::from_utf8_lossy(&header[48..58])
+            .trim()
+            .parse()
+            .expect("ar member size");
+        let data = &bytes[pos + 60..pos + 60 + size];
+        if name == "//" {
+            long_names = data;
+        } else if name == "/" || name == "/SYM64/" {
+            // Symbol tables.
+        } else if let Some(offset) = name.strip_prefix('/') {
+            let offset: usize = offset.parse().expect("long-name offset");
+            let rest = &long_names[offset..];
+            let end = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
+            names.push(
+                String::from_utf8_lossy(&rest[..end])
+                    .trim_end_matches('/')
+                    .to_string(),
+            );
+        } else {
+            names.push(name.trim_end_matches('/').to_string());
+        }
+        pos += 60 + size + (size & 1);
+    }
+    names
+}
+
+/// The Rust crate of a staticlib member, `core-0123456789abcdef.core.xyz-cgu.0.rcgu.o` ->
+/// `core`; `None` for C objects (compiler-rt's, in compiler_builtins).
+fn crate_of(member: &str) -> Option<&str> {
+    let (krate, rest) = member.split_once('-')?;
+    let hash = rest.split('.').next()?;
+    (hash.len() == 16 && hash.bytes().all(|b| b.is_ascii_hexdigit()) && !krate.is_empty())
+        .then_some(krate)
+}
+
+#[test]
+fn bare_metal_staticlib_builds_without_std() {
+    let mut c = cargo();
+    c.args([
+        "rustc",
+        "-p",
+        "mm-nostd-check",
+        "--lib",
+        "--crate-type",
+        "staticlib",
+    ])
+    .args(["--message-format", "json-render-diagnostics"])
+    .args(["--", "--cfg", "mm_bare_metal", "-C", "panic=abort"]);
+    let (ok, stdout, stderr) = run(c);
+    assert!(
+        ok,
+        "mm-nostd-check does not build as a bare-metal staticlib (a duplicate `panic_impl` lang \
+         item means some dependency links std):\n{stderr}"
+    );
+    // The archive, from the compiler-artifact message of this crate.
+    let archive = stdout
+        .lines()
+        .filter(|l| l.contains("\"reason\":\"compiler-artifact\"") && l.contains("mm_nostd_check"))
+        .flat_map(|l| l.split('"'))
+        .find(|s| s.ends_with("libmm_nostd_check.a"))
+        .map(PathBuf::from)
+        .unwrap_or_else(|| panic!("no staticlib among the artifacts:\n{stdout}"));
+    let bytes = std::fs::read(&archive).expect("read the staticlib");
+    let mut crates: Vec<&str> = Vec::new();
+    let members = ar_members(&bytes);
+    for m in &members {
+        if let Some(k) = crate_of(m) {
+            if !crates.contains(&k) {
+                crates.push(k);
+            }
+        }
+    }
+    crates.sort_unstable();
+    for k in [
+        "core",
+        "compiler_builtins",
+        "mm_nostd_check",
+        "mm_runtime",
+        "libm",
+    ] {
+        assert!(
+            crates.contains(&k),
+            "{k} missing from the staticlib's crates {crates:?}"
+        );
+    }
+    for k in [
+        "std",
+        "alloc",
+        "panic_unwind",
+        "panic_abort",
+        "std_detect",
+        "hashbrown",
+    ] {
+        assert!(
+            !crates.contains(&k),
+            "the staticlib contains {k}: {crates:?}"
+        );
+    }
+    // The exported control step is in it.
+    assert!(
+        bytes
+            .windows(b"mm_rtr_2_0_step".len())
+            .any(|w| w == b"mm_rtr_2_0_step"),
+        "the exported step function is missing"
+    );
+}
+
+/// The mechanism of the check above, on two tiny crates: a `#[panic_handler]` in a `no_std`
+/// crate is rejected when a dependency (here a `no_std` one that still says `extern crate
+/// std`) links std, and accepted when it does not.
+#[test]
+fn panic_handler_detects_a_transitive_std() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("panic_handler_check");
+    std::fs::create_dir_all(&dir).unwrap();
+    let top = "#![no_std]\npub fn g() -> u32 { dep::f() }\n#[panic_handler]\n\
+               fn p(_: &core::panic::PanicInfo<'_>) -> ! { loop {} }\n";
+    std::fs::write(dir.join("top.rs"), top).unwrap();
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let build = |dep_src: &str| -> (bool, String) {
+        std::fs::write(dir.join("dep.rs"), dep_src).unwrap();
+        let dep = Command::new(&rustc)
+            .current_dir(&dir)
+            .args([
+                "--edition",
+                "2021",
+                "--crate-type",
+                "rlib",
+                "--crate-name",
+                "dep",
+            ])
+            .args(["dep.rs", "-o", "libdep.rlib"])
+            .output()
+            .expect("run rustc");
+        assert!(
+            dep.status.success(),
+            "{}",
+            String::from_utf8_lossy(&dep.stderr)
+        );
+        let out = Command::new(&rustc)
+            .current_dir(&dir)
+            .args([
+                "--edition",
+                "2021",
+                "--crate-type",
+                "staticlib",
+                "-C",
+                "panic=abort",
+            ])
+            .args(["--extern", "dep=libdep.rlib", "top.rs", "-o", "libtop.a"])
+            .output()
+            .expect("run rustc");
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (ok, stderr) = build("#![no_std]\npub fn f() -> u32 { 1 }\n");
+    assert!(
+        ok,
+        "a no_std graph with a panic handler must build:\n{stderr}"
+    );
+    let (ok, stderr) = build("#![no_std]\nextern crate std;\npub fn f() -> u32 { 1 }\n");
+    assert!(
+        !ok && stderr.contains("E0152") && stderr.contains("panic_impl"),
+        "a transitive std must give a duplicate panic_impl lang item:\n{stderr}"
+    );
+}
