@@ -1,6 +1,7 @@
 //! Robust adaptation under measurement noise and an unmodelled disturbance: the paper's law
 //! keeps raising its gains (dK_i/dt = e_z,i^2 never vanishes under persistent noise), while the
-//! dead zone stops that growth and sigma-modification bounds it; tracking stays accurate.
+//! dead zone stops that growth and the drift of a_hat, sigma-modification bounds both, and
+//! projection holds a_hat in its physical box and K under its bound; tracking stays accurate.
 
 use mm_runtime::study::{noise_variants, noisy_study, run_noise_study};
 use mm_runtime::trajectory::{paper_arm, Circle};
@@ -11,7 +12,7 @@ mm_macros::robot_model!("robots/rtr_2_0.urdf");
 #[test]
 fn robust_options_bound_what_the_pure_law_lets_grow() {
     let study = noisy_study(20.0, 1000.0);
-    let all = noise_variants(Rtr20.param_values(ParamSet::Standard));
+    let all = noise_variants(Rtr20.param_values(ParamSet::Standard), Rtr20::NZ);
     let pick: Vec<_> = all
         .into_iter()
         .filter(|v| {
@@ -38,7 +39,18 @@ fn robust_options_bound_what_the_pure_law_lets_grow() {
         sigma.k_growth_last_quarter < pure.k_growth_last_quarter,
         "{sigma:?}"
     );
-    // Projection keeps the estimates inside their physical box.
+    // The dead zone also freezes the estimates while the error is within the noise.
+    assert!(
+        dead.param_drift_last_half < 0.2 * pure.param_drift_last_half,
+        "{dead:?} vs {pure:?}"
+    );
+    // Projection holds each gain at its bound (0.05 above K(0)) ...
+    assert!(proj.k_final_max <= 300.05 + 1e-3, "{proj:?}");
+    assert!(
+        proj.k_growth_last_quarter < 0.05 * pure.k_growth_last_quarter,
+        "{proj:?}"
+    );
+    // ... and keeps the estimates inside their physical box.
     let (lo, hi) =
         mm_runtime::control::physical_bounds(Rtr20.param_values(ParamSet::Standard), 1e-3, 1.0);
     let (_, plog) = results

@@ -114,10 +114,13 @@ pub struct Robust {
     /// sigma-modification of the estimates: d a_hat/dt = -Gamma^-1 (Y_k^T e_z + sigma_a
     /// (a_hat - a_hat(0))); 0 is off.
     pub sigma_a: f64,
-    /// Dead zone: dK_i/dt = 0 while |e_z,i| <= dead_zone; 0 is off.
+    /// Dead zone: dK_i/dt = 0 while |e_z,i| <= dead_zone, and d a_hat/dt = 0 while every
+    /// |e_z,i| <= dead_zone (adaptation stops while the error is within the noise); 0 is off.
     pub dead_zone: f64,
     /// Projection of a_hat onto the box [lower, upper] (a rate that would leave it is zeroed).
     pub projection: Option<(Vec<f64>, Vec<f64>)>,
+    /// Projection of the gains onto K_i <= gain_bound[i] (dK_i/dt zeroed at the bound).
+    pub gain_bound: Option<Vec<f64>>,
 }
 
 /// Physical bounds of the standard parameters for [`Robust::projection`]: masses at least
@@ -549,7 +552,13 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             if rb.sigma_k > 0.0 {
                 w.k_dot[i] -= rb.sigma_k * (k[i] - self.gains.k0[i]);
             }
+            if let Some(kmax) = &rb.gain_bound {
+                if k[i] >= kmax[i] && w.k_dot[i] > 0.0 {
+                    w.k_dot[i] = 0.0;
+                }
+            }
         }
+        let in_dead_zone = rb.dead_zone > 0.0 && w.e_z.iter().all(|e| e.abs() <= rb.dead_zone);
         let gam = &self.gains.gamma;
         for j in 0..p {
             let mut acc = 0.0;
@@ -559,7 +568,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             if rb.sigma_a > 0.0 && !self.a_hat0.is_empty() {
                 acc += rb.sigma_a * (a_hat[j] - self.a_hat0[j]);
             }
-            let mut rate = -acc / gam[j];
+            let mut rate = if in_dead_zone { 0.0 } else { -acc / gam[j] };
             if let Some((lo, hi)) = &rb.projection {
                 if (a_hat[j] <= lo[j] && rate < 0.0) || (a_hat[j] >= hi[j] && rate > 0.0) {
                     rate = 0.0;
@@ -571,7 +580,14 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             w.u.copy_from_slice(&h.u);
             w.k_dot.copy_from_slice(&h.k_dot);
             w.a_hat_dot.copy_from_slice(&h.a_hat_dot);
-            // A held rate must not push the estimate further out of its box.
+            // A held rate must not push a gain past its bound or the estimate out of its box.
+            if let Some(kmax) = &self.robust.gain_bound {
+                for i in 0..nz {
+                    if k[i] >= kmax[i] && w.k_dot[i] > 0.0 {
+                        w.k_dot[i] = 0.0;
+                    }
+                }
+            }
             if let Some((lo, hi)) = &self.robust.projection {
                 for j in 0..p {
                     let r = w.a_hat_dot[j];

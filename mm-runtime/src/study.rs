@@ -433,9 +433,16 @@ pub struct NoiseResult {
     pub arm_rms_last_tenth: f64,
 }
 
-/// The variants of the noise study: the paper's law and each robust option.
-pub fn noise_variants(a_true: &[f64]) -> Vec<Variant> {
+/// The variants of the noise study for a model with `nz` velocities: the paper's law and each
+/// robust option. Projection bounds a_hat to [`physical_bounds`](crate::control::physical_bounds)
+/// and each gain to 0.05 above the paper's K_i(0).
+pub fn noise_variants(a_true: &[f64], nz: usize) -> Vec<Variant> {
     let bounds = crate::control::physical_bounds(a_true, 1e-3, 1.0);
+    // The gains may rise by at most 0.05 above the paper's K(0).
+    let paper = CircleStudy::paper();
+    let gain_bound: Vec<f64> = (0..nz)
+        .map(|i| 0.05 + if i < 2 { paper.k0_wheels } else { paper.k0_arm })
+        .collect();
     vec![
         Variant {
             name: "pure law".into(),
@@ -460,6 +467,7 @@ pub fn noise_variants(a_true: &[f64]) -> Vec<Variant> {
             name: "projection".into(),
             robust: Robust {
                 projection: Some(bounds.clone()),
+                gain_bound: Some(gain_bound.clone()),
                 ..Default::default()
             },
         },
@@ -468,6 +476,7 @@ pub fn noise_variants(a_true: &[f64]) -> Vec<Variant> {
             robust: Robust {
                 dead_zone: 0.25,
                 projection: Some(bounds),
+                gain_bound: Some(gain_bound),
                 ..Default::default()
             },
         },
