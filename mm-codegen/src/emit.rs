@@ -20,6 +20,11 @@ use std::fmt::Write;
 /// Largest number of statements in one emitted function before it is split into chunks.
 pub const CHUNK: usize = 1500;
 
+/// Largest number of expression nodes of a fused `step_terms` body. Above it (large models such
+/// as a 7-DoF arm on a platform) `step_terms` calls the separate functions instead: fusing saves
+/// little run time there and would add tens of thousands of statements to compile.
+pub const FUSE_LIMIT: usize = 20_000;
+
 /// Options of the emitter.
 #[derive(Clone, Debug)]
 pub struct EmitOptions {
@@ -737,6 +742,7 @@ impl {ty} {{
             names: HashMap::new(),
         };
         let roots: Vec<Id> = parts.iter().flat_map(|(_, sp)| sp.roots()).collect();
+        let fused = g.reachable(&roots).len() <= FUSE_LIMIT;
         let mut args: Vec<String> = all_inputs
             .iter()
             .map(|i| format!("{}: &[f64; {}]", i.name, i.len))
@@ -744,19 +750,28 @@ impl {ty} {{
         args.push(format!("a: &[f64; {p}]"));
         let sig = args.join(", ");
         let call = "q, z, zd, zd_dot, e_z, a";
-        let body = fe.body(
-            &roots,
-            &format!("__{}_{fname}", ty.to_lowercase()),
-            &sig,
-            call,
-            rt,
-        );
+        let body = if fused {
+            fe.body(
+                &roots,
+                &format!("__{}_{fname}", ty.to_lowercase()),
+                &sig,
+                call,
+                rt,
+            )
+        } else {
+            Body {
+                code: String::new(),
+                chunks: String::new(),
+            }
+        };
         helpers.push_str(&body.chunks);
         let terms_ty = format!("{rt}::StepTerms<{n}, {nz}, {py}>");
-        let _ = writeln!(
-            out,
+        let doc = if fused {
             "    /// Every model term of one adaptive control step in one evaluation, the regressor in {which}:\n    /// Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), B*(q) and Y_k(zd_dot, zd, e_z, z, q) (model (6)-(7),\n    /// section 2.2). Equal to the separate functions; faster, because trigonometry and\n    /// subexpressions shared by the quantities are computed once."
-        );
+        } else {
+            "    /// Every model term of one adaptive control step, the regressor in {which}:\n    /// Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), B*(q) and Y_k(zd_dot, zd, e_z, z, q) (model (6)-(7),\n    /// section 2.2). This model is too large to fuse (more than `FUSE_LIMIT` expression nodes):\n    /// the separate functions are called."
+        };
+        let _ = writeln!(out, "{}", doc.replace("{which}", which));
         let typed: Vec<String> = all_inputs
             .iter()
             .map(|i| format!("{}: &{}", i.name, vec_ty(i.len)))
@@ -788,9 +803,27 @@ impl {ty} {{
             let _ = writeln!(out, "        {line}");
         }
         for (field, sp) in &parts {
-            sp.write_outputs(&mut out, &fe, "        ", &|r, c| {
-                format!("out.{field}.data.0[{c}][{r}]")
-            });
+            if fused {
+                sp.write_outputs(&mut out, &fe, "        ", &|r, c| {
+                    format!("out.{field}.data.0[{c}][{r}]")
+                });
+                continue;
+            }
+            let args: Vec<&str> = sp
+                .inputs
+                .iter()
+                .map(|i| i.name)
+                .chain(sp.with_params.then_some("a"))
+                .collect();
+            let _ = writeln!(
+                out,
+                "        {{\n            let mut o = [0.0_f64; {len}];\n            Self::{name}_into({args}, &mut o);\n            for r in 0..{rows} {{\n                for c in 0..{cols} {{\n                    out.{field}.data.0[c][r] = o[r * {cols} + c];\n                }}\n            }}\n        }}",
+                len = sp.rows * sp.cols,
+                name = sp.name,
+                args = args.join(", "),
+                rows = sp.rows,
+                cols = sp.cols,
+            );
         }
         let _ = writeln!(out, "    }}");
     }
