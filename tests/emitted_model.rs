@@ -159,15 +159,9 @@ macro_rules! fused_equals_separate {
                 terms.b_star.fill(f64::NAN);
                 terms.y_k.fill(f64::NAN);
                 terms_base.y_k.fill(f64::NAN);
-                $ty::step_terms_into(
-                    &x[..N].try_into().unwrap(),
-                    &x[N..N + NZ].try_into().unwrap(),
-                    &x[N + NZ..N + 2 * NZ].try_into().unwrap(),
-                    &x[N + 2 * NZ..N + 3 * NZ].try_into().unwrap(),
-                    &x[N + 3 * NZ..N + 4 * NZ].try_into().unwrap(),
-                    &a.data.0[0],
-                    &mut terms,
-                );
+                let (qa, za, zda) = (&q.data.0[0], &z.data.0[0], &zd.data.0[0]);
+                let (zdda, eza) = (&zd_dot.data.0[0], &e_z.data.0[0]);
+                $ty::step_terms_into(qa, za, zda, zdda, eza, &a.data.0[0], &mut terms);
                 assert_eq!(terms.gbar, $ty::gbar(&q));
                 assert_eq!(terms.q_star, $ty::q_star(&q, &a));
                 assert_eq!(terms.c_star, $ty::c_star(&q, &z, &a));
@@ -175,27 +169,12 @@ macro_rules! fused_equals_separate {
                 assert_eq!(terms.b_star, $ty::b_star(&q));
                 assert_eq!(terms.y_k, $ty::y_k(&zd_dot, &zd, &e_z, &z, &q));
                 assert_eq!(terms, $ty::step_terms(&q, &z, &zd, &zd_dot, &e_z, &a));
-                $ty::step_terms_base_into(
-                    &x[..N].try_into().unwrap(),
-                    &x[N..N + NZ].try_into().unwrap(),
-                    &x[N + NZ..N + 2 * NZ].try_into().unwrap(),
-                    &x[N + 2 * NZ..N + 3 * NZ].try_into().unwrap(),
-                    &x[N + 3 * NZ..N + 4 * NZ].try_into().unwrap(),
-                    &a.data.0[0],
-                    &mut terms_base,
-                );
+                $ty::step_terms_base_into(qa, za, zda, zdda, eza, &a.data.0[0], &mut terms_base);
                 assert_eq!(terms_base.y_k, $ty::y_k_base(&zd_dot, &zd, &e_z, &z, &q));
                 assert_eq!(terms_base.q_star, terms.q_star);
                 // The `_into` API overwrites a garbage buffer too (structural zeros included).
                 let mut out = [f64::NAN; NZ * P];
-                $ty::y_k_into(
-                    &zd_dot.data.0[0],
-                    &zd.data.0[0],
-                    &e_z.data.0[0],
-                    &z.data.0[0],
-                    &q.data.0[0],
-                    &mut out,
-                );
+                $ty::y_k_into(zdda, zda, eza, za, qa, &mut out);
                 assert!(out.iter().all(|v| v.is_finite()));
             }
         }
