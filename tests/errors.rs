@@ -57,6 +57,10 @@ const CASES: &[(&str, &str)] = &[
         r#"error: tests/fixtures/errors/junk_in_vector.urdf: joint 'arm_joint': <origin> xyz "0 0 abc 0.2" is not 3 numbers (line 55)"#,
     ),
     (
+        "infinite_mass.urdf",
+        "error: tests/fixtures/errors/infinite_mass.urdf: link 'arm': mass must be finite, got inf",
+    ),
+    (
         "missing_mass.urdf",
         "error: tests/fixtures/errors/missing_mass.urdf: link 'arm': <inertial> has no <mass> (line 46)",
     ),

@@ -1,0 +1,4 @@
+// An infinite inertia.
+mm_macros::robot_model!("tests/fixtures/errors/infinite_inertia.urdf");
+
+fn main() {}
