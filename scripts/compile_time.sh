@@ -39,6 +39,7 @@ mm_macros::robot_model!("robots/rtr_2_0.urdf");
 mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = Tiago);
 
 fn main() {
+    #[allow(unused_imports)]
     use mm_runtime::RobotModel;
     #[cfg(feature = "rtr")]
     println!("{} {:?}", Rtr20.name(), Rtr20.dims());
