@@ -515,6 +515,13 @@ impl {ty} {{
         first: l.e_z(),
         len: nz,
     };
+    let all_inputs = vec![
+        q_in.clone(),
+        z_in.clone(),
+        zd_in.clone(),
+        zdd_in.clone(),
+        ez_in.clone(),
+    ];
     let vec_ty = |k: usize| format!("{rt}::nalgebra::SVector<f64, {k}>");
     let mat_ty = |r: usize, c: usize| format!("{rt}::nalgebra::SMatrix<f64, {r}, {c}>");
 
@@ -697,44 +704,23 @@ impl {ty} {{
     }
     // The fused step: every term of one control step from one body, so that the trigonometry
     // and the kinematic subexpressions the quantities share are computed once.
-    let all_inputs = vec![
-        Input {
-            name: "q",
-            first: 0,
-            len: n,
-        },
-        Input {
-            name: "z",
-            first: l.z(),
-            len: nz,
-        },
-        Input {
-            name: "zd",
-            first: l.zd(),
-            len: nz,
-        },
-        Input {
-            name: "zd_dot",
-            first: l.zd_dot(),
-            len: nz,
-        },
-        Input {
-            name: "e_z",
-            first: l.e_z(),
-            len: nz,
-        },
-    ];
-    for (fname, y_idx, py, which) in [
-        ("step_terms", 6usize, p, "the standard parameters"),
-        ("step_terms_base", 7usize, pb, "the base parameters"),
+    for (fname, y_name, py, which) in [
+        ("step_terms", "y_k", p, "the standard parameters"),
+        ("step_terms_base", "y_k_base", pb, "the base parameters"),
     ] {
+        let spec = |name: &str| {
+            specs
+                .iter()
+                .find(|sp| sp.name == name)
+                .expect("every quantity has a spec")
+        };
         let parts: Vec<(&str, &Spec)> = vec![
-            ("gbar", &specs[0]),
-            ("q_star", &specs[1]),
-            ("c_star", &specs[2]),
-            ("d_star", &specs[3]),
-            ("b_star", &specs[4]),
-            ("y_k", &specs[y_idx]),
+            ("gbar", spec("gbar")),
+            ("q_star", spec("q_star")),
+            ("c_star", spec("c_star")),
+            ("d_star", spec("d_star")),
+            ("b_star", spec("b_star")),
+            ("y_k", spec(y_name)),
         ];
         let mut fe = FnEmitter {
             g,
@@ -790,7 +776,7 @@ impl {ty} {{
         );
         let _ = writeln!(
             out,
-            "    /// Every model term of one adaptive control step in one evaluation, the regressor in {which}, over fixed-size arrays (see [`Self::{fname}`])."
+            "    /// Every model term of one adaptive control step, the regressor in {which}, over fixed-size arrays (see [`Self::{fname}`])."
         );
         let _ = writeln!(
             out,

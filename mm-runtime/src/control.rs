@@ -552,11 +552,6 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             if rb.sigma_k > 0.0 {
                 w.k_dot[i] -= rb.sigma_k * (k[i] - self.gains.k0[i]);
             }
-            if let Some(kmax) = &rb.gain_bound {
-                if k[i] >= kmax[i] && w.k_dot[i] > 0.0 {
-                    w.k_dot[i] = 0.0;
-                }
-            }
         }
         let in_dead_zone = rb.dead_zone > 0.0 && w.e_z.iter().all(|e| e.abs() <= rb.dead_zone);
         let gam = &self.gains.gamma;
@@ -580,20 +575,21 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             w.u.copy_from_slice(&h.u);
             w.k_dot.copy_from_slice(&h.k_dot);
             w.a_hat_dot.copy_from_slice(&h.a_hat_dot);
-            // A held rate must not push a gain past its bound or the estimate out of its box.
-            if let Some(kmax) = &self.robust.gain_bound {
-                for i in 0..nz {
-                    if k[i] >= kmax[i] && w.k_dot[i] > 0.0 {
-                        w.k_dot[i] = 0.0;
-                    }
-                }
-            }
+            // A held rate must not push the estimate out of its box.
             if let Some((lo, hi)) = &self.robust.projection {
                 for j in 0..p {
                     let r = w.a_hat_dot[j];
                     if (a_state[j] <= lo[j] && r < 0.0) || (a_state[j] >= hi[j] && r > 0.0) {
                         w.a_hat_dot[j] = 0.0;
                     }
+                }
+            }
+        }
+        // Gain projection, on the computed or the held rates: no gain rises past its bound.
+        if let Some(kmax) = &self.robust.gain_bound {
+            for i in 0..nz {
+                if k[i] >= kmax[i] && w.k_dot[i] > 0.0 {
+                    w.k_dot[i] = 0.0;
                 }
             }
         }

@@ -5137,7 +5137,7 @@ impl Rtr20 {
         );
         out
     }
-    /// Every model term of one adaptive control step in one evaluation, the regressor in the standard parameters, over fixed-size arrays (see [`Self::step_terms`]).
+    /// Every model term of one adaptive control step, the regressor in the standard parameters, over fixed-size arrays (see [`Self::step_terms`]).
     pub fn step_terms_into(
         q: &[f64; 8],
         z: &[f64; 5],
@@ -5693,7 +5693,7 @@ impl Rtr20 {
         );
         out
     }
-    /// Every model term of one adaptive control step in one evaluation, the regressor in the base parameters, over fixed-size arrays (see [`Self::step_terms_base`]).
+    /// Every model term of one adaptive control step, the regressor in the base parameters, over fixed-size arrays (see [`Self::step_terms_base`]).
     pub fn step_terms_base_into(
         q: &[f64; 8],
         z: &[f64; 5],
