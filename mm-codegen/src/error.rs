@@ -49,8 +49,9 @@ pub enum Error {
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-/// Escapes control characters (newlines, tabs, ...) so that text prints on one line.
-fn esc(s: impl std::fmt::Display) -> String {
+/// Escapes control characters (newlines, tabs, ...) so that text prints on one line, as every
+/// error message of the generator (and of `robot_model!`) does.
+pub fn esc(s: impl std::fmt::Display) -> String {
     let s = s.to_string();
     if !s.chars().any(char::is_control) {
         return s;

@@ -170,27 +170,14 @@ pub fn robot_model(input: TokenStream) -> TokenStream {
                 args.path.span(),
                 format!(
                     "{}: internal error of the generator (please report it): {}",
-                    one_line(&args.path.value()),
-                    one_line(&what)
+                    mm_codegen::error::esc(args.path.value()),
+                    mm_codegen::error::esc(&what)
                 ),
             )
             .to_compile_error()
             .into()
         }
     }
-}
-
-/// `s` on one line: control characters escaped, as the generator prints them.
-fn one_line(s: &str) -> String {
-    s.chars()
-        .map(|c| {
-            if c.is_control() {
-                c.escape_default().to_string()
-            } else {
-                c.to_string()
-            }
-        })
-        .collect()
 }
 
 /// The source file that invokes the macro, absolute, where the compiler knows it.
@@ -222,8 +209,8 @@ fn expand(args: &Args, source_file: Option<PathBuf>) -> syn::Result<proc_macro2:
             span,
             format!(
                 "{}: internal error of the generator (please report it): the generated code does not parse: {}",
-                one_line(&rel),
-                one_line(&e.to_string())
+                mm_codegen::error::esc(&rel),
+                mm_codegen::error::esc(&e)
             ),
         )
     })
