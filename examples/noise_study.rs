@@ -3,7 +3,7 @@
 //! `cargo run --release --example noise_study` writes target/noise/noise_gains.png and
 //! target/noise/noise_study.json and prints the table.
 
-use mm_runtime::study::{noise_variants, noisy_study, plot_noise_study, run_noise_study};
+use mm_runtime::noise::{noise_variants, noisy_study, plot_noise_study, run_noise_study};
 use mm_runtime::trajectory::{paper_arm, Circle};
 use mm_runtime::{ParamSet, RobotModel};
 use std::path::PathBuf;

@@ -60,6 +60,7 @@ pub struct EvaluatedModel {
     layout: Layout,
     q_names: Vec<&'static str>,
     z_names: Vec<&'static str>,
+    q_units: Vec<&'static str>,
     std_names: Vec<&'static str>,
     base_names: Vec<&'static str>,
     std_values: Vec<f64>,
@@ -104,6 +105,7 @@ impl EvaluatedModel {
             layout,
             q_names: leak(&m.coords),
             z_names: leak(&m.z_names()),
+            q_units: m.q_units(),
             std_names: leak(&model.param_names),
             base_names: leak(&model.base_param_names()),
             std_values: model.param_values.clone(),
@@ -157,6 +159,9 @@ impl RobotModel for EvaluatedModel {
     }
     fn z_names(&self) -> &[&str] {
         &self.z_names
+    }
+    fn q_units(&self) -> &[&str] {
+        &self.q_units
     }
     fn param_names(&self, set: ParamSet) -> &[&str] {
         match set {

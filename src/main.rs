@@ -126,11 +126,22 @@ fn run(cli: Cli) -> Result<String, String> {
         Command::Inspect { robot, json } => {
             let model = mm_codegen::load_model(&robot).map_err(|e| e.to_string())?;
             let r = report::inspect(&model);
-            if json {
-                serde_json::to_string_pretty(&r).map_err(|e| e.to_string())
+            let text = if json {
+                serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?
             } else {
-                Ok(r.to_text())
+                r.to_text()
+            };
+            if !r.property2.holds {
+                // The report is printed, then the failure is an error (exit status 2).
+                println!("{}", text.trim_end());
+                return Err(format!(
+                    "{}: Property 2 fails for the emitted factorization: residual {:.3e} exceeds {:.0e}",
+                    robot.display(),
+                    r.property2.residual,
+                    r.property2.tolerance
+                ));
             }
+            Ok(text)
         }
         Command::Generate {
             robot,
@@ -209,11 +220,15 @@ mm_macros::robot_model!("robots/rtr_2_0.urdf");
 const RTR_2_0_URDF: &[u8] = include_bytes!("../robots/rtr_2_0.urdf");
 
 fn simulate(path: &std::path::Path, quiet: bool) -> Result<String, String> {
-    use mm_tool::scenario::{AnyArm, AnyTrajectory};
     let prep = mm_tool::scenario::load(path)?;
     let bytes = std::fs::read(&prep.robot)
         .map_err(|e| format!("{}: cannot read file: {e}", prep.robot.display()))?;
-    let total = prep.study.sim.t_end * prep.algorithms.len() as f64;
+    let runs = &prep.study.runs;
+    let lengths: Vec<f64> = runs
+        .iter()
+        .map(|r| r.t_end.unwrap_or(prep.study.sim.t_end))
+        .collect();
+    let total: f64 = lengths.iter().sum();
     let bar = if quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -226,132 +241,44 @@ fn simulate(path: &std::path::Path, quiet: bool) -> Result<String, String> {
         .map_err(|e| e.to_string())?
         .progress_chars("=> "),
     );
-    let order: Vec<_> = prep.algorithms.clone();
-    let mut progress = |alg: mm_runtime::control::Algorithm, t: f64| {
-        let k = order.iter().position(|&a| a == alg).unwrap_or(0) as f64;
-        bar.set_message(alg.name());
-        bar.set_position((1000.0 * (k * prep.study.sim.t_end + t) / total) as u64);
+    let mut progress = |k: usize, t: f64| {
+        let before: f64 = lengths[..k].iter().sum();
+        bar.set_message(runs[k].name.clone());
+        bar.set_position((1000.0 * (before + t) / total) as u64);
     };
     let compiled = bytes == RTR_2_0_URDF;
-    macro_rules! run {
-        ($model:expr) => {
-            match (&prep.trajectory, &prep.arm) {
-                (AnyTrajectory::Circle(t), AnyArm::Constant(a)) => {
-                    mm_runtime::study::run_study_with(
-                        $model,
-                        t,
-                        a,
-                        &prep.study,
-                        &prep.algorithms,
-                        &prep.output,
-                        &mut progress,
-                    )
-                }
-                (AnyTrajectory::Circle(t), AnyArm::Sine(a)) => mm_runtime::study::run_study_with(
-                    $model,
-                    t,
-                    a,
-                    &prep.study,
-                    &prep.algorithms,
-                    &prep.output,
-                    &mut progress,
-                ),
-                (AnyTrajectory::Line(t), AnyArm::Constant(a)) => mm_runtime::study::run_study_with(
-                    $model,
-                    t,
-                    a,
-                    &prep.study,
-                    &prep.algorithms,
-                    &prep.output,
-                    &mut progress,
-                ),
-                (AnyTrajectory::Line(t), AnyArm::Sine(a)) => mm_runtime::study::run_study_with(
-                    $model,
-                    t,
-                    a,
-                    &prep.study,
-                    &prep.algorithms,
-                    &prep.output,
-                    &mut progress,
-                ),
-                (AnyTrajectory::FigureEight(t), AnyArm::Constant(a)) => {
-                    mm_runtime::study::run_study_with(
-                        $model,
-                        t,
-                        a,
-                        &prep.study,
-                        &prep.algorithms,
-                        &prep.output,
-                        &mut progress,
-                    )
-                }
-                (AnyTrajectory::FigureEight(t), AnyArm::Sine(a)) => {
-                    mm_runtime::study::run_study_with(
-                        $model,
-                        t,
-                        a,
-                        &prep.study,
-                        &prep.algorithms,
-                        &prep.output,
-                        &mut progress,
-                    )
-                }
-                (AnyTrajectory::Waypoints(t), AnyArm::Constant(a)) => {
-                    mm_runtime::study::run_study_with(
-                        $model,
-                        t,
-                        a,
-                        &prep.study,
-                        &prep.algorithms,
-                        &prep.output,
-                        &mut progress,
-                    )
-                }
-                (AnyTrajectory::Waypoints(t), AnyArm::Sine(a)) => {
-                    mm_runtime::study::run_study_with(
-                        $model,
-                        t,
-                        a,
-                        &prep.study,
-                        &prep.algorithms,
-                        &prep.output,
-                        &mut progress,
-                    )
-                }
-            }
-        };
-    }
+    let (traj, arm, study, out) = (&prep.trajectory, &prep.arm, &prep.study, &prep.output);
     let result = if compiled {
-        run!(&Rtr20)
+        mm_runtime::study::run_study_with(&Rtr20, traj, arm, study, out, &mut progress)
     } else {
         let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
         let evaluated = mm_tool::evaluated::EvaluatedModel::new(&model);
-        run!(&evaluated)
+        mm_runtime::study::run_study_with(&evaluated, traj, arm, study, out, &mut progress)
     };
     bar.finish_and_clear();
     let (summary, _) = result.map_err(|e| format!("{}: {e}", path.display()))?;
     let mut out = format!(
-        "{} ({}), {} s simulated per algorithm in {:.2} s\n",
+        "{} ({}), {} runs in {:.2} s\n",
         prep.robot.display(),
         if compiled {
             "compiled in"
         } else {
             "evaluated from the description"
         },
-        summary.sim_seconds,
+        runs.len(),
         summary.wall_seconds
     );
     out.push_str(&format!(
-        "{:<20} {:>10} {:>10} {:>10} {:>12} {:>12}\n",
-        "algorithm", "|e_x|", "|e_y|", "|e_theta|", "max|e_arm|", "max|u|"
+        "largest |error| over the last 10 % of each run:\n{:<22} {:>8} {:>10} {:>10} {:>10} {:>12} {:>12}\n",
+        "run", "t_end", "|e_x|", "|e_y|", "|e_theta|", "max|e_arm|", "max|u|"
     ));
     for (name, a) in &summary.algorithms {
-        let f = &a.final_abs_error;
+        let f = &a.max_abs_error_last_10pct;
         let arm = f.arm.iter().cloned().fold(0.0, f64::max);
         let umax = a.max_abs_torque.iter().cloned().fold(0.0, f64::max);
         out.push_str(&format!(
-            "{:<20} {:>10.2e} {:>10.2e} {:>10.2e} {:>12.2e} {:>12.3}\n",
-            name, f.x, f.y, f.theta, arm, umax
+            "{:<22} {:>8} {:>10.2e} {:>10.2e} {:>10.2e} {:>12.2e} {:>12.3}\n",
+            name, a.t_end, f.x, f.y, f.theta, arm, umax
         ));
     }
     out.push_str(&format!("outputs in {}", prep.output.display()));

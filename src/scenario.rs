@@ -48,8 +48,11 @@ use mm_runtime::control::Algorithm;
 use mm_runtime::integrate::Integrator;
 use mm_runtime::kinematic::LltGains;
 use mm_runtime::sim::SimOptions;
-use mm_runtime::study::CircleStudy;
-use mm_runtime::trajectory::{Circle, ConstantArm, FigureEight, Line, SineArm, Waypoints};
+use mm_runtime::study::{CircleStudy, RunSpec};
+use mm_runtime::trajectory::{
+    ArmTrajectory, Circle, ConstantArm, FigureEight, Line, PlatformTrajectory, SineArm, Waypoints,
+};
+use mm_runtime::Scalar;
 use mm_runtime::ParamSet;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -62,9 +65,10 @@ pub struct Scenario {
     pub robot: PathBuf,
     /// Output directory, relative to the scenario file.
     pub output: Option<PathBuf>,
-    /// Algorithms to run.
-    #[serde(default = "all_algorithms")]
-    pub algorithms: Vec<String>,
+    /// Algorithms to run, each with the scenario's settings (the paper's three by default).
+    pub algorithms: Option<Vec<String>>,
+    /// Runs with their own names and settings (`[[runs]]` tables), instead of `algorithms`.
+    pub runs: Option<Vec<RunTable>>,
     /// Desired platform trajectory.
     pub trajectory: TrajectorySpec,
     /// Desired arm trajectory.
@@ -83,12 +87,22 @@ pub struct Scenario {
     pub sweep: Option<crate::sweep::SweepSpec>,
 }
 
-fn all_algorithms() -> Vec<String> {
-    vec![
-        "adaptive".into(),
-        "exact_linearization".into(),
-        "kinematic".into(),
-    ]
+/// One `[[runs]]` table: a named run of an algorithm with settings of its own.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct RunTable {
+    /// Name of the run (its CSV log is `<name>.csv`).
+    pub name: String,
+    /// The algorithm (`adaptive`, `exact_linearization`, `slotine_li_known`, `kinematic`).
+    pub algorithm: String,
+    /// K(0) of the wheels, instead of `dynamic.k0_wheels`.
+    pub k0_wheels: Option<f64>,
+    /// K(0) of the arm joints, instead of `dynamic.k0_arm`.
+    pub k0_arm: Option<f64>,
+    /// Simulated time, instead of `simulation.t_end`.
+    pub t_end: Option<f64>,
+    /// Log interval, instead of `simulation.log_interval`.
+    pub log_interval: Option<f64>,
 }
 
 /// The desired platform trajectory.
@@ -257,15 +271,39 @@ pub enum AnyArm {
     Sine(SineArm),
 }
 
+impl PlatformTrajectory for AnyTrajectory {
+    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+        match self {
+            AnyTrajectory::Circle(c) => c.pose(t),
+            AnyTrajectory::Line(l) => l.pose(t),
+            AnyTrajectory::FigureEight(e) => e.pose(t),
+            AnyTrajectory::Waypoints(w) => w.pose(t),
+        }
+    }
+}
+
+impl ArmTrajectory for AnyArm {
+    fn len(&self) -> usize {
+        match self {
+            AnyArm::Constant(c) => c.len(),
+            AnyArm::Sine(s) => s.len(),
+        }
+    }
+    fn position<D: Scalar>(&self, t: D, out: &mut [D]) {
+        match self {
+            AnyArm::Constant(c) => c.position(t, out),
+            AnyArm::Sine(s) => s.position(t, out),
+        }
+    }
+}
+
 /// A parsed scenario, ready to run.
 pub struct Prepared {
     /// The robot description's path.
     pub robot: PathBuf,
     /// Output directory.
     pub output: PathBuf,
-    /// Algorithms.
-    pub algorithms: Vec<Algorithm>,
-    /// The study settings.
+    /// The study settings, with its runs.
     pub study: CircleStudy,
     /// Platform trajectory.
     pub trajectory: AnyTrajectory,
@@ -288,18 +326,38 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
         )
     })?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let algorithms = s
-        .algorithms
-        .iter()
-        .map(|a| match a.as_str() {
-            "adaptive" => Ok(Algorithm::Adaptive),
-            "exact_linearization" => Ok(Algorithm::ExactLinearization),
-            "kinematic" => Ok(Algorithm::Kinematic),
-            other => Err(here(format!(
-                "algorithms: unknown algorithm '{other}' (adaptive, exact_linearization, kinematic)"
-            ))),
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let runs = match (&s.algorithms, &s.runs) {
+        (Some(_), Some(_)) => {
+            return Err(here(
+                "give either `algorithms` or `[[runs]]` tables, not both".into(),
+            ))
+        }
+        (None, Some(tables)) => tables
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let algorithm = Algorithm::from_name(&r.algorithm)
+                    .map_err(|e| here(format!("runs[{i}].algorithm: {e}")))?;
+                Ok(RunSpec {
+                    name: r.name.clone(),
+                    algorithm,
+                    k0_wheels: r.k0_wheels,
+                    k0_arm: r.k0_arm,
+                    t_end: r.t_end,
+                    log_interval: r.log_interval,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?,
+        (Some(names), None) => names
+            .iter()
+            .map(|a| {
+                Algorithm::from_name(a)
+                    .map(RunSpec::of)
+                    .map_err(|e| here(format!("algorithms: {e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()?,
+        (None, None) => RunSpec::paper_three(),
+    };
     let params = match s.dynamic.params.as_str() {
         "standard" => ParamSet::Standard,
         "base" => ParamSet::Base,
@@ -355,6 +413,7 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
         robust: Default::default(),
         noise: None,
         disturbance: Vec::new(),
+        runs,
     };
     study
         .llt
@@ -407,7 +466,6 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
             .output
             .map(|o| dir.join(o))
             .unwrap_or_else(|| PathBuf::from("target").join(stem)),
-        algorithms,
         study,
         trajectory,
         arm,

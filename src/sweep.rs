@@ -29,9 +29,9 @@
 //! or a merge `OUT/report.json` and `OUT/histogram.png`; OUT is `<scenario output>/sweep`
 //! unless given.
 
-use crate::scenario::{AnyArm, AnyTrajectory, Prepared};
+use crate::scenario::Prepared;
 use mm_runtime::control::{Algorithm, Noise};
-use mm_runtime::report::{plot_panels, Curve, Panel};
+use mm_runtime::plot::{Figure, Panel, Series};
 use mm_runtime::study::{run_algorithm, CircleStudy};
 use mm_runtime::trajectory::{ArmTrajectory, PlatformTrajectory};
 use mm_runtime::RobotModel;
@@ -115,14 +115,7 @@ impl SweepSpec {
 }
 
 fn algorithm(name: &str) -> Result<Algorithm, String> {
-    match name {
-        "adaptive" => Ok(Algorithm::Adaptive),
-        "exact_linearization" => Ok(Algorithm::ExactLinearization),
-        "kinematic" => Ok(Algorithm::Kinematic),
-        other => Err(format!(
-            "sweep.algorithm: unknown algorithm '{other}' (adaptive, exact_linearization, kinematic)"
-        )),
-    }
+    Algorithm::from_name(name).map_err(|e| format!("sweep.algorithm: {e}"))
 }
 
 /// A `--shard K/N` slice (1-based K).
@@ -244,13 +237,14 @@ pub struct RunRecord {
     pub drawn: Drawn,
     /// Completed and both final error norms below the tolerance.
     pub success: bool,
-    /// Final platform error (x, y, theta), if the run completed.
+    /// Final platform error: the largest |e_x|, |e_y|, |e_theta| over the last 10 % of the run,
+    /// if the run completed.
     pub final_platform_error: Option<[f64; 3]>,
-    /// Final arm error, if the run completed.
+    /// Final arm error: the largest |e_i| over the last 10 % of the run, if it completed.
     pub final_arm_error: Option<Vec<f64>>,
-    /// |final platform error|.
+    /// The largest |(e_x, e_y, e_theta)| over the last 10 % of the run.
     pub platform_error_norm: Option<f64>,
-    /// |final arm error|.
+    /// The largest |e| (arm) over the last 10 % of the run.
     pub arm_error_norm: Option<f64>,
     /// Why the run stopped, if it failed.
     pub error: Option<String>,
@@ -501,19 +495,33 @@ where
         error: None,
     };
     match run_algorithm(model, platform, arm, &study, alg) {
-        Ok(log) => match log.samples.last() {
-            Some(s) => {
-                let pe = norm(&s.platform_error);
-                let ae = norm(&s.arm_error);
+        Ok(log) => {
+            let end = log.samples.last().map_or(0.0, |s| s.t);
+            let tail: Vec<_> = log.samples.iter().filter(|s| s.t >= 0.9 * end).collect();
+            if tail.is_empty() {
+                rec.error = Some("the run logged no samples".into());
+            } else {
+                let mut pe = [0.0f64; 3];
+                let mut ae = vec![0.0f64; tail[0].arm_error.len()];
+                let (mut pn, mut an) = (0.0f64, 0.0f64);
+                for s in &tail {
+                    for (m, e) in pe.iter_mut().zip(&s.platform_error) {
+                        *m = m.max(e.abs());
+                    }
+                    for (m, e) in ae.iter_mut().zip(&s.arm_error) {
+                        *m = m.max(e.abs());
+                    }
+                    pn = pn.max(norm(&s.platform_error));
+                    an = an.max(norm(&s.arm_error));
+                }
                 rec.success =
-                    pe.is_finite() && ae.is_finite() && pe < h.tolerance && ae < h.tolerance;
-                rec.final_platform_error = Some(s.platform_error);
-                rec.final_arm_error = Some(s.arm_error.clone());
-                rec.platform_error_norm = Some(pe);
-                rec.arm_error_norm = Some(ae);
+                    pn.is_finite() && an.is_finite() && pn < h.tolerance && an < h.tolerance;
+                rec.final_platform_error = Some(pe);
+                rec.final_arm_error = Some(ae);
+                rec.platform_error_norm = Some(pn);
+                rec.arm_error_norm = Some(an);
             }
-            None => rec.error = Some("the run logged no samples".into()),
-        },
+        }
         Err(e) => rec.error = Some(e.split_whitespace().collect::<Vec<_>>().join(" ")),
     }
     rec
@@ -557,21 +565,7 @@ pub fn execute<M: RobotModel + Sync>(
         .filter(|&i| shard.contains(i))
         .collect();
     bar.set_length(indices.len() as u64);
-    macro_rules! go {
-        ($t:expr, $a:expr) => {
-            run_indices(model, $t, $a, plan, &indices, bar)
-        };
-    }
-    match (&prep.trajectory, &prep.arm) {
-        (AnyTrajectory::Circle(t), AnyArm::Constant(a)) => go!(t, a),
-        (AnyTrajectory::Circle(t), AnyArm::Sine(a)) => go!(t, a),
-        (AnyTrajectory::Line(t), AnyArm::Constant(a)) => go!(t, a),
-        (AnyTrajectory::Line(t), AnyArm::Sine(a)) => go!(t, a),
-        (AnyTrajectory::FigureEight(t), AnyArm::Constant(a)) => go!(t, a),
-        (AnyTrajectory::FigureEight(t), AnyArm::Sine(a)) => go!(t, a),
-        (AnyTrajectory::Waypoints(t), AnyArm::Constant(a)) => go!(t, a),
-        (AnyTrajectory::Waypoints(t), AnyArm::Sine(a)) => go!(t, a),
-    }
+    run_indices(model, &prep.trajectory, &prep.arm, plan, &indices, bar)
 }
 
 /// The shard file's name.
@@ -880,39 +874,20 @@ pub fn write_report(dir: &Path, h: &Header, records: &[RunRecord]) -> Result<Rep
     let tol = h.tolerance.log10();
     let top = |pts: &[(f64, f64)]| pts.iter().map(|p| p.1).fold(1.0, f64::max);
     let (lp, la) = ([(tol, 0.0), (tol, top(&hp))], [(tol, 0.0), (tol, top(&ha))]);
-    let panels = [
-        Panel {
-            title: format!("final |platform error|, {} completed runs", pe.len()),
-            x_label: "log10 |e|",
-            y_label: "runs".into(),
-            curves: vec![
-                Curve {
-                    label: "runs".into(),
-                    points: &hp,
-                },
-                Curve {
-                    label: "tolerance".into(),
-                    points: &lp,
-                },
-            ],
-        },
-        Panel {
-            title: format!("final |arm error|, {} completed runs", ae.len()),
-            x_label: "log10 |e|",
-            y_label: "runs".into(),
-            curves: vec![
-                Curve {
-                    label: "runs".into(),
-                    points: &ha,
-                },
-                Curve {
-                    label: "tolerance".into(),
-                    points: &la,
-                },
-            ],
-        },
+    fn panel<'a>(what: &str, n: usize, h: &'a [(f64, f64)], l: &'a [(f64, f64)]) -> Panel<'a> {
+        Panel::new(
+            format!("final |{what} error| (max over the last 10 % of each run), {n} completed runs"),
+            "log10 |e| [log10 m or rad]",
+            "runs [1]",
+        )
+        .with(Series::new("runs", h, 0))
+        .with(Series::new("tolerance", l, 3).dashed())
+    }
+    let panels = vec![
+        panel("platform", pe.len(), &hp, &lp),
+        panel("arm", ae.len(), &ha, &la),
     ];
-    plot_panels(&dir.join("histogram.png"), &panels, false)?;
+    Figure::column(panels).save(&dir.join("histogram.png"))?;
     Ok(r)
 }
 

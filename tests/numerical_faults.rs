@@ -92,6 +92,9 @@ impl RobotModel for BadInput {
     fn z_names(&self) -> &[&str] {
         Rtr20.z_names()
     }
+    fn q_units(&self) -> &[&str] {
+        Rtr20.q_units()
+    }
     fn param_names(&self, s: ParamSet) -> &[&str] {
         Rtr20.param_names(s)
     }

@@ -3,7 +3,7 @@
 //! dead zone stops that growth and the drift of a_hat, sigma-modification bounds both, and
 //! projection holds a_hat in its physical box and K under its bound; tracking stays accurate.
 
-use mm_runtime::study::{noise_variants, noisy_study, run_noise_study};
+use mm_runtime::noise::{noise_variants, noisy_study, run_noise_study};
 use mm_runtime::trajectory::{paper_arm, Circle};
 use mm_runtime::{ParamSet, RobotModel};
 

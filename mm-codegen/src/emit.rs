@@ -447,6 +447,8 @@ impl {ty} {{
     pub const Q_NAMES: [&'static str; {n}] = [{qnames}];
     /// Names of z.
     pub const Z_NAMES: [&'static str; {nz}] = [{znames}];
+    /// Units of q (`m` or `rad`; z is in the same units per second).
+    pub const Q_UNITS: [&'static str; {n}] = [{qunits}];
     /// Names of the standard parameters a.
     pub const PARAM_NAMES: [&'static str; {p}] = [{pnames}];
     /// The description's standard parameter values.
@@ -472,6 +474,7 @@ impl {ty} {{
         zn = m.z_names().join(", "),
         qnames = strs(&m.coords),
         znames = strs(&m.z_names()),
+        qunits = strs(&m.q_units().iter().map(|u| u.to_string()).collect::<Vec<_>>()),
         pnames = strs(&model.param_names),
         pvalues = floats(&model.param_values),
         bnames = strs(&base_names),
@@ -825,6 +828,7 @@ impl {rt}::RobotModel for {ty} {{
     fn dims(&self) -> {rt}::Dims {{ {rt}::Dims {{ n: {n}, nz: {nz}, p: {p}, p_base: {pb} }} }}
     fn q_names(&self) -> &[&str] {{ &Self::Q_NAMES }}
     fn z_names(&self) -> &[&str] {{ &Self::Z_NAMES }}
+    fn q_units(&self) -> &[&str] {{ &Self::Q_UNITS }}
     fn param_names(&self, set: {rt}::ParamSet) -> &[&str] {{
         match set {{ {rt}::ParamSet::Standard => &Self::PARAM_NAMES, {rt}::ParamSet::Base => &Self::BASE_PARAM_NAMES }}
     }}

@@ -169,7 +169,19 @@ pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Mode
     if let Some(w) = &options.drive_wheels {
         desc.options.drive_wheels = Some(w.clone());
     }
-    Ok(Model::build(mechanism::build(&desc)?))
+    let model = Model::build(mechanism::build(&desc)?);
+    let p2 = &model.property2;
+    if !p2.holds {
+        return Err(Error::Invalid {
+            path: path.to_path_buf(),
+            element: "generated model".into(),
+            message: format!(
+                "Property 2 fails for the emitted factorization: residual {:.3e} exceeds {:.0e}",
+                p2.residual, p2.tolerance
+            ),
+        });
+    }
+    Ok(model)
 }
 
 /// The code `robot_model!` expands to: the model type, its `RobotModel` implementation, and

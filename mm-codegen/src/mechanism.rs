@@ -224,6 +224,17 @@ impl Mechanism {
     pub fn z_names(&self) -> Vec<String> {
         self.coords[3..].to_vec()
     }
+
+    /// The unit of each coordinate of q: `m` for x, y and prismatic joints, `rad` for theta
+    /// and revolute joints (the velocities in z are in the same unit per second).
+    pub fn q_units(&self) -> Vec<&'static str> {
+        let mut u = vec!["m", "m", "rad"];
+        u.extend(self.bodies.iter().skip(1).map(|b| match b.joint.as_ref().map(|j| j.motion) {
+            Some(Motion::Prismatic) => "m",
+            _ => "rad",
+        }));
+        u
+    }
 }
 
 fn check_finite(path: &Path, element: &str, what: &str, xs: &[f64]) -> Result<()> {

@@ -24,16 +24,31 @@ pub enum ParamSet {
 /// The outcome of the Property 2 check.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Property2 {
-    /// Whether `dQ*/dt = (C* + C_k) + (C* + C_k)^T` holds for the emitted factorization.
+    /// Whether `dQ*/dt = (C* + C_k) + (C* + C_k)^T` holds for the emitted factorization: the
+    /// largest residual over the samples is at most [`Property2::tolerance`].
     pub holds: bool,
-    /// Whether the derived `C_k = (dQ*/dt - C* - C*^T)/2` vanishes identically (then the emitted
-    /// C_k is the zero matrix).
+    /// Whether the emitted C_k is the zero matrix (the derived
+    /// `C_k = (dQ*/dt - C* - C*^T)/2` vanishes, and the identity holds without it).
     pub c_k_is_zero: bool,
     /// Number of random (q, z, a) samples the check evaluated.
     pub samples: usize,
-    /// Largest |C_k| coefficient over the samples, relative to the largest |C*| coefficient.
+    /// Largest |C_k| entry of the derived C_k over the samples, relative to the largest |C*|
+    /// entry.
     pub max_relative_c_k: f64,
+    /// Largest `|dQ*/dt - (C* + C_k) - (C* + C_k)^T|` entry over the samples for the emitted
+    /// C_k, relative to the largest |dQ*/dt| or |C*| entry. dQ*/dt is taken by forward-mode
+    /// dual numbers through Q*(q) along qdot = Gbar(q) z, independently of the symbolic
+    /// derivation of C*.
+    pub residual: f64,
+    /// The largest residual accepted.
+    pub tolerance: f64,
 }
+
+/// Largest relative Property 2 residual accepted ([`Property2::tolerance`]).
+pub const PROPERTY2_TOLERANCE: f64 = 1e-9;
+
+/// Below this relative size the derived C_k counts as identically zero.
+pub const C_K_ZERO_TOLERANCE: f64 = 1e-10;
 
 /// Wall-clock time of each generation stage.
 #[derive(Clone, Debug, Default)]
@@ -191,12 +206,8 @@ impl Model {
 
         // Property 2: evaluate the derived C_k at random states and parameters.
         let t1 = Instant::now();
-        let property2 = check_property2(&graph, &sym, &mechanism, n_params);
-        let c_k = if property2.c_k_is_zero {
-            vec![Lin::zero(); sym.c_k.len()]
-        } else {
-            sym.c_k.clone()
-        };
+        let (c_k, property2) =
+            choose_c_k(&graph, &mechanism, &sym, &sym.c_star, &sym.c_k, n_params);
         let t_p2 = t1.elapsed();
 
         let t2 = Instant::now();
@@ -427,32 +438,228 @@ pub fn random_inputs(mech: &Mechanism, layout: Layout, rng: &mut SplitMix) -> Ve
     v
 }
 
-fn check_property2(g: &Graph, s: &Symbolic, mech: &Mechanism, n_params: usize) -> Property2 {
-    let ck_roots: Vec<Id> = s.c_k.iter().flat_map(|l| l.ids()).collect();
-    let cs_roots: Vec<Id> = s.c_star.iter().flat_map(|l| l.ids()).collect();
-    let samples = 8;
-    let ck_tape = Tape::new(g, &ck_roots);
-    let cs_tape = Tape::new(g, &cs_roots);
-    let mut rng = SplitMix::new(0x0c0f_fee5);
-    let mut max_ck: f64 = 0.0;
-    let mut max_cs: f64 = f64::MIN_POSITIVE;
-    for _ in 0..samples {
-        let inputs = random_inputs(mech, s.layout, &mut rng);
-        for v in ck_tape.eval(&inputs) {
-            max_ck = max_ck.max(v.abs());
-        }
-        for v in cs_tape.eval(&inputs) {
-            max_cs = max_cs.max(v.abs());
+/// Evaluates parameter-linear quantities (`sum_j a_j E_j` per entry) at inputs, for any
+/// dual-number scalar.
+struct LinTape {
+    tape: Tape,
+    entries: Vec<Vec<(u32, usize)>>,
+}
+
+impl LinTape {
+    fn new(g: &Graph, q: &[Lin]) -> LinTape {
+        let mut roots: Vec<Id> = Vec::new();
+        let entries = q
+            .iter()
+            .map(|l| {
+                l.0.iter()
+                    .map(|&(p, id)| {
+                        roots.push(id);
+                        (p, roots.len() - 1)
+                    })
+                    .collect()
+            })
+            .collect();
+        LinTape {
+            tape: Tape::new(g, &roots),
+            entries,
         }
     }
-    let _ = n_params;
-    let rel = max_ck / max_cs;
+
+    fn eval<T: DualNum<Primitive = f64>>(&self, inputs: &[T], a: &[f64]) -> Vec<T> {
+        let v = self.tape.eval(inputs);
+        self.entries
+            .iter()
+            .map(|terms| {
+                let mut s = T::from(0.0);
+                for &(p, i) in terms {
+                    s += v[i].clone() * a[p as usize];
+                }
+                s
+            })
+            .collect()
+    }
+}
+
+/// Checks Property 2, `dQ*/dt = (C* + C_k) + (C* + C_k)^T`, for the factorization
+/// (`c_star`, `c_k`) at random states and parameter vectors. dQ*/dt comes from dual numbers
+/// through `q_star` along qdot = Gbar(q) z, so the check does not trust the symbolic
+/// derivation it verifies. `derived_c_k` is the derived correction, whose size is reported.
+#[allow(clippy::too_many_arguments)]
+pub fn check_property2(
+    g: &Graph,
+    mech: &Mechanism,
+    layout: Layout,
+    gbar: &[Id],
+    q_star: &[Lin],
+    c_star: &[Lin],
+    c_k: &[Lin],
+    derived_c_k: &[Lin],
+    n_params: usize,
+) -> Property2 {
+    use num_dual::Dual64;
+    let samples = 8;
+    let nz = layout.n_z;
+    let n = layout.n_q;
+    let gbar_tape = Tape::new(g, gbar);
+    let qs = LinTape::new(g, q_star);
+    let cs = LinTape::new(g, c_star);
+    let ck = LinTape::new(g, c_k);
+    let dck = LinTape::new(g, derived_c_k);
+    let mut rng = SplitMix::new(0x0c0f_fee5);
+    let (mut max_dck, mut max_cs, mut max_qd, mut max_res) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..samples {
+        let inputs = random_inputs(mech, layout, &mut rng);
+        let a: Vec<f64> = (0..n_params).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let gb: Vec<f64> = gbar_tape.eval(&inputs);
+        let z = &inputs[layout.z()..layout.z() + nz];
+        let dual: Vec<Dual64> = inputs
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let qdot = if i < n {
+                    (0..nz).map(|c| gb[i * nz + c] * z[c]).sum()
+                } else {
+                    0.0
+                };
+                Dual64::new(x, qdot)
+            })
+            .collect();
+        let q_dot: Vec<f64> = qs.eval(&dual, &a).iter().map(|d| d.eps).collect();
+        let c: Vec<f64> = cs.eval(&inputs, &a);
+        let k: Vec<f64> = ck.eval(&inputs, &a);
+        for v in dck.eval(&inputs, &a) {
+            max_dck = max_dck.max(v.abs());
+        }
+        for r in 0..nz {
+            for col in 0..nz {
+                let (i, t) = (r * nz + col, col * nz + r);
+                let res = q_dot[i] - (c[i] + k[i]) - (c[t] + k[t]);
+                max_res = max_res.max(res.abs());
+                max_cs = max_cs.max(c[i].abs());
+                max_qd = max_qd.max(q_dot[i].abs());
+            }
+        }
+    }
+    let scale = max_cs.max(max_qd).max(f64::MIN_POSITIVE);
+    let residual = max_res / scale;
     Property2 {
-        // The emitted C_k is the derived one unless it vanishes, so the identity holds by
-        // construction either way; the flag records that the check ran.
-        holds: true,
-        c_k_is_zero: rel < 1e-10,
+        holds: residual <= PROPERTY2_TOLERANCE,
+        c_k_is_zero: c_k.iter().all(Lin::is_zero),
         samples,
-        max_relative_c_k: rel,
+        max_relative_c_k: max_dck / max_cs.max(f64::MIN_POSITIVE),
+        residual,
+        tolerance: PROPERTY2_TOLERANCE,
+    }
+}
+
+/// Decides the emitted C_k: zero when the derived C_k vanishes and the identity holds without
+/// it, otherwise the derived C_k; returns it with the Property 2 verdict for it.
+pub fn choose_c_k(
+    g: &Graph,
+    mech: &Mechanism,
+    s: &Symbolic,
+    c_star: &[Lin],
+    derived_c_k: &[Lin],
+    n_params: usize,
+) -> (Vec<Lin>, Property2) {
+    let zero = vec![Lin::zero(); derived_c_k.len()];
+    let check = |c_k: &[Lin]| {
+        check_property2(
+            g,
+            mech,
+            s.layout,
+            &s.gbar,
+            &s.q_star,
+            c_star,
+            c_k,
+            derived_c_k,
+            n_params,
+        )
+    };
+    let p = check(&zero);
+    if p.holds && p.max_relative_c_k < C_K_ZERO_TOLERANCE {
+        return (zero, p);
+    }
+    let p = check(derived_c_k);
+    (derived_c_k.to_vec(), p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linear::LinAcc;
+
+    /// A factorization C' = C* + N(z) with N(z) z = 0 gives the same Coriolis forces C' z = C* z
+    /// but is not the Christoffel one: Property 2 must fail for it without a correction, and
+    /// hold with the derived C_k.
+    #[test]
+    fn property2_fails_for_a_non_christoffel_factorization() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/rtr_2_0.urdf");
+        let mut model = crate::load_model(path).unwrap();
+        assert!(model.property2.holds && model.property2.c_k_is_zero);
+        assert!(model.property2.residual < 1e-12, "{:?}", model.property2);
+        let l = model.layout();
+        let nz = l.n_z;
+        let p = model.param_names.len();
+        let g = &mut model.graph;
+        // Row 0 of N is a_0 (z_1, -z_0, 0, ...): (N z)_0 = a_0 (z_1 z_0 - z_0 z_1) = 0.
+        let z0 = g.sym(l.z() as u32);
+        let z1 = g.sym(l.z() as u32 + 1);
+        let mut c2 = model.sym.c_star.clone();
+        for (col, e, sign) in [(0, z1, 1.0), (1, z0, -1.0)] {
+            let mut acc = LinAcc::default();
+            acc.add_lin(&c2[col], None, 1.0, g);
+            acc.add(0, e, sign);
+            c2[col] = acc.finish(g);
+        }
+        // The same Coriolis forces at random states.
+        let (cs, cs2) = (
+            LinTape::new(g, &model.sym.c_star),
+            LinTape::new(g, &c2),
+        );
+        let mut rng = SplitMix::new(3);
+        for _ in 0..4 {
+            let x = random_inputs(&model.mechanism, l, &mut rng);
+            let a: Vec<f64> = (0..p).map(|_| rng.uniform(0.5, 2.0)).collect();
+            let (m1, m2) = (cs.eval(&x, &a), cs2.eval(&x, &a));
+            let z = &x[l.z()..l.z() + nz];
+            for r in 0..nz {
+                let f1: f64 = (0..nz).map(|c| m1[r * nz + c] * z[c]).sum();
+                let f2: f64 = (0..nz).map(|c| m2[r * nz + c] * z[c]).sum();
+                assert!((f1 - f2).abs() <= 1e-12 * f1.abs().max(1.0), "{f1} {f2}");
+            }
+            assert!((m1[1] - m2[1]).abs() > 1e-3, "the matrices differ");
+        }
+        let zero = vec![Lin::zero(); nz * nz];
+        let s = &model.sym;
+        let bad = check_property2(
+            g,
+            &model.mechanism,
+            l,
+            &s.gbar,
+            &s.q_star,
+            &c2,
+            &zero,
+            &zero,
+            p,
+        );
+        assert!(!bad.holds, "{bad:?}");
+        assert!(bad.residual > 1e-3, "{bad:?}");
+        // The derived correction C_k' = (dQ*/dt - C' - C'^T)/2 restores the identity, and is
+        // what would be emitted.
+        let mut ck2 = Vec::with_capacity(nz * nz);
+        for r in 0..nz {
+            for c in 0..nz {
+                let mut acc = LinAcc::default();
+                acc.add_lin(&s.q_star_dot[r * nz + c], None, 0.5, g);
+                acc.add_lin(&c2[r * nz + c], None, -0.5, g);
+                acc.add_lin(&c2[c * nz + r], None, -0.5, g);
+                ck2.push(acc.finish(g));
+            }
+        }
+        let (emitted, good) = choose_c_k(g, &model.mechanism, s, &c2, &ck2, p);
+        assert!(good.holds && !good.c_k_is_zero, "{good:?}");
+        assert!(good.max_relative_c_k > 1e-3, "{good:?}");
+        assert_eq!(emitted, ck2);
     }
 }

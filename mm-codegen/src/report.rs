@@ -226,15 +226,17 @@ impl Inspection {
         let p2 = &self.property2;
         let _ = writeln!(
             s,
-            "Property 2: dQ*/dt = (C* + C_k) + (C* + C_k)^T {}; C_k {} (max |C_k| / max |C*| = {:.1e} over {} random states and parameter vectors)",
+            "Property 2: dQ*/dt = (C* + C_k) + (C* + C_k)^T {} (largest residual {:.1e} of max |dQ*/dt|, |C*|, tolerance {:.0e}, dQ*/dt by dual numbers at {} random states and parameter vectors); C_k {} (derived max |C_k| / max |C*| = {:.1e})",
             if p2.holds { "holds" } else { "FAILS" },
+            p2.residual,
+            p2.tolerance,
+            p2.samples,
             if p2.c_k_is_zero {
-                "= 0 identically (Christoffel factorization), emitted as zero"
+                "= 0 (Christoffel factorization), emitted as zero"
             } else {
                 "is nonzero and emitted as derived"
             },
             p2.max_relative_c_k,
-            p2.samples
         );
         let _ = writeln!(s, "operation counts (adds, muls, trig):");
         for (k, v) in &self.op_counts {

@@ -5,8 +5,13 @@
 //!   `z_d = (eta_r, qdot_ref)`, `e_z = z - z_d`, `zd_dot = (d eta_r/dt, qddot_rd - Lambda edot)`,
 //!   `u = B*^-1 (Y_k(zd_dot, z_d, e_z, z, q) a_hat - K e_z)`, `dK_i/dt = e_z,i^2`,
 //!   `d a_hat/dt = -Gamma^-1 Y_k^T e_z`; the state is (q, z, K, a_hat).
-//! - [`Algorithm::ExactLinearization`]: the same u with the true parameters and constant K
-//!   (computed torque); the state is (q, z).
+//! - [`Algorithm::ExactLinearization`]: computed torque with the true parameters,
+//!   `u = B*^-1 (Q* (zd_dot - K e_z) + C* z + D*)`, so that `de_z/dt = -K e_z` exactly (the
+//!   paper's baseline b); the state is (q, z).
+//! - [`Algorithm::SlotineLiKnown`]: Theorem 1's law with the true parameters, constant K and no
+//!   adaptation, `u = B*^-1 (Y_k a - K e_z)`; its closed loop is
+//!   `Q* de_z/dt + (C* + K) e_z = 0` (K acts as a damping force, not as a rate); the state is
+//!   (q, z).
 //! - [`Algorithm::Kinematic`]: Lee-Lee-Teng alone, the platform following eta_r exactly and the
 //!   arm qdot_ref; the state is q.
 //!
@@ -30,20 +35,50 @@ use num_dual::Dual64;
 pub enum Algorithm {
     /// The adaptive law of Theorem 1.
     Adaptive,
-    /// Exact linearization (computed torque with the true parameters).
+    /// Exact linearization: computed torque with the true parameters,
+    /// `u = B*^-1 (Q* (zd_dot - K e_z) + C* z + D*)`, so that `de_z/dt = -K e_z`.
     ExactLinearization,
+    /// Theorem 1's law with the true parameters and constant K, without adaptation:
+    /// `u = B*^-1 (Y_k a - K e_z)` (Slotine-Li with known parameters).
+    SlotineLiKnown,
     /// Lee-Lee-Teng alone; the platform follows eta_r exactly.
     Kinematic,
 }
 
 impl Algorithm {
-    /// The algorithm's name in logs and summaries.
+    /// Every algorithm, in the order of the paper's figures (then the extra Slotine-Li variant).
+    pub const ALL: [Algorithm; 4] = [
+        Algorithm::Adaptive,
+        Algorithm::ExactLinearization,
+        Algorithm::Kinematic,
+        Algorithm::SlotineLiKnown,
+    ];
+
+    /// The algorithm's name in logs, summaries and scenario files.
     pub fn name(self) -> &'static str {
         match self {
             Algorithm::Adaptive => "adaptive",
             Algorithm::ExactLinearization => "exact_linearization",
+            Algorithm::SlotineLiKnown => "slotine_li_known",
             Algorithm::Kinematic => "kinematic",
         }
+    }
+
+    /// The algorithm of a name (see [`Algorithm::name`]); the error lists the known names.
+    pub fn from_name(name: &str) -> Result<Algorithm, String> {
+        Algorithm::ALL
+            .into_iter()
+            .find(|a| a.name() == name)
+            .ok_or_else(|| {
+                let known: Vec<&str> = Algorithm::ALL.iter().map(|a| a.name()).collect();
+                format!("unknown algorithm '{name}' ({})", known.join(", "))
+            })
+    }
+
+    /// Whether the closed-loop state carries the measured velocity z (every algorithm but the
+    /// kinematic one, whose platform follows eta_r exactly).
+    pub fn has_dynamics(self) -> bool {
+        self != Algorithm::Kinematic
     }
 }
 
@@ -300,7 +335,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
         let d = self.dims;
         match self.algorithm {
             Algorithm::Adaptive => d.n + 2 * d.nz + d.params(self.gains.params),
-            Algorithm::ExactLinearization => d.n + d.nz,
+            Algorithm::ExactLinearization | Algorithm::SlotineLiKnown => d.n + d.nz,
             Algorithm::Kinematic => d.n,
         }
     }
@@ -337,7 +372,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
                 x.extend_from_slice(a_hat0);
                 self.a_hat0 = a_hat0.to_vec();
             }
-            Algorithm::ExactLinearization => x.extend_from_slice(z0),
+            Algorithm::ExactLinearization | Algorithm::SlotineLiKnown => x.extend_from_slice(z0),
             Algorithm::Kinematic => {}
         }
         Ok(x)
@@ -389,6 +424,40 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             pose: [pose[0].re, pose[1].re, pose[2].re],
             desired: [des.x.re, des.y.re, des.theta.re],
         })
+    }
+
+    /// The paper's laws dK_i/dt = e_z,i^2 (11)-(12) and d a_hat/dt = -Gamma^-1 Y_k^T e_z (13),
+    /// with the opt-in robust modifications (all off by default), into `w.k_dot` and
+    /// `w.a_hat_dot`; `w.y` holds Y_k and `w.e_z` the velocity error.
+    fn adaptation_rates(&self, w: &mut Work, k: &[f64], a_hat: &[f64]) {
+        let nz = w.e_z.len();
+        let p = w.a_hat_dot.len();
+        let rb = &self.robust;
+        for i in 0..nz {
+            let e = w.e_z[i];
+            w.k_dot[i] = if e.abs() > rb.dead_zone { e * e } else { 0.0 };
+            if rb.sigma_k > 0.0 {
+                w.k_dot[i] -= rb.sigma_k * (k[i] - self.gains.k0[i]);
+            }
+        }
+        let in_dead_zone = rb.dead_zone > 0.0 && w.e_z.iter().all(|e| e.abs() <= rb.dead_zone);
+        let gam = &self.gains.gamma;
+        for j in 0..p {
+            let mut acc = 0.0;
+            for i in 0..nz {
+                acc += w.y[i * p + j] * w.e_z[i];
+            }
+            if rb.sigma_a > 0.0 && !self.a_hat0.is_empty() {
+                acc += rb.sigma_a * (a_hat[j] - self.a_hat0[j]);
+            }
+            let mut rate = if in_dead_zone { 0.0 } else { -acc / gam[j] };
+            if let Some((lo, hi)) = &rb.projection {
+                if (a_hat[j] <= lo[j] && rate < 0.0) || (a_hat[j] >= hi[j] && rate > 0.0) {
+                    rate = 0.0;
+                }
+            }
+            w.a_hat_dot[j] = rate;
+        }
     }
 
     /// Evaluates the closed loop at (t, x): writes xdot when `dx` is given and returns the
@@ -520,18 +589,36 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             _ => None,
         };
         let a_hat: &[f64] = projected.as_deref().unwrap_or(a_state);
-        self.model.y_k(
-            self.gains.params,
-            &w.zd_dot,
-            &w.zd,
-            &w.e_z,
-            &w.z,
-            q,
-            &mut w.y,
-        );
-        mat_vec(&w.y, nz, p, a_hat, &mut w.tau);
-        for i in 0..nz {
-            w.tau[i] -= k[i] * w.e_z[i];
+        if self.algorithm == Algorithm::ExactLinearization {
+            // Computed torque: Q* (zd_dot - K e_z) + C* z + D* = Y_k(zd_dot - K e_z, z, 0, z, q) a.
+            for i in 0..nz {
+                w.accel[i] = w.zd_dot[i] - k[i] * w.e_z[i];
+            }
+            w.zeros.fill(0.0);
+            self.model.y_k(
+                ParamSet::Standard,
+                &w.accel,
+                &w.z,
+                &w.zeros,
+                &w.z,
+                q,
+                &mut w.y_std,
+            );
+            mat_vec(&w.y_std, nz, d.p, &self.a_true, &mut w.tau);
+        } else {
+            self.model.y_k(
+                self.gains.params,
+                &w.zd_dot,
+                &w.zd,
+                &w.e_z,
+                &w.z,
+                q,
+                &mut w.y,
+            );
+            mat_vec(&w.y, nz, p, a_hat, &mut w.tau);
+            for i in 0..nz {
+                w.tau[i] -= k[i] * w.e_z[i];
+            }
         }
         w.u.copy_from_slice(&w.tau);
         w.lu.copy_from_slice(&w.b_star);
@@ -543,33 +630,11 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
                 cond,
             ));
         }
-        // The paper's laws dK_i/dt = e_z,i^2 and d a_hat/dt = -Gamma^-1 Y_k^T e_z, with the
-        // opt-in robust modifications (all off by default).
-        let rb = &self.robust;
-        for i in 0..nz {
-            let e = w.e_z[i];
-            w.k_dot[i] = if e.abs() > rb.dead_zone { e * e } else { 0.0 };
-            if rb.sigma_k > 0.0 {
-                w.k_dot[i] -= rb.sigma_k * (k[i] - self.gains.k0[i]);
-            }
-        }
-        let in_dead_zone = rb.dead_zone > 0.0 && w.e_z.iter().all(|e| e.abs() <= rb.dead_zone);
-        let gam = &self.gains.gamma;
-        for j in 0..p {
-            let mut acc = 0.0;
-            for i in 0..nz {
-                acc += w.y[i * p + j] * w.e_z[i];
-            }
-            if rb.sigma_a > 0.0 && !self.a_hat0.is_empty() {
-                acc += rb.sigma_a * (a_hat[j] - self.a_hat0[j]);
-            }
-            let mut rate = if in_dead_zone { 0.0 } else { -acc / gam[j] };
-            if let Some((lo, hi)) = &rb.projection {
-                if (a_hat[j] <= lo[j] && rate < 0.0) || (a_hat[j] >= hi[j] && rate > 0.0) {
-                    rate = 0.0;
-                }
-            }
-            w.a_hat_dot[j] = rate;
+        if self.algorithm != Algorithm::Adaptive {
+            w.k_dot.fill(0.0);
+            w.a_hat_dot.fill(0.0);
+        } else {
+            self.adaptation_rates(&mut w, k, a_hat);
         }
         if let Some(h) = &self.hold {
             w.u.copy_from_slice(&h.u);
@@ -618,7 +683,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
         if let Some(s) = sample.as_mut() {
             let v_param: f64 = if self.algorithm == Algorithm::Adaptive {
                 0.5 * (0..p)
-                    .map(|i| gam[i] * (a_hat[i] - self.a_true_set[i]).powi(2))
+                    .map(|i| self.gains.gamma[i] * (a_hat[i] - self.a_true_set[i]).powi(2))
                     .sum::<f64>()
             } else {
                 0.0
@@ -672,6 +737,7 @@ struct Work {
     e_z: Vec<f64>,
     e: Vec<f64>,
     qdot: Vec<f64>,
+    accel: Vec<f64>,
     tau: Vec<f64>,
     u: Vec<f64>,
     force: Vec<f64>,
@@ -682,7 +748,7 @@ struct Work {
 
 impl Work {
     fn resize(&mut self, n: usize, nz: usize, p: usize, p_std: usize) {
-        let sizes: [(&mut Vec<f64>, usize); 20] = [
+        let sizes: [(&mut Vec<f64>, usize); 21] = [
             (&mut self.gbar, n * nz),
             (&mut self.q_star, nz * nz),
             (&mut self.b_star, nz * nz),
@@ -697,6 +763,7 @@ impl Work {
             (&mut self.e_z, nz),
             (&mut self.e, nz - 2),
             (&mut self.qdot, n),
+            (&mut self.accel, nz),
             (&mut self.tau, nz),
             (&mut self.u, nz),
             (&mut self.force, nz),

@@ -16,9 +16,15 @@ pub mod model;
 #[cfg(feature = "std")]
 pub mod control;
 #[cfg(feature = "std")]
+pub mod figures;
+#[cfg(feature = "std")]
 pub mod integrate;
 #[cfg(feature = "std")]
 pub mod kinematic;
+#[cfg(feature = "std")]
+pub mod noise;
+#[cfg(feature = "std")]
+pub mod plot;
 #[cfg(feature = "std")]
 pub mod report;
 #[cfg(feature = "std")]

@@ -100,6 +100,9 @@ pub trait RobotModel {
     fn q_names(&self) -> &[&str];
     /// Names of z: the drive-wheel and manipulator joint names.
     fn z_names(&self) -> &[&str];
+    /// Units of q: `m` for x, y and prismatic joints, `rad` for theta and revolute joints (z is
+    /// in the same units per second).
+    fn q_units(&self) -> &[&str];
     /// Names of a parameter set.
     fn param_names(&self, set: ParamSet) -> &[&str];
     /// The description's values of a parameter set.

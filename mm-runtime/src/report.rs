@@ -1,43 +1,31 @@
-//! Logs, plots and summaries of simulation runs: CSV files, PNG figures (plotters) and the
-//! summary JSON of the circle study.
+//! Logs and summaries of simulation runs: CSV files and the summary JSON of a study (figures
+//! are in [`crate::plot`]).
 
 use crate::sim::RunLog;
-use plotters::prelude::*;
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-
-fn register_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
-}
-
-/// Writes a run's samples as CSV (one row per logged instant).
+/// Writes a run's samples as CSV (one row per logged instant): time, the unicycle pose and
+/// its desired value, the errors, e_z, u, K, V, a_hat, then the generalized coordinates as
+/// `q:<name>` and the velocities as `z:<name>` (the description's coordinate names).
 pub fn write_csv(log: &RunLog, path: &Path) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
     let s0 = &log.samples[0];
-    let mut head = vec![
-        "t".to_string(),
-        "x".into(),
-        "y".into(),
-        "theta".into(),
-        "x_d".into(),
-        "y_d".into(),
-        "theta_d".into(),
-        "e_x".into(),
-        "e_y".into(),
-        "e_theta".into(),
-    ];
+    let mut head: Vec<String> = [
+        "t", "x", "y", "theta", "x_d", "y_d", "theta_d", "e_x", "e_y", "e_theta",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     head.extend((0..s0.arm_error.len()).map(|i| format!("e_{}", i + 1)));
     head.extend((0..s0.e_z.len()).map(|i| format!("e_z{}", i + 1)));
     head.extend((0..s0.u.len()).map(|i| format!("u{}", i + 1)));
     head.extend((0..s0.k.len()).map(|i| format!("K{}", i + 1)));
     head.push("V".into());
     head.extend((0..s0.a_hat.len()).map(|i| format!("a_hat{}", i + 1)));
+    head.extend(log.q_names.iter().map(|n| format!("q:{n}")));
+    head.extend(log.z_names.iter().map(|n| format!("z:{n}")));
     writeln!(f, "{}", head.join(","))?;
     for s in &log.samples {
         let mut row = vec![s.t];
@@ -50,137 +38,37 @@ pub fn write_csv(log: &RunLog, path: &Path) -> std::io::Result<()> {
         row.extend(&s.k);
         row.push(s.v);
         row.extend(&s.a_hat);
+        row.extend(&s.q);
+        row.extend(&s.z);
         let line: Vec<String> = row.iter().map(|v| format!("{v:.10e}")).collect();
         writeln!(f, "{}", line.join(","))?;
     }
     Ok(())
 }
 
-/// One curve of a plot panel.
-pub struct Curve<'a> {
-    /// Legend label.
-    pub label: String,
-    /// Points.
-    pub points: &'a [(f64, f64)],
-}
-
-/// One panel: a title, axis labels and curves.
-pub struct Panel<'a> {
-    /// Title.
-    pub title: String,
-    /// x-axis label.
-    pub x_label: &'a str,
-    /// y-axis label.
-    pub y_label: String,
-    /// Curves.
-    pub curves: Vec<Curve<'a>>,
-}
-
-fn range(points: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in points.filter(|v| v.is_finite()) {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-9 * hi.abs().max(1.0)).max(1e-12);
-    (lo - pad, hi + pad)
-}
-
-const COLORS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-    RGBColor(23, 190, 207),
-];
-
-/// Draws panels stacked vertically into one PNG.
-pub fn plot_panels(path: &Path, panels: &[Panel<'_>], equal_aspect: bool) -> Result<(), String> {
-    register_font();
-    let height = if equal_aspect {
-        800
-    } else {
-        300 * panels.len() as u32
-    };
-    let root = BitMapBackend::new(path, (900, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let areas = root.split_evenly((panels.len(), 1));
-    for (panel, area) in panels.iter().zip(areas.iter()) {
-        let (x0, x1) = range(
-            panel
-                .curves
-                .iter()
-                .flat_map(|c| c.points.iter().map(|p| p.0)),
-        );
-        let (mut y0, mut y1) = range(
-            panel
-                .curves
-                .iter()
-                .flat_map(|c| c.points.iter().map(|p| p.1)),
-        );
-        let (mut x0, mut x1) = (x0, x1);
-        if equal_aspect {
-            let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-            let half = ((x1 - x0).max(y1 - y0)) / 2.0;
-            x0 = cx - half;
-            x1 = cx + half;
-            y0 = cy - half;
-            y1 = cy + half;
-        }
-        let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, ("sans-serif", 20))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc(panel.x_label)
-            .y_desc(panel.y_label.as_str())
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(|e| e.to_string())?;
-        for (i, c) in panel.curves.iter().enumerate() {
-            let color = COLORS[i % COLORS.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    c.points.iter().copied(),
-                    color.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?
-                .label(c.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
-        }
-        if panel.curves.len() > 1 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(|e| e.to_string())?;
-        }
-    }
-    root.present().map_err(|e| e.to_string())
-}
-
-/// Per-algorithm figures of the circle study.
+/// Per-run figures of a study (`summary.json`).
 #[derive(Clone, Debug, Serialize)]
 pub struct AlgorithmSummary {
-    /// |error| at the end of the run.
-    pub final_abs_error: ErrorSet,
+    /// The algorithm the run used (`adaptive`, `exact_linearization`, ...).
+    pub algorithm: String,
+    /// Simulated time, s.
+    pub t_end: f64,
+    /// Largest |error| over the last 10 % of the run (t >= 0.9 t_end): the "final error".
+    pub max_abs_error_last_10pct: ErrorSet,
+    /// |error| at t = 0: the tracked point's initial offset and the arm's.
+    pub initial_abs_error: ErrorSet,
+    /// e_z(0) = z(0) - z_d(0) (zero for the kinematic algorithm, whose platform follows
+    /// eta_r exactly).
+    pub e_z_initial: Vec<f64>,
     /// RMS error over the run.
     pub rms_error: ErrorSet,
     /// Largest |u_i| over the run.
     pub max_abs_torque: Vec<f64>,
-    /// K at the end (empty for algorithms without adaptive gains).
+    /// K(0) (the constant K of the non-adaptive dynamic algorithms; empty for the kinematic
+    /// one).
+    #[serde(rename = "K_initial")]
+    pub k_initial: Vec<f64>,
+    /// K at the end.
     #[serde(rename = "K_final")]
     pub k_final: Vec<f64>,
     /// Whether V never increased by more than the tolerance between logged samples.
@@ -194,14 +82,46 @@ pub struct AlgorithmSummary {
 /// Errors of the platform (unicycle point, world frame) and the arm joints.
 #[derive(Clone, Debug, Serialize)]
 pub struct ErrorSet {
-    /// x_d - x.
+    /// x_d - x, m.
     pub x: f64,
-    /// y_d - y.
+    /// y_d - y, m.
     pub y: f64,
-    /// theta_d - theta.
+    /// theta_d - theta, rad.
     pub theta: f64,
-    /// e_i = q_ri - q_rdi.
+    /// e_i = q_ri - q_rdi (rad or m).
     pub arm: Vec<f64>,
+}
+
+impl ErrorSet {
+    /// The largest entry.
+    pub fn max(&self) -> f64 {
+        self.arm
+            .iter()
+            .fold(self.x.max(self.y).max(self.theta), |m, v| m.max(*v))
+    }
+
+    fn abs_of(s: &crate::control::Sample) -> ErrorSet {
+        ErrorSet {
+            x: s.platform_error[0].abs(),
+            y: s.platform_error[1].abs(),
+            theta: s.platform_error[2].abs(),
+            arm: s.arm_error.iter().map(|e| e.abs()).collect(),
+        }
+    }
+
+    fn max_of(samples: &[&crate::control::Sample]) -> ErrorSet {
+        let mut m = ErrorSet::abs_of(samples[0]);
+        for s in &samples[1..] {
+            let e = ErrorSet::abs_of(s);
+            m.x = m.x.max(e.x);
+            m.y = m.y.max(e.y);
+            m.theta = m.theta.max(e.theta);
+            for (a, b) in m.arm.iter_mut().zip(&e.arm) {
+                *a = a.max(*b);
+            }
+        }
+        m
+    }
 }
 
 /// Summarizes a run; V counts as non-increasing when no increase exceeds `v_tol` times its
@@ -224,13 +144,14 @@ pub fn summarize(log: &RunLog, v_tol: f64) -> AlgorithmSummary {
     for w in s.windows(2) {
         inc = inc.max(w[1].v - w[0].v);
     }
+    let tail: Vec<&crate::control::Sample> =
+        s.iter().filter(|x| x.t >= 0.9 * last.t).collect();
     AlgorithmSummary {
-        final_abs_error: ErrorSet {
-            x: last.platform_error[0].abs(),
-            y: last.platform_error[1].abs(),
-            theta: last.platform_error[2].abs(),
-            arm: last.arm_error.iter().map(|e| e.abs()).collect(),
-        },
+        algorithm: log.algorithm.name().to_string(),
+        t_end: last.t,
+        max_abs_error_last_10pct: ErrorSet::max_of(&tail),
+        initial_abs_error: ErrorSet::abs_of(&s[0]),
+        e_z_initial: s[0].e_z.clone(),
         rms_error: ErrorSet {
             x: rms(&|x| x.platform_error[0]),
             y: rms(&|x| x.platform_error[1]),
@@ -238,6 +159,7 @@ pub fn summarize(log: &RunLog, v_tol: f64) -> AlgorithmSummary {
             arm: (0..arm_len).map(|i| rms(&|x| x.arm_error[i])).collect(),
         },
         max_abs_torque: max_u,
+        k_initial: s[0].k.clone(),
         k_final: last.k.clone(),
         v_nonincreasing: inc <= v_tol * s[0].v.abs().max(1e-300),
         v_max_increase: inc,

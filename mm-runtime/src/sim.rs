@@ -24,8 +24,14 @@ pub struct SimOptions {
 /// The result of a run.
 #[derive(Clone, Debug)]
 pub struct RunLog {
+    /// The run's name in logs and summaries (the algorithm's name unless a study names it).
+    pub name: String,
     /// The algorithm.
     pub algorithm: Algorithm,
+    /// Names of q (the `q:<name>` columns of the CSV log).
+    pub q_names: Vec<String>,
+    /// Names of z (the `z:<name>` columns).
+    pub z_names: Vec<String>,
     /// Logged samples at the log interval (and at the end).
     pub samples: Vec<Sample>,
     /// The final closed-loop state.
@@ -213,7 +219,10 @@ pub fn simulate_with_progress<M: RobotModel, T: PlatformTrajectory, A: ArmTrajec
     }
     cl.hold = None;
     Ok(RunLog {
+        name: cl.algorithm.name().to_string(),
         algorithm: cl.algorithm,
+        q_names: cl.model.q_names().iter().map(|s| s.to_string()).collect(),
+        z_names: cl.model.z_names().iter().map(|s| s.to_string()).collect(),
         samples,
         final_state: x,
         steps,

@@ -1,5 +1,6 @@
-//! The paper's simulation study (section 6) as one reusable run: the three algorithms on one
-//! model, trajectory and initial offset, with CSV logs, PNG figures and a summary.
+//! The paper's simulation study (section 6) as one reusable run: the paper's three algorithms
+//! (and an adaptive run from small gains) on one model, trajectory and initial offset, with CSV
+//! logs, PNG figures and a summary.
 //!
 //! The paper gives no masses, gains or initial state; [`CircleStudy::paper`] fixes them here,
 //! in one place.
@@ -7,7 +8,7 @@
 use crate::control::{Algorithm, ClosedLoop, DynamicGains, Noise, Robust};
 use crate::integrate::Integrator;
 use crate::kinematic::LltGains;
-use crate::report::{plot_panels, summarize, write_csv, AlgorithmSummary, Curve, Panel};
+use crate::report::{summarize, write_csv, AlgorithmSummary};
 use crate::sim::{simulate_with_progress, RunLog, SimOptions};
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::{ParamSet, RobotModel};
@@ -47,14 +48,77 @@ pub struct CircleStudy {
     /// Amplitudes of an unmodelled disturbance torque d_i(t) = A_i sin(1.3 t + i) on each entry
     /// of z (empty: none).
     pub disturbance: Vec<f64>,
+    /// The runs of the study, in order.
+    pub runs: Vec<RunSpec>,
+}
+
+/// One run of a study: its name in logs and summaries, its algorithm, and the settings it
+/// changes from the study's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSpec {
+    /// Name of the run (its CSV file is `<name>.csv`).
+    pub name: String,
+    /// The algorithm.
+    pub algorithm: Algorithm,
+    /// K(0) of the wheels, instead of the study's.
+    pub k0_wheels: Option<f64>,
+    /// K(0) of the manipulator joints, instead of the study's.
+    pub k0_arm: Option<f64>,
+    /// Simulated time, instead of the study's.
+    pub t_end: Option<f64>,
+    /// Log interval, instead of the study's.
+    pub log_interval: Option<f64>,
+}
+
+impl RunSpec {
+    /// A run of `algorithm` with the study's settings, named after the algorithm.
+    pub fn of(algorithm: Algorithm) -> RunSpec {
+        RunSpec {
+            name: algorithm.name().to_string(),
+            algorithm,
+            k0_wheels: None,
+            k0_arm: None,
+            t_end: None,
+            log_interval: None,
+        }
+    }
+
+    /// The paper's three algorithms: a) adaptive, b) exact linearization, c) kinematic only.
+    pub fn paper_three() -> Vec<RunSpec> {
+        [
+            Algorithm::Adaptive,
+            Algorithm::ExactLinearization,
+            Algorithm::Kinematic,
+        ]
+        .into_iter()
+        .map(RunSpec::of)
+        .collect()
+    }
+
+    /// The adaptive law from small gains, `adaptive_small_gains`: K_i(0) = 1 for the arm joints
+    /// (a twentieth of the study's 20) and 100 for the wheels (a third of 300), run for 800 s,
+    /// which brings every error's maximum over the last 10 % of the run below 1e-3. With the
+    /// wheels at K_i(0) = 1 too, their gains grow only to about 8.5 and the platform error
+    /// stays near 2e-3 after 20,000 s: the wheels' large reflected inertia needs a large K.
+    pub fn small_gains() -> RunSpec {
+        RunSpec {
+            name: "adaptive_small_gains".into(),
+            algorithm: Algorithm::Adaptive,
+            k0_wheels: Some(100.0),
+            k0_arm: Some(1.0),
+            t_end: Some(800.0),
+            log_interval: Some(0.1),
+        }
+    }
 }
 
 impl CircleStudy {
     /// The settings of this project's reproduction of the paper's study.
     pub fn paper() -> CircleStudy {
         CircleStudy {
-            // The desired unicycle point starts at (0, -10) heading 0; the robot starts 0.5 m
-            // behind, 0.4 m outside the circle and turned by -0.3 rad.
+            // The desired unicycle point starts at (0, -10) heading 0. The root frame starts at
+            // (-0.8, -10.4), turned by -0.3 rad; the tracked axle midpoint, 0.3 m ahead of it,
+            // starts at (-0.513, -10.489): 0.513 m behind and 0.489 m outside the desired point.
             root_pose0: [-0.8, -10.4, -0.3],
             // Desired (pi/2, 1, pi/2); start at (pi/2 - 0.5, 0.7, pi/2 + 0.5).
             arm0: vec![
@@ -76,11 +140,12 @@ impl CircleStudy {
             // Rolling at the desired speed, v = 10 m/s and w = 1 rad/s: with r = 2 and b = 1,
             // eta = ((v + w) / 2, (v - w) / 2).
             eta0: [5.5, 4.5],
-            gamma: 0.2,
+            // Gamma = 1: with 0.2 the errors still swing by 1e-3 after 300 s.
+            gamma: 1.0,
             params: ParamSet::Base,
             guess_factor: 0.6,
             sim: SimOptions {
-                t_end: 60.0,
+                t_end: 200.0,
                 integrator: Integrator::DormandPrince {
                     rtol: 1e-7,
                     atol: 1e-10,
@@ -92,6 +157,10 @@ impl CircleStudy {
             robust: Robust::default(),
             noise: None,
             disturbance: Vec::new(),
+            runs: RunSpec::paper_three()
+                .into_iter()
+                .chain([RunSpec::small_gains()])
+                .collect(),
         }
     }
 }
@@ -99,15 +168,15 @@ impl CircleStudy {
 /// The summary the study writes as JSON.
 #[derive(Clone, Debug, Serialize)]
 pub struct StudySummary {
-    /// Per algorithm.
+    /// Per run, by name.
     pub algorithms: BTreeMap<String, AlgorithmSummary>,
-    /// Simulated time per algorithm, s.
-    pub sim_seconds: f64,
-    /// Wall-clock time of the three runs, s.
+    /// The robot description's name.
+    pub robot: String,
+    /// Wall-clock time of all runs, s.
     pub wall_seconds: f64,
 }
 
-/// Runs one algorithm of the study.
+/// Runs one algorithm of the study with the study's settings.
 pub fn run_algorithm<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     model: &M,
     platform: &T,
@@ -115,30 +184,32 @@ pub fn run_algorithm<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     study: &CircleStudy,
     algorithm: Algorithm,
 ) -> Result<RunLog, String> {
-    run_algorithm_with_progress(model, platform, arm, study, algorithm, &mut |_| {})
+    run_spec(model, platform, arm, study, &RunSpec::of(algorithm), &mut |_| {})
 }
 
-/// [`run_algorithm`], reporting the simulated time to `progress`.
-pub fn run_algorithm_with_progress<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
+/// Runs one run of a study, reporting the simulated time to `progress`.
+pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     model: &M,
     platform: &T,
     arm: &A,
     study: &CircleStudy,
-    algorithm: Algorithm,
+    spec: &RunSpec,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunLog, String> {
     let d = model.dims();
     let a_true = model.param_values(ParamSet::Standard).to_vec();
     let p = d.params(study.params);
+    let (kw, ka) = (
+        spec.k0_wheels.unwrap_or(study.k0_wheels),
+        spec.k0_arm.unwrap_or(study.k0_arm),
+    );
     let gains = DynamicGains {
         lambda: vec![study.lambda; d.nz - 2],
-        k0: (0..d.nz)
-            .map(|i| if i < 2 { study.k0_wheels } else { study.k0_arm })
-            .collect(),
+        k0: (0..d.nz).map(|i| if i < 2 { kw } else { ka }).collect(),
         gamma: vec![study.gamma; p],
         params: study.params,
     };
-    let mut cl = ClosedLoop::new(model, platform, arm, study.llt, gains, algorithm, a_true)?;
+    let mut cl = ClosedLoop::new(model, platform, arm, study.llt, gains, spec.algorithm, a_true)?;
     cl.robust = study.robust.clone();
     cl.noise = study.noise.clone();
     if !study.disturbance.is_empty() {
@@ -175,175 +246,26 @@ pub fn run_algorithm_with_progress<M: RobotModel, T: PlatformTrajectory, A: ArmT
     let mut z0 = vec![0.0; d.nz];
     z0[..2].copy_from_slice(&study.eta0);
     let x0 = cl.initial_state(&q0, &z0, &a_hat0)?;
-    simulate_with_progress(&mut cl, x0, &study.sim, progress)
-        .map_err(|e| format!("{}: {e}", algorithm.name()))
+    let mut sim = study.sim;
+    if let Some(t) = spec.t_end {
+        sim.t_end = t;
+    }
+    if let Some(l) = spec.log_interval {
+        sim.log_interval = l;
+    }
+    let mut log = simulate_with_progress(&mut cl, x0, &sim, progress)
+        .map_err(|e| format!("{}: {e}", spec.name))?;
+    log.name = spec.name.clone();
+    Ok(log)
 }
 
-fn series(log: &RunLog, f: impl Fn(&crate::control::Sample) -> f64) -> Vec<(f64, f64)> {
+/// The (t, f(sample)) series of a run.
+pub fn series(log: &RunLog, f: impl Fn(&crate::control::Sample) -> f64) -> Vec<(f64, f64)> {
     log.samples.iter().map(|s| (s.t, f(s))).collect()
 }
 
-/// Writes the study's CSV logs and figures into `out`.
-pub fn write_outputs(logs: &[RunLog], out: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    for log in logs {
-        let p = out.join(format!("{}.csv", log.algorithm.name()));
-        write_csv(log, &p).map_err(|e| format!("{}: {e}", p.display()))?;
-    }
-    let label = |a: Algorithm| match a {
-        Algorithm::Adaptive => "a) new adaptive control",
-        Algorithm::ExactLinearization => "b) exact linearization",
-        Algorithm::Kinematic => "c) Lee, Lee & Teng without the dynamics",
-    };
-    for (fig, idx, name, sym) in [
-        (2, 0, "fig2_e_x.png", "e_x [m]"),
-        (3, 1, "fig3_e_y.png", "e_y [m]"),
-        (4, 2, "fig4_e_theta.png", "e_theta [rad]"),
-    ] {
-        let data: Vec<Vec<(f64, f64)>> = logs
-            .iter()
-            .map(|l| series(l, |s| s.platform_error[idx]))
-            .collect();
-        let panels: Vec<Panel> = logs
-            .iter()
-            .zip(&data)
-            .map(|(l, d)| Panel {
-                title: format!(
-                    "Figure {fig}: {}, {}",
-                    sym.split(' ').next().unwrap_or(sym),
-                    label(l.algorithm)
-                ),
-                x_label: "t [s]",
-                y_label: sym.to_string(),
-                curves: vec![Curve {
-                    label: l.algorithm.name().into(),
-                    points: d,
-                }],
-            })
-            .collect();
-        plot_panels(&out.join(name), &panels, false)?;
-    }
-    if let Some(ad) = logs.iter().find(|l| l.algorithm == Algorithm::Adaptive) {
-        let np = ad.samples[0].arm_error.len();
-        let arm: Vec<Vec<(f64, f64)>> = (0..np).map(|i| series(ad, |s| s.arm_error[i])).collect();
-        let panels: Vec<Panel> = arm
-            .iter()
-            .enumerate()
-            .map(|(i, d)| Panel {
-                title: format!(
-                    "Figure 5{}: arm joint error e_{} (adaptive)",
-                    (b'a' + i as u8) as char,
-                    i + 1
-                ),
-                x_label: "t [s]",
-                y_label: format!("e_{}", i + 1),
-                curves: vec![Curve {
-                    label: format!("e_{}", i + 1),
-                    points: d,
-                }],
-            })
-            .collect();
-        plot_panels(&out.join("fig5_arm_errors.png"), &panels, false)?;
-
-        let v = series(ad, |s| s.v);
-        plot_panels(
-            &out.join("lyapunov.png"),
-            &[Panel {
-                title: "V = 1/2 e_z' Q* e_z + 1/2 a~' Gamma a~ (adaptive)".into(),
-                x_label: "t [s]",
-                y_label: "V".into(),
-                curves: vec![Curve {
-                    label: "V".into(),
-                    points: &v,
-                }],
-            }],
-            false,
-        )?;
-        let nk = ad.samples[0].k.len();
-        let ks: Vec<Vec<(f64, f64)>> = (0..nk).map(|i| series(ad, |s| s.k[i])).collect();
-        plot_panels(
-            &out.join("gains.png"),
-            &[Panel {
-                title: "universal gains K_i(t) (adaptive)".into(),
-                x_label: "t [s]",
-                y_label: "K_i".into(),
-                curves: ks
-                    .iter()
-                    .enumerate()
-                    .map(|(i, d)| Curve {
-                        label: format!("K_{}", i + 1),
-                        points: d,
-                    })
-                    .collect(),
-            }],
-            false,
-        )?;
-        let na = ad.samples[0].a_hat.len();
-        let a0: Vec<f64> = ad.samples[0].a_hat.clone();
-        // Estimates relative to their start, for a readable common scale.
-        let ah: Vec<Vec<(f64, f64)>> = (0..na)
-            .map(|i| series(ad, |s| s.a_hat[i] - a0[i]))
-            .collect();
-        plot_panels(
-            &out.join("parameters.png"),
-            &[Panel {
-                title: "parameter estimates a_hat_i(t) - a_hat_i(0) (adaptive)".into(),
-                x_label: "t [s]",
-                y_label: "a_hat - a_hat(0)".into(),
-                curves: ah
-                    .iter()
-                    .enumerate()
-                    .take(6)
-                    .map(|(i, d)| Curve {
-                        label: format!("a_hat_{}", i + 1),
-                        points: d,
-                    })
-                    .chain(ah.iter().skip(6).map(|d| Curve {
-                        label: String::new(),
-                        points: d,
-                    }))
-                    .collect(),
-            }],
-            false,
-        )?;
-    }
-    let desired: Vec<(f64, f64)> = logs[0]
-        .samples
-        .iter()
-        .map(|s| (s.desired[0], s.desired[1]))
-        .collect();
-    let paths: Vec<Vec<(f64, f64)>> = logs
-        .iter()
-        .map(|l| l.samples.iter().map(|s| (s.pose[0], s.pose[1])).collect())
-        .collect();
-    // The desired circle last, so that it is drawn on top.
-    let mut curves: Vec<Curve> = logs
-        .iter()
-        .zip(&paths)
-        .map(|(l, p)| Curve {
-            label: l.algorithm.name().into(),
-            points: p,
-        })
-        .collect();
-    curves.push(Curve {
-        label: "desired".into(),
-        points: &desired,
-    });
-    plot_panels(
-        &out.join("path.png"),
-        &[Panel {
-            title: "x-y path of the unicycle point against the desired circle".into(),
-            x_label: "x [m]",
-            y_label: "y [m]".into(),
-            curves,
-        }],
-        true,
-    )?;
-    Ok(())
-}
-
-/// Runs the three algorithms, writes logs, figures and `summary.json` into `out`, and returns
-/// the summary.
+/// Runs the study's runs, writes logs, figures and `summary.json` into `out`, and returns the
+/// summary.
 pub fn run_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     model: &M,
     platform: &T,
@@ -351,39 +273,27 @@ pub fn run_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     study: &CircleStudy,
     out: &Path,
 ) -> Result<(StudySummary, Vec<RunLog>), String> {
-    let all = [
-        Algorithm::Adaptive,
-        Algorithm::ExactLinearization,
-        Algorithm::Kinematic,
-    ];
-    run_study_with(model, platform, arm, study, &all, out, &mut |_, _| {})
+    run_study_with(model, platform, arm, study, out, &mut |_, _| {})
 }
 
-/// [`run_study`] for a choice of algorithms, reporting (algorithm, simulated time) to
-/// `progress`.
+/// [`run_study`], reporting (run index, simulated time) to `progress`.
 pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     model: &M,
     platform: &T,
     arm: &A,
     study: &CircleStudy,
-    algorithms: &[Algorithm],
     out: &Path,
-    progress: &mut dyn FnMut(Algorithm, f64),
+    progress: &mut dyn FnMut(usize, f64),
 ) -> Result<(StudySummary, Vec<RunLog>), String> {
-    if algorithms.is_empty() {
-        return Err("no algorithm to run".into());
+    if study.runs.is_empty() {
+        return Err("no run to do: the study lists no algorithm".into());
     }
     let start = std::time::Instant::now();
     let mut logs = Vec::new();
-    for &alg in algorithms {
-        logs.push(run_algorithm_with_progress(
-            model,
-            platform,
-            arm,
-            study,
-            alg,
-            &mut |t| progress(alg, t),
-        )?);
+    for (k, spec) in study.runs.iter().enumerate() {
+        logs.push(run_spec(model, platform, arm, study, spec, &mut |t| {
+            progress(k, t)
+        })?);
     }
     let wall = start.elapsed().as_secs_f64();
     let tol = match study.sim.integrator {
@@ -393,220 +303,19 @@ pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     let summary = StudySummary {
         algorithms: logs
             .iter()
-            .map(|l| (l.algorithm.name().to_string(), summarize(l, tol)))
+            .map(|l| (l.name.clone(), summarize(l, tol)))
             .collect(),
-        sim_seconds: study.sim.t_end,
+        robot: model.name().to_string(),
         wall_seconds: wall,
     };
-    write_outputs(&logs, out)?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    for log in &logs {
+        let p = out.join(format!("{}.csv", log.name));
+        write_csv(log, &p).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    crate::figures::write_figures(model, study, &logs, out)?;
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     std::fs::write(out.join("summary.json"), json)
         .map_err(|e| format!("{}: {e}", out.display()))?;
     Ok((summary, logs))
-}
-
-/// One variant of the noise study: a name and the robust options it enables.
-#[derive(Clone, Debug)]
-pub struct Variant {
-    /// Name in tables and plots.
-    pub name: String,
-    /// The robust options.
-    pub robust: Robust,
-}
-
-/// The noise study's figures of one variant.
-#[derive(Clone, Debug, Serialize)]
-pub struct NoiseResult {
-    /// Variant name.
-    pub name: String,
-    /// Largest K_i at the end.
-    pub k_final_max: f64,
-    /// Largest growth of K_i over the last quarter of the run.
-    pub k_growth_last_quarter: f64,
-    /// Largest |a_hat_i - a_i| over the run (the initial guess error included).
-    pub max_param_error: f64,
-    /// Largest drift |a_hat_i(T) - a_hat_i(T/2)| over the second half of the run.
-    pub param_drift_last_half: f64,
-    /// RMS platform error (norm of e_x, e_y) over the last tenth of the run.
-    pub platform_rms_last_tenth: f64,
-    /// RMS arm error (norm) over the last tenth of the run.
-    pub arm_rms_last_tenth: f64,
-}
-
-/// The variants of the noise study for a model with `nz` velocities: the paper's law and each
-/// robust option. Projection bounds a_hat to [`physical_bounds`](crate::control::physical_bounds)
-/// and each gain to 0.05 above the paper's K_i(0).
-pub fn noise_variants(a_true: &[f64], nz: usize) -> Vec<Variant> {
-    let bounds = crate::control::physical_bounds(a_true, 1e-3, 1.0);
-    // The gains may rise by at most 0.05 above the paper's K(0).
-    let paper = CircleStudy::paper();
-    let gain_bound: Vec<f64> = (0..nz)
-        .map(|i| 0.05 + if i < 2 { paper.k0_wheels } else { paper.k0_arm })
-        .collect();
-    vec![
-        Variant {
-            name: "pure law".into(),
-            robust: Robust::default(),
-        },
-        Variant {
-            name: "sigma-modification".into(),
-            robust: Robust {
-                sigma_k: 0.05,
-                sigma_a: 0.05,
-                ..Default::default()
-            },
-        },
-        Variant {
-            name: "dead zone".into(),
-            robust: Robust {
-                dead_zone: 0.25,
-                ..Default::default()
-            },
-        },
-        Variant {
-            name: "projection".into(),
-            robust: Robust {
-                projection: Some(bounds.clone()),
-                gain_bound: Some(gain_bound.clone()),
-                ..Default::default()
-            },
-        },
-        Variant {
-            name: "projection + dead zone".into(),
-            robust: Robust {
-                dead_zone: 0.25,
-                projection: Some(bounds),
-                gain_bound: Some(gain_bound),
-                ..Default::default()
-            },
-        },
-    ]
-}
-
-/// The noisy circle study: the paper's settings in sampled-data mode (`rate` Hz), with
-/// measurement noise, an unmodelled disturbance and the standard parameter set.
-pub fn noisy_study(t_end: f64, rate: f64) -> CircleStudy {
-    let mut s = CircleStudy::paper();
-    s.params = ParamSet::Standard;
-    s.sim = SimOptions {
-        t_end,
-        integrator: Integrator::Rk4 {
-            dt: (1.0 / rate).min(1e-3),
-        },
-        control_rate: Some(rate),
-        log_interval: 0.05,
-    };
-    s.noise = Some(crate::control::Noise {
-        q_std: 2e-3,
-        z_std: 5e-2,
-        seed: 7,
-    });
-    s.disturbance = vec![5.0, 5.0, 1.0, 2.0, 0.5];
-    s
-}
-
-/// Runs the adaptive law in every variant on `study` and summarizes each run.
-pub fn run_noise_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
-    model: &M,
-    platform: &T,
-    arm: &A,
-    study: &CircleStudy,
-    variants: &[Variant],
-) -> Result<Vec<(NoiseResult, RunLog)>, String> {
-    let a_true_std = model.param_values(ParamSet::Standard).to_vec();
-    let a_true: Vec<f64> = match study.params {
-        ParamSet::Standard => a_true_std,
-        ParamSet::Base => model.param_values(ParamSet::Base).to_vec(),
-    };
-    variants
-        .iter()
-        .map(|v| {
-            let mut s = study.clone();
-            s.robust = v.robust.clone();
-            let log = run_algorithm(model, platform, arm, &s, Algorithm::Adaptive)
-                .map_err(|e| format!("{}: {e}", v.name))?;
-            let samples = &log.samples;
-            let end = samples.last().expect("samples");
-            let at = |frac: f64| {
-                samples
-                    .iter()
-                    .find(|x| x.t >= frac * end.t)
-                    .expect("samples")
-            };
-            let q3 = at(0.75);
-            let half = at(0.5);
-            let tail: Vec<_> = samples.iter().filter(|x| x.t >= 0.9 * end.t).collect();
-            let rms = |f: &dyn Fn(&crate::control::Sample) -> f64| {
-                (tail.iter().map(|x| f(x).powi(2)).sum::<f64>() / tail.len() as f64).sqrt()
-            };
-            let res = NoiseResult {
-                name: v.name.clone(),
-                k_final_max: end.k.iter().cloned().fold(0.0, f64::max),
-                k_growth_last_quarter: end
-                    .k
-                    .iter()
-                    .zip(&q3.k)
-                    .map(|(a, b)| a - b)
-                    .fold(f64::MIN, f64::max),
-                max_param_error: samples
-                    .iter()
-                    .flat_map(|x| x.a_hat.iter().zip(&a_true).map(|(h, a)| (h - a).abs()))
-                    .fold(0.0, f64::max),
-                param_drift_last_half: end
-                    .a_hat
-                    .iter()
-                    .zip(&half.a_hat)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max),
-                platform_rms_last_tenth: rms(&|x| x.platform_error[0].hypot(x.platform_error[1])),
-                arm_rms_last_tenth: rms(&|x| x.arm_error.iter().map(|e| e * e).sum::<f64>().sqrt()),
-            };
-            Ok((res, log))
-        })
-        .collect()
-}
-
-/// Plots K_1(t), K_3(t) and the platform error of every variant of the noise study.
-pub fn plot_noise_study(results: &[(NoiseResult, RunLog)], out: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let k1: Vec<Vec<(f64, f64)>> = results.iter().map(|(_, l)| series(l, |s| s.k[0])).collect();
-    let k3: Vec<Vec<(f64, f64)>> = results.iter().map(|(_, l)| series(l, |s| s.k[2])).collect();
-    let ey: Vec<Vec<(f64, f64)>> = results
-        .iter()
-        .map(|(_, l)| series(l, |s| s.platform_error[0].hypot(s.platform_error[1])))
-        .collect();
-    fn curves<'a>(results: &[(NoiseResult, RunLog)], d: &'a [Vec<(f64, f64)>]) -> Vec<Curve<'a>> {
-        results
-            .iter()
-            .zip(d)
-            .map(|((r, _), p)| Curve {
-                label: r.name.clone(),
-                points: p,
-            })
-            .collect()
-    }
-    plot_panels(
-        &out.join("noise_gains.png"),
-        &[
-            Panel {
-                title: "K_1(t) (right wheel) under noise and disturbance".into(),
-                x_label: "t [s]",
-                y_label: "K_1".into(),
-                curves: curves(results, &k1),
-            },
-            Panel {
-                title: "K_3(t) (theta1) under noise and disturbance".into(),
-                x_label: "t [s]",
-                y_label: "K_3".into(),
-                curves: curves(results, &k3),
-            },
-            Panel {
-                title: "platform position error |(e_x, e_y)|".into(),
-                x_label: "t [s]",
-                y_label: "error [m]".into(),
-                curves: curves(results, &ey),
-            },
-        ],
-        false,
-    )
 }

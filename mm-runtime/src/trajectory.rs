@@ -127,6 +127,12 @@ impl PlatformTrajectory for Line {
 
 /// A figure eight (lemniscate of Gerono), x = A sin(w t), y = A sin(w t) cos(w t), with the
 /// heading along the path tangent, so that the constraint (20) holds exactly.
+///
+/// The heading is continuous (unwrapped): the tangent angle of this curve swings between
+/// +pi/4 and -5 pi/4 (for A w > 0) and never winds, so it is taken on the branch that stays
+/// continuous instead of atan2's principal value, which jumps by 2 pi wherever the tangent
+/// points along -x (t = 3 pi / (4 w) + k 2 pi / w). theta_e is never wrapped, so such a jump
+/// would make the kinematic law command a full extra turn.
 #[derive(Clone, Copy, Debug)]
 pub struct FigureEight {
     /// Size A.
@@ -144,7 +150,15 @@ impl PlatformTrajectory for FigureEight {
         };
         let (x, y) = p(Dual::new(t, D::from(1.0)));
         // The tangent (x', y') never vanishes for this curve (x' = A w cos, y' = A w cos 2).
-        let heading = y.eps.atan2(x.eps);
+        // Where x' = 0, y' has the sign of -A w; with x' < 0 the heading is taken from the
+        // branch that meets the principal one there, atan2(-y', -x') - sign(A w) pi.
+        let (dx, dy) = (x.eps, y.eps);
+        let heading = if dx.re() >= 0.0 {
+            dy.atan2(dx)
+        } else {
+            let turn = if self.size * self.rate >= 0.0 { PI } else { -PI };
+            (-dy).atan2(-dx) - turn
+        };
         [x.re, y.re, heading]
     }
 }
@@ -154,6 +168,11 @@ impl PlatformTrajectory for FigureEight {
 /// neighbouring slopes. Each coordinate is interpolated on its own, so the nonholonomic
 /// constraint (20) holds only where the waypoints are consistent with it: check it with
 /// [`constraint_violation`].
+///
+/// Headings are unwrapped before interpolation: each waypoint's theta is moved by a multiple
+/// of 2 pi to lie within pi of the previous one, so that a heading given as 3.0 then -3.0 turns
+/// by 0.28 rad, not by -6 rad (theta_e is never wrapped, so the law would follow the long
+/// way round).
 #[derive(Clone, Debug)]
 pub struct Waypoints {
     times: Vec<f64>,
@@ -169,6 +188,15 @@ impl Waypoints {
         }
         if times.windows(2).any(|w| w[1] <= w[0]) || times.iter().any(|t| !t.is_finite()) {
             return Err("waypoint times must be finite and strictly increasing".into());
+        }
+        if points.iter().flatten().any(|v| !v.is_finite()) {
+            return Err("waypoint poses must be finite".into());
+        }
+        let mut points = points.to_vec();
+        for k in 1..points.len() {
+            let prev = points[k - 1][2];
+            let turns = ((prev - points[k][2]) / (2.0 * PI)).round();
+            points[k][2] += 2.0 * PI * turns;
         }
         let n = times.len();
         let mut vel = vec![[0.0; 3]; n];
@@ -297,6 +325,73 @@ mod tests {
             assert!(constraint_violation(&l, t).abs() < 1e-12);
             assert!(constraint_violation(&e, t).abs() < 1e-12, "eight at {t}");
         }
+    }
+
+    /// The largest change of theta_d between samples `h` apart over `[t0, t1]`.
+    fn largest_heading_step<T: PlatformTrajectory>(traj: &T, t0: f64, t1: f64, h: f64) -> f64 {
+        let n = ((t1 - t0) / h).ceil() as usize;
+        let mut prev = traj.pose(t0)[2];
+        let mut worst: f64 = 0.0;
+        for k in 1..=n {
+            let th = traj.pose(t0 + k as f64 * h)[2];
+            worst = worst.max((th - prev).abs());
+            prev = th;
+        }
+        worst
+    }
+
+    #[test]
+    fn figure_eight_heading_is_continuous_across_the_old_jumps() {
+        // atan2's principal value jumps by 2 pi where the tangent points along -x:
+        // t = 3 pi / (4 w) + k 2 pi / w (7.854 s for w = 0.3). Sample densely around each such
+        // point over two periods, for both signs of A w, and along the whole curve.
+        for (size, rate) in [(4.0, 0.3), (4.0, -0.3), (-2.5, 0.7), (1.0, 2.0)] {
+            let e = FigureEight { size, rate };
+            let w: f64 = rate;
+            let period = 2.0 * PI / w.abs();
+            // |d theta/dt| is bounded by the curvature times the speed; 1e-4 s steps stay well
+            // below 0.01 rad, a 2 pi jump does not.
+            for k in 0..3 {
+                for base in [3.0 * PI / 4.0, 5.0 * PI / 4.0] {
+                    let tj = base / w.abs() + k as f64 * period;
+                    let step = largest_heading_step(&e, tj - 0.05, tj + 0.05, 1e-4);
+                    assert!(step < 0.01, "A = {size}, w = {rate}: step {step} near t = {tj}");
+                }
+            }
+            let step = largest_heading_step(&e, 0.0, 2.0 * period, 1e-3);
+            assert!(step < 0.05, "A = {size}, w = {rate}: step {step}");
+            // Still the tangent direction (mod 2 pi), so (20) holds, and periodic.
+            for k in 0..200 {
+                let t = k as f64 * 0.0371 * period;
+                assert!(constraint_violation(&e, t).abs() < 1e-12, "eight at {t}");
+                let d = desired_platform(&e, t);
+                assert!(d.v.abs() > 0.0);
+                let th0 = e.pose(t)[2];
+                let th1 = e.pose(t + period)[2];
+                assert!((th0 - th1).abs() < 1e-9, "heading not periodic at {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn waypoint_headings_are_unwrapped() {
+        // 3.0 then -3.0 is a turn of 2 pi - 6 = 0.283 rad, not of -6 rad.
+        let w = Waypoints::new(
+            &[0.0, 1.0, 2.0, 3.0],
+            &[
+                [0.0, 0.0, 3.0],
+                [1.0, 0.0, -3.0],
+                [2.0, 0.0, 3.1],
+                [3.0, 0.0, -3.1],
+            ],
+        )
+        .unwrap();
+        let th = |t: f64| w.pose(t)[2];
+        assert!((th(1.0) - (2.0 * PI - 3.0)).abs() < 1e-12, "{}", th(1.0));
+        assert!((th(2.0) - 3.1).abs() < 1e-12, "{}", th(2.0));
+        assert!((th(3.0) - (2.0 * PI - 3.1)).abs() < 1e-12, "{}", th(3.0));
+        assert!(largest_heading_step(&w, 0.0, 3.0, 1e-3) < 0.01);
+        assert!(Waypoints::new(&[0.0, 1.0], &[[0.0; 3], [f64::NAN, 0.0, 0.0]]).is_err());
     }
 
     #[test]
