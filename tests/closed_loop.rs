@@ -96,7 +96,7 @@ fn plant_energy_balance() {
         &Circle::default(),
         &paper_arm(),
         &study,
-        Algorithm::ExactLinearization,
+        Algorithm::SlotineLiKnown,
     )
     .unwrap();
     let s = &log.samples;
@@ -249,4 +249,77 @@ fn gains_outside_their_bounds_are_refused() {
     .err()
     .unwrap();
     assert!(e.contains("K(0)"), "{e}");
+}
+
+/// The largest |e_z,i(t) - e_z,i(0) exp(-K_i t)| over a run, relative to max |e_z(0)|.
+fn deviation_from_exponential_decay(alg: Algorithm) -> f64 {
+    let mut study = short_study(1.0);
+    study.k0_wheels = 4.0;
+    study.k0_arm = 2.0;
+    study.sim.integrator = Integrator::DormandPrince {
+        rtol: 1e-11,
+        atol: 1e-13,
+        max_step: 0.01,
+    };
+    study.sim.log_interval = 0.01;
+    let log = run_algorithm(&Rtr20, &Circle::default(), &paper_arm(), &study, alg).unwrap();
+    let s0 = &log.samples[0];
+    let scale = s0.e_z.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    assert!(scale > 0.1, "the run starts off the reference: {:?}", s0.e_z);
+    let mut worst: f64 = 0.0;
+    for s in &log.samples {
+        for i in 0..s.e_z.len() {
+            let expected = s0.e_z[i] * (-s.k[i] * s.t).exp();
+            worst = worst.max((s.e_z[i] - expected).abs());
+        }
+    }
+    worst / scale
+}
+
+/// Baseline b) is computed torque: de_z/dt = -K e_z exactly, so every e_z,i(t) is
+/// e_z,i(0) exp(-K_i t) to the integrator's tolerance. Theorem 1's law with the true parameters
+/// and constant K (Slotine-Li, kept as its own algorithm) has Q* de_z/dt + (C* + K) e_z = 0
+/// instead, and is told apart by the same measure.
+#[test]
+fn exact_linearization_decays_each_e_z_as_exp_minus_k_t() {
+    let exact = deviation_from_exponential_decay(Algorithm::ExactLinearization);
+    assert!(exact < 1e-9, "computed torque deviates by {exact:e}");
+    let slotine = deviation_from_exponential_decay(Algorithm::SlotineLiKnown);
+    assert!(slotine > 1e-1, "Slotine-Li deviates by only {slotine:e}");
+}
+
+/// Equation (15) before the bound: along the adaptive closed loop dV/dt = -e_z' K(t) e_z
+/// (Property 2 with C_k = 0 and the adaptation law (13)), checked by central differences of the
+/// logged V against the logged e_z and K (fourth order, so that the difference error stays
+/// below the tolerance even in the first milliseconds, where e_z moves fastest).
+#[test]
+fn v_decreases_at_the_rate_of_equation_15() {
+    let mut study = short_study(3.0);
+    study.sim.integrator = Integrator::Rk4 { dt: 1e-4 };
+    study.sim.log_interval = 1e-3;
+    let log = run_algorithm(
+        &Rtr20,
+        &Circle::default(),
+        &paper_arm(),
+        &study,
+        Algorithm::Adaptive,
+    )
+    .unwrap();
+    let s = &log.samples;
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    let h = study.sim.log_interval;
+    for k in 2..s.len() - 2 {
+        // Fourth-order central difference.
+        let dv = (-s[k + 2].v + 8.0 * s[k + 1].v - 8.0 * s[k - 1].v + s[k - 2].v) / (12.0 * h);
+        let rate: f64 = -(0..s[k].e_z.len())
+            .map(|i| s[k].k[i] * s[k].e_z[i] * s[k].e_z[i])
+            .sum::<f64>();
+        worst = worst.max((dv - rate).abs());
+        scale = scale.max(rate.abs());
+    }
+    assert!(scale > 1.0, "the run has a transient: {scale}");
+    assert!(
+        worst < 1e-4 * scale,
+        "dV/dt differs from -e_z' K e_z by {worst:e} (scale {scale:e})"
+    );
 }
