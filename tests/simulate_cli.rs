@@ -17,7 +17,8 @@ fn scenario(dir: &Path, robot: &str, name: &str, t_end: f64) -> PathBuf {
         "output = \"../target/circle-scenario\"",
         &format!("output = {:?}", dir.join(name).display().to_string()),
     )
-    .replace("t_end = 60.0", &format!("t_end = {t_end}"));
+    .replace("t_end = 200.0", &format!("t_end = {t_end}"))
+    .replace("t_end = 800.0", &format!("t_end = {t_end}"));
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, text).unwrap();
     p
@@ -70,12 +71,17 @@ fn evaluated_and_compiled_models_simulate_alike() {
         "evaluated",
         2.0,
     ));
-    for alg in ["adaptive", "exact_linearization", "kinematic"] {
+    for alg in [
+        "adaptive",
+        "exact_linearization",
+        "kinematic",
+        "adaptive_small_gains",
+    ] {
         for k in ["x", "y", "theta"] {
-            let a = compiled["algorithms"][alg]["final_abs_error"][k]
+            let a = compiled["algorithms"][alg]["max_abs_error_last_10pct"][k]
                 .as_f64()
                 .unwrap();
-            let b = evaluated["algorithms"][alg]["final_abs_error"][k]
+            let b = evaluated["algorithms"][alg]["max_abs_error_last_10pct"][k]
                 .as_f64()
                 .unwrap();
             assert!(
@@ -89,7 +95,9 @@ fn evaluated_and_compiled_models_simulate_alike() {
             assert!((a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-8);
         }
     }
-    assert_eq!(compiled["sim_seconds"].as_f64(), Some(2.0));
+    for alg in ["adaptive", "adaptive_small_gains", "kinematic"] {
+        assert_eq!(compiled["algorithms"][alg]["t_end"].as_f64(), Some(2.0), "{alg}");
+    }
 }
 
 #[test]
@@ -110,4 +118,12 @@ fn bad_scenarios_are_refused_with_the_file_named() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.toml") && err.contains("eps"), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// The shipped scenario is the study `cargo run --example circle` runs.
+#[test]
+fn the_circle_scenario_is_the_paper_study() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let prep = mm_tool::scenario::load(&root.join("scenarios/circle.toml")).unwrap();
+    assert_eq!(prep.study, mm_runtime::study::CircleStudy::paper());
 }

@@ -142,7 +142,7 @@ pub const MIN_ALPHA: f64 = 1e-3;
 
 /// Opt-in robust modifications of the adaptive law; all off by default, so that the paper's law
 /// stays the baseline.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Robust {
     /// sigma-modification of the gains: dK_i/dt = e_z,i^2 - sigma_k (K_i - K_i(0)); 0 is off.
     pub sigma_k: f64,
@@ -185,7 +185,7 @@ pub fn physical_bounds(a: &[f64], min_mass: f64, spread: f64) -> (Vec<f64>, Vec<
 
 /// Measurement noise on q and z seen by the controller (sampled-data mode only): independent
 /// zero-mean Gaussian samples drawn at every control instant.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Noise {
     /// Standard deviation on q.
     pub q_std: f64,

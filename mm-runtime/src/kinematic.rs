@@ -242,7 +242,7 @@ mod tests {
 
     proptest! {
         #[test]
-        fn sigma_decays_exactly_as_printed(
+        fn sigma_decays_as_designed_with_h_in_sigma(
             t in 0.0..50.0f64,
             x in -3.0..3.0f64, y in -3.0..3.0f64, th in -4.0..4.0f64,
             k0 in 0.1..5.0f64, k1 in 0.1..5.0f64, gamma in 0.0..0.9f64, frac in 0.05..0.95f64,

@@ -195,6 +195,8 @@ pub fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), String> 
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(png::Compression::Best);
+    enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
     let mut writer = enc.write_header().map_err(|e| err(&e))?;
     writer.write_image_data(rgb).map_err(|e| err(&e))
 }

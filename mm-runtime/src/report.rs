@@ -165,3 +165,96 @@ pub fn summarize(log: &RunLog, v_tol: f64) -> AlgorithmSummary {
         v_max_increase: inc,
     }
 }
+
+/// The paper's label of a run name in tables (the study's four runs; other names as they are).
+pub fn run_label(name: &str) -> String {
+    match name {
+        "adaptive" => "a) adaptive (Theorem 1)".into(),
+        "exact_linearization" => "b) exact linearization".into(),
+        "kinematic" => "c) Lee-Lee-Teng alone".into(),
+        "adaptive_small_gains" => "a) from small gains".into(),
+        "slotine_li_known" => "Slotine-Li, true parameters".into(),
+        other => other.into(),
+    }
+}
+
+/// The order of runs in tables: the paper's a), b), c), then the others by name.
+fn table_order(name: &str) -> (usize, &str) {
+    let rank = match name {
+        "adaptive" => 0,
+        "exact_linearization" => 1,
+        "kinematic" => 2,
+        "adaptive_small_gains" => 3,
+        _ => 4,
+    };
+    (rank, name)
+}
+
+/// A number as the results table prints it: two significant digits, scientific notation.
+pub fn sig2(v: f64) -> String {
+    format!("{v:.1e}")
+}
+
+/// The results table of a study in Markdown: per run, its length and the largest |error| over
+/// the last 10 % of the run (m for x, y and prismatic joints, rad otherwise), two significant
+/// digits. The README's table is this function's output, and a test keeps it so.
+pub fn results_table(runs: &std::collections::BTreeMap<String, AlgorithmSummary>) -> String {
+    let mut names: Vec<&String> = runs.keys().collect();
+    names.sort_by_key(|n| table_order(n));
+    let arm = runs.values().map(|a| a.max_abs_error_last_10pct.arm.len()).max().unwrap_or(0);
+    let mut s = String::from("| run | t_end [s] | \\|e_x\\| | \\|e_y\\| | \\|e_theta\\| |");
+    for i in 0..arm {
+        s.push_str(&format!(" \\|e_{}\\| |", i + 1));
+    }
+    s.push_str(" K(0) | K_final |\n| --- | ---: | ---: | ---: | ---: |");
+    for _ in 0..arm {
+        s.push_str(" ---: |");
+    }
+    s.push_str(" --- | --- |\n");
+    for n in names {
+        let a = &runs[n];
+        let e = &a.max_abs_error_last_10pct;
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} |",
+            run_label(n),
+            a.t_end,
+            sig2(e.x),
+            sig2(e.y),
+            sig2(e.theta)
+        ));
+        for v in &e.arm {
+            s.push_str(&format!(" {} |", sig2(*v)));
+        }
+        let ks = |k: &[f64]| -> String {
+            if a.algorithm == "adaptive" {
+                k.iter()
+                    .map(|v| format!("{v:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            } else {
+                "-".into()
+            }
+        };
+        s.push_str(&format!(" {} | {} |\n", ks(&a.k_initial), ks(&a.k_final)));
+    }
+    s
+}
+
+/// The README's block of study results: the initial offset, then [`results_table`].
+pub fn results_block(runs: &std::collections::BTreeMap<String, AlgorithmSummary>) -> String {
+    let mut s = String::new();
+    if let Some(a) = runs.get("adaptive") {
+        let e = &a.initial_abs_error;
+        let ez: Vec<String> = a.e_z_initial.iter().map(|v| format!("{v:.2}")).collect();
+        s.push_str(&format!(
+            "Initial error of the tracked point (the axle midpoint): |e_x| = {:.3} m, |e_y| = {:.3} m, \
+             |e_theta| = {:.3} rad; e_z(0) = ({}) for the dynamic algorithms, 0 for c).\n\n",
+            e.x,
+            e.y,
+            e.theta,
+            ez.join(", ")
+        ));
+    }
+    s.push_str(&results_table(runs));
+    s
+}

@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Everything a study run needs besides the model and the trajectories.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct CircleStudy {
     /// Initial root pose (x, y, theta) of the platform.
     pub root_pose0: [f64; 3],

@@ -1,0 +1,107 @@
+//! The README's study results come from the study: this test runs `CircleStudy::paper()` (what
+//! `cargo run --example circle` runs) and compares the README's block between
+//! `<!-- results:circle -->` and `<!-- /results:circle -->` with the run, number by number,
+//! within the printed rounding. On a mismatch it writes the fresh block to
+//! `target/readme-check/results.md` to paste.
+
+use mm_runtime::report::results_block;
+use mm_runtime::study::{run_study, CircleStudy};
+use mm_runtime::trajectory::{paper_arm, Circle};
+use std::path::Path;
+
+mm_macros::robot_model!("robots/rtr_2_0.urdf");
+
+/// Numbers of a text, in order (a leading '-' belongs to the number).
+fn numbers(text: &str) -> Vec<(f64, String)> {
+    let mut out = Vec::new();
+    let bytes: Vec<char> = text.chars().collect();
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i];
+        let starts = c.is_ascii_digit()
+            || (c == '-' && i + 1 < bytes.len() && bytes[i + 1].is_ascii_digit());
+        // Digits inside names (e_x, K_1, e_z(0), a), ...) are not numbers.
+        let word = |k: usize| bytes[k].is_ascii_alphanumeric() || bytes[k] == '_';
+        let in_word = i > 0
+            && (word(i - 1) || (i > 1 && bytes[i - 1] == '(' && word(i - 2)));
+        if starts && !in_word {
+            let mut j = i + 1;
+            while j < bytes.len()
+                && (bytes[j].is_ascii_digit()
+                    || bytes[j] == '.'
+                    || bytes[j] == 'e'
+                    || (bytes[j] == '-' && bytes[j - 1] == 'e'))
+            {
+                j += 1;
+            }
+            let tok: String = bytes[i..j].iter().collect();
+            let tok = tok.trim_end_matches('.').to_string();
+            if let Ok(v) = tok.parse::<f64>() {
+                out.push((v, tok));
+            }
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+/// Half a unit in the last printed digit of `tok`.
+fn half_ulp(tok: &str) -> f64 {
+    let (mant, exp) = match tok.split_once('e') {
+        Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
+        None => (tok, 0),
+    };
+    let decimals = mant.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+    0.5 * 10f64.powi(exp - decimals)
+}
+
+#[test]
+fn readme_results_match_the_study() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = root.join("target/readme-check");
+    let (summary, _) = run_study(
+        &Rtr20,
+        &Circle::default(),
+        &paper_arm(),
+        &CircleStudy::paper(),
+        &out,
+    )
+    .unwrap();
+    let fresh = results_block(&summary.algorithms);
+    std::fs::write(out.join("results.md"), &fresh).unwrap();
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let (start, end) = ("<!-- results:circle -->", "<!-- /results:circle -->");
+    let a = readme.find(start).expect("README has the results block") + start.len();
+    let b = readme.find(end).expect("README closes the results block");
+    let quoted = readme[a..b].trim();
+    let (q, f) = (numbers(quoted), numbers(fresh.trim()));
+    assert_eq!(
+        q.len(),
+        f.len(),
+        "the README block has {} numbers, the run's {}; fresh block in target/readme-check/results.md",
+        q.len(),
+        f.len()
+    );
+    for ((qv, qt), (fv, ft)) in q.iter().zip(&f) {
+        // Errors at the integrator's floor (below 1e-8) depend on the last bits of the
+        // platform's trigonometry: the README may quote any value below 1e-8 there.
+        let floor = qv.abs() < 1e-8 && fv.abs() < 1e-8;
+        let ok = floor || (qv - fv).abs() <= half_ulp(qt) + 1e-12 * qv.abs();
+        assert!(
+            ok,
+            "README quotes {qt}, the run gives {ft} ({fv:e}); fresh block in target/readme-check/results.md"
+        );
+    }
+}
+
+#[test]
+fn the_number_reader_reads_tables() {
+    let n = numbers("| a) x | 200 | 6.4e-4 | -1.0e-10 | K_1 e_z(0) = (-0.60, 0.35) |");
+    let v: Vec<f64> = n.iter().map(|p| p.0).collect();
+    assert_eq!(v, vec![200.0, 6.4e-4, -1.0e-10, -0.60, 0.35]);
+    assert_eq!(half_ulp("6.4e-4"), 0.5e-5);
+    assert_eq!(half_ulp("0.513"), 0.0005);
+    assert_eq!(half_ulp("200"), 0.5);
+}
