@@ -52,8 +52,8 @@ use mm_runtime::study::{CircleStudy, RunSpec};
 use mm_runtime::trajectory::{
     ArmTrajectory, Circle, ConstantArm, FigureEight, Line, PlatformTrajectory, SineArm, Waypoints,
 };
-use mm_runtime::Scalar;
 use mm_runtime::ParamSet;
+use mm_runtime::Scalar;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 

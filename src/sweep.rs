@@ -876,7 +876,9 @@ pub fn write_report(dir: &Path, h: &Header, records: &[RunRecord]) -> Result<Rep
     let (lp, la) = ([(tol, 0.0), (tol, top(&hp))], [(tol, 0.0), (tol, top(&ha))]);
     fn panel<'a>(what: &str, n: usize, h: &'a [(f64, f64)], l: &'a [(f64, f64)]) -> Panel<'a> {
         Panel::new(
-            format!("final |{what} error| (max over the last 10 % of each run), {n} completed runs"),
+            format!(
+                "final |{what} error| (max over the last 10 % of each run), {n} completed runs"
+            ),
             "log10 |e| [log10 m or rad]",
             "runs [1]",
         )

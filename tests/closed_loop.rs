@@ -265,7 +265,11 @@ fn deviation_from_exponential_decay(alg: Algorithm) -> f64 {
     let log = run_algorithm(&Rtr20, &Circle::default(), &paper_arm(), &study, alg).unwrap();
     let s0 = &log.samples[0];
     let scale = s0.e_z.iter().fold(0.0f64, |m, e| m.max(e.abs()));
-    assert!(scale > 0.1, "the run starts off the reference: {:?}", s0.e_z);
+    assert!(
+        scale > 0.1,
+        "the run starts off the reference: {:?}",
+        s0.e_z
+    );
     let mut worst: f64 = 0.0;
     for s in &log.samples {
         for i in 0..s.e_z.len() {

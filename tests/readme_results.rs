@@ -22,8 +22,7 @@ fn numbers(text: &str) -> Vec<(f64, String)> {
             || (c == '-' && i + 1 < bytes.len() && bytes[i + 1].is_ascii_digit());
         // Digits inside names (e_x, K_1, e_z(0), a), ...) are not numbers.
         let word = |k: usize| bytes[k].is_ascii_alphanumeric() || bytes[k] == '_';
-        let in_word = i > 0
-            && (word(i - 1) || (i > 1 && bytes[i - 1] == '(' && word(i - 2)));
+        let in_word = i > 0 && (word(i - 1) || (i > 1 && bytes[i - 1] == '(' && word(i - 2)));
         if starts && !in_word {
             let mut j = i + 1;
             while j < bytes.len()

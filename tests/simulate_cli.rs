@@ -96,7 +96,11 @@ fn evaluated_and_compiled_models_simulate_alike() {
         }
     }
     for alg in ["adaptive", "adaptive_small_gains", "kinematic"] {
-        assert_eq!(compiled["algorithms"][alg]["t_end"].as_f64(), Some(2.0), "{alg}");
+        assert_eq!(
+            compiled["algorithms"][alg]["t_end"].as_f64(),
+            Some(2.0),
+            "{alg}"
+        );
     }
 }
 

@@ -474,7 +474,12 @@ impl {ty} {{
         zn = m.z_names().join(", "),
         qnames = strs(&m.coords),
         znames = strs(&m.z_names()),
-        qunits = strs(&m.q_units().iter().map(|u| u.to_string()).collect::<Vec<_>>()),
+        qunits = strs(
+            &m.q_units()
+                .iter()
+                .map(|u| u.to_string())
+                .collect::<Vec<_>>()
+        ),
         pnames = strs(&model.param_names),
         pvalues = floats(&model.param_values),
         bnames = strs(&base_names),

@@ -229,10 +229,15 @@ impl Mechanism {
     /// and revolute joints (the velocities in z are in the same unit per second).
     pub fn q_units(&self) -> Vec<&'static str> {
         let mut u = vec!["m", "m", "rad"];
-        u.extend(self.bodies.iter().skip(1).map(|b| match b.joint.as_ref().map(|j| j.motion) {
-            Some(Motion::Prismatic) => "m",
-            _ => "rad",
-        }));
+        u.extend(
+            self.bodies
+                .iter()
+                .skip(1)
+                .map(|b| match b.joint.as_ref().map(|j| j.motion) {
+                    Some(Motion::Prismatic) => "m",
+                    _ => "rad",
+                }),
+        );
         u
     }
 }

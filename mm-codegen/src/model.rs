@@ -613,10 +613,7 @@ mod tests {
             c2[col] = acc.finish(g);
         }
         // The same Coriolis forces at random states.
-        let (cs, cs2) = (
-            LinTape::new(g, &model.sym.c_star),
-            LinTape::new(g, &c2),
-        );
+        let (cs, cs2) = (LinTape::new(g, &model.sym.c_star), LinTape::new(g, &c2));
         let mut rng = SplitMix::new(3);
         for _ in 0..4 {
             let x = random_inputs(&model.mechanism, l, &mut rng);

@@ -25,9 +25,7 @@ pub fn paper_label(log: &RunLog) -> String {
     match (log.algorithm, log.name == log.algorithm.name()) {
         (Algorithm::Adaptive, true) => "a) new adaptive control".into(),
         (Algorithm::ExactLinearization, true) => "b) exact linearization".into(),
-        (Algorithm::Kinematic, true) => {
-            "c) Lee, Lee & Teng without the dynamics (e_z = 0)".into()
-        }
+        (Algorithm::Kinematic, true) => "c) Lee, Lee & Teng without the dynamics (e_z = 0)".into(),
         (Algorithm::SlotineLiKnown, true) => "Slotine-Li with the true parameters".into(),
         _ => log.name.clone(),
     }
@@ -301,9 +299,7 @@ fn path_figure(runs: &[&RunLog], path: &Path) -> Result<(), String> {
         .collect();
     data.push(desired);
     let mut p = Panel::new(
-        format!(
-            "x-y path of the unicycle point (axle midpoint), first {PATH_SECONDS} s"
-        ),
+        format!("x-y path of the unicycle point (axle midpoint), first {PATH_SECONDS} s"),
         "x [m]",
         "y [m]",
     );

@@ -95,6 +95,9 @@ pub fn noise_variants(a_true: &[f64], nz: usize) -> Vec<Variant> {
 pub fn noisy_study(t_end: f64, rate: f64) -> CircleStudy {
     let mut s = CircleStudy::paper();
     s.params = ParamSet::Standard;
+    // Slower adaptation than the noise-free study's Gamma = 1: under noise the estimates
+    // wander less.
+    s.gamma = 0.2;
     s.sim = SimOptions {
         t_end,
         integrator: Integrator::Rk4 {

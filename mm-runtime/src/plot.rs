@@ -201,8 +201,9 @@ pub fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), String> 
     writer.write_image_data(rgb).map_err(|e| err(&e))
 }
 
-/// A tick label for `v` on an axis whose ticks are about `step` apart: as few digits as the
-/// step needs, scientific notation for very large or small magnitudes, and never `-0`.
+/// A tick label for `v` on an axis whose ticks are about `step` apart: the fewest decimals that
+/// show the tick value (ticks sit at round values), scientific notation for very large or small
+/// magnitudes, and never `-0`.
 pub fn tick_label(v: f64, step: f64) -> String {
     let step = step.abs().max(f64::MIN_POSITIVE);
     if v.abs() < 1e-9 * step {
@@ -213,9 +214,17 @@ pub fn tick_label(v: f64, step: f64) -> String {
         let digits = ((mag / step).log10().ceil().max(1.0) as usize).min(6);
         return format!("{:.*e}", digits.saturating_sub(1), v);
     }
-    let decimals = (-step.log10().floor()).max(0.0) as usize;
-    let s = format!("{:.*}", decimals.min(9), v);
-    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+    let decimals = (0..=9)
+        .find(|&d| {
+            let p = 10f64.powi(d);
+            ((v * p).round() / p - v).abs() <= 1e-6 * step
+        })
+        .unwrap_or(9) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
         "0".into()
     } else {
         s
@@ -317,7 +326,12 @@ fn draw_panel<DB: DrawingBackend>(
         }
     };
     let data = transformed(panel, floor);
-    let visible: Vec<(f64, f64)> = data.iter().flatten().copied().filter(|p| in_x(p.0)).collect();
+    let visible: Vec<(f64, f64)> = data
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|p| in_x(p.0))
+        .collect();
     let xr = panel
         .x_range
         .or_else(|| data_range(visible.iter().map(|p| p.0)))
@@ -331,6 +345,16 @@ fn draw_panel<DB: DrawingBackend>(
     match panel.scale {
         Scale::Linear => yr = padded(yr, 0.05),
         Scale::Log => yr = (yr.0.floor(), (yr.1 + 0.05).ceil().max(yr.0.floor() + 1.0)),
+    }
+    // Headroom above the data for the legend, so that it never covers a curve.
+    let entries = panel.series.iter().filter(|s| !s.label.is_empty()).count();
+    if entries > 0 && !panel.equal_aspect {
+        let frac = (0.1 + 0.075 * entries as f64).min(0.5);
+        let top = yr.1 + (yr.1 - yr.0) * frac / (1.0 - frac);
+        yr.1 = match panel.scale {
+            Scale::Linear => top,
+            Scale::Log => top.ceil(),
+        };
     }
     if panel.equal_aspect {
         let (cx, cy) = ((xr.0 + xr.1) / 2.0, (yr.0 + yr.1) / 2.0);
@@ -413,7 +437,11 @@ fn draw_panel<DB: DrawingBackend>(
     if labelled {
         chart
             .configure_series_labels()
-            .position(free_corner(&visible, xr, yr))
+            .position(if panel.equal_aspect {
+                free_corner(&visible, xr, yr)
+            } else {
+                SeriesLabelPosition::UpperRight
+            })
             .background_style(WHITE.mix(0.9))
             .border_style(RGBColor(160, 160, 160))
             .label_font(("sans-serif", 13))
@@ -431,7 +459,8 @@ mod tests {
     fn tick_labels_never_read_minus_zero() {
         assert_eq!(tick_label(-0.0, 0.1), "0");
         assert_eq!(tick_label(-1e-17, 0.1), "0");
-        assert_eq!(tick_label(-0.04, 0.5), "0");
+        assert_eq!(tick_label(-1e-12, 0.5), "0");
+        assert_eq!(tick_label(0.30000000000000004, 0.1), "0.3");
         assert_eq!(tick_label(0.5, 0.1), "0.5");
         assert_eq!(tick_label(-1.25, 0.25), "-1.25");
         assert_eq!(tick_label(20.0, 10.0), "20");
@@ -439,7 +468,10 @@ mod tests {
         for k in -50..50 {
             let v = k as f64 * 0.1 - 1e-15;
             let s = tick_label(v, 0.1);
-            assert!(!s.starts_with("-0") || s.len() > 2 && s != "-0.0", "{v}: {s}");
+            assert!(
+                !s.starts_with("-0") || s.len() > 2 && s != "-0.0",
+                "{v}: {s}"
+            );
             assert_ne!(s, "-0.0");
             assert_ne!(s, "-0");
         }

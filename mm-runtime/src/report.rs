@@ -144,8 +144,7 @@ pub fn summarize(log: &RunLog, v_tol: f64) -> AlgorithmSummary {
     for w in s.windows(2) {
         inc = inc.max(w[1].v - w[0].v);
     }
-    let tail: Vec<&crate::control::Sample> =
-        s.iter().filter(|x| x.t >= 0.9 * last.t).collect();
+    let tail: Vec<&crate::control::Sample> = s.iter().filter(|x| x.t >= 0.9 * last.t).collect();
     AlgorithmSummary {
         algorithm: log.algorithm.name().to_string(),
         t_end: last.t,
@@ -201,7 +200,11 @@ pub fn sig2(v: f64) -> String {
 pub fn results_table(runs: &std::collections::BTreeMap<String, AlgorithmSummary>) -> String {
     let mut names: Vec<&String> = runs.keys().collect();
     names.sort_by_key(|n| table_order(n));
-    let arm = runs.values().map(|a| a.max_abs_error_last_10pct.arm.len()).max().unwrap_or(0);
+    let arm = runs
+        .values()
+        .map(|a| a.max_abs_error_last_10pct.arm.len())
+        .max()
+        .unwrap_or(0);
     let mut s = String::from("| run | t_end [s] | \\|e_x\\| | \\|e_y\\| | \\|e_theta\\| |");
     for i in 0..arm {
         s.push_str(&format!(" \\|e_{}\\| |", i + 1));

@@ -184,7 +184,14 @@ pub fn run_algorithm<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     study: &CircleStudy,
     algorithm: Algorithm,
 ) -> Result<RunLog, String> {
-    run_spec(model, platform, arm, study, &RunSpec::of(algorithm), &mut |_| {})
+    run_spec(
+        model,
+        platform,
+        arm,
+        study,
+        &RunSpec::of(algorithm),
+        &mut |_| {},
+    )
 }
 
 /// Runs one run of a study, reporting the simulated time to `progress`.
@@ -209,7 +216,15 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         gamma: vec![study.gamma; p],
         params: study.params,
     };
-    let mut cl = ClosedLoop::new(model, platform, arm, study.llt, gains, spec.algorithm, a_true)?;
+    let mut cl = ClosedLoop::new(
+        model,
+        platform,
+        arm,
+        study.llt,
+        gains,
+        spec.algorithm,
+        a_true,
+    )?;
     cl.robust = study.robust.clone();
     cl.noise = study.noise.clone();
     if !study.disturbance.is_empty() {

@@ -156,7 +156,11 @@ impl PlatformTrajectory for FigureEight {
         let heading = if dx.re() >= 0.0 {
             dy.atan2(dx)
         } else {
-            let turn = if self.size * self.rate >= 0.0 { PI } else { -PI };
+            let turn = if self.size * self.rate >= 0.0 {
+                PI
+            } else {
+                -PI
+            };
             (-dy).atan2(-dx) - turn
         };
         [x.re, y.re, heading]
@@ -355,7 +359,10 @@ mod tests {
                 for base in [3.0 * PI / 4.0, 5.0 * PI / 4.0] {
                     let tj = base / w.abs() + k as f64 * period;
                     let step = largest_heading_step(&e, tj - 0.05, tj + 0.05, 1e-4);
-                    assert!(step < 0.01, "A = {size}, w = {rate}: step {step} near t = {tj}");
+                    assert!(
+                        step < 0.01,
+                        "A = {size}, w = {rate}: step {step} near t = {tj}"
+                    );
                 }
             }
             let step = largest_heading_step(&e, 0.0, 2.0 * period, 1e-3);

@@ -39,6 +39,17 @@ impl Rtr20 {
         "theta2",
         "theta3",
     ];
+    /// Units of q (`m` or `rad`; z is in the same units per second).
+    pub const Q_UNITS: [&'static str; 8] = [
+        "m",
+        "m",
+        "rad",
+        "rad",
+        "rad",
+        "rad",
+        "m",
+        "rad",
+    ];
     /// Names of the standard parameters a.
     pub const PARAM_NAMES: [&'static str; 60] = [
         "chassis.m",
@@ -11011,6 +11022,9 @@ impl ::mm_runtime::RobotModel for Rtr20 {
     }
     fn z_names(&self) -> &[&str] {
         &Self::Z_NAMES
+    }
+    fn q_units(&self) -> &[&str] {
+        &Self::Q_UNITS
     }
     fn param_names(&self, set: ::mm_runtime::ParamSet) -> &[&str] {
         match set {
