@@ -3,7 +3,9 @@
 //! `cargo run --release --example noise_study` writes target/noise/noise_gains.png and
 //! target/noise/noise_study.json and prints the table.
 
-use mm_runtime::noise::{noise_variants, noisy_study, plot_noise_study, run_noise_study};
+use mm_runtime::noise::{
+    noise_table, noise_variants, noisy_study, plot_noise_study, run_noise_study,
+};
 use mm_runtime::trajectory::{paper_arm, Circle};
 use mm_runtime::{ParamSet, RobotModel};
 use std::path::PathBuf;
@@ -60,6 +62,7 @@ fn main() {
             r.arm_rms_last_tenth
         );
     }
+    println!("\n{}", noise_table(&results));
     if let Err(e) = plot_noise_study(&results, &out) {
         eprintln!("error: {e}");
         std::process::exit(2);

@@ -1,10 +1,13 @@
 //! The README's study results come from the study: this test runs `CircleStudy::paper()` (what
 //! `cargo run --example circle` runs) and compares the README's block between
 //! `<!-- results:circle -->` and `<!-- /results:circle -->` with the run, number by number,
-//! within the printed rounding. On a mismatch it writes the fresh block to
-//! `target/readme-check/results.md` to paste.
+//! within the printed rounding, and the noise study's table (`<!-- results:noise -->`) with
+//! `cargo run --release --example noise_study`'s. Each test writes its fresh block to
+//! `target/readme-check/<name>.md`, to paste after an intended change.
 
+use mm_runtime::noise::{noise_table, noise_variants, noisy_study, run_noise_study};
 use mm_runtime::report::results_block;
+use mm_runtime::{ParamSet, RobotModel};
 use mm_runtime::study::{run_study, CircleStudy};
 use mm_runtime::trajectory::{paper_arm, Circle};
 use std::path::Path;
@@ -56,6 +59,50 @@ fn half_ulp(tok: &str) -> f64 {
     0.5 * 10f64.powi(exp - decimals)
 }
 
+/// Compares the README block `name` with `fresh`, number by number within the printed rounding;
+/// the fresh block is written to `target/readme-check/<name>.md` first.
+fn check_block(name: &str, fresh: &str) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = root.join("target/readme-check");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join(format!("{name}.md")), fresh).unwrap();
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let (start, end) = (
+        format!("<!-- results:{name} -->"),
+        format!("<!-- /results:{name} -->"),
+    );
+    let a = readme.find(&start).expect("README has the results block") + start.len();
+    let b = readme.find(&end).expect("README closes the results block");
+    let quoted = readme[a..b].trim();
+    let (q, f) = (numbers(quoted), numbers(fresh.trim()));
+    assert_eq!(
+        q.len(),
+        f.len(),
+        "the README block {name} has {} numbers, the run's {}; fresh block in target/readme-check/{name}.md",
+        q.len(),
+        f.len()
+    );
+    for ((qv, qt), (fv, ft)) in q.iter().zip(&f) {
+        // Errors at the integrator's floor (below 1e-8) depend on the last bits of the
+        // platform's trigonometry: the README may quote any value below 1e-8 there.
+        let floor = qv.abs() < 1e-8 && fv.abs() < 1e-8;
+        let ok = floor || (qv - fv).abs() <= half_ulp(qt) + 1e-12 * qv.abs();
+        assert!(
+            ok,
+            "README block {name} quotes {qt}, the run gives {ft} ({fv:e}); fresh block in target/readme-check/{name}.md"
+        );
+    }
+}
+
+#[test]
+fn readme_noise_table_matches_the_noise_study() {
+    let study = noisy_study(60.0, 1000.0);
+    let variants = noise_variants(Rtr20.param_values(ParamSet::Standard), Rtr20::NZ);
+    let results =
+        run_noise_study(&Rtr20, &Circle::default(), &paper_arm(), &study, &variants).unwrap();
+    check_block("noise", &noise_table(&results));
+}
+
 #[test]
 fn readme_results_match_the_study() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -68,31 +115,7 @@ fn readme_results_match_the_study() {
         &out,
     )
     .unwrap();
-    let fresh = results_block(&summary.algorithms);
-    std::fs::write(out.join("results.md"), &fresh).unwrap();
-    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
-    let (start, end) = ("<!-- results:circle -->", "<!-- /results:circle -->");
-    let a = readme.find(start).expect("README has the results block") + start.len();
-    let b = readme.find(end).expect("README closes the results block");
-    let quoted = readme[a..b].trim();
-    let (q, f) = (numbers(quoted), numbers(fresh.trim()));
-    assert_eq!(
-        q.len(),
-        f.len(),
-        "the README block has {} numbers, the run's {}; fresh block in target/readme-check/results.md",
-        q.len(),
-        f.len()
-    );
-    for ((qv, qt), (fv, ft)) in q.iter().zip(&f) {
-        // Errors at the integrator's floor (below 1e-8) depend on the last bits of the
-        // platform's trigonometry: the README may quote any value below 1e-8 there.
-        let floor = qv.abs() < 1e-8 && fv.abs() < 1e-8;
-        let ok = floor || (qv - fv).abs() <= half_ulp(qt) + 1e-12 * qv.abs();
-        assert!(
-            ok,
-            "README quotes {qt}, the run gives {ft} ({fv:e}); fresh block in target/readme-check/results.md"
-        );
-    }
+    check_block("circle", &results_block(&summary.algorithms));
 }
 
 #[test]

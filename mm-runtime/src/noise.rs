@@ -220,3 +220,39 @@ pub fn plot_noise_study(results: &[(NoiseResult, RunLog)], out: &Path) -> Result
     ])
     .save(&out.join("noise_gains.png"))
 }
+
+/// `v` with three significant digits in plain notation (`0` for zero).
+fn sig3(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let d = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.d$}")
+}
+
+/// The noise study's table in Markdown, as the README quotes it (a test keeps the two equal).
+pub fn noise_table(results: &[(NoiseResult, RunLog)]) -> String {
+    let sci = |v: f64| {
+        if v == 0.0 {
+            "0".to_string()
+        } else {
+            format!("{v:.1e}")
+        }
+    };
+    let mut s = String::from(
+        "| variant | max K_final | K growth, last quarter | max \\|a_hat - a\\| | a_hat drift, last half | platform rms | arm rms |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+    );
+    for (r, _) in results {
+        s.push_str(&format!(
+            "| {} | {:.3} | {} | {} | {} | {} | {} |\n",
+            r.name,
+            r.k_final_max,
+            sci(r.k_growth_last_quarter),
+            sig3(r.max_param_error),
+            sig3(r.param_drift_last_half),
+            sci(r.platform_rms_last_tenth),
+            sci(r.arm_rms_last_tenth)
+        ));
+    }
+    s
+}
