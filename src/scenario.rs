@@ -313,7 +313,130 @@ pub struct Prepared {
     pub sweep: Option<crate::sweep::SweepSpec>,
 }
 
-/// Reads and checks a scenario file; errors name the file.
+/// The range a numeric scenario key must lie in.
+#[derive(Clone, Copy)]
+enum Range {
+    /// Any finite value.
+    Finite,
+    /// Finite and > 0.
+    Positive,
+    /// Finite and >= 0.
+    NonNegative,
+    /// Finite and != 0.
+    NonZero,
+    /// In (0, 1).
+    Fraction,
+}
+
+/// Checks one numeric key: finite, and within its range. The message names the key.
+fn check(key: &str, v: f64, range: Range) -> Result<(), String> {
+    let (ok, need) = match range {
+        Range::Finite => (v.is_finite(), "a finite number"),
+        Range::Positive => (v.is_finite() && v > 0.0, "a finite number > 0"),
+        Range::NonNegative => (v.is_finite() && v >= 0.0, "a finite number >= 0"),
+        Range::NonZero => (v.is_finite() && v != 0.0, "a finite number other than 0"),
+        Range::Fraction => (v.is_finite() && v > 0.0 && v < 1.0, "a number in (0, 1)"),
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(format!("{key} = {v}: must be {need}"))
+    }
+}
+
+fn check_all(key: &str, vs: &[f64], range: Range) -> Result<(), String> {
+    for (i, &v) in vs.iter().enumerate() {
+        check(&format!("{key}[{i}]"), v, range)?;
+    }
+    Ok(())
+}
+
+/// Validates every numeric key of a parsed scenario by name.
+fn validate(s: &Scenario) -> Result<(), String> {
+    use Range::*;
+    match &s.trajectory {
+        TrajectorySpec::Circle { radius, rate } => {
+            check("trajectory.radius", *radius, Positive)?;
+            check("trajectory.rate", *rate, NonZero)?;
+        }
+        TrajectorySpec::Line {
+            start,
+            heading,
+            speed,
+        } => {
+            check_all("trajectory.start", start, Finite)?;
+            check("trajectory.heading", *heading, Finite)?;
+            check("trajectory.speed", *speed, Finite)?;
+        }
+        TrajectorySpec::FigureEight { size, rate } => {
+            check("trajectory.size", *size, NonZero)?;
+            check("trajectory.rate", *rate, NonZero)?;
+        }
+        TrajectorySpec::Waypoints { times, points } => {
+            check_all("trajectory.times", times, Finite)?;
+            for (i, p) in points.iter().enumerate() {
+                check_all(&format!("trajectory.points[{i}]"), p, Finite)?;
+            }
+        }
+    }
+    match &s.arm {
+        ArmSpec::Constant { position } => check_all("arm.position", position, Finite)?,
+        ArmSpec::Sine {
+            centre,
+            amplitude,
+            rate,
+        } => {
+            check_all("arm.centre", centre, Finite)?;
+            check_all("arm.amplitude", amplitude, Finite)?;
+            check_all("arm.rate", rate, Finite)?;
+        }
+    }
+    check_all("initial.root_pose", &s.initial.root_pose, Finite)?;
+    check_all("initial.arm", &s.initial.arm, Finite)?;
+    check_all("initial.eta", &s.initial.eta, Finite)?;
+    let k = &s.kinematic;
+    check("kinematic.k0", k.k0, Positive)?;
+    check("kinematic.k1", k.k1, Positive)?;
+    check("kinematic.eps", k.eps, Positive)?;
+    check("kinematic.gamma", k.gamma, NonNegative)?;
+    check("kinematic.t0", k.t0, Finite)?;
+    check("kinematic.delta", k.delta, Positive)?;
+    let d = &s.dynamic;
+    check("dynamic.lambda", d.lambda, Positive)?;
+    check("dynamic.k0_wheels", d.k0_wheels, Positive)?;
+    check("dynamic.k0_arm", d.k0_arm, Positive)?;
+    check("dynamic.gamma", d.gamma, Positive)?;
+    check("dynamic.guess_factor", d.guess_factor, NonNegative)?;
+    let m = &s.simulation;
+    check("simulation.t_end", m.t_end, Positive)?;
+    check("simulation.log_interval", m.log_interval, Positive)?;
+    for (key, v, range) in [
+        ("simulation.rtol", m.rtol, Fraction),
+        ("simulation.atol", m.atol, Positive),
+        ("simulation.max_step", m.max_step, Positive),
+        ("simulation.dt", m.dt, Positive),
+        ("simulation.control_rate", m.control_rate, Positive),
+    ] {
+        if let Some(v) = v {
+            check(key, v, range)?;
+        }
+    }
+    for (i, r) in s.runs.iter().flatten().enumerate() {
+        for (key, v) in [
+            ("k0_wheels", r.k0_wheels),
+            ("k0_arm", r.k0_arm),
+            ("t_end", r.t_end),
+            ("log_interval", r.log_interval),
+        ] {
+            if let Some(v) = v {
+                check(&format!("runs[{i}].{key}"), v, Positive)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Reads and checks a scenario file; errors name the file and the key.
 pub fn load(path: &Path) -> Result<Prepared, String> {
     let here = |m: String| format!("{}: {m}", path.display());
     let text = std::fs::read_to_string(path).map_err(|e| here(format!("cannot read file: {e}")))?;
@@ -325,6 +448,7 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
                 .join(" "),
         )
     })?;
+    validate(&s).map_err(here)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let runs = match (&s.algorithms, &s.runs) {
         (Some(_), Some(_)) => {

@@ -7,9 +7,9 @@
 
 use mm_runtime::noise::{noise_table, noise_variants, noisy_study, run_noise_study};
 use mm_runtime::report::results_block;
-use mm_runtime::{ParamSet, RobotModel};
 use mm_runtime::study::{run_study, CircleStudy};
 use mm_runtime::trajectory::{paper_arm, Circle};
+use mm_runtime::{ParamSet, RobotModel};
 use std::path::Path;
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf");

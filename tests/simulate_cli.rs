@@ -131,3 +131,63 @@ fn the_circle_scenario_is_the_paper_study() {
     let prep = mm_tool::scenario::load(&root.join("scenarios/circle.toml")).unwrap();
     assert_eq!(prep.study, mm_runtime::study::CircleStudy::paper());
 }
+
+/// Every numeric key is checked by name before anything runs: a bad value exits with status 2
+/// and a one-line message naming the file and the key.
+#[test]
+fn bad_numbers_are_refused_naming_the_key() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("simulate_cli_numbers");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base =
+        std::fs::read_to_string(scenario(&dir, "../robots/rtr_2_0.urdf", "base", 1.0)).unwrap();
+    let cases: &[(&str, &str, &str)] = &[
+        ("rtol = 1e-7", "rtol = nan", "simulation.rtol"),
+        ("rtol = 1e-7", "rtol = -1e-7", "simulation.rtol"),
+        ("rtol = 1e-7", "rtol = 1.5", "simulation.rtol"),
+        ("atol = 1e-10", "atol = 0.0", "simulation.atol"),
+        ("max_step = 0.05", "max_step = -0.05", "simulation.max_step"),
+        (
+            "t_end = 1\nintegrator",
+            "t_end = -1.0\nintegrator",
+            "simulation.t_end",
+        ),
+        (
+            "log_interval = 0.02",
+            "log_interval = -0.02",
+            "simulation.log_interval",
+        ),
+        (
+            "log_interval = 0.02",
+            "log_interval = inf",
+            "simulation.log_interval",
+        ),
+        ("radius = 10.0", "radius = -10.0", "trajectory.radius"),
+        ("k0_wheels = 300.0", "k0_wheels = nan", "dynamic.k0_wheels"),
+        (
+            "guess_factor = 0.6",
+            "guess_factor = -0.6",
+            "dynamic.guess_factor",
+        ),
+        ("lambda = 2.0", "lambda = 0.0", "dynamic.lambda"),
+        ("eta = [5.5, 4.5]", "eta = [5.5, nan]", "initial.eta[1]"),
+        ("k0_arm = 1.0", "k0_arm = -1.0", "runs[3].k0_arm"),
+        ("delta = 1e-6", "delta = 0.0", "kinematic.delta"),
+    ];
+    for (i, (from, to, key)) in cases.iter().enumerate() {
+        assert!(base.contains(from), "the scenario has no `{from}`");
+        let p = dir.join(format!("case{i}.toml"));
+        std::fs::write(&p, base.replacen(from, to, 1)).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_mm"))
+            .args(["simulate", "--quiet"])
+            .arg(&p)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{to}: {err}");
+        assert!(
+            err.contains(&format!("case{i}.toml")) && err.contains(key),
+            "{to}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}

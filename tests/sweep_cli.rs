@@ -148,3 +148,27 @@ fn bad_shard_specs_are_one_line_errors() {
     let e = one_line_error(&["sweep", "merge", out]);
     assert!(e.contains("no shard"), "{e}");
 }
+
+/// The shipped sweep scenario succeeds by default, with the count the README quotes.
+#[test]
+fn the_shipped_sweep_succeeds_as_the_readme_says() {
+    let out = dir("shipped");
+    let text = ok(&[
+        "sweep",
+        SCENARIO,
+        "--runs",
+        "20",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(text.contains("20 runs of adaptive (t_end 40 s"), "{text}");
+    assert!(text.contains("19 succeeded"), "{text}");
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    assert!(
+        readme.contains("mm sweep scenarios/sweep_circle.toml --runs 20")
+            && readme.contains("19 of 20 succeed"),
+        "README quotes another count"
+    );
+}

@@ -21,6 +21,39 @@ pub struct SimOptions {
     pub log_interval: f64,
 }
 
+impl SimOptions {
+    /// Checks every option: times and steps finite and > 0, `rtol` in (0, 1); the message names
+    /// the option.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} = {v}: must be a finite number > 0"))
+            }
+        };
+        positive("t_end", self.t_end)?;
+        positive("log_interval", self.log_interval)?;
+        if let Some(r) = self.control_rate {
+            positive("control_rate", r)?;
+        }
+        match self.integrator {
+            Integrator::Rk4 { dt } => positive("dt", dt),
+            Integrator::DormandPrince {
+                rtol,
+                atol,
+                max_step,
+            } => {
+                if !(rtol > 0.0 && rtol < 1.0) {
+                    return Err(format!("rtol = {rtol}: must be a number in (0, 1)"));
+                }
+                positive("atol", atol)?;
+                positive("max_step", max_step)
+            }
+        }
+    }
+}
+
 /// The result of a run.
 #[derive(Clone, Debug)]
 pub struct RunLog {
@@ -120,12 +153,7 @@ pub fn simulate_with_progress<M: RobotModel, T: PlatformTrajectory, A: ArmTrajec
     opts: &SimOptions,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunLog, String> {
-    if !(opts.t_end > 0.0 && opts.t_end.is_finite() && opts.log_interval > 0.0) {
-        return Err(format!(
-            "invalid run length {} s or log interval {} s",
-            opts.t_end, opts.log_interval
-        ));
-    }
+    opts.validate()?;
     let mut x = x0;
     check(0.0, &x)?;
     let mut samples = vec![sample(cl, 0.0, &x)?];
