@@ -88,7 +88,7 @@ enum Command {
         /// Simulated time per run (default: the scenario's t_end).
         #[arg(long)]
         t_end: Option<f64>,
-        /// Output directory (default: <scenario output>/sweep).
+        /// Output directory (default: `<scenario output>/sweep`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// No progress bar.

@@ -154,7 +154,7 @@ pub struct Robust {
     pub dead_zone: f64,
     /// Projection of a_hat onto the box [lower, upper] (a rate that would leave it is zeroed).
     pub projection: Option<(Vec<f64>, Vec<f64>)>,
-    /// Projection of the gains onto K_i <= gain_bound[i] (dK_i/dt zeroed at the bound).
+    /// Projection of the gains onto `K_i <= gain_bound[i]` (dK_i/dt zeroed at the bound).
     pub gain_bound: Option<Vec<f64>>,
 }
 

@@ -41,7 +41,7 @@ pub struct NoiseResult {
 }
 
 /// The variants of the noise study for a model with `nz` velocities: the paper's law and each
-/// robust option. Projection bounds a_hat to [`physical_bounds`](crate::control::physical_bounds)
+/// robust option. Projection bounds a_hat to [`physical_bounds`]
 /// and each gain to 0.05 above the paper's K_i(0).
 pub fn noise_variants(a_true: &[f64], nz: usize) -> Vec<Variant> {
     let bounds = physical_bounds(a_true, 1e-3, 1.0);

@@ -1,5 +1,5 @@
 //! Figures: panels of line plots drawn with plotters into an RGB buffer and written as PNG (or
-//! as GIF frames by [`crate::animate`]).
+//! as GIF frames by the animation).
 //!
 //! Conventions every figure follows: axes carry units in their labels; tick labels never read
 //! `-0.0`; log-scale panels plot |value| with decade labels; a figure's legend sits in the corner
