@@ -34,12 +34,30 @@ pub struct Layout {
     pub n_q: usize,
     /// Size m + p of z.
     pub n_z: usize,
+    /// Number of standard parameters P.
+    pub n_p: usize,
 }
 
 impl Layout {
-    /// Total number of inputs: q, z, zd, zd_dot, e_z.
+    /// Number of state and reference inputs: q, z, zd, zd_dot, e_z. The parameter symbols a
+    /// (P) and the input torques u (m + p) follow them.
     pub fn len(&self) -> usize {
         self.n_q + 4 * self.n_z
+    }
+
+    /// First symbol of the standard parameters a.
+    pub fn a(&self) -> usize {
+        self.len()
+    }
+
+    /// First symbol of the input torques u.
+    pub fn u(&self) -> usize {
+        self.len() + self.n_p
+    }
+
+    /// Number of symbols of every input group, parameters and torques included.
+    pub fn len_all(&self) -> usize {
+        self.len() + self.n_p + self.n_z
     }
 
     /// Whether there are no inputs (never, for a valid mechanism).
@@ -150,7 +168,11 @@ fn transpose_mul(
 pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
     let n = mech.n();
     let nz = n - 3;
-    let layout = Layout { n_q: n, n_z: nz };
+    let layout = Layout {
+        n_q: n,
+        n_z: nz,
+        n_p: 10 * mech.bodies.len(),
+    };
     let kin = kinematics(g, mech);
     let gb = gbar(g, mech);
 

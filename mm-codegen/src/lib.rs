@@ -34,13 +34,17 @@ pub mod kinematics;
 pub mod linear;
 pub mod mechanism;
 pub mod model;
+pub mod recursive;
 pub mod report;
+pub mod spatial;
+pub mod strategy;
 pub mod urdf;
 
 pub use description::Description;
 pub use error::{Error, Result};
 pub use mechanism::Mechanism;
 pub use model::{Model, ParamSet};
+pub use strategy::Strategy;
 
 use std::path::Path;
 

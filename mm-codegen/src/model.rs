@@ -7,6 +7,7 @@ use crate::eval::Tape;
 use crate::expr::{Graph, Id, OpCount};
 use crate::linear::Lin;
 use crate::mechanism::Mechanism;
+use crate::strategy::{choose, closed_forms, recursive_forms, Choice, Forms, Strategy};
 use nalgebra::{DMatrix, DVector};
 use num_dual::DualNum;
 use std::time::{Duration, Instant};
@@ -61,6 +62,8 @@ pub struct Timings {
     pub regressor: Duration,
     /// The base parameters.
     pub base_params: Duration,
+    /// Both strategies' forms and the choice.
+    pub strategies: Duration,
     /// Everything.
     pub total: Duration,
 }
@@ -85,6 +88,16 @@ pub struct Model {
     pub property2: Property2,
     /// The base parameters.
     pub base: BaseParams,
+    /// The quantities in closed form (the parameters as symbols).
+    pub closed: Forms,
+    /// The quantities by the recursive algorithms (`None` when C_k is not zero).
+    pub recursive: Option<Forms>,
+    /// The emitted quantities: per quantity the closed or the recursive form.
+    pub forms: Forms,
+    /// The strategy asked for.
+    pub strategy: Strategy,
+    /// The operation counts of both forms and the choice, per quantity.
+    pub choices: Vec<Choice>,
     /// Generation times.
     pub timings: Timings,
 }
@@ -186,8 +199,13 @@ impl Evaluator {
 }
 
 impl Model {
-    /// Derives the model of a mechanism.
+    /// Derives the model of a mechanism, choosing each quantity's form by operation count.
     pub fn build(mechanism: Mechanism) -> Model {
+        Model::build_with(mechanism, Strategy::Auto)
+    }
+
+    /// Derives the model of a mechanism with a strategy for the emitted forms.
+    pub fn build_with(mechanism: Mechanism, strategy: Strategy) -> Model {
         let t0 = Instant::now();
         let mut graph = Graph::new();
         let sym = derive(&mut graph, &mechanism);
@@ -235,6 +253,14 @@ impl Model {
         };
         let t_base = t3.elapsed();
 
+        let t4 = Instant::now();
+        let closed = closed_forms(&mut graph, &sym, &y_k);
+        let recursive = property2
+            .c_k_is_zero
+            .then(|| recursive_forms(&mut graph, &mechanism, &sym));
+        let (forms, choices) = choose(&graph, &closed, recursive.as_ref(), strategy);
+        let t_strategies = t4.elapsed();
+
         Model {
             mechanism,
             graph,
@@ -245,11 +271,17 @@ impl Model {
             param_values,
             property2,
             base,
+            closed,
+            recursive,
+            forms,
+            strategy,
+            choices,
             timings: Timings {
                 derive: t_derive,
                 property2: t_p2,
                 regressor: t_reg,
                 base_params: t_base,
+                strategies: t_strategies,
                 total: t0.elapsed(),
             },
         }
