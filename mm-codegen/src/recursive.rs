@@ -34,6 +34,9 @@
 //! C_k is zero for this factorization (the generator's Property 2 check verifies the closed
 //! form it equals).
 
+// Small fixed-size index loops over several parallel arrays read best as index loops.
+#![allow(clippy::needless_range_loop)]
+
 use crate::expr::{Graph, Id};
 use crate::mechanism::{Mechanism, Motion};
 use crate::spatial::{bilinear_gradient, Axis6, Inertia, Transform, S6};

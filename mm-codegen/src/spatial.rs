@@ -13,6 +13,9 @@
 //! origin. Every operation builds DAG nodes, so numeric zeros and ones (of axes, of constant
 //! rotations that are signed permutations) fold away and shared terms are shared.
 
+// Small fixed-size index loops over several arrays read best as index loops.
+#![allow(clippy::needless_range_loop)]
+
 use crate::expr::{Graph, Id};
 use nalgebra::{Matrix3, Vector3};
 
