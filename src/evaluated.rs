@@ -1,50 +1,13 @@
 //! A [`RobotModel`] evaluated at run time from a description, for robots that are not compiled
-//! in with `robot_model!` (used by `mm simulate`).
+//! in with `robot_model!` (used by `mm simulate` and `mm sweep`).
 //!
-//! Each quantity has its own tape over the generator's expression DAG, so a call evaluates only
-//! what it returns. It is slower than emitted code but needs no compilation step.
+//! It evaluates the generator's tapes of the same quantities the emitted code computes
+//! ([`mm_codegen::model::FormTapes`]: the closed or recursive form per quantity): slower than
+//! emitted code, but without a compilation step.
 
-use mm_codegen::dynamics::Layout;
-use mm_codegen::eval::Tape;
-use mm_codegen::expr::Id;
-use mm_codegen::linear::Lin;
+use mm_codegen::model::FormTapes;
 use mm_codegen::Model;
 use mm_runtime::{Dims, ParamSet, PlatformGeometry, RobotModel};
-
-/// A quantity linear in the parameters: its tape and, per output entry, (parameter, tape
-/// output) pairs.
-struct LinTape {
-    tape: Tape,
-    entries: Vec<Vec<(u32, usize)>>,
-}
-
-impl LinTape {
-    fn new(model: &Model, q: &[Lin]) -> LinTape {
-        let mut roots: Vec<Id> = Vec::new();
-        let entries = q
-            .iter()
-            .map(|l| {
-                l.0.iter()
-                    .map(|&(p, id)| {
-                        roots.push(id);
-                        (p, roots.len() - 1)
-                    })
-                    .collect()
-            })
-            .collect();
-        LinTape {
-            tape: Tape::new(&model.graph, &roots),
-            entries,
-        }
-    }
-
-    fn eval(&self, inputs: &[f64], a: &[f64], out: &mut [f64]) {
-        let v: Vec<f64> = self.tape.eval(inputs);
-        for (o, terms) in out.iter_mut().zip(&self.entries) {
-            *o = terms.iter().map(|&(p, i)| a[p as usize] * v[i]).sum();
-        }
-    }
-}
 
 fn leak(names: &[String]) -> Vec<&'static str> {
     names
@@ -57,7 +20,6 @@ fn leak(names: &[String]) -> Vec<&'static str> {
 pub struct EvaluatedModel {
     name: &'static str,
     dims: Dims,
-    layout: Layout,
     q_names: Vec<&'static str>,
     z_names: Vec<&'static str>,
     q_units: Vec<&'static str>,
@@ -66,15 +28,9 @@ pub struct EvaluatedModel {
     std_values: Vec<f64>,
     base_values: Vec<f64>,
     base_map: Vec<f64>,
+    base_columns: Vec<usize>,
     platform: PlatformGeometry,
-    gbar: Tape,
-    b_star: Tape,
-    y_std: Tape,
-    y_base: Tape,
-    q_star: LinTape,
-    c_star: LinTape,
-    d_star: LinTape,
-    c_k: LinTape,
+    tapes: FormTapes,
 }
 
 impl EvaluatedModel {
@@ -84,15 +40,6 @@ impl EvaluatedModel {
         let layout = model.layout();
         let p = model.param_names.len();
         let pb = model.base.independent.len();
-        let y_base: Vec<Id> = (0..layout.n_z)
-            .flat_map(|r| {
-                model
-                    .base
-                    .independent
-                    .iter()
-                    .map(move |&c| model.y_k[r * p + c])
-            })
-            .collect();
         let pl = &m.platform;
         EvaluatedModel {
             name: Box::leak(m.name.clone().into_boxed_str()),
@@ -102,7 +49,6 @@ impl EvaluatedModel {
                 p,
                 p_base: pb,
             },
-            layout,
             q_names: leak(&m.coords),
             z_names: leak(&m.z_names()),
             q_units: m.q_units(),
@@ -114,6 +60,7 @@ impl EvaluatedModel {
                 .flat_map(|i| (0..p).map(move |j| (i, j)))
                 .map(|(i, j)| model.base.map[(i, j)])
                 .collect(),
+            base_columns: model.base.independent.clone(),
             platform: PlatformGeometry {
                 radius: pl.radius,
                 track: pl.track,
@@ -127,23 +74,33 @@ impl EvaluatedModel {
                 ],
                 axle_midpoint: pl.axle_midpoint.into(),
             },
-            gbar: Tape::new(&model.graph, &model.sym.gbar),
-            b_star: Tape::new(&model.graph, &model.sym.b_star),
-            y_std: Tape::new(&model.graph, &model.y_k),
-            y_base: Tape::new(&model.graph, &y_base),
-            q_star: LinTape::new(model, &model.sym.q_star),
-            c_star: LinTape::new(model, &model.sym.c_star),
-            d_star: LinTape::new(model, &model.sym.d_star),
-            c_k: LinTape::new(model, &model.c_k),
+            tapes: model.form_tapes(),
         }
     }
 
-    fn inputs(&self, parts: &[(usize, &[f64])]) -> Vec<f64> {
-        let mut v = vec![0.0; self.layout.len()];
-        for &(start, x) in parts {
-            v[start..start + x.len()].copy_from_slice(x);
+    /// Evaluates quantity `name` with the input groups `parts` (symbol offset, values); every
+    /// other input is zero.
+    fn eval(&self, name: &str, parts: &[(usize, &[f64])], out: &mut [f64]) {
+        let mut x = vec![0.0; self.tapes.layout().len_all()];
+        for &(start, v) in parts {
+            x[start..start + v.len()].copy_from_slice(v);
         }
-        v
+        let v: Vec<f64> = self.tapes.eval(name, &x);
+        out[..v.len()].copy_from_slice(&v);
+    }
+
+    /// Standard parameters from `a` in `set` (base parameters placed at their columns).
+    fn standard(&self, set: ParamSet, a: &[f64]) -> Vec<f64> {
+        match set {
+            ParamSet::Standard => a[..self.dims.p].to_vec(),
+            ParamSet::Base => {
+                let mut s = vec![0.0; self.dims.p];
+                for (j, &c) in self.base_columns.iter().enumerate() {
+                    s[c] = a[j];
+                }
+                s
+            }
+        }
     }
 }
 
@@ -182,26 +139,26 @@ impl RobotModel for EvaluatedModel {
         self.platform
     }
     fn gbar(&self, q: &[f64], out: &mut [f64]) {
-        let v: Vec<f64> = self.gbar.eval(&self.inputs(&[(0, q)]));
-        out[..v.len()].copy_from_slice(&v);
+        self.eval("G", &[(0, q)], out);
     }
     fn q_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
-        self.q_star.eval(&self.inputs(&[(0, q)]), a, out);
+        let l = self.tapes.layout();
+        self.eval("Q_star", &[(0, q), (l.a(), a)], out);
     }
     fn c_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
-        let x = self.inputs(&[(0, q), (self.layout.z(), z)]);
-        self.c_star.eval(&x, a, out);
+        let l = self.tapes.layout();
+        self.eval("C_star", &[(0, q), (l.z(), z), (l.a(), a)], out);
     }
     fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
-        self.d_star.eval(&self.inputs(&[(0, q)]), a, out);
+        let l = self.tapes.layout();
+        self.eval("D_star", &[(0, q), (l.a(), a)], out);
     }
     fn b_star(&self, q: &[f64], out: &mut [f64]) {
-        let v: Vec<f64> = self.b_star.eval(&self.inputs(&[(0, q)]));
-        out[..v.len()].copy_from_slice(&v);
+        self.eval("B_star", &[(0, q)], out);
     }
     fn c_k(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
-        let x = self.inputs(&[(0, q), (self.layout.z(), z)]);
-        self.c_k.eval(&x, a, out);
+        let l = self.tapes.layout();
+        self.eval("C_k", &[(0, q), (l.z(), z), (l.a(), a)], out);
     }
     fn y_k(
         &self,
@@ -213,19 +170,67 @@ impl RobotModel for EvaluatedModel {
         q: &[f64],
         out: &mut [f64],
     ) {
-        let l = self.layout;
-        let x = self.inputs(&[
+        let l = self.tapes.layout();
+        let (nz, p) = (self.dims.nz, self.dims.p);
+        let parts = [
             (0, q),
             (l.z(), z),
             (l.zd(), zd),
             (l.zd_dot(), zd_dot),
             (l.e_z(), e_z),
-        ]);
-        let tape = match set {
-            ParamSet::Standard => &self.y_std,
-            ParamSet::Base => &self.y_base,
-        };
-        let v: Vec<f64> = tape.eval(&x);
-        out[..v.len()].copy_from_slice(&v);
+        ];
+        match set {
+            ParamSet::Standard => self.eval("Y_k", &parts, out),
+            ParamSet::Base => {
+                let mut full = vec![0.0; nz * p];
+                self.eval("Y_k", &parts, &mut full);
+                let pb = self.base_columns.len();
+                for r in 0..nz {
+                    for (j, &c) in self.base_columns.iter().enumerate() {
+                        out[r * pb + j] = full[r * p + c];
+                    }
+                }
+            }
+        }
+    }
+    fn control_terms(
+        &self,
+        set: ParamSet,
+        q: &[f64],
+        z: &[f64],
+        zd: &[f64],
+        zd_dot: &[f64],
+        e_z: &[f64],
+        a: &[f64],
+        y_a: &mut [f64],
+        y_t_e: &mut [f64],
+        b_star: &mut [f64],
+    ) {
+        let l = self.tapes.layout();
+        let a_std = self.standard(set, a);
+        let parts = [
+            (0, q),
+            (l.z(), z),
+            (l.zd(), zd),
+            (l.zd_dot(), zd_dot),
+            (l.e_z(), e_z),
+            (l.a(), &a_std[..]),
+        ];
+        self.eval("Y_a", &parts, y_a);
+        match set {
+            ParamSet::Standard => self.eval("Y_t_e", &parts, y_t_e),
+            ParamSet::Base => {
+                let mut full = vec![0.0; self.dims.p];
+                self.eval("Y_t_e", &parts, &mut full);
+                for (j, &c) in self.base_columns.iter().enumerate() {
+                    y_t_e[j] = full[c];
+                }
+            }
+        }
+        self.b_star(q, b_star);
+    }
+    fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]) {
+        let l = self.tapes.layout();
+        self.eval("zdot", &[(0, q), (l.z(), z), (l.a(), a), (l.u(), u)], zdot);
     }
 }

@@ -84,6 +84,52 @@ fn check<M: RobotModel>(model: &M, file: &str) {
         let mut out = vec![0.0; d.nz * d.p_base];
         model.y_k(mm_runtime::ParamSet::Base, zd_dot, zd, e_z, z, q, &mut out);
         worst = worst.max(close("Y_k base", &out, &rb.y_k));
+
+        // The product forms: Y_k a and Y_k^T e_z, in both parameter sets, and B*.
+        let a_base: Vec<f64> = (0..d.p_base).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        for (set, y, aa, np) in [
+            (mm_runtime::ParamSet::Standard, &r.y_k, &a, d.p),
+            (mm_runtime::ParamSet::Base, &rb.y_k, &a_base, d.p_base),
+        ] {
+            let (mut ya, mut yte, mut bs) =
+                (vec![0.0; d.nz], vec![0.0; np], vec![0.0; d.nz * d.nz]);
+            model.control_terms(set, q, z, zd, zd_dot, e_z, aa, &mut ya, &mut yte, &mut bs);
+            let ya_ref: Vec<f64> = (0..d.nz)
+                .map(|i| (0..np).map(|j| y[i * np + j] * aa[j]).sum())
+                .collect();
+            let yte_ref: Vec<f64> = (0..np)
+                .map(|j| (0..d.nz).map(|i| y[i * np + j] * e_z[i]).sum())
+                .collect();
+            worst = worst.max(close("Y_k a", &ya, &ya_ref));
+            worst = worst.max(close("Y_k^T e_z", &yte, &yte_ref));
+            worst = worst.max(close("B* (control terms)", &bs, &r.b_star));
+        }
+
+        // The plant: Q* zdot = B* u - C* z - D*, at parameters near the description's (so that
+        // Q* is positive definite).
+        let ap: Vec<f64> = reference
+            .param_values
+            .iter()
+            .map(|v| v * rng.uniform(0.8, 1.2))
+            .collect();
+        let u: Vec<f64> = (0..d.nz).map(|_| rng.uniform(-5.0, 5.0)).collect();
+        let rp = std_eval.eval(&x, &ap);
+        let qm = mm_runtime::nalgebra::DMatrix::from_row_slice(d.nz, d.nz, &rp.q_star);
+        let rhs: Vec<f64> = (0..d.nz)
+            .map(|i| {
+                (0..d.nz)
+                    .map(|j| rp.b_star[i * d.nz + j] * u[j] - rp.c_star[i * d.nz + j] * z[j])
+                    .sum::<f64>()
+                    - rp.d_star[i]
+            })
+            .collect();
+        let sol = qm
+            .lu()
+            .solve(&mm_runtime::nalgebra::DVector::from_column_slice(&rhs))
+            .expect("Q* is regular");
+        let mut zdot = vec![0.0; d.nz];
+        model.plant_terms(q, z, &ap, &u, &mut zdot);
+        worst = worst.max(close("zdot (plant)", &zdot, sol.as_slice()));
     }
     eprintln!("{file}: worst relative difference {worst:e}");
 }

@@ -140,6 +140,33 @@ impl RobotModel for BadInput {
     ) {
         Rtr20.y_k(s, zdd, zd, ez, z, q, out)
     }
+    fn control_terms(
+        &self,
+        s: ParamSet,
+        q: &[f64],
+        z: &[f64],
+        zd: &[f64],
+        zdd: &[f64],
+        ez: &[f64],
+        a: &[f64],
+        y_a: &mut [f64],
+        y_t_e: &mut [f64],
+        b_star: &mut [f64],
+    ) {
+        Rtr20.control_terms(s, q, z, zd, zdd, ez, a, y_a, y_t_e, b_star);
+        for v in &mut b_star[..5] {
+            *v *= self.0;
+        }
+    }
+    fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]) {
+        // rtr_2_0's B* is the identity: the plant with the scaled B* sees torques B*' u.
+        let mut b = [0.0; 25];
+        self.b_star(q, &mut b);
+        let bu: Vec<f64> = (0..5)
+            .map(|r| (0..5).map(|c| b[r * 5 + c] * u[c]).sum())
+            .collect();
+        Rtr20.plant_terms(q, z, a, &bu, zdot)
+    }
 }
 
 #[test]

@@ -97,6 +97,22 @@ fn check(fixture: &str, description: &str) {
     assert!((m.platform.radius - fx["wheel_radius"].as_f64().unwrap()).abs() < 1e-12);
 
     let eval = model.evaluator(ParamSet::Standard);
+    // The recursive forms (what the emitted code computes for larger robots), checked against
+    // the same references.
+    let rec = model
+        .recursive
+        .as_ref()
+        .expect("the recursion applies (C_k = 0)");
+    let l = model.layout();
+    let tape = |ids: &[mm_codegen::expr::Id]| mm_codegen::eval::Tape::new(&model.graph, ids);
+    let (rq, rc, rd, ry, rya, ryte) = (
+        tape(&rec.q_star),
+        tape(&rec.c_star),
+        tape(&rec.d_star),
+        tape(&rec.y_k),
+        tape(&rec.y_a),
+        tape(&rec.y_t_e),
+    );
     let mut worst = Worst {
         rel: 0.0,
         at: String::new(),
@@ -155,6 +171,40 @@ fn check(fixture: &str, description: &str) {
         );
         let yk = pm(&ev["Y_k"], &zp, &pp);
         compare(&mut worst, "Y_k", &out.y_k, &yk, amax(&yk), s);
+
+        let mut full = inputs.clone();
+        full.extend(&model.param_values);
+        full.resize(l.len_all(), 0.0);
+        let run = |t: &mm_codegen::eval::Tape| -> Vec<f64> { t.eval(&full) };
+        compare(&mut worst, "Q* (recursive)", &run(&rq), &qs, amax(&qs), s);
+        compare(&mut worst, "C* (recursive)", &run(&rc), &cs, amax(&cs), s);
+        compare(&mut worst, "D* (recursive)", &run(&rd), &ds, amax(&ds), s);
+        compare(&mut worst, "Y_k (recursive)", &run(&ry), &yk, amax(&yk), s);
+        // The product forms against the reference regressor: Y_k a and Y_k^T e_z.
+        let p = model.param_values.len();
+        let ez: Vec<f64> = z.iter().zip(&zd).map(|(a, b)| a - b).collect();
+        let ya: Vec<f64> = (0..nz)
+            .map(|r| (0..p).map(|j| yk[r * p + j] * model.param_values[j]).sum())
+            .collect();
+        compare(
+            &mut worst,
+            "Y_k a (recursive)",
+            &run(&rya),
+            &ya,
+            amax(&ya),
+            s,
+        );
+        let yte: Vec<f64> = (0..p)
+            .map(|j| (0..nz).map(|r| yk[r * p + j] * ez[r]).sum())
+            .collect();
+        compare(
+            &mut worst,
+            "Y_k^T e_z (recursive)",
+            &run(&ryte),
+            &yte,
+            amax(&yte),
+            s,
+        );
         assert_eq!(n * nz, out.gbar.len());
     }
     eprintln!(

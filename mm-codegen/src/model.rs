@@ -78,6 +78,8 @@ pub struct Model {
     pub sym: Symbolic,
     /// The emitted C_k: the derived one, or all zero when it vanishes identically.
     pub c_k: Vec<Lin>,
+    /// The emitted C_k as expressions in the parameter symbols.
+    pub c_k_expr: Vec<Id>,
     /// Y_k in the standard parameters ((m+p) x P, row-major).
     pub y_k: Vec<Id>,
     /// Names of the standard parameters (`body.m`, `body.mx`, ..., `body.Izz`).
@@ -198,7 +200,58 @@ impl Evaluator {
     }
 }
 
+/// Tapes of a model's emitted quantities: the chosen forms (closed or recursive per quantity),
+/// Gbar, B* and C_k, each evaluated over the full input vector `[q, z, zd, zd_dot, e_z, a, u]`
+/// ([`Layout::len_all`]).
+pub struct FormTapes {
+    layout: Layout,
+    tapes: Vec<(&'static str, Tape)>,
+}
+
+impl FormTapes {
+    /// The names of the evaluable quantities: `G`, `B_star`, `C_k` and those of
+    /// [`crate::strategy::QUANTITIES`].
+    pub fn names(&self) -> Vec<&'static str> {
+        self.tapes.iter().map(|(n, _)| *n).collect()
+    }
+
+    /// The input layout.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// Evaluates one quantity (row-major) at `inputs` (at least [`Layout::len_all`] values).
+    ///
+    /// # Panics
+    /// On an unknown quantity name or short inputs (programming errors).
+    pub fn eval<T: DualNum<Primitive = f64>>(&self, name: &str, inputs: &[T]) -> Vec<T> {
+        let (_, tape) = self
+            .tapes
+            .iter()
+            .find(|(n, _)| *n == name)
+            .unwrap_or_else(|| panic!("no quantity {name}"));
+        tape.eval(inputs)
+    }
+}
+
 impl Model {
+    /// Tapes of the emitted quantities (what the emitted code computes, for run-time use).
+    pub fn form_tapes(&self) -> FormTapes {
+        let g = &self.graph;
+        let mut tapes = vec![
+            ("G", Tape::new(g, &self.sym.gbar)),
+            ("B_star", Tape::new(g, &self.sym.b_star)),
+            ("C_k", Tape::new(g, &self.c_k_expr)),
+        ];
+        for name in crate::strategy::QUANTITIES {
+            tapes.push((name, Tape::new(g, self.forms.get(name))));
+        }
+        FormTapes {
+            layout: self.layout(),
+            tapes,
+        }
+    }
+
     /// Derives the model of a mechanism, choosing each quantity's form by operation count.
     pub fn build(mechanism: Mechanism) -> Model {
         Model::build_with(mechanism, Strategy::Auto)
@@ -259,6 +312,11 @@ impl Model {
             .c_k_is_zero
             .then(|| recursive_forms(&mut graph, &mechanism, &sym));
         let (forms, choices) = choose(&graph, &closed, recursive.as_ref(), strategy);
+        let layout = sym.layout;
+        let c_k_expr = c_k
+            .iter()
+            .map(|x| crate::strategy::lin_expr(&mut graph, x, layout))
+            .collect();
         let t_strategies = t4.elapsed();
 
         Model {
@@ -266,6 +324,7 @@ impl Model {
             graph,
             sym,
             c_k,
+            c_k_expr,
             y_k,
             param_names,
             param_values,

@@ -109,7 +109,7 @@ fn syms(g: &mut Graph, first: usize, len: usize) -> Vec<Id> {
 }
 
 /// `sum_p a_p E_p` with the parameter symbols of `layout`.
-fn lin_expr(g: &mut Graph, l: &Lin, layout: Layout) -> Id {
+pub(crate) fn lin_expr(g: &mut Graph, l: &Lin, layout: Layout) -> Id {
     let terms: Vec<(Id, f64)> =
         l.0.iter()
             .map(|&(p, e)| {

@@ -34,7 +34,7 @@ pub mod study;
 #[cfg(feature = "std")]
 pub mod trajectory;
 
-pub use model::{fixed, Dims, ParamSet, PlatformGeometry, RobotModel, StepTerms};
+pub use model::{fixed, ControlTerms, Dims, ParamSet, PlatformGeometry, RobotModel, StepTerms};
 pub use nalgebra;
 
 /// The scalars the controllers are generic over: `f64` and forward-mode dual numbers.

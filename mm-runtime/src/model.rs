@@ -87,6 +87,44 @@ impl<const N: usize, const NZ: usize, const PY: usize> Default for StepTerms<N, 
     }
 }
 
+/// The product forms of one adaptive control step, as the emitted `control_terms` functions
+/// compute them without forming a matrix of NZ x P: `y_a = Y_k a_hat`
+/// (`= Q* zd_dot + C* zd + D* - C_k e_z`), `y_t_e = Y_k^T e_z` (the adaptation law (13) is
+/// `d a_hat/dt = -Gamma^-1 y_t_e`) and B*. `P` is the number of parameters of the set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlTerms<const NZ: usize, const P: usize> {
+    /// Y_k(zd_dot, zd, e_z, z, q) a_hat.
+    pub y_a: SVector<f64, NZ>,
+    /// Y_k(zd_dot, zd, e_z, z, q)^T e_z.
+    pub y_t_e: SVector<f64, P>,
+    /// B*(q).
+    pub b_star: SMatrix<f64, NZ, NZ>,
+}
+
+impl<const NZ: usize, const P: usize> Default for ControlTerms<NZ, P> {
+    fn default() -> Self {
+        Self {
+            y_a: SVector::zeros(),
+            y_t_e: SVector::zeros(),
+            b_star: SMatrix::zeros(),
+        }
+    }
+}
+
+impl<const NZ: usize, const P: usize> ControlTerms<NZ, P> {
+    /// Copies the terms into slices (B* row-major), as [`RobotModel::control_terms`] returns
+    /// them.
+    pub fn write_into(&self, y_a: &mut [f64], y_t_e: &mut [f64], b_star: &mut [f64]) {
+        y_a[..NZ].copy_from_slice(self.y_a.as_slice());
+        y_t_e[..P].copy_from_slice(self.y_t_e.as_slice());
+        for r in 0..NZ {
+            for c in 0..NZ {
+                b_star[r * NZ + c] = self.b_star[(r, c)];
+            }
+        }
+    }
+}
+
 /// A mobile manipulator's reduced dynamics, model (6)-(7) of the paper:
 /// `Q*(q) zdot + C*(q, z) z + D*(q) = B*(q) u`, `qdot = Gbar(q) z`.
 ///
@@ -136,6 +174,26 @@ pub trait RobotModel {
         q: &[f64],
         out: &mut [f64],
     );
+    /// The product forms of one control step in a parameter set: `y_a = Y_k a` (NZ),
+    /// `y_t_e = Y_k^T e_z` (the set's parameter count) and B* (NZ x NZ, row-major); `a` is in
+    /// the same set.
+    #[allow(clippy::too_many_arguments)]
+    fn control_terms(
+        &self,
+        set: ParamSet,
+        q: &[f64],
+        z: &[f64],
+        zd: &[f64],
+        zd_dot: &[f64],
+        e_z: &[f64],
+        a: &[f64],
+        y_a: &mut [f64],
+        y_t_e: &mut [f64],
+        b_star: &mut [f64],
+    );
+    /// The reduced forward dynamics `zdot = Q*^-1 (B* u - C* z - D*)` for standard parameters
+    /// `a` and torques `u` (NZ).
+    fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]);
 }
 
 /// The first `K` entries of a slice as an array reference.
