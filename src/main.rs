@@ -34,6 +34,26 @@ enum Params {
     Base,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum StrategyArg {
+    /// Per quantity, the form with fewer counted operations.
+    Auto,
+    /// The expanded closed form of the Lagrangian for every quantity.
+    Closed,
+    /// The recursive algorithms for every quantity.
+    Recursive,
+}
+
+impl From<StrategyArg> for mm_codegen::Strategy {
+    fn from(s: StrategyArg) -> Self {
+        match s {
+            StrategyArg::Auto => mm_codegen::Strategy::Auto,
+            StrategyArg::Closed => mm_codegen::Strategy::Closed,
+            StrategyArg::Recursive => mm_codegen::Strategy::Recursive,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Print coordinates, wheels, locked joints, parameters, Property 2, op counts and timings.
@@ -43,6 +63,9 @@ enum Command {
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
+        /// Closed form, recursion, or per quantity the cheaper (both counts are printed).
+        #[arg(long, value_enum, default_value = "auto")]
+        strategy: StrategyArg,
     },
     /// Write the generated model as a standalone Rust file (what `robot_model!` expands to).
     Generate {
@@ -54,6 +77,9 @@ enum Command {
         /// Name of the model type (default: from the robot's name, rtr_2_0 -> Rtr20).
         #[arg(long)]
         name: Option<String>,
+        /// Closed form, recursion, or per quantity the cheaper.
+        #[arg(long, value_enum, default_value = "auto")]
+        strategy: StrategyArg,
     },
     /// Run a simulation scenario (robot, trajectory, controllers, gains, initial state) and
     /// write CSV logs, PNG figures and summary.json.
@@ -123,8 +149,13 @@ enum SweepCommand {
 
 fn run(cli: Cli) -> Result<String, String> {
     match cli.command {
-        Command::Inspect { robot, json } => {
-            let model = mm_codegen::load_model(&robot).map_err(|e| e.to_string())?;
+        Command::Inspect {
+            robot,
+            json,
+            strategy,
+        } => {
+            let mech = mm_codegen::load_mechanism(&robot).map_err(|e| e.to_string())?;
+            let model = mm_codegen::Model::build_with(mech, strategy.into());
             let r = report::inspect(&model);
             let text = if json {
                 serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?
@@ -147,9 +178,11 @@ fn run(cli: Cli) -> Result<String, String> {
             robot,
             output,
             name,
+            strategy,
         } => {
             let opts = mm_codegen::GenerateOptions {
                 type_name: name,
+                strategy: strategy.into(),
                 ..Default::default()
             };
             let code = mm_codegen::generate_file(&robot, &opts).map_err(|e| e.to_string())?;

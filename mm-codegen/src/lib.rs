@@ -101,6 +101,8 @@ pub struct GenerateOptions {
     pub drive_wheels: Option<[String; 2]>,
     /// The parameter set the type names as its default (`PARAM_SET`).
     pub param_set: ParamSet,
+    /// Closed form, recursion, or per quantity the cheaper (the default).
+    pub strategy: Strategy,
 }
 
 /// Resolves a description path given to `robot_model!`: relative to `manifest_dir`, then to its
@@ -173,7 +175,7 @@ pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Mode
     if let Some(w) = &options.drive_wheels {
         desc.options.drive_wheels = Some(w.clone());
     }
-    let model = Model::build(mechanism::build(&desc)?);
+    let model = Model::build_with(mechanism::build(&desc)?, options.strategy);
     let p2 = &model.property2;
     if !p2.holds {
         return Err(Error::Invalid {

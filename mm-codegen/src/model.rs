@@ -479,35 +479,18 @@ impl Model {
     }
 
     /// Operation counts of each emitted quantity (shared subexpressions counted once within a
-    /// quantity; the parameter dot products of Q*, C*, D* included).
+    /// quantity): Gbar, B*, C_k and the chosen forms of [`crate::strategy::QUANTITIES`].
     pub fn op_counts(&self) -> Vec<(&'static str, OpCount)> {
         let g = &self.graph;
-        let lin_ops = |q: &[Lin]| -> OpCount {
-            let roots: Vec<Id> = q.iter().flat_map(|l| l.ids()).collect();
-            let terms: usize = q.iter().map(|l| l.0.len()).sum();
-            let nonzero = q.iter().filter(|l| !l.is_zero()).count();
-            g.ops(&roots)
-                + OpCount {
-                    adds: terms - nonzero,
-                    muls: terms,
-                    trig: 0,
-                }
-        };
-        let nonzero_y: Vec<Id> = self
-            .y_k
-            .iter()
-            .copied()
-            .filter(|&id| !g.is_zero(id))
-            .collect();
-        vec![
+        let mut v = vec![
             ("G", g.ops(&self.sym.gbar)),
-            ("Q_star", lin_ops(&self.sym.q_star)),
-            ("C_star", lin_ops(&self.sym.c_star)),
-            ("D_star", lin_ops(&self.sym.d_star)),
             ("B_star", g.ops(&self.sym.b_star)),
-            ("C_k", lin_ops(&self.c_k)),
-            ("Y_k", g.ops(&nonzero_y)),
-        ]
+            ("C_k", g.ops(&self.c_k_expr)),
+        ];
+        for name in crate::strategy::QUANTITIES {
+            v.push((name, g.ops(self.forms.get(name))));
+        }
+        v
     }
 }
 

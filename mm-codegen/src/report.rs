@@ -78,8 +78,12 @@ pub struct Inspection {
     pub base_parameters: Vec<BaseParam>,
     /// The Property 2 verdict.
     pub property2: crate::model::Property2,
-    /// Operation counts per quantity.
+    /// Operation counts per emitted quantity (the chosen forms).
     pub op_counts: BTreeMap<String, OpCount>,
+    /// The strategy asked for (`auto`, `closed` or `recursive`).
+    pub strategy: crate::strategy::Strategy,
+    /// Per quantity: operations of the closed form and of the recursion, and the form emitted.
+    pub forms: Vec<crate::strategy::Choice>,
     /// Generation times, milliseconds.
     pub generation_ms: BTreeMap<String, f64>,
     /// Number of nodes in the expression DAG.
@@ -141,11 +145,14 @@ pub fn inspect(model: &Model) -> Inspection {
             .into_iter()
             .map(|(k, v)| (k.to_string(), v))
             .collect(),
+        strategy: model.strategy,
+        forms: model.choices.clone(),
         generation_ms: [
             ("derive", ms(t.derive)),
             ("property2", ms(t.property2)),
             ("regressor", ms(t.regressor)),
             ("base_parameters", ms(t.base_params)),
+            ("strategies", ms(t.strategies)),
             ("total", ms(t.total)),
         ]
         .into_iter()
@@ -238,7 +245,38 @@ impl Inspection {
             },
             p2.max_relative_c_k,
         );
-        let _ = writeln!(s, "operation counts (adds, muls, trig):");
+        let _ = writeln!(
+            s,
+            "forms (strategy {}; operations, shared subexpressions once per quantity):",
+            serde_json::to_value(self.strategy)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or_default()
+        );
+        let _ = writeln!(
+            s,
+            "  {:<8} {:>10} {:>10}  emitted",
+            "", "closed", "recursive"
+        );
+        for c in &self.forms {
+            let _ = writeln!(
+                s,
+                "  {:<8} {:>10} {:>10}  {}",
+                c.quantity,
+                c.closed.total(),
+                c.recursive
+                    .map_or_else(|| "-".to_string(), |r| r.total().to_string()),
+                if c.chosen == crate::strategy::Strategy::Recursive {
+                    "recursive"
+                } else {
+                    "closed"
+                }
+            );
+        }
+        let _ = writeln!(
+            s,
+            "operation counts of the emitted forms (adds, muls, trig):"
+        );
         for (k, v) in &self.op_counts {
             let _ = writeln!(s, "  {:<8} {:>8} {:>8} {:>6}", k, v.adds, v.muls, v.trig);
         }

@@ -11,8 +11,13 @@
 //!     name = Tiago,
 //!     drive_wheels = ["wheel_right_joint", "wheel_left_joint"],
 //!     params = base,
+//!     strategy = recursive,
 //! );
 //! ```
+//!
+//! `strategy` chooses how the quantities are computed: `auto` (the default) takes, per
+//! quantity, the closed form or the recursive algorithms, whichever has fewer counted
+//! operations; `closed` and `recursive` force one (`mm inspect` prints both counts).
 //!
 //! The path is relative to the calling crate's `CARGO_MANIFEST_DIR`, then to its ancestors (the
 //! workspace root); failing those (with Rust 1.88 or newer), to the directory of the source file
@@ -44,7 +49,7 @@ struct Args {
     wheels: Option<(Span, [LitStr; 2])>,
 }
 
-const USAGE: &str = "robot_model!(\"robots/rtr_2_0.urdf\", name = Type, drive_wheels = [\"right\", \"left\"], params = base|standard)";
+const USAGE: &str = "robot_model!(\"robots/rtr_2_0.urdf\", name = Type, drive_wheels = [\"right\", \"left\"], params = base|standard, strategy = auto|closed|recursive)";
 
 impl Parse for Args {
     fn parse(input: ParseStream) -> syn::Result<Self> {
@@ -65,7 +70,7 @@ impl Parse for Args {
             let key: Ident = input.parse().map_err(|e| {
                 syn::Error::new(
                     e.span(),
-                    "expected an argument `name = Type`, `drive_wheels = [\"right\", \"left\"]` or `params = base|standard`",
+                    "expected an argument `name = Type`, `drive_wheels = [\"right\", \"left\"]`, `params = base|standard` or `strategy = auto|closed|recursive`",
                 )
             })?;
             let key_name = key.to_string();
@@ -124,11 +129,22 @@ impl Parse for Args {
                         }
                     };
                 }
+                "strategy" => {
+                    let v: Ident = input.parse().map_err(|e| {
+                        syn::Error::new(
+                            e.span(),
+                            "`strategy` takes `auto`, `closed` or `recursive`",
+                        )
+                    })?;
+                    options.strategy = v.to_string().parse().map_err(|e: String| {
+                        syn::Error::new(v.span(), e.replace('\'', "`"))
+                    })?;
+                }
                 other => {
                     return Err(syn::Error::new(
                         key.span(),
                         format!(
-                        "unknown argument `{other}`: expected `name`, `drive_wheels` or `params`"
+                        "unknown argument `{other}`: expected `name`, `drive_wheels`, `params` or `strategy`"
                     ),
                     ))
                 }

@@ -428,7 +428,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
 
     /// The paper's laws dK_i/dt = e_z,i^2 (11)-(12) and d a_hat/dt = -Gamma^-1 Y_k^T e_z (13),
     /// with the opt-in robust modifications (all off by default), into `w.k_dot` and
-    /// `w.a_hat_dot`; `w.y` holds Y_k and `w.e_z` the velocity error.
+    /// `w.a_hat_dot`; `w.y_t_e` holds Y_k^T e_z and `w.e_z` the velocity error.
     fn adaptation_rates(&self, w: &mut Work, k: &[f64], a_hat: &[f64]) {
         let nz = w.e_z.len();
         let p = w.a_hat_dot.len();
@@ -443,10 +443,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
         let in_dead_zone = rb.dead_zone > 0.0 && w.e_z.iter().all(|e| e.abs() <= rb.dead_zone);
         let gam = &self.gains.gamma;
         for j in 0..p {
-            let mut acc = 0.0;
-            for i in 0..nz {
-                acc += w.y[i * p + j] * w.e_z[i];
-            }
+            let mut acc = w.y_t_e[j];
             if rb.sigma_a > 0.0 && !self.a_hat0.is_empty() {
                 acc += rb.sigma_a * (a_hat[j] - self.a_hat0[j]);
             }
@@ -521,9 +518,11 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             let edot = w.z[2 + i] - qad[i];
             w.zd_dot[2 + i] = qadd[i] - lam[i] * edot;
         }
-        self.model.q_star(q, &self.a_true, &mut w.q_star);
-        self.model.b_star(q, &mut w.b_star);
-        let ez_q_ez = quad(&w.q_star, nz, &w.e_z);
+        let mut ez_q_ez = 0.0;
+        if want_sample {
+            self.model.q_star(q, &self.a_true, &mut w.q_star);
+            ez_q_ez = quad(&w.q_star, nz, &w.e_z);
+        }
 
         let mut sample = want_sample.then(|| Sample {
             t,
@@ -546,16 +545,18 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             if let Some(s) = sample.as_mut() {
                 // The torque the dynamics would need to follow z_d exactly (for the summary).
                 w.zeros.fill(0.0);
-                self.model.y_k(
+                self.model.control_terms(
                     ParamSet::Standard,
-                    &w.zd_dot,
-                    &w.zd,
-                    &w.zeros,
-                    &w.z,
                     q,
-                    &mut w.y_std,
+                    &w.z,
+                    &w.zd,
+                    &w.zd_dot,
+                    &w.zeros,
+                    &self.a_true,
+                    &mut w.tau,
+                    &mut w.y_t_e_std,
+                    &mut w.b_star,
                 );
-                mat_vec(&w.y_std, nz, d.p, &self.a_true, &mut w.tau);
                 w.lu.copy_from_slice(&w.b_star);
                 let cond = lu_solve(&mut w.lu, nz, &mut w.tau);
                 if cond > MAX_B_STAR_CONDITION {
@@ -590,32 +591,39 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
         };
         let a_hat: &[f64] = projected.as_deref().unwrap_or(a_state);
         if self.algorithm == Algorithm::ExactLinearization {
-            // Computed torque: Q* (zd_dot - K e_z) + C* z + D* = Y_k(zd_dot - K e_z, z, 0, z, q) a.
+            // Computed torque: Q* (zd_dot - K e_z) + C* z + D* is Y_k(zd_dot - K e_z, z, 0, z, q) a,
+            // the product form with zd = z and e_z = 0.
             for i in 0..nz {
                 w.accel[i] = w.zd_dot[i] - k[i] * w.e_z[i];
             }
             w.zeros.fill(0.0);
-            self.model.y_k(
+            self.model.control_terms(
                 ParamSet::Standard,
+                q,
+                &w.z,
+                &w.z,
                 &w.accel,
-                &w.z,
                 &w.zeros,
-                &w.z,
-                q,
-                &mut w.y_std,
+                &self.a_true,
+                &mut w.tau,
+                &mut w.y_t_e_std,
+                &mut w.b_star,
             );
-            mat_vec(&w.y_std, nz, d.p, &self.a_true, &mut w.tau);
         } else {
-            self.model.y_k(
+            // Theorem 1: Y_k a_hat - K e_z, and Y_k^T e_z for the adaptation, without forming
+            // Y_k.
+            self.model.control_terms(
                 self.gains.params,
-                &w.zd_dot,
-                &w.zd,
-                &w.e_z,
-                &w.z,
                 q,
-                &mut w.y,
+                &w.z,
+                &w.zd,
+                &w.zd_dot,
+                &w.e_z,
+                a_hat,
+                &mut w.tau,
+                &mut w.y_t_e,
+                &mut w.b_star,
             );
-            mat_vec(&w.y, nz, p, a_hat, &mut w.tau);
             for i in 0..nz {
                 w.tau[i] -= k[i] * w.e_z[i];
             }
@@ -662,22 +670,27 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             return Err(bad(t, &format!("u[{i}]"), *v));
         }
 
-        // Plant: Q* zdot = B* u + disturbance - C* z - D*.
-        self.model.c_star(q, &w.z, &self.a_true, &mut w.c_star);
-        self.model.d_star(q, &self.a_true, &mut w.d_star);
-        mat_vec(&w.b_star, nz, nz, &w.u, &mut w.force);
-        mat_vec(&w.c_star, nz, nz, &w.z, &mut w.tau);
-        for i in 0..nz {
-            w.force[i] -= w.tau[i] + w.d_star[i];
-        }
+        // Plant: Q* zdot = B* u + disturbance - C* z - D*, the disturbance as torques
+        // B*^-1 d added to u.
+        w.force.copy_from_slice(&w.u);
         if let Some(dist) = &self.disturbance {
-            for (f, v) in w.force.iter_mut().zip(dist(t)) {
+            let mut dv = dist(t);
+            dv.resize(nz, 0.0);
+            w.lu.copy_from_slice(&w.b_star);
+            lu_solve(&mut w.lu, nz, &mut dv);
+            for (f, v) in w.force.iter_mut().zip(dv) {
                 *f += v;
             }
         }
-        w.lu.copy_from_slice(&w.q_star);
-        if let Err(pivot) = cholesky_solve(&mut w.lu, nz, &mut w.force) {
-            return Err(bad(t, "Q* is not positive definite; Cholesky pivot", pivot));
+        w.tau.copy_from_slice(&w.force);
+        self.model
+            .plant_terms(q, &w.z, &self.a_true, &w.tau, &mut w.force);
+        if let Some((i, v)) = w.force.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(bad(
+                t,
+                &format!("the plant's zdot[{i}] (Q* not positive definite?)"),
+                *v,
+            ));
         }
 
         if let Some(s) = sample.as_mut() {
@@ -694,6 +707,7 @@ impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory> ClosedLoop<'a, 
             s.a_hat = a_hat.to_vec();
             mat_vec(&w.b_star, nz, nz, &w.u, &mut w.tau);
             s.input_power = dot(&w.z, &w.tau);
+            self.model.d_star(q, &self.a_true, &mut w.d_star);
             s.gravity_power = dot(&w.z, &w.d_star);
             s.k_dot = w.k_dot.clone();
             s.a_hat_dot = w.a_hat_dot.clone();
@@ -726,11 +740,10 @@ struct Work {
     gbar: Vec<f64>,
     q_star: Vec<f64>,
     b_star: Vec<f64>,
-    c_star: Vec<f64>,
     d_star: Vec<f64>,
     lu: Vec<f64>,
-    y: Vec<f64>,
-    y_std: Vec<f64>,
+    y_t_e: Vec<f64>,
+    y_t_e_std: Vec<f64>,
     z: Vec<f64>,
     zd: Vec<f64>,
     zd_dot: Vec<f64>,
@@ -748,15 +761,14 @@ struct Work {
 
 impl Work {
     fn resize(&mut self, n: usize, nz: usize, p: usize, p_std: usize) {
-        let sizes: [(&mut Vec<f64>, usize); 21] = [
+        let sizes: [(&mut Vec<f64>, usize); 20] = [
             (&mut self.gbar, n * nz),
             (&mut self.q_star, nz * nz),
             (&mut self.b_star, nz * nz),
-            (&mut self.c_star, nz * nz),
             (&mut self.d_star, nz),
             (&mut self.lu, nz * nz),
-            (&mut self.y, nz * p),
-            (&mut self.y_std, nz * p_std),
+            (&mut self.y_t_e, p),
+            (&mut self.y_t_e_std, p_std),
             (&mut self.z, nz),
             (&mut self.zd, nz),
             (&mut self.zd_dot, nz),
@@ -829,44 +841,6 @@ fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> f64 {
         b[k] = s / a[k * n + k];
     }
     pmax / pmin
-}
-
-/// Solves `A x = b` in place for a symmetric positive definite A (Cholesky); on failure returns
-/// the offending pivot.
-fn cholesky_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> Result<(), f64> {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        if d <= 0.0 || !d.is_finite() {
-            return Err(d);
-        }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
-        }
-    }
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= a[i * n + k] * b[k];
-        }
-        b[i] = s / a[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= a[k * n + i] * b[k];
-        }
-        b[i] = s / a[i * n + i];
-    }
-    Ok(())
 }
 
 fn mat_vec(m: &[f64], rows: usize, cols: usize, v: &[f64], out: &mut [f64]) {
