@@ -1,230 +1,162 @@
-//! One adaptive control step's model work for rtr_2_0, timed with criterion.
+//! One adaptive control step's model work, timed with criterion, for robots of growing size:
+//! rtr_2_0 (8 coordinates), TIAGo (15), TIAGo++ (22) and a generated 30-coordinate arm on a
+//! (2,0) base. The Pinocchio peer that does the same work is benches/peer/ (see its README.md and
+//! RESULTS.md); both sides use the same state, `q_i = 0.1 + 0.07 i`, `z_i = 0.3 - 0.05 i`,
+//! `zd_i = 0.2 + 0.03 i`, `zd_dot_i = -0.1 + 0.02 i`, `e_z = z - zd`, the description's
+//! parameters.
 //!
-//! A step of the adaptive law of Theorem 1 evaluates, at the measured state, Gbar(q), Q*(q, a),
-//! C*(q, z, a), D*(q, a), B*(q) and the regressor Y_k(zd_dot, zd, e_z, z, q) (standard
-//! parameters; `step_base` uses Y_k in the base parameters instead). The Pinocchio peer that does
-//! the same work is benches/peer/ (see its README.md and RESULTS.md).
+//!     cargo bench --bench model_step                       # every robot, the default forms
+//!     cargo bench --bench model_step --features bench-closed   # also the closed forms (slow build)
 //!
-//!     cargo bench --bench model_step
-//!
-//! Groups: `step` (the whole step, through the nalgebra API, through the `_into` array API, and
-//! as the fused `step_terms` evaluation)
-//! and `parts` (each function alone, nalgebra API).
+//! Per robot (group `<robot>`):
+//! - `control_terms`: the product forms of a step, Y_k a_hat, Y_k^T e_z and B* (what the
+//!   adaptive controller calls), and `control_terms_base` in the base parameters;
+//! - `step_terms`: every matrix of a step, Gbar, Q*, C*, D*, B* and Y_k (standard parameters),
+//!   and `step_terms_base`;
+//! - `plant_terms`: the reduced forward dynamics (what the simulator calls);
+//! - with `bench-closed`, `control_terms_closed` and `step_terms_closed`: the same functions
+//!   generated with `strategy = closed` (the expanded Lagrangian), for rtr_2_0 and TIAGo.
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mm_runtime::nalgebra::{SMatrix, SVector};
+use mm_runtime::nalgebra::SVector;
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf");
+mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = Tiago);
+mm_macros::robot_model!("robots/tiago_dual.json", name = TiagoDual);
+mm_macros::robot_model!("robots/chain_30.urdf", name = Chain30);
+#[cfg(feature = "bench-closed")]
+mm_macros::robot_model!("robots/rtr_2_0.urdf", name = Rtr20Closed, strategy = closed);
+#[cfg(feature = "bench-closed")]
+mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = TiagoClosed, strategy = closed);
 
-type Q = SVector<f64, { Rtr20::N }>;
-type Z = SVector<f64, { Rtr20::NZ }>;
-type A = SVector<f64, { Rtr20::P }>;
-
-/// A fixed, non-trivial state: every coordinate and rate non-zero, inside the joint limits.
-struct State {
-    q: Q,
-    z: Z,
-    zd: Z,
-    zd_dot: Z,
-    e_z: Z,
-    a: A,
+/// The benchmark state of a model type: `(q, z, zd, zd_dot, e_z, a, a_base, u)`.
+macro_rules! state {
+    ($ty:ident) => {{
+        let q = SVector::<f64, { $ty::N }>::from_fn(|i, _| 0.1 + 0.07 * i as f64);
+        let z = SVector::<f64, { $ty::NZ }>::from_fn(|i, _| 0.3 - 0.05 * i as f64);
+        let zd = SVector::<f64, { $ty::NZ }>::from_fn(|i, _| 0.2 + 0.03 * i as f64);
+        let zd_dot = SVector::<f64, { $ty::NZ }>::from_fn(|i, _| -0.1 + 0.02 * i as f64);
+        let e_z = z - zd;
+        let a = SVector::<f64, { $ty::P }>::from_column_slice(&$ty::PARAM_VALUES);
+        let a_base = SVector::<f64, { $ty::P_BASE }>::from_column_slice(&$ty::BASE_PARAM_VALUES);
+        let u = SVector::<f64, { $ty::NZ }>::from_fn(|i, _| 1.0 + i as f64);
+        (q, z, zd, zd_dot, e_z, a, a_base, u)
+    }};
 }
 
-fn state() -> State {
-    // x, y, theta, wheel_right, wheel_left, theta1, theta2 (prismatic, 0..1.5), theta3
-    let q = Q::from_column_slice(&[0.7, -1.3, 0.9, 0.4, -2.1, 0.6, 0.8, -1.1]);
-    // wheel_right, wheel_left, theta1, theta2, theta3 rates
-    let z = Z::from_column_slice(&[0.8, 0.3, -0.5, 0.2, 0.7]);
-    let zd = Z::from_column_slice(&[0.75, 0.35, -0.45, 0.25, 0.6]);
-    let zd_dot = Z::from_column_slice(&[0.1, -0.2, 0.3, -0.4, 0.5]);
-    let e_z = z - zd;
-    let a = A::from_column_slice(&Rtr20::PARAM_VALUES);
-    State {
-        q,
-        z,
-        zd,
-        zd_dot,
-        e_z,
-        a,
+/// The benchmarks of one model type in group `name`.
+macro_rules! bench_robot {
+    ($c:expr, $name:expr, $ty:ident) => {{
+        let (q, z, zd, zd_dot, e_z, a, a_base, u) = state!($ty);
+        let mut g = $c.benchmark_group($name);
+        g.bench_function("control_terms", |b| {
+            b.iter(|| {
+                black_box($ty::control_terms(
+                    black_box(&q),
+                    black_box(&z),
+                    black_box(&zd),
+                    black_box(&zd_dot),
+                    black_box(&e_z),
+                    black_box(&a),
+                ))
+            })
+        });
+        g.bench_function("control_terms_base", |b| {
+            b.iter(|| {
+                black_box($ty::control_terms_base(
+                    black_box(&q),
+                    black_box(&z),
+                    black_box(&zd),
+                    black_box(&zd_dot),
+                    black_box(&e_z),
+                    black_box(&a_base),
+                ))
+            })
+        });
+        g.bench_function("step_terms", |b| {
+            b.iter(|| {
+                black_box($ty::step_terms(
+                    black_box(&q),
+                    black_box(&z),
+                    black_box(&zd),
+                    black_box(&zd_dot),
+                    black_box(&e_z),
+                    black_box(&a),
+                ))
+            })
+        });
+        g.bench_function("step_terms_base", |b| {
+            b.iter(|| {
+                black_box($ty::step_terms_base(
+                    black_box(&q),
+                    black_box(&z),
+                    black_box(&zd),
+                    black_box(&zd_dot),
+                    black_box(&e_z),
+                    black_box(&a),
+                ))
+            })
+        });
+        g.bench_function("plant_terms", |b| {
+            b.iter(|| {
+                black_box($ty::plant_terms(
+                    black_box(&q),
+                    black_box(&z),
+                    black_box(&a),
+                    black_box(&u),
+                ))
+            })
+        });
+        g.finish();
+    }};
+}
+
+/// The closed-form variants of a robot, in the same group.
+#[cfg(feature = "bench-closed")]
+macro_rules! bench_closed {
+    ($c:expr, $name:expr, $ty:ident) => {{
+        let (q, z, zd, zd_dot, e_z, a, _, _) = state!($ty);
+        let mut g = $c.benchmark_group($name);
+        g.bench_function("control_terms_closed", |b| {
+            b.iter(|| {
+                black_box($ty::control_terms(
+                    black_box(&q),
+                    black_box(&z),
+                    black_box(&zd),
+                    black_box(&zd_dot),
+                    black_box(&e_z),
+                    black_box(&a),
+                ))
+            })
+        });
+        g.bench_function("step_terms_closed", |b| {
+            b.iter(|| {
+                black_box($ty::step_terms(
+                    black_box(&q),
+                    black_box(&z),
+                    black_box(&zd),
+                    black_box(&zd_dot),
+                    black_box(&e_z),
+                    black_box(&a),
+                ))
+            })
+        });
+        g.finish();
+    }};
+}
+
+fn bench_all(c: &mut Criterion) {
+    bench_robot!(c, "rtr_2_0", Rtr20);
+    bench_robot!(c, "tiago", Tiago);
+    bench_robot!(c, "tiago_dual", TiagoDual);
+    bench_robot!(c, "chain_30", Chain30);
+    #[cfg(feature = "bench-closed")]
+    {
+        bench_closed!(c, "rtr_2_0", Rtr20Closed);
+        bench_closed!(c, "tiago", TiagoClosed);
     }
 }
 
-/// What one step computes (nalgebra API).
-type StepOut = (
-    SMatrix<f64, { Rtr20::N }, { Rtr20::NZ }>,
-    SMatrix<f64, { Rtr20::NZ }, { Rtr20::NZ }>,
-    SMatrix<f64, { Rtr20::NZ }, { Rtr20::NZ }>,
-    Z,
-    SMatrix<f64, { Rtr20::NZ }, { Rtr20::NZ }>,
-    SMatrix<f64, { Rtr20::NZ }, { Rtr20::P }>,
-);
-
-#[inline(never)]
-fn step(s: &State) -> StepOut {
-    let (q, z, a) = (black_box(&s.q), black_box(&s.z), black_box(&s.a));
-    (
-        Rtr20::gbar(q),
-        Rtr20::q_star(q, a),
-        Rtr20::c_star(q, z, a),
-        Rtr20::d_star(q, a),
-        Rtr20::b_star(q),
-        Rtr20::y_k(
-            black_box(&s.zd_dot),
-            black_box(&s.zd),
-            black_box(&s.e_z),
-            z,
-            q,
-        ),
-    )
-}
-
-fn bench_step(c: &mut Criterion) {
-    let s = state();
-    let mut g = c.benchmark_group("step");
-    g.bench_function("full", |b| b.iter(|| black_box(step(&s))));
-    g.bench_function("full_base", |b| {
-        b.iter(|| {
-            let (q, z, a) = (black_box(&s.q), black_box(&s.z), black_box(&s.a));
-            black_box((
-                Rtr20::gbar(q),
-                Rtr20::q_star(q, a),
-                Rtr20::c_star(q, z, a),
-                Rtr20::d_star(q, a),
-                Rtr20::b_star(q),
-                Rtr20::y_k_base(
-                    black_box(&s.zd_dot),
-                    black_box(&s.zd),
-                    black_box(&s.e_z),
-                    z,
-                    q,
-                ),
-            ))
-        })
-    });
-    // The same work through the row-major `_into` API, into caller-owned buffers.
-    let q: [f64; Rtr20::N] = s.q.into();
-    let z: [f64; Rtr20::NZ] = s.z.into();
-    let zd: [f64; Rtr20::NZ] = s.zd.into();
-    let zd_dot: [f64; Rtr20::NZ] = s.zd_dot.into();
-    let e_z: [f64; Rtr20::NZ] = s.e_z.into();
-    let a: [f64; Rtr20::P] = s.a.into();
-    let mut gbar = [0.0; Rtr20::N * Rtr20::NZ];
-    let mut qs = [0.0; Rtr20::NZ * Rtr20::NZ];
-    let mut cs = [0.0; Rtr20::NZ * Rtr20::NZ];
-    let mut ds = [0.0; Rtr20::NZ];
-    let mut bs = [0.0; Rtr20::NZ * Rtr20::NZ];
-    let mut yk = [0.0; Rtr20::NZ * Rtr20::P];
-    g.bench_function("full_into", |b| {
-        b.iter(|| {
-            let (q, z, a) = (black_box(&q), black_box(&z), black_box(&a));
-            Rtr20::gbar_into(q, &mut gbar);
-            Rtr20::q_star_into(q, a, &mut qs);
-            Rtr20::c_star_into(q, z, a, &mut cs);
-            Rtr20::d_star_into(q, a, &mut ds);
-            Rtr20::b_star_into(q, &mut bs);
-            Rtr20::y_k_into(
-                black_box(&zd_dot),
-                black_box(&zd),
-                black_box(&e_z),
-                z,
-                q,
-                &mut yk,
-            );
-            black_box((&gbar, &qs, &cs, &ds, &bs, &yk));
-        })
-    });
-    // The fused step: one evaluation of every term, sharing trigonometry and subexpressions.
-    g.bench_function("fused", |b| {
-        b.iter(|| {
-            black_box(Rtr20::step_terms(
-                black_box(&s.q),
-                black_box(&s.z),
-                black_box(&s.zd),
-                black_box(&s.zd_dot),
-                black_box(&s.e_z),
-                black_box(&s.a),
-            ))
-        })
-    });
-    let mut terms = mm_runtime::StepTerms::default();
-    g.bench_function("fused_into", |b| {
-        b.iter(|| {
-            Rtr20::step_terms_into(
-                black_box(&q),
-                black_box(&z),
-                black_box(&zd),
-                black_box(&zd_dot),
-                black_box(&e_z),
-                black_box(&a),
-                &mut terms,
-            );
-            black_box(&terms);
-        })
-    });
-    g.bench_function("fused_base", |b| {
-        b.iter(|| {
-            black_box(Rtr20::step_terms_base(
-                black_box(&s.q),
-                black_box(&s.z),
-                black_box(&s.zd),
-                black_box(&s.zd_dot),
-                black_box(&s.e_z),
-                black_box(&s.a),
-            ))
-        })
-    });
-    g.finish();
-}
-
-fn bench_parts(c: &mut Criterion) {
-    let s = state();
-    let mut g = c.benchmark_group("parts");
-    g.bench_function("gbar", |b| {
-        b.iter(|| black_box(Rtr20::gbar(black_box(&s.q))))
-    });
-    g.bench_function("q_star", |b| {
-        b.iter(|| black_box(Rtr20::q_star(black_box(&s.q), black_box(&s.a))))
-    });
-    g.bench_function("c_star", |b| {
-        b.iter(|| {
-            black_box(Rtr20::c_star(
-                black_box(&s.q),
-                black_box(&s.z),
-                black_box(&s.a),
-            ))
-        })
-    });
-    g.bench_function("d_star", |b| {
-        b.iter(|| black_box(Rtr20::d_star(black_box(&s.q), black_box(&s.a))))
-    });
-    g.bench_function("b_star", |b| {
-        b.iter(|| black_box(Rtr20::b_star(black_box(&s.q))))
-    });
-    g.bench_function("y_k", |b| {
-        b.iter(|| {
-            black_box(Rtr20::y_k(
-                black_box(&s.zd_dot),
-                black_box(&s.zd),
-                black_box(&s.e_z),
-                black_box(&s.z),
-                black_box(&s.q),
-            ))
-        })
-    });
-    g.bench_function("y_k_base", |b| {
-        b.iter(|| {
-            black_box(Rtr20::y_k_base(
-                black_box(&s.zd_dot),
-                black_box(&s.zd),
-                black_box(&s.e_z),
-                black_box(&s.z),
-                black_box(&s.q),
-            ))
-        })
-    });
-    g.finish();
-}
-
-criterion_group!(benches, bench_step, bench_parts);
+criterion_group!(benches, bench_all);
 criterion_main!(benches);

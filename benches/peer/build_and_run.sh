@@ -1,7 +1,17 @@
 #!/usr/bin/env bash
-# Build and run the Pinocchio peer of benches/model_step.rs (see README.md beside this file).
+# Build and run the Pinocchio peer of the benchmarks (see README.md beside this file).
 #
-#   benches/peer/build_and_run.sh [--build-only] [--rebuild] [-- ARGS for pinocchio_step]
+#   benches/peer/build_and_run.sh [--build-only] [--rebuild] [--codegen] [ROBOT ...] [-- ARGS]
+#
+# --codegen builds and runs pinocchio_codegen instead: Pinocchio's own code generation
+# (CppADCodeGen) of the same step, generated as C, compiled by gcc and timed (the wheels
+# cmeel-cppad and cmeel-cppadcodegen are installed into the venv if missing; default robot
+# TIAGo).
+#
+# Each ROBOT (a description path; default: rtr_2_0, TIAGo, TIAGo++ and the 30-coordinate chain)
+# is turned into the peer's robot file by robot_info.py (which runs `mm inspect --json`, built
+# with `cargo build --release --bin mm` if missing), then both binaries run on it; ARGS after
+# `--` go to pinocchio_step (such as --json FILE).
 #
 # The binaries are rebuilt when pinocchio_step.cpp or this script is newer than them (or with
 # --rebuild).
@@ -36,16 +46,26 @@ CXX="${CXX:-g++}"
 
 build_only=0
 rebuild=0
+codegen=0
+robots=()
 args=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --build-only) build_only=1 ;;
     --rebuild) rebuild=1 ;;
+    --codegen) codegen=1 ;;
     --) shift; args+=("$@"); break ;;
-    *) args+=("$1") ;;
+    *) robots+=("$1") ;;
   esac
   shift
 done
+if [ ${#robots[@]} -eq 0 ]; then
+  if [ "$codegen" = 1 ]; then
+    robots=(robots/tiago_no_hand.urdf)
+  else
+    robots=(robots/rtr_2_0.urdf robots/tiago_no_hand.urdf robots/tiago_dual.json robots/chain_30.urdf)
+  fi
+fi
 
 # 1. The venv with the wheels (outside the repository).
 if [ ! -x "$PIN_VENV/bin/python" ]; then
@@ -94,6 +114,33 @@ LIBS=(-L"$LIBDIR" -Wl,-rpath,"$LIBDIR" -lpinocchio_parsers -lpinocchio_default
       -lurdfdom_model -lboost_filesystem -lboost_serialization)
 
 mkdir -p "$PEER_OUT"
+if [ "$codegen" = 1 ]; then
+  if [ ! -d "$PREFIX/include/cppad/cg" ]; then
+    "$PIN_VENV/bin/pip" install cmeel-cppad cmeel-cppadcodegen
+  fi
+  bin="$PEER_OUT/pinocchio_codegen"
+  if [ "$rebuild" = 1 ] || [ ! "$bin" -nt "$HERE/pinocchio_codegen.cpp" ]; then
+    set -x
+    "$CXX" "${FLAGS[@]}" "${DEFS[@]}" "${INC[@]}" "$HERE/pinocchio_codegen.cpp" -o "$bin" \
+      "${LIBS[@]}" -lcppad_lib -ldl
+    set +x
+  fi
+  [ "$build_only" = 1 ] && exit 0
+  cd "$REPO"
+  [ -x target/release/mm ] || cargo build --release --bin mm
+  for robot in "${robots[@]}"; do
+    info="$PEER_OUT/info_$(basename "${robot%.*}").txt"
+    python3 "$HERE/robot_info.py" "$robot" --mm target/release/mm > "$info"
+    mkdir -p "$PEER_OUT/codegen_$(basename "${robot%.*}")"
+    echo
+    echo "=== pinocchio_codegen $robot ==="
+    # The generated library is compiled and loaded from the work directory; the robot file's
+    # URDF path is relative to the repository, so pass it absolute.
+    sed "s|^urdf |urdf $REPO/|" "$info" > "$info.abs"
+    "$bin" "$info.abs" --dir "$PEER_OUT/codegen_$(basename "${robot%.*}")"
+  done
+  exit 0
+fi
 stale=$rebuild
 for b in lib hdr; do
   for src in "$HERE/pinocchio_step.cpp" "${BASH_SOURCE[0]}"; do
@@ -116,10 +163,15 @@ else
 fi
 [ "$build_only" = 1 ] && exit 0
 
-# 3. Run both, from the repository root (the URDF path is relative to it).
+# 3. Run both on every robot, from the repository root (the paths are relative to it).
 cd "$REPO"
-for b in lib hdr; do
-  echo
-  echo "=== pinocchio_step_$b ==="
-  "$PEER_OUT/pinocchio_step_$b" "${args[@]+"${args[@]}"}"
+[ -x target/release/mm ] || cargo build --release --bin mm
+for robot in "${robots[@]}"; do
+  info="$PEER_OUT/info_$(basename "${robot%.*}").txt"
+  python3 "$HERE/robot_info.py" "$robot" --mm target/release/mm > "$info"
+  for b in lib hdr; do
+    echo
+    echo "=== pinocchio_step_$b $robot ==="
+    "$PEER_OUT/pinocchio_step_$b" "$info" "${args[@]+"${args[@]}"}"
+  done
 done

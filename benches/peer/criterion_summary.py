@@ -3,10 +3,10 @@
 
     criterion_summary.py [TARGET_DIR]        (default: $CARGO_TARGET_DIR, else ./target)
 
-For each benchmark under TARGET_DIR/criterion/{step,parts}/: criterion's point estimates of the
-mean and the median (estimates.json), and the minimum over the samples of time per iteration
-(sample.json), in ns. The minimum is the figure least disturbed by other load on the machine, and
-the one pinocchio_step also prints (min over its batches).
+For each benchmark under TARGET_DIR/criterion/<group>/<function>/: criterion's point estimates
+of the mean and the median (estimates.json), and the minimum over the samples of time per
+iteration (sample.json), in ns. The minimum is the figure least disturbed by other load on the
+machine, and the one pinocchio_step also prints (min over its batches).
 """
 import json
 import os
@@ -16,10 +16,10 @@ import sys
 def main(argv):
     target = argv[1] if len(argv) > 1 else os.environ.get("CARGO_TARGET_DIR", "target")
     root = os.path.join(target, "criterion")
-    print("%-22s %12s %12s %12s" % ("benchmark", "mean ns", "median ns", "min ns"))
-    for group in ("step", "parts"):
+    print("%-36s %12s %12s %12s" % ("benchmark", "mean ns", "median ns", "min ns"))
+    for group in sorted(os.listdir(root)):
         gdir = os.path.join(root, group)
-        if not os.path.isdir(gdir):
+        if not os.path.isdir(gdir) or group == "report":
             continue
         for name in sorted(os.listdir(gdir)):
             d = os.path.join(gdir, name, "new")
@@ -29,7 +29,7 @@ def main(argv):
             except OSError:
                 continue
             per_iter = [t / n for t, n in zip(smp["times"], smp["iters"])]
-            print("%-22s %12.1f %12.1f %12.1f" % (
+            print("%-36s %12.1f %12.1f %12.1f" % (
                 group + "/" + name,
                 est["mean"]["point_estimate"],
                 est["median"]["point_estimate"],
