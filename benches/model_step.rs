@@ -28,7 +28,11 @@ mm_macros::robot_model!("robots/chain_30.urdf", name = Chain30);
 #[cfg(feature = "bench-closed")]
 mm_macros::robot_model!("robots/rtr_2_0.urdf", name = Rtr20Closed, strategy = closed);
 #[cfg(feature = "bench-closed")]
-mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = TiagoClosed, strategy = closed);
+mm_macros::robot_model!(
+    "robots/tiago_no_hand.urdf",
+    name = TiagoClosed,
+    strategy = closed
+);
 
 /// The benchmark state of a model type: `(q, z, zd, zd_dot, e_z, a, a_base, u)`.
 macro_rules! state {

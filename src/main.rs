@@ -291,7 +291,7 @@ fn simulate(path: &std::path::Path, quiet: bool) -> Result<String, String> {
     bar.finish_and_clear();
     let (summary, _) = result.map_err(|e| format!("{}: {e}", path.display()))?;
     let mut out = format!(
-        "{} ({}), {} runs in {:.2} s\n",
+        "{} ({}), {} runs in {:.3} s\n",
         prep.robot.display(),
         if compiled {
             "compiled in"

@@ -30,6 +30,7 @@
 //! lambda = 2.0
 //! k0_wheels = 300.0
 //! k0_arm = 20.0
+//! # k0 = [..]                          # K(0) per entry of z instead (wheels first)
 //! gamma = 0.2
 //! params = "base"
 //! guess_factor = 0.6
@@ -216,6 +217,8 @@ pub struct DynamicSpec {
     pub k0_wheels: f64,
     /// K(0) of the arm.
     pub k0_arm: f64,
+    /// K(0) per entry of z (wheels first), instead of `k0_wheels` and `k0_arm`.
+    pub k0: Option<Vec<f64>>,
     /// Gamma.
     pub gamma: f64,
     /// "standard" or "base".
@@ -405,6 +408,9 @@ fn validate(s: &Scenario) -> Result<(), String> {
     check("dynamic.lambda", d.lambda, Positive)?;
     check("dynamic.k0_wheels", d.k0_wheels, Positive)?;
     check("dynamic.k0_arm", d.k0_arm, Positive)?;
+    if let Some(k) = &d.k0 {
+        check_all("dynamic.k0", k, Positive)?;
+    }
     check("dynamic.gamma", d.gamma, Positive)?;
     check("dynamic.guess_factor", d.guess_factor, NonNegative)?;
     let m = &s.simulation;
@@ -524,6 +530,7 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
         lambda: s.dynamic.lambda,
         k0_wheels: s.dynamic.k0_wheels,
         k0_arm: s.dynamic.k0_arm,
+        k0: s.dynamic.k0.clone(),
         eta0: s.initial.eta,
         gamma: s.dynamic.gamma,
         params,

@@ -31,6 +31,9 @@ pub struct CircleStudy {
     pub k0_wheels: f64,
     /// K(0) of the manipulator entries of z.
     pub k0_arm: f64,
+    /// K(0) per entry of z, instead of `k0_wheels` and `k0_arm` (for robots whose joints differ
+    /// by orders of magnitude in inertia, where one K would make the loop stiff or slow).
+    pub k0: Option<Vec<f64>>,
     /// Initial wheel rates eta(0) (the manipulator starts at rest).
     pub eta0: [f64; 2],
     /// Gamma (one value for every parameter).
@@ -137,6 +140,7 @@ impl CircleStudy {
             lambda: 2.0,
             k0_wheels: 300.0,
             k0_arm: 20.0,
+            k0: None,
             // Rolling at the desired speed, v = 10 m/s and w = 1 rad/s: with r = 2 and b = 1,
             // eta = ((v + w) / 2, (v - w) / 2).
             eta0: [5.5, 4.5],
@@ -210,9 +214,18 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         spec.k0_wheels.unwrap_or(study.k0_wheels),
         spec.k0_arm.unwrap_or(study.k0_arm),
     );
+    let k0 = match (&study.k0, spec.k0_wheels.is_some() || spec.k0_arm.is_some()) {
+        (Some(k), false) => {
+            if k.len() != d.nz {
+                return Err(format!("K(0) has {} entries, z has {}", k.len(), d.nz));
+            }
+            k.clone()
+        }
+        _ => (0..d.nz).map(|i| if i < 2 { kw } else { ka }).collect(),
+    };
     let gains = DynamicGains {
         lambda: vec![study.lambda; d.nz - 2],
-        k0: (0..d.nz).map(|i| if i < 2 { kw } else { ka }).collect(),
+        k0,
         gamma: vec![study.gamma; p],
         params: study.params,
     };
