@@ -127,3 +127,34 @@ fn the_number_reader_reads_tables() {
     assert_eq!(half_ulp("0.513"), 0.0005);
     assert_eq!(half_ulp("200"), 0.5);
 }
+
+/// The README's speed table is docs/scaling.csv's (benchmark results cannot run in the test
+/// suite; the CSV is what benches/peer/RESULTS.md and docs/scaling.md report).
+#[test]
+fn readme_speed_table_matches_docs_scaling_csv() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let csv = std::fs::read_to_string(root.join("docs/scaling.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let mut fresh = String::from(
+        "| robot | N | `control_terms` | `step_terms` | Pinocchio step | step / `control_terms` |\n| --- | ---: | ---: | ---: | ---: | ---: |\n",
+    );
+    for l in lines {
+        let r: Vec<&str> = l.split(',').collect();
+        let (c, p): (f64, f64) = (
+            r[col("control_ns")].parse().unwrap(),
+            r[col("pinocchio_correct_ns")].parse().unwrap(),
+        );
+        fresh.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {:.1}x |\n",
+            r[0],
+            r[1],
+            r[col("control_ns")],
+            r[col("step_ns")],
+            r[col("pinocchio_correct_ns")],
+            p / c
+        ));
+    }
+    check_block("speed", &fresh);
+}

@@ -200,6 +200,19 @@ impl Evaluator {
     }
 }
 
+/// Operation counts of one fused function in each form.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FusedOps {
+    /// The function: `control_terms` or `step_terms`.
+    pub function: &'static str,
+    /// With every quantity in closed form.
+    pub closed: OpCount,
+    /// With every quantity recursive (`None` when the recursion does not apply).
+    pub recursive: Option<OpCount>,
+    /// As emitted (the chosen forms).
+    pub emitted: OpCount,
+}
+
 /// Tapes of a model's emitted quantities: the chosen forms (closed or recursive per quantity),
 /// Gbar, B* and C_k, each evaluated over the full input vector `[q, z, zd, zd_dot, e_z, a, u]`
 /// ([`Layout::len_all`]).
@@ -476,6 +489,49 @@ impl Model {
             y_k,
             y_cols,
         }
+    }
+
+    /// Operation counts of the fused functions (shared subexpressions counted once in each):
+    /// `control_terms` (Y_k a, Y_k^T e_z, B*) and `step_terms` (Gbar, Q*, C*, D*, B*, Y_k), for
+    /// the closed forms, the recursive ones (when they apply) and the emitted ones.
+    pub fn fused_op_counts(&self) -> Vec<FusedOps> {
+        let g = &self.graph;
+        let control = |f: &Forms| -> OpCount {
+            let roots: Vec<Id> = f
+                .y_a
+                .iter()
+                .chain(&f.y_t_e)
+                .chain(&self.sym.b_star)
+                .copied()
+                .collect();
+            g.ops(&roots)
+        };
+        let step = |f: &Forms| -> OpCount {
+            let roots: Vec<Id> = self
+                .sym
+                .gbar
+                .iter()
+                .chain(&f.q_star)
+                .chain(&f.c_star)
+                .chain(&f.d_star)
+                .chain(&self.sym.b_star)
+                .chain(&f.y_k)
+                .copied()
+                .collect();
+            g.ops(&roots)
+        };
+        [
+            ("control_terms", &control as &dyn Fn(&Forms) -> OpCount),
+            ("step_terms", &step),
+        ]
+        .into_iter()
+        .map(|(name, f)| FusedOps {
+            function: name,
+            closed: f(&self.closed),
+            recursive: self.recursive.as_ref().map(f),
+            emitted: f(&self.forms),
+        })
+        .collect()
     }
 
     /// Operation counts of each emitted quantity (shared subexpressions counted once within a

@@ -84,6 +84,8 @@ pub struct Inspection {
     pub strategy: crate::strategy::Strategy,
     /// Per quantity: operations of the closed form and of the recursion, and the form emitted.
     pub forms: Vec<crate::strategy::Choice>,
+    /// Operations of the fused `control_terms` and `step_terms` in each form.
+    pub fused: Vec<crate::model::FusedOps>,
     /// Generation times, milliseconds.
     pub generation_ms: BTreeMap<String, f64>,
     /// Number of nodes in the expression DAG.
@@ -147,6 +149,7 @@ pub fn inspect(model: &Model) -> Inspection {
             .collect(),
         strategy: model.strategy,
         forms: model.choices.clone(),
+        fused: model.fused_op_counts(),
         generation_ms: [
             ("derive", ms(t.derive)),
             ("property2", ms(t.property2)),
@@ -261,7 +264,7 @@ impl Inspection {
         for c in &self.forms {
             let _ = writeln!(
                 s,
-                "  {:<8} {:>10} {:>10}  {}",
+                "  {:<14} {:>10} {:>10}  {}",
                 c.quantity,
                 c.closed.total(),
                 c.recursive
@@ -271,6 +274,17 @@ impl Inspection {
                 } else {
                     "closed"
                 }
+            );
+        }
+        for f in &self.fused {
+            let _ = writeln!(
+                s,
+                "  {:<14} {:>10} {:>10}  emitted {}",
+                f.function,
+                f.closed.total(),
+                f.recursive
+                    .map_or_else(|| "-".to_string(), |r| r.total().to_string()),
+                f.emitted.total()
             );
         }
         let _ = writeln!(

@@ -52,6 +52,8 @@ pub struct Series<'a> {
     pub color: usize,
     /// Dashed instead of solid.
     pub dashed: bool,
+    /// A circle at every point (for curves of a few points).
+    pub markers: bool,
 }
 
 impl<'a> Series<'a> {
@@ -62,12 +64,19 @@ impl<'a> Series<'a> {
             points,
             color,
             dashed: false,
+            markers: false,
         }
     }
 
     /// The same curve, dashed.
     pub fn dashed(mut self) -> Self {
         self.dashed = true;
+        self
+    }
+
+    /// The same curve with a circle at every point.
+    pub fn markers(mut self) -> Self {
+        self.markers = true;
         self
     }
 }
@@ -346,10 +355,12 @@ fn draw_panel<DB: DrawingBackend>(
         Scale::Linear => yr = padded(yr, 0.05),
         Scale::Log => yr = (yr.0.floor(), (yr.1 + 0.05).ceil().max(yr.0.floor() + 1.0)),
     }
-    // Headroom above the data for the legend, so that it never covers a curve.
+    // Headroom above the data for the legend (about 18 px per entry in a plot area of the
+    // panel's height less its margins), so that it never covers a curve.
     let entries = panel.series.iter().filter(|s| !s.label.is_empty()).count();
     if entries > 0 && !panel.equal_aspect {
-        let frac = (0.1 + 0.075 * entries as f64).min(0.5);
+        let plot_h = (area.dim_in_pixel().1 as f64 - 90.0).max(50.0);
+        let frac = ((18.0 * entries as f64 + 16.0) / plot_h).min(0.7);
         let top = yr.1 + (yr.1 - yr.0) * frac / (1.0 - frac);
         yr.1 = match panel.scale {
             Scale::Linear => top,
@@ -418,6 +429,11 @@ fn draw_panel<DB: DrawingBackend>(
         let color = PALETTE[s.color % PALETTE.len()];
         let style = color.stroke_width(2);
         let pts: Vec<(f64, f64)> = pts.iter().copied().filter(|p| in_x(p.0)).collect();
+        if s.markers {
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(|e| e.to_string())?;
+        }
         let anno = if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, 8, 5, style))
