@@ -23,6 +23,11 @@ fn main() {
             std::process::exit(2);
         }
     };
+    let robot = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/rtr_2_0.urdf");
+    if let Err(e) = mm_runtime::study::record_description(&out, &robot) {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
     println!("largest |error| over the last 10 % of each run (m, rad; e_2 in m):");
     println!(
         "{:<22} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",

@@ -5,6 +5,7 @@
 //! - `mm simulate SCENARIO.toml`: run controllers on a robot and write logs, figures, summary.
 //! - `mm sweep SCENARIO.toml --runs N [--shard K/N]`: Monte Carlo over the initial estimate,
 //!   the initial offset and the noise level, in parallel; `mm sweep merge` combines slices.
+//! - `mm animate RUN.csv -o run.gif [--robot ROBOT]`: a top view of a run as a GIF.
 //! - `mm eval ROBOT --states FILE [--params standard|base]`: the model's quantities at states, as
 //!   JSON, for external checks.
 //!
@@ -121,6 +122,30 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Animate a run: a top view of the platform and the arm, drawn from the description's
+    /// geometry at the logged coordinates, over the desired path (a GIF).
+    Animate {
+        /// A run's CSV log (from `mm simulate` or the circle study).
+        run: PathBuf,
+        /// Output GIF.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// The robot description (default: the one the run's summary.json records).
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        /// Seconds of the run to show, from its start.
+        #[arg(long, default_value_t = 12.0)]
+        seconds: f64,
+        /// Frames per second.
+        #[arg(long, default_value_t = 10.0)]
+        fps: f64,
+        /// Simulated seconds per second of animation.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Side of the square image, pixels.
+        #[arg(long, default_value_t = 480)]
+        size: u32,
+    },
     /// Evaluate G, Q*, C*, D*, B*, C_k and Y_k at the states of a JSON file.
     Eval {
         /// Robot description (.urdf or .json).
@@ -229,6 +254,39 @@ fn run(cli: Cli) -> Result<String, String> {
             let scenario = scenario.ok_or("sweep: a scenario file is needed")?;
             sweep(&scenario, &opts, quiet)
         }
+        Command::Animate {
+            run,
+            output,
+            robot,
+            seconds,
+            fps,
+            speed,
+            size,
+        } => {
+            let robot = robot
+                .or_else(|| mm_tool::animate::recorded_description(&run))
+                .ok_or_else(|| {
+                    format!(
+                        "{}: no robot description: give --robot (the run's summary.json records none)",
+                        run.display()
+                    )
+                })?;
+            let mech = mm_codegen::load_mechanism(&robot).map_err(|e| e.to_string())?;
+            let csv = mm_tool::animate::RunCsv::read(&run)?;
+            let opts = mm_tool::animate::Options {
+                seconds,
+                fps,
+                speed,
+                size,
+            };
+            let anim = mm_tool::animate::animation(&mech, &csv, &run, &opts)?;
+            anim.write_gif(&output)?;
+            Ok(format!(
+                "wrote {} ({} frames)",
+                output.display(),
+                anim.frames.len()
+            ))
+        }
         Command::Eval {
             robot,
             states,
@@ -290,6 +348,7 @@ fn simulate(path: &std::path::Path, quiet: bool) -> Result<String, String> {
     };
     bar.finish_and_clear();
     let (summary, _) = result.map_err(|e| format!("{}: {e}", path.display()))?;
+    mm_runtime::study::record_description(out, &prep.robot)?;
     let mut out = format!(
         "{} ({}), {} runs in {:.3} s\n",
         prep.robot.display(),

@@ -191,3 +191,89 @@ fn bad_numbers_are_refused_naming_the_key() {
         assert_eq!(err.lines().count(), 1, "{err}");
     }
 }
+
+/// `mm animate` draws a run as a GIF from the description the run's summary records, and
+/// refuses bad logs and options with one-line errors naming the file or the option.
+#[test]
+fn animate_writes_a_gif_of_a_run_and_refuses_bad_input() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("animate_cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let p = scenario(
+        &dir,
+        &root.join("robots/rtr_2_0.urdf").display().to_string(),
+        "anim",
+        2.0,
+    );
+    let summary = run(&p);
+    assert!(summary["description"]
+        .as_str()
+        .unwrap()
+        .ends_with("rtr_2_0.urdf"));
+    let csv = dir.join("anim/adaptive.csv");
+    let gif = dir.join("anim.gif");
+    let mm = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_mm"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = mm(&[
+        "animate",
+        csv.to_str().unwrap(),
+        "-o",
+        gif.to_str().unwrap(),
+        "--seconds",
+        "1",
+        "--fps",
+        "5",
+        "--size",
+        "200",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("(5 frames)"));
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    assert_eq!(u16::from_le_bytes([bytes[6], bytes[7]]), 200);
+    // A log without the coordinates' columns, and a bad option.
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "t,x,y\n0,0,0\n").unwrap();
+    for (args, want) in [
+        (
+            vec![
+                "animate",
+                bad.to_str().unwrap(),
+                "-o",
+                "/dev/null",
+                "--robot",
+                "robots/rtr_2_0.urdf",
+            ],
+            "no column 'x_d'",
+        ),
+        (
+            vec![
+                "animate",
+                csv.to_str().unwrap(),
+                "-o",
+                "/dev/null",
+                "--fps",
+                "0",
+            ],
+            "--fps",
+        ),
+        (
+            vec!["animate", bad.to_str().unwrap(), "-o", "/dev/null"],
+            "give --robot",
+        ),
+    ] {
+        let out = mm(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(want), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}

@@ -14,6 +14,8 @@ pub mod math;
 pub mod model;
 
 #[cfg(feature = "std")]
+pub mod animate;
+#[cfg(feature = "std")]
 pub mod control;
 #[cfg(feature = "std")]
 pub mod figures;

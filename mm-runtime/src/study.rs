@@ -347,3 +347,16 @@ pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         .map_err(|e| format!("{}: {e}", out.display()))?;
     Ok((summary, logs))
 }
+
+/// Records the robot description a study ran on in its `summary.json` (field `description`),
+/// so that tools that read the outputs (`mm animate`) find the geometry without being told.
+pub fn record_description(out: &Path, description: &Path) -> Result<(), String> {
+    let path = out.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let abs = std::fs::canonicalize(description).unwrap_or_else(|_| description.to_path_buf());
+    v["description"] = serde_json::Value::String(abs.display().to_string());
+    let json = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
+    std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))
+}

@@ -1,0 +1,172 @@
+//! Animations: frames of 2-D scenes (polylines and polygons in world coordinates) drawn with
+//! plotters on equal axes and written as an animated GIF.
+
+use crate::plot::{register_font, tick_label, PALETTE};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// A polyline or polygon in world coordinates.
+#[derive(Clone, Debug)]
+pub struct Shape {
+    /// Its points.
+    pub points: Vec<(f64, f64)>,
+    /// Closed (a polygon) or open (a polyline).
+    pub closed: bool,
+    /// Filled (closed shapes only).
+    pub filled: bool,
+    /// Palette index ([`PALETTE`]); 10 draws in light grey, 11 and above in dark grey.
+    pub color: usize,
+    /// Line width, pixels.
+    pub width: u32,
+}
+
+impl Shape {
+    /// An open polyline.
+    pub fn line(points: Vec<(f64, f64)>, color: usize, width: u32) -> Shape {
+        Shape {
+            points,
+            closed: false,
+            filled: false,
+            color,
+            width,
+        }
+    }
+
+    /// A filled polygon.
+    pub fn polygon(points: Vec<(f64, f64)>, color: usize) -> Shape {
+        Shape {
+            points,
+            closed: true,
+            filled: true,
+            color,
+            width: 1,
+        }
+    }
+}
+
+/// One frame: its shapes and a caption (the time, say).
+#[derive(Clone, Debug, Default)]
+pub struct Frame {
+    /// Shapes, drawn in order.
+    pub shapes: Vec<Shape>,
+    /// The caption under the title.
+    pub caption: String,
+}
+
+/// A whole animation.
+#[derive(Clone, Debug)]
+pub struct Animation {
+    /// Title of every frame.
+    pub title: String,
+    /// Shapes drawn under every frame's (a desired path, say).
+    pub background: Vec<Shape>,
+    /// The frames.
+    pub frames: Vec<Frame>,
+    /// The world window: (x range, y range); drawn with equal scales.
+    pub window: ((f64, f64), (f64, f64)),
+    /// Side of the square image, pixels.
+    pub size: u32,
+    /// Delay between frames, hundredths of a second.
+    pub delay_cs: u16,
+}
+
+fn color(i: usize) -> RGBColor {
+    match i {
+        i if i < PALETTE.len() => PALETTE[i],
+        10 => RGBColor(150, 150, 150),
+        _ => RGBColor(50, 50, 50),
+    }
+}
+
+fn draw_shapes<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    shapes: &[Shape],
+) -> Result<(), String> {
+    for s in shapes {
+        let c = color(s.color);
+        if s.closed && s.filled {
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    s.points.clone(),
+                    c.mix(0.6).filled(),
+                )))
+                .map_err(|e| e.to_string())?;
+        }
+        let mut pts = s.points.clone();
+        if s.closed {
+            if let Some(&p) = pts.first() {
+                pts.push(p);
+            }
+        }
+        chart
+            .draw_series(LineSeries::new(pts, c.stroke_width(s.width)))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+impl Animation {
+    /// Renders frame `k` into an RGB buffer of `size x size`.
+    fn render(&self, k: usize, buf: &mut [u8]) -> Result<(), String> {
+        register_font();
+        let root = BitMapBackend::with_buffer(buf, (self.size, self.size)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let ((x0, x1), (y0, y1)) = self.window;
+        let half = 0.5 * (x1 - x0).max(y1 - y0);
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        let frame = &self.frames[k];
+        let step = half / 4.0;
+        let fmt = move |v: &f64| tick_label(*v, step);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{}  {}", self.title, frame.caption),
+                ("sans-serif", 16),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(cx - half..cx + half, cy - half..cy + half)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .x_labels(7)
+            .y_labels(7)
+            .x_label_formatter(&fmt)
+            .y_label_formatter(&fmt)
+            .label_style(("sans-serif", 12))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        draw_shapes(&mut chart, &self.background)?;
+        draw_shapes(&mut chart, &frame.shapes)?;
+        root.present().map_err(|e| e.to_string())
+    }
+
+    /// Writes the animation as a looping GIF.
+    pub fn write_gif(&self, path: &Path) -> Result<(), String> {
+        if self.frames.is_empty() {
+            return Err("an animation needs at least one frame".into());
+        }
+        let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+        let file = std::fs::File::create(path).map_err(|e| err(&e))?;
+        let side = u16::try_from(self.size).map_err(|e| err(&e))?;
+        let mut enc = gif::Encoder::new(std::io::BufWriter::new(file), side, side, &[])
+            .map_err(|e| err(&e))?;
+        enc.set_repeat(gif::Repeat::Infinite).map_err(|e| err(&e))?;
+        let mut buf = vec![255u8; (self.size * self.size * 3) as usize];
+        for k in 0..self.frames.len() {
+            buf.fill(255);
+            self.render(k, &mut buf)?;
+            let mut f = gif::Frame::from_rgb_speed(side, side, &buf, 10);
+            f.delay = self.delay_cs;
+            enc.write_frame(&f).map_err(|e| err(&e))?;
+        }
+        Ok(())
+    }
+}
