@@ -1,4 +1,0 @@
-// An absolute path (refused).
-mm_macros::robot_model!("/etc/passwd");
-
-fn main() {}

@@ -1,4 +1,0 @@
-// An infinite inertia.
-mm_macros::robot_model!("tests/fixtures/errors/infinite_inertia.urdf");
-
-fn main() {}

@@ -1,4 +1,0 @@
-// No path at all.
-mm_macros::robot_model!();
-
-fn main() {}

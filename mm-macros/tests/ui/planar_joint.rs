@@ -1,4 +1,0 @@
-// A planar joint (unsupported).
-mm_macros::robot_model!("tests/fixtures/errors/planar_joint.urdf");
-
-fn main() {}

@@ -1,0 +1,233 @@
+//! The code `robot_model!` emits equals the generator's evaluator, to 1e-12 relative, at random
+//! states and random parameter vectors, for rtr_2_0 and a public 15-coordinate robot.
+
+use crate::support::{root, Rtr20, Tiago};
+use mm_codegen::model::{random_inputs, SplitMix};
+use mm_codegen::{load_model, ParamSet};
+use mm_runtime::RobotModel;
+
+fn close(what: &str, a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "{what}: length");
+    let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() / scale)
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-12, "{what}: relative difference {worst:e}");
+    worst
+}
+
+fn check<M: RobotModel>(model: &M, file: &str) {
+    let reference = load_model(root().join(file)).unwrap();
+    let d = model.dims();
+    assert_eq!(d.n, reference.mechanism.n());
+    assert_eq!(
+        model.q_names(),
+        reference
+            .mechanism
+            .coords
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(
+        model.param_values(ParamSet::Standard.into_rt()),
+        reference.param_values.as_slice()
+    );
+    let std_eval = reference.evaluator(ParamSet::Standard);
+    let base_eval = reference.evaluator(ParamSet::Base);
+    let layout = reference.layout();
+    let mut rng = SplitMix::new(42);
+    let mut worst: f64 = 0.0;
+    for _ in 0..20 {
+        let x = random_inputs(&reference.mechanism, layout, &mut rng);
+        let a: Vec<f64> = (0..d.p).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        let r = std_eval.eval(&x, &a);
+        let rb = base_eval.eval(&x, &a);
+        let (q, rest) = x.split_at(d.n);
+        let (z, rest) = rest.split_at(d.nz);
+        let (zd, rest) = rest.split_at(d.nz);
+        let (zd_dot, e_z) = rest.split_at(d.nz);
+        let mut out = vec![0.0; d.n * d.nz];
+        model.gbar(q, &mut out);
+        worst = worst.max(close("Gbar", &out, &r.gbar));
+        let mut out = vec![0.0; d.nz * d.nz];
+        model.q_star(q, &a, &mut out);
+        worst = worst.max(close("Q*", &out, &r.q_star));
+        model.c_star(q, z, &a, &mut out);
+        worst = worst.max(close("C*", &out, &r.c_star));
+        model.b_star(q, &mut out);
+        worst = worst.max(close("B*", &out, &r.b_star));
+        model.c_k(q, z, &a, &mut out);
+        worst = worst.max(close("C_k", &out, &r.c_k));
+        let mut out = vec![0.0; d.nz];
+        model.d_star(q, &a, &mut out);
+        worst = worst.max(close("D*", &out, &r.d_star));
+        let mut out = vec![0.0; d.nz * d.p];
+        model.y_k(
+            mm_runtime::ParamSet::Standard,
+            zd_dot,
+            zd,
+            e_z,
+            z,
+            q,
+            &mut out,
+        );
+        worst = worst.max(close("Y_k", &out, &r.y_k));
+        let mut out = vec![0.0; d.nz * d.p_base];
+        model.y_k(mm_runtime::ParamSet::Base, zd_dot, zd, e_z, z, q, &mut out);
+        worst = worst.max(close("Y_k base", &out, &rb.y_k));
+
+        // The product forms: Y_k a and Y_k^T e_z, in both parameter sets, and B*.
+        let a_base: Vec<f64> = (0..d.p_base).map(|_| rng.uniform(-2.0, 2.0)).collect();
+        for (set, y, aa, np) in [
+            (mm_runtime::ParamSet::Standard, &r.y_k, &a, d.p),
+            (mm_runtime::ParamSet::Base, &rb.y_k, &a_base, d.p_base),
+        ] {
+            let (mut ya, mut yte, mut bs) =
+                (vec![0.0; d.nz], vec![0.0; np], vec![0.0; d.nz * d.nz]);
+            model.control_terms(set, q, z, zd, zd_dot, e_z, aa, &mut ya, &mut yte, &mut bs);
+            let ya_ref: Vec<f64> = (0..d.nz)
+                .map(|i| (0..np).map(|j| y[i * np + j] * aa[j]).sum())
+                .collect();
+            let yte_ref: Vec<f64> = (0..np)
+                .map(|j| (0..d.nz).map(|i| y[i * np + j] * e_z[i]).sum())
+                .collect();
+            worst = worst.max(close("Y_k a", &ya, &ya_ref));
+            worst = worst.max(close("Y_k^T e_z", &yte, &yte_ref));
+            worst = worst.max(close("B* (control terms)", &bs, &r.b_star));
+        }
+
+        // The plant: Q* zdot = B* u - C* z - D*, at parameters near the description's (so that
+        // Q* is positive definite).
+        let ap: Vec<f64> = reference
+            .param_values
+            .iter()
+            .map(|v| v * rng.uniform(0.8, 1.2))
+            .collect();
+        let u: Vec<f64> = (0..d.nz).map(|_| rng.uniform(-5.0, 5.0)).collect();
+        let rp = std_eval.eval(&x, &ap);
+        let qm = mm_runtime::nalgebra::DMatrix::from_row_slice(d.nz, d.nz, &rp.q_star);
+        let rhs: Vec<f64> = (0..d.nz)
+            .map(|i| {
+                (0..d.nz)
+                    .map(|j| rp.b_star[i * d.nz + j] * u[j] - rp.c_star[i * d.nz + j] * z[j])
+                    .sum::<f64>()
+                    - rp.d_star[i]
+            })
+            .collect();
+        let sol = qm
+            .lu()
+            .solve(&mm_runtime::nalgebra::DVector::from_column_slice(&rhs))
+            .expect("Q* is regular");
+        let mut zdot = vec![0.0; d.nz];
+        model.plant_terms(q, z, &ap, &u, &mut zdot);
+        worst = worst.max(close("zdot (plant)", &zdot, sol.as_slice()));
+    }
+    eprintln!("{file}: worst relative difference {worst:e}");
+}
+
+trait IntoRt {
+    fn into_rt(self) -> mm_runtime::ParamSet;
+}
+impl IntoRt for ParamSet {
+    fn into_rt(self) -> mm_runtime::ParamSet {
+        match self {
+            ParamSet::Standard => mm_runtime::ParamSet::Standard,
+            ParamSet::Base => mm_runtime::ParamSet::Base,
+        }
+    }
+}
+
+#[test]
+fn rtr_2_0_emitted_equals_evaluator() {
+    check(&Rtr20, "robots/rtr_2_0.urdf");
+}
+
+#[test]
+fn tiago_emitted_equals_evaluator() {
+    check(&Tiago, "robots/tiago_no_hand.urdf");
+}
+
+#[test]
+fn static_api_matches_trait() {
+    use mm_runtime::nalgebra::SVector;
+    let q = SVector::<f64, 8>::from_fn(|i, _| 0.1 * i as f64);
+    let a = SVector::<f64, 60>::from_column_slice(&Rtr20::PARAM_VALUES);
+    let qs = Rtr20::q_star(&q, &a);
+    let mut out = [0.0; 25];
+    Rtr20.q_star(q.as_slice(), a.as_slice(), &mut out);
+    for r in 0..5 {
+        for c in 0..5 {
+            assert_eq!(qs[(r, c)], out[r * 5 + c]);
+        }
+    }
+    assert_eq!(Rtr20::N, 8);
+    assert_eq!(Rtr20::NZ, 5);
+    assert_eq!(Tiago::N, 15);
+}
+
+/// The fused `step_terms` (and `step_terms_base`) equal the separate functions exactly, at
+/// random states and parameters, and overwrite every entry of a reused output buffer.
+macro_rules! fused_equals_separate {
+    ($test:ident, $ty:ident, $file:expr) => {
+        #[test]
+        fn $test() {
+            use mm_runtime::nalgebra::SVector;
+            const N: usize = $ty::N;
+            const NZ: usize = $ty::NZ;
+            const P: usize = $ty::P;
+            let reference = load_model(root().join($file)).unwrap();
+            let layout = reference.layout();
+            let mut rng = SplitMix::new(7);
+            let mut terms = mm_runtime::StepTerms::<N, NZ, P>::default();
+            let mut terms_base = mm_runtime::StepTerms::<N, NZ, { $ty::P_BASE }>::default();
+            for _ in 0..10 {
+                let x = random_inputs(&reference.mechanism, layout, &mut rng);
+                let q = SVector::<f64, N>::from_column_slice(&x[..N]);
+                let z = SVector::<f64, NZ>::from_column_slice(&x[N..N + NZ]);
+                let zd = SVector::<f64, NZ>::from_column_slice(&x[N + NZ..N + 2 * NZ]);
+                let zd_dot = SVector::<f64, NZ>::from_column_slice(&x[N + 2 * NZ..N + 3 * NZ]);
+                let e_z = SVector::<f64, NZ>::from_column_slice(&x[N + 3 * NZ..N + 4 * NZ]);
+                let a = SVector::<f64, P>::from_fn(|_, _| rng.uniform(-2.0, 2.0));
+                // A reused buffer holding garbage: every entry must be overwritten.
+                terms.gbar.fill(f64::NAN);
+                terms.q_star.fill(f64::NAN);
+                terms.c_star.fill(f64::NAN);
+                terms.d_star.fill(f64::NAN);
+                terms.b_star.fill(f64::NAN);
+                terms.y_k.fill(f64::NAN);
+                terms_base.y_k.fill(f64::NAN);
+                let (qa, za, zda) = (&q.data.0[0], &z.data.0[0], &zd.data.0[0]);
+                let (zdda, eza) = (&zd_dot.data.0[0], &e_z.data.0[0]);
+                $ty::step_terms_into(qa, za, zda, zdda, eza, &a.data.0[0], &mut terms);
+                assert_eq!(terms.gbar, $ty::gbar(&q));
+                assert_eq!(terms.q_star, $ty::q_star(&q, &a));
+                assert_eq!(terms.c_star, $ty::c_star(&q, &z, &a));
+                assert_eq!(terms.d_star, $ty::d_star(&q, &a));
+                assert_eq!(terms.b_star, $ty::b_star(&q));
+                assert_eq!(terms.y_k, $ty::y_k(&zd_dot, &zd, &e_z, &z, &q));
+                assert_eq!(terms, $ty::step_terms(&q, &z, &zd, &zd_dot, &e_z, &a));
+                $ty::step_terms_base_into(qa, za, zda, zdda, eza, &a.data.0[0], &mut terms_base);
+                assert_eq!(terms_base.y_k, $ty::y_k_base(&zd_dot, &zd, &e_z, &z, &q));
+                assert_eq!(terms_base.q_star, terms.q_star);
+                // The `_into` API overwrites a garbage buffer too (structural zeros included).
+                let mut out = [f64::NAN; NZ * P];
+                $ty::y_k_into(zdda, zda, eza, za, qa, &mut out);
+                assert!(out.iter().all(|v| v.is_finite()));
+            }
+        }
+    };
+}
+
+fused_equals_separate!(
+    rtr_2_0_fused_step_equals_separate_functions,
+    Rtr20,
+    "robots/rtr_2_0.urdf"
+);
+fused_equals_separate!(
+    tiago_fused_step_equals_separate_functions,
+    Tiago,
+    "robots/tiago_no_hand.urdf"
+);

@@ -1,0 +1,554 @@
+//! The error corpus: every description under tests/fixtures/errors/ that is valid except for one
+//! fault, with the exact one-line message `mm inspect` prints for it.
+//!
+//! For each case the `mm` binary must exit with status 2, print nothing on standard output and
+//! exactly one line on standard error, and the library's `load_model` must return an error (not
+//! panic) whose text is that line without `error: `. Paths are relative to the repository root,
+//! as given on the command line. The valid fixtures (a caster, a mimic joint) must load and
+//! report their locked joints. Truncations and byte mutations of a valid description must never
+//! panic and must give one-line errors.
+
+use crate::support::{mm, root};
+use mm_codegen::mechanism::LockReason;
+use std::path::Path;
+
+const DIR: &str = "tests/fixtures/errors";
+
+/// (fixture file, the exact line on standard error).
+const CASES: &[(&str, &str)] = &[
+    (
+        "no_such_file.urdf",
+        "error: tests/fixtures/errors/no_such_file.urdf: cannot read file: No such file or directory (os error 2)",
+    ),
+    (
+        "not_utf8.urdf",
+        "error: tests/fixtures/errors/not_utf8.urdf: cannot read file: stream did not contain valid UTF-8",
+    ),
+    (
+        "empty.urdf",
+        "error: tests/fixtures/errors/empty.urdf: line 1, column 1: the file has no XML element (is it empty?)",
+    ),
+    (
+        "xml_syntax.urdf",
+        r#"error: tests/fixtures/errors/xml_syntax.urdf: line 51, column 3: found </lnk>, expected </link> to close <link name="arm"> from line 45, column 3"#,
+    ),
+    (
+        "xml_unclosed_attribute.urdf",
+        "error: tests/fixtures/errors/xml_unclosed_attribute.urdf: line 49, column 7: '<' in the value of attribute 'value' of <mass>, which opens at line 48, column 19: is a closing quote missing?",
+    ),
+    (
+        "xml_truncated.urdf",
+        r#"error: tests/fixtures/errors/xml_truncated.urdf: line 59, column 1: unexpected end of file: <robot name="xml_truncated"> from line 3, column 1 is not closed"#,
+    ),
+    (
+        "not_a_robot.urdf",
+        "error: tests/fixtures/errors/not_a_robot.urdf: <model> (line 3): the root element of a URDF must be <robot>",
+    ),
+    (
+        "not_a_number.urdf",
+        r#"error: tests/fixtures/errors/not_a_number.urdf: link 'arm': <mass> value "two" is not a number (line 48)"#,
+    ),
+    (
+        "vector_count.urdf",
+        r#"error: tests/fixtures/errors/vector_count.urdf: joint 'arm_joint': <origin> xyz "0 0.2" is not 3 numbers (line 55)"#,
+    ),
+    (
+        "junk_in_vector.urdf",
+        r#"error: tests/fixtures/errors/junk_in_vector.urdf: joint 'arm_joint': <origin> xyz "0 0 abc 0.2" is not 3 numbers (line 55)"#,
+    ),
+    (
+        "infinite_mass.urdf",
+        "error: tests/fixtures/errors/infinite_mass.urdf: link 'arm': mass must be finite, got inf",
+    ),
+    (
+        "missing_mass.urdf",
+        "error: tests/fixtures/errors/missing_mass.urdf: link 'arm': <inertial> has no <mass> (line 46)",
+    ),
+    (
+        "missing_joint_type.urdf",
+        "error: tests/fixtures/errors/missing_joint_type.urdf: joint 'arm_joint': has no type attribute (line 52)",
+    ),
+    (
+        "missing_parent_element.urdf",
+        "error: tests/fixtures/errors/missing_parent_element.urdf: joint 'arm_joint': <joint> has no <parent> (line 52)",
+    ),
+    (
+        "unknown_joint_type.urdf",
+        "error: tests/fixtures/errors/unknown_joint_type.urdf: joint 'arm_joint': unknown joint type 'hinge' (URDF types: revolute, continuous, prismatic, fixed, floating, planar, spherical) (line 52)",
+    ),
+    (
+        "unknown_geometry.urdf",
+        "error: tests/fixtures/errors/unknown_geometry.urdf: link 'wheel_left': unknown geometry <cone> (URDF shapes: box, cylinder, capsule, sphere, mesh) (line 36)",
+    ),
+    (
+        "urdf_1_1_rpy_and_quat.urdf",
+        r#"error: tests/fixtures/errors/urdf_1_1_rpy_and_quat.urdf: joint 'arm_joint': <origin> has both rpy and quat_xyzw; give one (line 55)"#,
+    ),
+    (
+        "urdf_1_2_negative_radius.urdf",
+        r#"error: tests/fixtures/errors/urdf_1_2_negative_radius.urdf: link 'wheel_left': <cylinder> radius "-0.1" must be positive and finite (line 36)"#,
+    ),
+    (
+        "json_syntax.json",
+        "error: tests/fixtures/errors/json_syntax.json: line 4, column 31: trailing comma",
+    ),
+    (
+        "json_truncated.json",
+        "error: tests/fixtures/errors/json_truncated.json: line 5, column 0: EOF while parsing an object (the file is cut short)",
+    ),
+    (
+        "json_unknown_field.json",
+        "error: tests/fixtures/errors/json_unknown_field.json: line 4, column 12: unknown field `platfrom`, expected one of `name`, `urdf`, `links`, `joints`, `platform`, `lock`, `actuated`, `inertials`",
+    ),
+    (
+        "json_wrong_type.json",
+        r#"error: tests/fixtures/errors/json_wrong_type.json: line 4, column 37: invalid type: string "big", expected f64"#,
+    ),
+    (
+        "json_urdf_and_links.json",
+        "error: tests/fixtures/errors/json_urdf_and_links.json: field 'urdf': a description that references a URDF cannot also list links or joints",
+    ),
+    (
+        "json_missing_urdf.json",
+        "error: tests/fixtures/errors/json_missing_urdf.json: field 'urdf': cannot read 'tests/fixtures/errors/no_such_robot.urdf': No such file or directory (os error 2)",
+    ),
+    (
+        "json_referenced_urdf_bad.json",
+        r#"error: tests/fixtures/errors/xml_syntax.urdf: line 51, column 3: found </lnk>, expected </link> to close <link name="arm"> from line 45, column 3"#,
+    ),
+    (
+        "json_lock_no_match.json",
+        "error: tests/fixtures/errors/json_lock_no_match.json: lock 'gripper_*': matches no joint",
+    ),
+    (
+        "json_lock_wheels.json",
+        "error: tests/fixtures/errors/json_lock_wheels.json: platform: no pair of coaxial drive wheels: no continuous joint is attached to the root link 'base_link' (continuous joints locked by the lock table: 'wheel_right_joint', 'wheel_left_joint')",
+    ),
+    (
+        "json_inertial_unknown_link.json",
+        "error: tests/fixtures/errors/json_inertial_unknown_link.json: inertials 'torso': no link of that name in the description",
+    ),
+    (
+        "json_unknown_actuated.json",
+        "error: tests/fixtures/errors/json_unknown_actuated.json: actuated 'turret_joint': no joint of that name",
+    ),
+    (
+        "json_unknown_drive_wheel.json",
+        "error: tests/fixtures/errors/json_unknown_drive_wheel.json: drive wheel 'wheel_back_joint': no joint of that name",
+    ),
+    (
+        "json_same_drive_wheel.json",
+        "error: tests/fixtures/errors/json_same_drive_wheel.json: platform.drive_wheels: names joint 'wheel_right_joint' twice; name the right and the left wheel",
+    ),
+    (
+        "json_bad_wheel_radius.json",
+        "error: tests/fixtures/errors/json_bad_wheel_radius.json: platform.wheel_radius: must be positive and finite, got -0.1",
+    ),
+    (
+        "json_unknown_joint_type.json",
+        "error: tests/fixtures/errors/json_unknown_joint_type.json: joint 'arm_joint': unknown joint type 'hinge'",
+    ),
+    (
+        "json_floating_joint.json",
+        "error: tests/fixtures/errors/json_floating_joint.json: joint 'arm_joint': unsupported joint type 'floating' (supported: fixed, revolute, continuous, prismatic)",
+    ),
+    (
+        "json_negative_mass.json",
+        "error: tests/fixtures/errors/json_negative_mass.json: link 'arm': mass must be positive, got -2",
+    ),
+    (
+        "json_missing_child.json",
+        "error: tests/fixtures/errors/json_missing_child.json: joint 'tool_joint': child link 'tool' does not exist",
+    ),
+    (
+        "zero_mass.urdf",
+        "error: tests/fixtures/errors/zero_mass.urdf: link 'arm': mass must be positive, got 0",
+    ),
+    (
+        "negative_mass.urdf",
+        "error: tests/fixtures/errors/negative_mass.urdf: link 'arm': mass must be positive, got -2",
+    ),
+    (
+        "nan_mass.urdf",
+        "error: tests/fixtures/errors/nan_mass.urdf: link 'arm': mass must be finite, got NaN",
+    ),
+    (
+        "massless_moving_body.urdf",
+        "error: tests/fixtures/errors/massless_moving_body.urdf: link 'arm': a moving body must have positive mass (missing or empty inertial)",
+    ),
+    (
+        "infinite_origin.urdf",
+        "error: tests/fixtures/errors/infinite_origin.urdf: joint 'arm_joint': origin must be finite, got inf",
+    ),
+    (
+        "infinite_inertia.urdf",
+        "error: tests/fixtures/errors/infinite_inertia.urdf: link 'arm': inertia must be finite, got inf",
+    ),
+    (
+        "nan_axis.urdf",
+        "error: tests/fixtures/errors/nan_axis.urdf: joint 'arm_joint': axis must be finite, got NaN",
+    ),
+    (
+        "inertia_not_positive_definite.urdf",
+        "error: tests/fixtures/errors/inertia_not_positive_definite.urdf: link 'arm': inertia is not positive definite (principal moments -1.000000e-2, 2.000000e-2, 2.000000e-2)",
+    ),
+    (
+        "inertia_triangle.urdf",
+        "error: tests/fixtures/errors/inertia_triangle.urdf: link 'arm': inertia breaks the triangle inequality (principal moments 1.000000e-2, 2.000000e-2, 5.000000e-2: the largest exceeds the sum of the others)",
+    ),
+    (
+        "empty_robot.urdf",
+        "error: tests/fixtures/errors/empty_robot.urdf: robot: the description has no links",
+    ),
+    (
+        "missing_parent.urdf",
+        "error: tests/fixtures/errors/missing_parent.urdf: joint 'arm_joint': parent link 'torso' does not exist",
+    ),
+    (
+        "missing_child.urdf",
+        "error: tests/fixtures/errors/missing_child.urdf: joint 'arm_joint': child link 'forearm' does not exist",
+    ),
+    (
+        "duplicate_link.urdf",
+        "error: tests/fixtures/errors/duplicate_link.urdf: link 'arm': duplicate link name",
+    ),
+    (
+        "duplicate_joint.urdf",
+        "error: tests/fixtures/errors/duplicate_joint.urdf: joint 'arm_joint': duplicate joint name",
+    ),
+    (
+        "kinematic_loop.urdf",
+        "error: tests/fixtures/errors/kinematic_loop.urdf: joint 'loop_joint': link 'arm' is already the child of joint 'arm_joint': kinematic loops are not supported",
+    ),
+    (
+        "kinematic_cycle.urdf",
+        "error: tests/fixtures/errors/kinematic_cycle.urdf: joint 'a_to_b': is part of a kinematic loop through links 'a' -> 'b' -> 'a', not connected to the root link 'base_link'",
+    ),
+    (
+        "no_root.urdf",
+        "error: tests/fixtures/errors/no_root.urdf: robot: every link is the child of a joint: kinematic loop through links 'arm' -> 'base_link' -> 'arm'",
+    ),
+    (
+        "self_parent.urdf",
+        "error: tests/fixtures/errors/self_parent.urdf: joint 'arm_joint': link 'arm' is its own parent: kinematic loop",
+    ),
+    (
+        "two_roots.urdf",
+        "error: tests/fixtures/errors/two_roots.urdf: robot: several root links (base_link, loose): the links must form one tree",
+    ),
+    (
+        "floating_joint.urdf",
+        "error: tests/fixtures/errors/floating_joint.urdf: joint 'arm_joint': unsupported joint type 'floating' (supported: fixed, revolute, continuous, prismatic)",
+    ),
+    (
+        "planar_joint.urdf",
+        "error: tests/fixtures/errors/planar_joint.urdf: joint 'arm_joint': unsupported joint type 'planar' (supported: fixed, revolute, continuous, prismatic)",
+    ),
+    (
+        "zero_axis.urdf",
+        "error: tests/fixtures/errors/zero_axis.urdf: joint 'arm_joint': joint axis has zero length",
+    ),
+    (
+        "inverted_limits.urdf",
+        "error: tests/fixtures/errors/inverted_limits.urdf: joint 'arm_joint': invalid limits [1.5, -1.5]",
+    ),
+    (
+        "mimic_missing_leader.urdf",
+        "error: tests/fixtures/errors/mimic_missing_leader.urdf: joint 'finger_joint': mimics joint 'gripper_joint', which does not exist",
+    ),
+    (
+        "mimic_self.urdf",
+        "error: tests/fixtures/errors/mimic_self.urdf: joint 'finger_joint': mimics itself",
+    ),
+    (
+        "mimic_loop.urdf",
+        "error: tests/fixtures/errors/mimic_loop.urdf: joint 'finger_a_joint': mimic joints follow each other in a loop: 'finger_a_joint' -> 'finger_b_joint' -> 'finger_a_joint'",
+    ),
+    (
+        "no_wheels.urdf",
+        "error: tests/fixtures/errors/no_wheels.urdf: platform: no pair of coaxial drive wheels: no continuous joint is attached to the root link 'base_link'",
+    ),
+    (
+        "one_wheel.urdf",
+        "error: tests/fixtures/errors/one_wheel.urdf: platform: no pair of coaxial drive wheels: only one continuous joint is attached to the root link 'base_link': 'wheel_right_joint'",
+    ),
+    (
+        "three_wheels.urdf",
+        "error: tests/fixtures/errors/three_wheels.urdf: platform: ambiguous drive wheels: 3 coaxial pairs among 'wheel_right_joint', 'wheel_left_joint', 'wheel_middle_joint'; name the two in platform.drive_wheels of a JSON description",
+    ),
+    (
+        "wheels_not_coaxial.urdf",
+        "error: tests/fixtures/errors/wheels_not_coaxial.urdf: platform: no pair of coaxial drive wheels: continuous joints attached to the root link 'base_link' with horizontal axes: 'wheel_right_joint', 'wheel_left_joint', no two of them coaxial",
+    ),
+    (
+        "wheels_same_place.urdf",
+        "error: tests/fixtures/errors/wheels_same_place.urdf: platform: no pair of coaxial drive wheels: continuous joints 'wheel_right_joint', 'wheel_left_joint' attached to the root link 'base_link' are at the same place",
+    ),
+    (
+        "vertical_wheel_axis.urdf",
+        "error: tests/fixtures/errors/vertical_wheel_axis.urdf: platform: no pair of coaxial drive wheels: continuous joints attached to the root link 'base_link': 'wheel_right_joint', 'wheel_left_joint', only 'wheel_right_joint' with a horizontal axis",
+    ),
+    (
+        "wheel_on_moving_body.urdf",
+        "error: tests/fixtures/errors/wheel_on_moving_body.urdf: platform: no pair of coaxial drive wheels: no continuous joint is attached to the root link 'base_link' (continuous joints on links that move relative to the root: 'wheel_right_joint' (on 'arm'), 'wheel_left_joint' (on 'arm'))",
+    ),
+    (
+        "unequal_radii.urdf",
+        "error: tests/fixtures/errors/unequal_radii.urdf: drive wheels 'wheel_right_joint' and 'wheel_left_joint': unequal wheel radii 0.1 and 0.12; set platform.wheel_radius to override",
+    ),
+    (
+        "wheel_without_cylinder.urdf",
+        "error: tests/fixtures/errors/wheel_without_cylinder.urdf: link 'wheel_left': drive wheel 'wheel_left_joint' has no collision cylinder along its axis to take the radius from; set platform.wheel_radius in a JSON description",
+    ),
+    (
+        "wheel_cylinder_off_axis.urdf",
+        "error: tests/fixtures/errors/wheel_cylinder_off_axis.urdf: link 'wheel_left': drive wheel 'wheel_left_joint' has no collision cylinder along its axis to take the radius from; set platform.wheel_radius in a JSON description",
+    ),
+    (
+        "negative_wheel_radius.urdf",
+        "error: tests/fixtures/errors/negative_wheel_radius.urdf: link 'wheel_left': wheel radius must be positive, got -0.1",
+    ),
+];
+
+/// Fixtures that load: they are the bases of the faulty ones, or check what is reported.
+const VALID: &[&str] = &[
+    "valid_base.urdf",
+    "valid_mimic_caster.urdf",
+    "json_valid.json",
+    "json_valid_locked_leader.json",
+    "valid_urdf_1_2.urdf",
+];
+
+#[test]
+fn every_case_fails_with_its_one_line_message() {
+    let mut failures = Vec::new();
+    for &(file, expected) in CASES {
+        let rel = format!("{DIR}/{file}");
+        let out = mm(&["inspect", &rel]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let mut problems = Vec::new();
+        if out.status.code() != Some(2) {
+            problems.push(format!("exit status {:?}, expected 2", out.status.code()));
+        }
+        if !stdout.is_empty() {
+            problems.push(format!("stdout is not empty: {stdout:?}"));
+        }
+        if stderr.lines().count() != 1 || !stderr.ends_with('\n') {
+            problems.push(format!(
+                "stderr has {} lines, expected exactly one",
+                stderr.lines().count()
+            ));
+        }
+        if stderr.trim_end_matches('\n') != expected {
+            problems.push(format!(
+                "stderr differs:\n      got      {:?}\n      expected {expected:?}",
+                stderr.trim_end_matches('\n')
+            ));
+        }
+        if !problems.is_empty() {
+            failures.push(format!("{rel}:\n    {}", problems.join("\n    ")));
+        }
+    }
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+#[test]
+fn the_library_returns_the_same_errors_without_panicking() {
+    // Integration tests run in the package root, so relative paths resolve as for the binary.
+    assert_eq!(std::env::current_dir().unwrap(), root());
+    for &(file, expected) in CASES {
+        let rel = format!("{DIR}/{file}");
+        let result = std::panic::catch_unwind(|| mm_codegen::load_model(&rel));
+        match result {
+            Err(_) => panic!("{rel}: load_model panicked"),
+            Ok(Ok(_)) => panic!("{rel}: load_model accepted a faulty description"),
+            Ok(Err(e)) => {
+                let text = e.to_string();
+                assert!(!text.contains('\n'), "{rel}: multi-line error {text:?}");
+                assert_eq!(format!("error: {text}"), expected, "{rel}");
+            }
+        }
+    }
+}
+
+#[test]
+fn every_fixture_is_a_case_or_valid() {
+    let mut listed: Vec<&str> = CASES
+        .iter()
+        .map(|c| c.0)
+        .chain(VALID.iter().copied())
+        .collect();
+    listed.sort_unstable();
+    let mut files: Vec<String> = std::fs::read_dir(root().join(DIR))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort_unstable();
+    for f in &files {
+        assert!(listed.contains(&f.as_str()), "fixture {f} is in no table");
+    }
+    for &(file, _) in CASES {
+        if file != "no_such_file.urdf" {
+            assert!(
+                files.iter().any(|f| f == file),
+                "case {file} has no fixture"
+            );
+        }
+    }
+    assert!(!files.iter().any(|f| f == "no_such_file.urdf"));
+    assert!(CASES.len() >= 25);
+}
+
+#[test]
+fn valid_fixtures_load() {
+    for file in VALID {
+        let rel = format!("{DIR}/{file}");
+        let out = mm(&["inspect", &rel]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{rel}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            out.stderr.is_empty(),
+            "{rel}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
+#[test]
+fn mimic_joints_and_casters_are_locked_and_reported() {
+    let rel = format!("{DIR}/valid_mimic_caster.urdf");
+    let model = mm_codegen::load_model(&rel).unwrap();
+    let m = &model.mechanism;
+    let locked: Vec<(&str, f64, &LockReason)> = m
+        .locked
+        .iter()
+        .map(|l| (l.joint.as_str(), l.value, &l.reason))
+        .collect();
+    assert_eq!(
+        locked,
+        [
+            ("finger_right_joint", 0.0, &LockReason::Mimic),
+            ("caster_joint", 0.0, &LockReason::Caster),
+        ]
+    );
+    // The leader stays a coordinate; the mimic and the caster are merged into their parents.
+    assert!(m.coords.iter().any(|c| c == "finger_left_joint"));
+    assert!(!m
+        .coords
+        .iter()
+        .any(|c| c == "finger_right_joint" || c == "caster_joint"));
+    assert_eq!(m.platform.wheels, ["wheel_right_joint", "wheel_left_joint"]);
+
+    let text = mm(&["inspect", &rel]);
+    let text = String::from_utf8(text.stdout).unwrap();
+    assert!(
+        text.contains("  finger_right_joint at 0 (Mimic)\n"),
+        "{text}"
+    );
+    assert!(text.contains("  caster_joint at 0 (Caster)\n"), "{text}");
+
+    let json = mm(&["inspect", &rel, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let locked = v["locked_joints"].as_array().unwrap();
+    assert!(locked
+        .iter()
+        .any(|l| l["joint"] == "finger_right_joint" && l["reason"] == "mimic"));
+    assert!(locked
+        .iter()
+        .any(|l| l["joint"] == "caster_joint" && l["reason"] == "caster"));
+}
+
+#[test]
+fn a_mimic_joint_follows_a_locked_leader() {
+    let rel = format!("{DIR}/json_valid_locked_leader.json");
+    let m = mm_codegen::load_mechanism(&rel).unwrap();
+    let find = |name: &str| m.locked.iter().find(|l| l.joint == name).unwrap();
+    assert_eq!(find("finger_left_joint").reason, LockReason::Requested);
+    assert_eq!(find("finger_left_joint").value, 0.02);
+    assert_eq!(find("finger_right_joint").reason, LockReason::Mimic);
+    assert_eq!(find("finger_right_joint").value, 0.02);
+}
+
+/// Loads description text as far as the mechanism; any error must be one line.
+fn check_no_panic(text: &str, path: &Path, what: &str) {
+    let result = std::panic::catch_unwind(|| {
+        mm_codegen::parse_description(text, path).and_then(|d| mm_codegen::mechanism::build(&d))
+    });
+    match result {
+        Err(_) => panic!("{what}: panicked on\n{text}"),
+        Ok(Err(e)) => {
+            let s = e.to_string();
+            assert!(!s.contains('\n'), "{what}: multi-line error {s:?}");
+            assert!(
+                s.starts_with(&format!("{}: ", path.display())),
+                "{what}: {s}"
+            );
+        }
+        Ok(Ok(_)) => {}
+    }
+}
+
+#[test]
+fn truncated_descriptions_give_one_line_errors() {
+    for file in ["valid_base.urdf", "json_valid.json"] {
+        let path = root().join(DIR).join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut cuts: Vec<usize> = text.char_indices().map(|(i, _)| i).collect();
+        cuts.push(text.len());
+        for &cut in &cuts[..cuts.len() - 1] {
+            let part = &text[..cut];
+            let result = std::panic::catch_unwind(|| mm_codegen::parse_description(part, &path));
+            match result {
+                Err(_) => panic!("{file} cut at byte {cut}: panicked"),
+                Ok(Ok(_)) if text[cut..].trim().is_empty() => {}
+                Ok(Ok(_)) => panic!("{file} cut at byte {cut}: accepted"),
+                Ok(Err(e)) => assert!(!e.to_string().contains('\n')),
+            }
+        }
+    }
+}
+
+#[test]
+fn mutated_descriptions_never_panic() {
+    // Deterministic pseudo-random byte edits (xorshift), each on a fresh copy.
+    let replacements: &[&str] = &[
+        "", "<", ">", "\"", "/", "=", "&", "-", "0", "1e308", "-1", "nan", "inf", " ", "x", "\n",
+    ];
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for file in [
+        "valid_base.urdf",
+        "valid_mimic_caster.urdf",
+        "json_valid.json",
+    ] {
+        let path = root().join(DIR).join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let bounds: Vec<usize> = text
+            .char_indices()
+            .map(|(i, _)| i)
+            .chain(std::iter::once(text.len()))
+            .collect();
+        for round in 0..1500 {
+            let a = bounds[(next() as usize) % bounds.len()];
+            let len = (next() % 4) as usize;
+            let b = bounds
+                .iter()
+                .copied()
+                .find(|&x| x >= a + len)
+                .unwrap_or(text.len());
+            let r = replacements[(next() as usize) % replacements.len()];
+            let mutated = format!("{}{r}{}", &text[..a], &text[b..]);
+            check_no_panic(&mutated, &path, &format!("{file} mutation {round}"));
+        }
+    }
+}

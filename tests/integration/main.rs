@@ -1,0 +1,19 @@
+//! The integration tests of the toolkit, as one test binary: one link, and one expansion of
+//! each compiled-in model (`support`), for every module below.
+
+mod support;
+
+mod closed_loop;
+mod emitted_model;
+mod errors;
+mod eval_cli;
+mod fuzz_regressions;
+mod golden_model;
+mod json_description;
+mod limits;
+mod numerical_faults;
+mod pinocchio_reference;
+mod readme_results;
+mod robust_adaptation;
+mod simulate_cli;
+mod sweep_cli;

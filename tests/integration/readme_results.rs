@@ -1,0 +1,159 @@
+//! The README's study results come from the study: this test runs `CircleStudy::paper()` (what
+//! `cargo run --example circle` runs) and compares the README's block between
+//! `<!-- results:circle -->` and `<!-- /results:circle -->` with the run, number by number,
+//! within the printed rounding, and the noise study's table (`<!-- results:noise -->`) with
+//! `cargo run --release --example noise_study`'s. Each test writes its fresh block to
+//! `target/readme-check/<name>.md`, to paste after an intended change.
+
+use crate::support::Rtr20;
+use mm_runtime::noise::{noise_table, noise_variants, noisy_study, run_noise_study};
+use mm_runtime::report::results_block;
+use mm_runtime::study::{run_study, CircleStudy};
+use mm_runtime::trajectory::{paper_arm, Circle};
+use mm_runtime::{ParamSet, RobotModel};
+use std::path::Path;
+
+/// Numbers of a text, in order (a leading '-' belongs to the number).
+fn numbers(text: &str) -> Vec<(f64, String)> {
+    let mut out = Vec::new();
+    let bytes: Vec<char> = text.chars().collect();
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i];
+        let starts = c.is_ascii_digit()
+            || (c == '-' && i + 1 < bytes.len() && bytes[i + 1].is_ascii_digit());
+        // Digits inside names (e_x, K_1, e_z(0), a), ...) are not numbers.
+        let word = |k: usize| bytes[k].is_ascii_alphanumeric() || bytes[k] == '_';
+        let in_word = i > 0 && (word(i - 1) || (i > 1 && bytes[i - 1] == '(' && word(i - 2)));
+        if starts && !in_word {
+            let mut j = i + 1;
+            while j < bytes.len()
+                && (bytes[j].is_ascii_digit()
+                    || bytes[j] == '.'
+                    || bytes[j] == 'e'
+                    || (bytes[j] == '-' && bytes[j - 1] == 'e'))
+            {
+                j += 1;
+            }
+            let tok: String = bytes[i..j].iter().collect();
+            let tok = tok.trim_end_matches('.').to_string();
+            if let Ok(v) = tok.parse::<f64>() {
+                out.push((v, tok));
+            }
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+/// Half a unit in the last printed digit of `tok`.
+fn half_ulp(tok: &str) -> f64 {
+    let (mant, exp) = match tok.split_once('e') {
+        Some((m, e)) => (m, e.parse::<i32>().unwrap_or(0)),
+        None => (tok, 0),
+    };
+    let decimals = mant.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+    0.5 * 10f64.powi(exp - decimals)
+}
+
+/// Compares the README block `name` with `fresh`, number by number within the printed rounding;
+/// the fresh block is written to `target/readme-check/<name>.md` first.
+fn check_block(name: &str, fresh: &str) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = root.join("target/readme-check");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join(format!("{name}.md")), fresh).unwrap();
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let (start, end) = (
+        format!("<!-- results:{name} -->"),
+        format!("<!-- /results:{name} -->"),
+    );
+    let a = readme.find(&start).expect("README has the results block") + start.len();
+    let b = readme.find(&end).expect("README closes the results block");
+    let quoted = readme[a..b].trim();
+    let (q, f) = (numbers(quoted), numbers(fresh.trim()));
+    assert_eq!(
+        q.len(),
+        f.len(),
+        "the README block {name} has {} numbers, the run's {}; fresh block in target/readme-check/{name}.md",
+        q.len(),
+        f.len()
+    );
+    for ((qv, qt), (fv, ft)) in q.iter().zip(&f) {
+        // Errors at the integrator's floor (below 1e-8) depend on the last bits of the
+        // platform's trigonometry: the README may quote any value below 1e-8 there.
+        let floor = qv.abs() < 1e-8 && fv.abs() < 1e-8;
+        let ok = floor || (qv - fv).abs() <= half_ulp(qt) + 1e-12 * qv.abs();
+        assert!(
+            ok,
+            "README block {name} quotes {qt}, the run gives {ft} ({fv:e}); fresh block in target/readme-check/{name}.md"
+        );
+    }
+}
+
+#[test]
+fn readme_noise_table_matches_the_noise_study() {
+    let study = noisy_study(60.0, 1000.0);
+    let variants = noise_variants(Rtr20.param_values(ParamSet::Standard), Rtr20::NZ);
+    let results =
+        run_noise_study(&Rtr20, &Circle::default(), &paper_arm(), &study, &variants).unwrap();
+    check_block("noise", &noise_table(&results));
+}
+
+#[test]
+fn readme_results_match_the_study() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = root.join("target/readme-check");
+    let (summary, _) = run_study(
+        &Rtr20,
+        &Circle::default(),
+        &paper_arm(),
+        &CircleStudy::paper(),
+        &out,
+    )
+    .unwrap();
+    check_block("circle", &results_block(&summary.algorithms));
+}
+
+#[test]
+fn the_number_reader_reads_tables() {
+    let n = numbers("| a) x | 200 | 6.4e-4 | -1.0e-10 | K_1 e_z(0) = (-0.60, 0.35) |");
+    let v: Vec<f64> = n.iter().map(|p| p.0).collect();
+    assert_eq!(v, vec![200.0, 6.4e-4, -1.0e-10, -0.60, 0.35]);
+    assert_eq!(half_ulp("6.4e-4"), 0.5e-5);
+    assert_eq!(half_ulp("0.513"), 0.0005);
+    assert_eq!(half_ulp("200"), 0.5);
+}
+
+/// The README's speed table is docs/scaling.csv's (benchmark results cannot run in the test
+/// suite; the CSV is what benches/peer/RESULTS.md and docs/scaling.md report).
+#[test]
+fn readme_speed_table_matches_docs_scaling_csv() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let csv = std::fs::read_to_string(root.join("docs/scaling.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let mut fresh = String::from(
+        "| robot | N | `control_terms` | `step_terms` | Pinocchio step | step / `control_terms` |\n| --- | ---: | ---: | ---: | ---: | ---: |\n",
+    );
+    for l in lines {
+        let r: Vec<&str> = l.split(',').collect();
+        let (c, p): (f64, f64) = (
+            r[col("control_ns")].parse().unwrap(),
+            r[col("pinocchio_correct_ns")].parse().unwrap(),
+        );
+        fresh.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {:.1}x |\n",
+            r[0],
+            r[1],
+            r[col("control_ns")],
+            r[col("step_ns")],
+            r[col("pinocchio_correct_ns")],
+            p / c
+        ));
+    }
+    check_block("speed", &fresh);
+}
