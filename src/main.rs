@@ -306,14 +306,8 @@ fn run(cli: Cli) -> Result<String, String> {
     }
 }
 
-// The paper's robot is compiled in; other descriptions run through the generator's evaluator.
-mm_macros::robot_model!("robots/rtr_2_0.urdf");
-const RTR_2_0_URDF: &[u8] = include_bytes!("../robots/rtr_2_0.urdf");
-
 fn simulate(path: &std::path::Path, quiet: bool) -> Result<String, String> {
     let prep = mm_tool::scenario::load(path)?;
-    let bytes = std::fs::read(&prep.robot)
-        .map_err(|e| format!("{}: cannot read file: {e}", prep.robot.display()))?;
     let runs = &prep.study.runs;
     let lengths: Vec<f64> = runs
         .iter()
@@ -337,18 +331,10 @@ fn simulate(path: &std::path::Path, quiet: bool) -> Result<String, String> {
         bar.set_message(runs[k].name.clone());
         bar.set_position((1000.0 * (before + t) / total) as u64);
     };
-    let compiled = bytes == RTR_2_0_URDF;
-    let (traj, arm, study, out) = (&prep.trajectory, &prep.arm, &prep.study, &prep.output);
-    let result = if compiled {
-        mm_runtime::study::run_study_with(&Rtr20, traj, arm, study, out, &mut progress)
-    } else {
-        let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
-        let evaluated = mm_tool::evaluated::EvaluatedModel::new(&model);
-        mm_runtime::study::run_study_with(&evaluated, traj, arm, study, out, &mut progress)
-    };
+    let result = mm_tool::simulate::run(&prep, &path.display().to_string(), &mut progress);
     bar.finish_and_clear();
-    let (summary, _) = result.map_err(|e| format!("{}: {e}", path.display()))?;
-    mm_runtime::study::record_description(out, &prep.robot)?;
+    let outcome = result?;
+    let (summary, compiled) = (&outcome.summary, outcome.compiled);
     let mut out = format!(
         "{} ({}), {} runs in {:.3} s\n",
         prep.robot.display(),
@@ -400,8 +386,8 @@ fn sweep(
         .progress_chars("=> "),
     );
     let start = std::time::Instant::now();
-    let records = if bytes == RTR_2_0_URDF {
-        sweep::execute(&Rtr20, &prep, &plan, &bar)
+    let records = if mm_tool::compiled::is_rtr_2_0(&bytes) {
+        sweep::execute(&mm_tool::compiled::Rtr20, &prep, &plan, &bar)
     } else {
         let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
         let evaluated = mm_tool::evaluated::EvaluatedModel::new(&model);

@@ -442,32 +442,48 @@ fn validate(s: &Scenario) -> Result<(), String> {
     Ok(())
 }
 
-/// Reads and checks a scenario file; errors name the file and the key.
+/// A parser's message on one line.
+fn one_line(message: &str) -> String {
+    message.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Reads and checks a scenario file (TOML); errors name the file and the key.
 pub fn load(path: &Path) -> Result<Prepared, String> {
     let here = |m: String| format!("{}: {m}", path.display());
     let text = std::fs::read_to_string(path).map_err(|e| here(format!("cannot read file: {e}")))?;
-    let s: Scenario = toml::from_str(&text).map_err(|e| {
-        here(
-            e.to_string()
-                .split_whitespace()
-                .collect::<Vec<_>>()
-                .join(" "),
-        )
-    })?;
-    validate(&s).map_err(here)?;
+    let s: Scenario = toml::from_str(&text).map_err(|e| here(one_line(&e.to_string())))?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let runs = match (&s.algorithms, &s.runs) {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scenario".into());
+    prepare(s, &path.display().to_string(), dir, &stem)
+}
+
+/// Checks a scenario given as JSON text with the keys of the TOML file (the Python package's
+/// dictionaries). Relative paths are relative to `dir`; errors begin with `origin`.
+pub fn from_json(text: &str, origin: &str, dir: &Path) -> Result<Prepared, String> {
+    let s: Scenario = serde_json::from_str(text).map_err(|e| {
+        // The position in the JSON text means nothing to the dictionary's author.
+        let m = e.to_string();
+        let m = m.rfind(" at line ").map_or(&m[..], |i| &m[..i]);
+        format!("{origin}: {}", one_line(m))
+    })?;
+    prepare(s, origin, dir, "scenario")
+}
+
+/// The runs of a scenario: its `[[runs]]` tables, its `algorithms`, or the paper's three.
+fn runs_of(s: &Scenario) -> Result<Vec<RunSpec>, String> {
+    Ok(match (&s.algorithms, &s.runs) {
         (Some(_), Some(_)) => {
-            return Err(here(
-                "give either `algorithms` or `[[runs]]` tables, not both".into(),
-            ))
+            return Err("give either `algorithms` or `[[runs]]` tables, not both".into())
         }
         (None, Some(tables)) => tables
             .iter()
             .enumerate()
             .map(|(i, r)| {
                 let algorithm = Algorithm::from_name(&r.algorithm)
-                    .map_err(|e| here(format!("runs[{i}].algorithm: {e}")))?;
+                    .map_err(|e| format!("runs[{i}].algorithm: {e}"))?;
                 Ok(RunSpec {
                     name: r.name.clone(),
                     algorithm,
@@ -483,11 +499,18 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
             .map(|a| {
                 Algorithm::from_name(a)
                     .map(RunSpec::of)
-                    .map_err(|e| here(format!("algorithms: {e}")))
+                    .map_err(|e| format!("algorithms: {e}"))
             })
             .collect::<Result<Vec<_>, _>>()?,
         (None, None) => RunSpec::paper_three(),
-    };
+    })
+}
+
+/// Turns a parsed scenario into runnable settings; errors begin with `origin` and name the key.
+fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared, String> {
+    let here = |m: String| format!("{origin}: {m}");
+    validate(&s).map_err(here)?;
+    let runs = runs_of(&s).map_err(here)?;
     let params = match s.dynamic.params.as_str() {
         "standard" => ParamSet::Standard,
         "base" => ParamSet::Base,
@@ -587,10 +610,6 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
             })
         }
     };
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "scenario".into());
     Ok(Prepared {
         robot: dir.join(&s.robot),
         output: s

@@ -379,6 +379,23 @@ pub fn parse_states(text: &str, path: &Path) -> Result<Vec<State>> {
     Ok(f.states)
 }
 
+/// Checks the vectors of state `i`: each (name, values, needed length) has that length and
+/// finite entries. The message names the state, the vector and the entry.
+pub fn check_state(i: usize, parts: &[(&str, &[f64], usize)]) -> std::result::Result<(), String> {
+    for &(what, v, len) in parts {
+        if v.len() != len {
+            return Err(format!(
+                "state {i}: '{what}' has {} entries, the model needs {len}",
+                v.len()
+            ));
+        }
+        if let Some((j, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(format!("state {i}: '{what}'[{j}] = {x}: must be finite"));
+        }
+    }
+    Ok(())
+}
+
 /// Evaluates a model at states, as `mm eval` prints it.
 pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> Result<EvalReport> {
     let m = &model.mechanism;
@@ -387,22 +404,19 @@ pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> 
     let evaluator = model.evaluator(set);
     let mut evaluations = Vec::with_capacity(states.len());
     for (i, s) in states.iter().enumerate() {
-        for (what, v, len) in [
-            ("q", &s.q, n),
-            ("z", &s.z, nz),
-            ("zd", &s.zd, nz),
-            ("zd_dot", &s.zd_dot, nz),
-        ] {
-            if v.len() != len {
-                return Err(Error::Input {
-                    path: path.to_path_buf(),
-                    message: format!(
-                        "state {i}: '{what}' has {} entries, the model needs {len}",
-                        v.len()
-                    ),
-                });
-            }
-        }
+        check_state(
+            i,
+            &[
+                ("q", &s.q, n),
+                ("z", &s.z, nz),
+                ("zd", &s.zd, nz),
+                ("zd_dot", &s.zd_dot, nz),
+            ],
+        )
+        .map_err(|message| Error::Input {
+            path: path.to_path_buf(),
+            message,
+        })?;
         let mut inputs = Vec::with_capacity(model.layout().len());
         inputs.extend_from_slice(&s.q);
         inputs.extend_from_slice(&s.z);
@@ -420,7 +434,6 @@ pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> 
             Y_k: rows(&e.y_k, evaluator.y_cols()),
         });
     }
-    let _ = &param_values;
     Ok(EvalReport {
         robot: m.name.clone(),
         q_names: m.coords.clone(),

@@ -24,6 +24,9 @@ pub use mm_runtime::{Dims, ParamSet, RobotModel};
 use mm_runtime::nalgebra::SMatrix;
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf", name = Rtr20);
+// TIAGo is left out of the bare-metal build: that build proves the dependency graph free of std,
+// which does not depend on the model, and the robot's emitted code would only make it slower.
+#[cfg(not(mm_bare_metal))]
 mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = Tiago);
 
 /// Why a control step gave no torque.
@@ -85,6 +88,7 @@ control_step!(
     Rtr20
 );
 
+#[cfg(not(mm_bare_metal))]
 control_step!(
     /// One computed-torque step of TIAGo without its hand (15 coordinates, 7-DoF arm): wheel and
     /// joint torques `u` from the state (`q`, `z`), the desired `zd`, `zd_dot`, the

@@ -1,16 +1,16 @@
 //! Logs and summaries of simulation runs: CSV files and the summary JSON of a study (figures
 //! are in [`crate::plot`]).
 
+use crate::control::Sample;
 use crate::sim::RunLog;
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 
-/// Writes a run's samples as CSV (one row per logged instant): time, the unicycle pose and
-/// its desired value, the errors, e_z, u, K, V, a_hat, then the generalized coordinates as
-/// `q:<name>` and the velocities as `z:<name>` (the description's coordinate names).
-pub fn write_csv(log: &RunLog, path: &Path) -> std::io::Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+/// The column names of a run's log: time, the unicycle pose and its desired value, the
+/// errors, e_z, u, K, V, a_hat, then the generalized coordinates as `q:<name>` and the
+/// velocities as `z:<name>` (the description's coordinate names).
+pub fn log_header(log: &RunLog) -> Vec<String> {
     let s0 = &log.samples[0];
     let mut head: Vec<String> = [
         "t", "x", "y", "theta", "x_d", "y_d", "theta_d", "e_x", "e_y", "e_theta",
@@ -26,21 +26,32 @@ pub fn write_csv(log: &RunLog, path: &Path) -> std::io::Result<()> {
     head.extend((0..s0.a_hat.len()).map(|i| format!("a_hat{}", i + 1)));
     head.extend(log.q_names.iter().map(|n| format!("q:{n}")));
     head.extend(log.z_names.iter().map(|n| format!("z:{n}")));
-    writeln!(f, "{}", head.join(","))?;
+    head
+}
+
+/// One logged sample as a row of [`log_header`]'s columns.
+pub fn log_row(s: &Sample) -> Vec<f64> {
+    let mut row = vec![s.t];
+    row.extend(s.pose);
+    row.extend(s.desired);
+    row.extend(s.platform_error);
+    row.extend(&s.arm_error);
+    row.extend(&s.e_z);
+    row.extend(&s.u);
+    row.extend(&s.k);
+    row.push(s.v);
+    row.extend(&s.a_hat);
+    row.extend(&s.q);
+    row.extend(&s.z);
+    row
+}
+
+/// Writes a run's samples as CSV (one row per logged instant, the columns of [`log_header`]).
+pub fn write_csv(log: &RunLog, path: &Path) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(f, "{}", log_header(log).join(","))?;
     for s in &log.samples {
-        let mut row = vec![s.t];
-        row.extend(s.pose);
-        row.extend(s.desired);
-        row.extend(s.platform_error);
-        row.extend(&s.arm_error);
-        row.extend(&s.e_z);
-        row.extend(&s.u);
-        row.extend(&s.k);
-        row.push(s.v);
-        row.extend(&s.a_hat);
-        row.extend(&s.q);
-        row.extend(&s.z);
-        let line: Vec<String> = row.iter().map(|v| format!("{v:.10e}")).collect();
+        let line: Vec<String> = log_row(s).iter().map(|v| format!("{v:.10e}")).collect();
         writeln!(f, "{}", line.join(","))?;
     }
     Ok(())

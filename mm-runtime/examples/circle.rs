@@ -14,7 +14,7 @@ use std::path::PathBuf;
 mm_macros::robot_model!("robots/rtr_2_0.urdf");
 
 fn main() {
-    let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/circle");
+    let out = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../target/circle"));
     let study = CircleStudy::paper();
     let (summary, _) = match run_study(&Rtr20, &Circle::default(), &paper_arm(), &study, &out) {
         Ok(r) => r,
@@ -23,7 +23,10 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let robot = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/rtr_2_0.urdf");
+    let robot = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../robots/rtr_2_0.urdf"
+    ));
     if let Err(e) = mm_runtime::study::record_description(&out, &robot) {
         eprintln!("error: {e}");
         std::process::exit(2);

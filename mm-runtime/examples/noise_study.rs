@@ -1,6 +1,6 @@
 //! Robust adaptation: the circle study under measurement noise on q and z and an unmodelled
 //! disturbance torque, with the paper's adaptive law and each opt-in robust option.
-//! `cargo run --release --example noise_study` writes target/noise/noise_gains.png and
+//! `cargo run --example noise_study` writes target/noise/noise_gains.png and
 //! target/noise/noise_study.json and prints the table.
 
 use mm_runtime::noise::{
@@ -13,7 +13,7 @@ use std::path::PathBuf;
 mm_macros::robot_model!("robots/rtr_2_0.urdf");
 
 fn main() {
-    let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/noise");
+    let out = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../target/noise"));
     let t_end: f64 = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())

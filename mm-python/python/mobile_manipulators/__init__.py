@@ -1,0 +1,277 @@
+"""Mobile-manipulator dynamics and adaptive control, from Python.
+
+The reduced model of a robot arm on a (2,0) wheeled base,
+
+    Q*(q) zdot + C*(q, z) z + D*(q) = B*(q) u,    qdot = Gbar(q) z,    z = (eta, qdot_r),
+
+derived from a URDF or JSON description, with its regressor Y_k (linear in the inertial
+parameters), the product forms of a control step, and the simulator of the adaptive controllers.
+
+    >>> import numpy as np, mobile_manipulators as mm
+    >>> model = mm.load("robots/rtr_2_0.urdf")
+    >>> q = np.zeros((4, len(model.q_names))); z = np.ones((4, len(model.z_names)))
+    >>> out = model.eval(q, z, z, np.zeros_like(z))
+    >>> out["Q_star"].shape
+    (4, 5, 5)
+
+Every error (a bad description, a wrong shape, a non-finite value, a bad scenario key) raises
+``ValueError`` with the one-line message the ``mm`` command line prints.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from typing import Any, Dict, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+
+__version__: str = _native.__version__
+
+__all__ = ["Model", "load", "simulate", "__version__"]
+
+ArrayLike = Union[np.ndarray, Sequence[float], Sequence[Sequence[float]]]
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _array(name: str, x: Any) -> np.ndarray:
+    """``x`` as a C-contiguous float64 array; a ValueError naming the input otherwise."""
+    try:
+        return np.ascontiguousarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name}: not an array of numbers: {e}") from None
+
+
+def _optional(name: str, x: Any) -> Optional[np.ndarray]:
+    return None if x is None else _array(name, x)
+
+
+class Model:
+    """A robot's reduced model (6)-(7), loaded by :func:`load`.
+
+    Inputs are one state (1-D arrays: ``q`` of ``len(q_names)``, ``z``, ``zd`` and ``zd_dot``
+    of ``len(z_names)``) or ``k`` states (2-D arrays with ``k`` rows). Outputs have a leading
+    ``k`` dimension for 2-D inputs and none for 1-D inputs; matrices are ``(rows, columns)``.
+    Batches are evaluated in parallel over states, without the GIL.
+    """
+
+    def __init__(self, native: "_native.NativeModel") -> None:
+        self._m = native
+
+    def __repr__(self) -> str:
+        return (
+            f"Model({self.name!r}, N={len(self.q_names)}, NZ={len(self.z_names)}, "
+            f"params={self.params!r}, compiled={self.compiled})"
+        )
+
+    @property
+    def name(self) -> str:
+        """The robot's name."""
+        return self._m.name
+
+    @property
+    def compiled(self) -> bool:
+        """True when the model runs code compiled into the package (the paper's rtr_2_0);
+        otherwise the generator's evaluator runs the same expressions."""
+        return self._m.compiled
+
+    @property
+    def params(self) -> str:
+        """The default parameter set (``"standard"`` or ``"base"``) of ``param_names``,
+        ``param_values`` and Y_k."""
+        return self._m.params
+
+    @property
+    def q_names(self) -> list:
+        """Names of q: ``x``, ``y``, ``theta``, then the joints."""
+        return self._m.q_names
+
+    @property
+    def z_names(self) -> list:
+        """Names of z: the drive wheels (right first), then the manipulator joints."""
+        return self._m.z_names
+
+    @property
+    def q_units(self) -> list:
+        """Units of q (``m`` or ``rad``); z is in the same units per second."""
+        return self._m.q_units
+
+    @property
+    def param_names(self) -> list:
+        """Names of the default parameter set (10 per body for ``standard``:
+        m, m c_x, m c_y, m c_z, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz)."""
+        return self._m.param_names_of(self.params)
+
+    @property
+    def param_values(self) -> np.ndarray:
+        """The description's values of the default parameter set."""
+        return self._m.param_values_of(self.params)
+
+    @property
+    def standard_param_names(self) -> list:
+        """Names of the standard parameters."""
+        return self._m.param_names_of("standard")
+
+    @property
+    def standard_param_values(self) -> np.ndarray:
+        """The description's standard parameters."""
+        return self._m.param_values_of("standard")
+
+    @property
+    def base_param_names(self) -> list:
+        """Names of the base (minimal) parameters."""
+        return self._m.param_names_of("base")
+
+    @property
+    def base_param_values(self) -> np.ndarray:
+        """The description's base parameters."""
+        return self._m.param_values_of("base")
+
+    @property
+    def base_map(self) -> np.ndarray:
+        """The standard-to-base map K, ``(p_base, p)``: ``a_base = K @ a``."""
+        return self._m.base_map
+
+    @property
+    def wheel_radius(self) -> float:
+        """The drive-wheel radius r (m)."""
+        return self._m.wheel_radius
+
+    @property
+    def track(self) -> float:
+        """The distance between the drive-wheel centres, 2 b (m)."""
+        return self._m.track
+
+    def inspect(self) -> Dict[str, Any]:
+        """What ``mm inspect --json`` prints: coordinates, wheels, locked joints, bodies,
+        parameters, base parameters, the Property 2 check, operation counts and timings."""
+        return json.loads(self._m.inspect_json())
+
+    def eval(
+        self,
+        q: ArrayLike,
+        z: ArrayLike,
+        zd: ArrayLike,
+        zd_dot: ArrayLike,
+        params: Optional[str] = None,
+    ) -> Dict[str, np.ndarray]:
+        """The model's quantities at each state, with the keys of ``mm eval``'s JSON:
+        ``G`` (Gbar, N x NZ), ``Q_star``, ``C_star``, ``D_star`` (NZ), ``B_star``, ``C_k``
+        and ``Y_k`` (NZ x P, in ``params``, default :attr:`params`), with e_z = z - zd, so
+        that ``Y_k @ a = Q_star @ zd_dot + C_star @ zd + D_star - C_k @ (z - zd)``."""
+        return self._m.eval(
+            _array("q", q), _array("z", z), _array("zd", zd), _array("zd_dot", zd_dot), params
+        )
+
+    def control_terms(
+        self,
+        q: ArrayLike,
+        z: ArrayLike,
+        zd: ArrayLike,
+        zd_dot: ArrayLike,
+        e_z: Optional[ArrayLike] = None,
+        a: Optional[ArrayLike] = None,
+        params: Optional[str] = None,
+    ) -> Dict[str, np.ndarray]:
+        """The product forms of one adaptive control step, without forming Y_k:
+        ``Y_a = Y_k a`` (NZ), ``Y_t_e = Y_k^T e_z`` (P) and ``B_star`` (NZ x NZ). ``e_z``
+        defaults to z - zd; ``a`` (in ``params``) to the description's values, and may be one
+        vector for every state or one per state."""
+        return self._m.control_terms(
+            _array("q", q),
+            _array("z", z),
+            _array("zd", zd),
+            _array("zd_dot", zd_dot),
+            _optional("e_z", e_z),
+            _optional("a", a),
+            params,
+        )
+
+    def plant_terms(
+        self, q: ArrayLike, z: ArrayLike, u: ArrayLike, a: Optional[ArrayLike] = None
+    ) -> np.ndarray:
+        """The reduced forward dynamics ``zdot = Q*^-1 (B* u - C* z - D*)`` for torques
+        ``u`` (NZ) and standard parameters ``a`` (the description's unless given)."""
+        return self._m.plant_terms(
+            _array("q", q), _array("z", z), _array("u", u), _optional("a", a)
+        )
+
+
+def load(
+    path: PathLike, drive_wheels: Optional[Sequence[str]] = None, params: str = "standard"
+) -> Model:
+    """Loads a robot description (``.urdf``, or ``.json`` in the project's format) and
+    derives its reduced model, as ``robot_model!`` does.
+
+    ``drive_wheels`` names the two drive-wheel joints (right wheel first) instead of the
+    detected ones; ``params`` (``"standard"`` or ``"base"``) is the default parameter set.
+    Raises ``ValueError`` with the description's one-line error."""
+    if drive_wheels is not None and (
+        isinstance(drive_wheels, str) or not all(isinstance(w, str) for w in drive_wheels)
+    ):
+        raise ValueError("drive_wheels: give two joint names, right wheel first")
+    wheels = None if drive_wheels is None else list(drive_wheels)
+    return Model(_native.load(os.fspath(path), wheels, params))
+
+
+def _plain(x: Any) -> Any:
+    """numpy scalars and arrays in a scenario dict, as JSON numbers and lists."""
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(f"{type(x).__name__} is not a scenario value")
+
+
+def _check_finite(key: str, value: Any) -> None:
+    """Non-finite numbers cannot travel as JSON: name the key, as the TOML checks do."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, (float, np.floating)) and not np.isfinite(value):
+        raise ValueError(f"scenario: {key} = {value}: must be a finite number")
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _check_finite(f"{key}.{k}" if key else str(k), v)
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            _check_finite(f"{key}[{i}]", v)
+
+
+def _result(native: Any) -> Dict[str, Any]:
+    summary, logs, output = native
+    return {
+        "algorithms": {
+            name: {col: np.ascontiguousarray(table[:, j]) for j, col in enumerate(header)}
+            for name, header, table in logs
+        },
+        "summary": json.loads(summary),
+        "output": output,
+    }
+
+
+def simulate(
+    scenario: Union[PathLike, Mapping[str, Any]], output: Optional[PathLike] = None
+) -> Dict[str, Any]:
+    """Runs a scenario as ``mm simulate`` does: a TOML file, or a dict with the same keys
+    (``robot``, ``trajectory``, ``arm``, ``initial``, ``dynamic``, ``simulation``, ...; paths
+    relative to the current directory).
+
+    Returns ``{"algorithms": {run: {column: array}}, "summary": dict, "output": dir}``: per
+    run the CSV log's columns (``t``, ``x``, ``e_x``, ``u1``, ``K1``, ``q:<joint>``, ...) as
+    arrays, the summary (``summary.json``), and the directory where the logs, figures and
+    summary were written (``output``; for a dict without ``output``, a new temporary
+    directory)."""
+    out = None if output is None else os.fspath(output)
+    if isinstance(scenario, Mapping):
+        if out is None and "output" not in scenario:
+            out = tempfile.mkdtemp(prefix="mm-simulate-")
+        _check_finite("", scenario)
+        try:
+            text = json.dumps(dict(scenario), allow_nan=False, default=_plain)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"scenario: {e}") from None
+        return _result(_native.simulate_json(text, os.getcwd(), out))
+    return _result(_native.simulate_file(os.fspath(scenario), out))

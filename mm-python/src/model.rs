@@ -1,0 +1,353 @@
+//! `load()` and the native model: names, parameters, `inspect()`, and the batched evaluation of
+//! the reduced model (`eval`) and of its product forms (`control_terms`, `plant_terms`).
+
+use crate::batch::{common, evaluate, rows, Rows, States};
+use crate::value_error;
+use mm_codegen::{report, GenerateOptions};
+use mm_runtime::{ParamSet, RobotModel};
+use mm_tool::compiled::{is_rtr_2_0, Rtr20};
+use mm_tool::evaluated::EvaluatedModel;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArrayDyn};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+
+/// A parameter set by name: `standard` or `base`.
+fn param_set(name: &str) -> PyResult<ParamSet> {
+    match name {
+        "standard" => Ok(ParamSet::Standard),
+        "base" => Ok(ParamSet::Base),
+        other => Err(value_error(format!(
+            "params: unknown parameter set '{other}' (standard, base)"
+        ))),
+    }
+}
+
+fn set_name(set: ParamSet) -> &'static str {
+    match set {
+        ParamSet::Standard => "standard",
+        ParamSet::Base => "base",
+    }
+}
+
+/// A parameter vector of a batch: one for every state, or one per state.
+enum Params<'a> {
+    Shared(&'a [f64]),
+    PerState(Rows<'a>),
+}
+
+impl Params<'_> {
+    fn row(&self, i: usize) -> &[f64] {
+        match self {
+            Params::Shared(a) => a,
+            Params::PerState(r) => r.row(i),
+        }
+    }
+}
+
+/// A robot's reduced model, loaded from a description (the Python `Model` wraps it).
+#[pyclass(frozen, module = "mobile_manipulators._native")]
+pub struct NativeModel {
+    robot: Box<dyn RobotModel + Send + Sync>,
+    compiled: bool,
+    set: ParamSet,
+    inspect_json: String,
+}
+
+/// Loads a description (URDF or JSON) and derives its model, as `robot_model!` does:
+/// `drive_wheels` overrides the detected drive-wheel joints (right wheel first); `params` is
+/// the parameter set of `param_names`, `param_values` and Y_k by default.
+#[pyfunction]
+#[pyo3(signature = (path, drive_wheels=None, params="standard"))]
+pub fn load(
+    py: Python<'_>,
+    path: PathBuf,
+    drive_wheels: Option<Vec<String>>,
+    params: &str,
+) -> PyResult<NativeModel> {
+    let set = param_set(params)?;
+    let drive_wheels = match drive_wheels {
+        None => None,
+        Some(w) => match <[String; 2]>::try_from(w) {
+            Ok(pair) => Some(pair),
+            Err(w) => {
+                return Err(value_error(format!(
+                    "drive_wheels: give two joint names, right wheel first (got {})",
+                    w.len()
+                )))
+            }
+        },
+    };
+    let overridden = drive_wheels.is_some();
+    py.detach(move || {
+        let options = GenerateOptions {
+            drive_wheels,
+            ..Default::default()
+        };
+        let model = mm_codegen::model_with_options(&path, &options).map_err(value_error)?;
+        let inspect_json = serde_json::to_string(&report::inspect(&model)).map_err(value_error)?;
+        let bytes = std::fs::read(&path)
+            .map_err(|e| value_error(format!("{}: cannot read file: {e}", path.display())))?;
+        let compiled = !overridden && is_rtr_2_0(&bytes);
+        let robot: Box<dyn RobotModel + Send + Sync> = if compiled {
+            Box::new(Rtr20)
+        } else {
+            Box::new(EvaluatedModel::new(&model))
+        };
+        Ok(NativeModel {
+            robot,
+            compiled,
+            set,
+            inspect_json,
+        })
+    })
+}
+
+impl NativeModel {
+    fn set_or_default(&self, params: Option<&str>) -> PyResult<ParamSet> {
+        params.map_or(Ok(self.set), param_set)
+    }
+
+    /// The parameters of a batch in `set`: the description's values when `a` is `None`, one
+    /// vector for every state (1-D), or one per state (k rows).
+    fn batch_params<'a>(
+        &'a self,
+        a: Option<&'a PyReadonlyArrayDyn<'_, f64>>,
+        set: ParamSet,
+        states: States,
+    ) -> PyResult<Params<'a>> {
+        let p = self.robot.dims().params(set);
+        let Some(a) = a else {
+            return Ok(Params::Shared(self.robot.param_values(set)));
+        };
+        let (r, s) = rows("a", a, p)?;
+        if s.single {
+            Ok(Params::Shared(r.data))
+        } else {
+            common(&[("states", states), ("a", s)])?;
+            Ok(Params::PerState(r))
+        }
+    }
+}
+
+#[pymethods]
+impl NativeModel {
+    /// The robot's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.robot.name().to_string()
+    }
+
+    /// Whether the model runs code compiled into the package (else the generator's evaluator).
+    #[getter]
+    fn compiled(&self) -> bool {
+        self.compiled
+    }
+
+    /// The default parameter set: `standard` or `base`.
+    #[getter]
+    fn params(&self) -> &'static str {
+        set_name(self.set)
+    }
+
+    /// Names of q: x, y, theta, then the joints.
+    #[getter]
+    fn q_names(&self) -> Vec<String> {
+        self.robot.q_names().iter().map(|s| s.to_string()).collect()
+    }
+
+    /// Names of z: the drive wheels, then the manipulator joints.
+    #[getter]
+    fn z_names(&self) -> Vec<String> {
+        self.robot.z_names().iter().map(|s| s.to_string()).collect()
+    }
+
+    /// Units of q (`m` or `rad`).
+    #[getter]
+    fn q_units(&self) -> Vec<String> {
+        self.robot.q_units().iter().map(|s| s.to_string()).collect()
+    }
+
+    /// Names of a parameter set.
+    fn param_names_of(&self, params: &str) -> PyResult<Vec<String>> {
+        let set = param_set(params)?;
+        Ok(self
+            .robot
+            .param_names(set)
+            .iter()
+            .map(|s| s.to_string())
+            .collect())
+    }
+
+    /// The description's values of a parameter set.
+    fn param_values_of<'py>(
+        &self,
+        py: Python<'py>,
+        params: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let set = param_set(params)?;
+        Ok(PyArray1::from_slice(py, self.robot.param_values(set)))
+    }
+
+    /// The standard-to-base map K (p_base x p): a_base = K a.
+    #[getter]
+    fn base_map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let d = self.robot.dims();
+        let k = Array2::from_shape_vec((d.p_base, d.p), self.robot.base_map().to_vec())
+            .map_err(value_error)?;
+        Ok(k.into_pyarray(py))
+    }
+
+    /// The drive-wheel radius r.
+    #[getter]
+    fn wheel_radius(&self) -> f64 {
+        self.robot.platform().radius
+    }
+
+    /// The distance between the drive-wheel centres (2 b).
+    #[getter]
+    fn track(&self) -> f64 {
+        self.robot.platform().track
+    }
+
+    /// What `mm inspect --json` prints, as JSON text.
+    fn inspect_json(&self) -> String {
+        self.inspect_json.clone()
+    }
+
+    /// Gbar, Q*, C*, D*, B*, C_k and Y_k (with e_z = z - zd, Y_k in `params`) at each state.
+    #[pyo3(signature = (q, z, zd, zd_dot, params=None))]
+    fn eval<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArrayDyn<'py, f64>,
+        z: PyReadonlyArrayDyn<'py, f64>,
+        zd: PyReadonlyArrayDyn<'py, f64>,
+        zd_dot: PyReadonlyArrayDyn<'py, f64>,
+        params: Option<&str>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let set = self.set_or_default(params)?;
+        let d = self.robot.dims();
+        let (n, nz, p) = (d.n, d.nz, d.params(set));
+        let (q, sq) = rows("q", &q, n)?;
+        let (z, sz) = rows("z", &z, nz)?;
+        let (zd, s_zd) = rows("zd", &zd, nz)?;
+        let (zdd, s_zdd) = rows("zd_dot", &zd_dot, nz)?;
+        let states = common(&[("q", sq), ("z", sz), ("zd", s_zd), ("zd_dot", s_zdd)])?;
+        let a = self.robot.param_values(ParamSet::Standard);
+        let robot = &*self.robot;
+        let outputs = [
+            ("G", vec![n, nz]),
+            ("Q_star", vec![nz, nz]),
+            ("C_star", vec![nz, nz]),
+            ("D_star", vec![nz]),
+            ("B_star", vec![nz, nz]),
+            ("C_k", vec![nz, nz]),
+            ("Y_k", vec![nz, p]),
+        ];
+        evaluate(py, states, &outputs, |i, out| {
+            let (qi, zi, zdi, zddi) = (q.row(i), z.row(i), zd.row(i), zdd.row(i));
+            let e_z: Vec<f64> = zi.iter().zip(zdi).map(|(a, b)| a - b).collect();
+            let (g, out) = out.split_at_mut(n * nz);
+            robot.gbar(qi, g);
+            let (qs, out) = out.split_at_mut(nz * nz);
+            robot.q_star(qi, a, qs);
+            let (cs, out) = out.split_at_mut(nz * nz);
+            robot.c_star(qi, zi, a, cs);
+            let (ds, out) = out.split_at_mut(nz);
+            robot.d_star(qi, a, ds);
+            let (bs, out) = out.split_at_mut(nz * nz);
+            robot.b_star(qi, bs);
+            let (ck, yk) = out.split_at_mut(nz * nz);
+            robot.c_k(qi, zi, a, ck);
+            robot.y_k(set, zddi, zdi, &e_z, zi, qi, yk);
+        })
+    }
+
+    /// The product forms of a control step: Y_a = Y_k a, Y_t_e = Y_k^T e_z and B*, with
+    /// e_z = z - zd unless given and `a` in `params` (the description's values unless given).
+    #[pyo3(signature = (q, z, zd, zd_dot, e_z=None, a=None, params=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn control_terms<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArrayDyn<'py, f64>,
+        z: PyReadonlyArrayDyn<'py, f64>,
+        zd: PyReadonlyArrayDyn<'py, f64>,
+        zd_dot: PyReadonlyArrayDyn<'py, f64>,
+        e_z: Option<PyReadonlyArrayDyn<'py, f64>>,
+        a: Option<PyReadonlyArrayDyn<'py, f64>>,
+        params: Option<&str>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let set = self.set_or_default(params)?;
+        let d = self.robot.dims();
+        let (n, nz, p) = (d.n, d.nz, d.params(set));
+        let (q, sq) = rows("q", &q, n)?;
+        let (z, sz) = rows("z", &z, nz)?;
+        let (zd, s_zd) = rows("zd", &zd, nz)?;
+        let (zdd, s_zdd) = rows("zd_dot", &zd_dot, nz)?;
+        let mut shapes = vec![("q", sq), ("z", sz), ("zd", s_zd), ("zd_dot", s_zdd)];
+        let e = match &e_z {
+            Some(e) => {
+                let (r, s) = rows("e_z", e, nz)?;
+                shapes.push(("e_z", s));
+                Some(r)
+            }
+            None => None,
+        };
+        let states = common(&shapes)?;
+        let a = self.batch_params(a.as_ref(), set, states)?;
+        let robot = &*self.robot;
+        let outputs = [
+            ("Y_a", vec![nz]),
+            ("Y_t_e", vec![p]),
+            ("B_star", vec![nz, nz]),
+        ];
+        evaluate(py, states, &outputs, |i, out| {
+            let (qi, zi, zdi) = (q.row(i), z.row(i), zd.row(i));
+            let e_z: Vec<f64> = match &e {
+                Some(e) => e.row(i).to_vec(),
+                None => zi.iter().zip(zdi).map(|(a, b)| a - b).collect(),
+            };
+            let (y_a, out) = out.split_at_mut(nz);
+            let (y_t_e, b_star) = out.split_at_mut(p);
+            robot.control_terms(
+                set,
+                qi,
+                zi,
+                zdi,
+                zdd.row(i),
+                &e_z,
+                a.row(i),
+                y_a,
+                y_t_e,
+                b_star,
+            );
+        })
+    }
+
+    /// The reduced forward dynamics zdot = Q*^-1 (B* u - C* z - D*) for torques u and standard
+    /// parameters `a` (the description's values unless given).
+    #[pyo3(signature = (q, z, u, a=None))]
+    fn plant_terms<'py>(
+        &self,
+        py: Python<'py>,
+        q: PyReadonlyArrayDyn<'py, f64>,
+        z: PyReadonlyArrayDyn<'py, f64>,
+        u: PyReadonlyArrayDyn<'py, f64>,
+        a: Option<PyReadonlyArrayDyn<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let d = self.robot.dims();
+        let (q, sq) = rows("q", &q, d.n)?;
+        let (z, sz) = rows("z", &z, d.nz)?;
+        let (u, su) = rows("u", &u, d.nz)?;
+        let states = common(&[("q", sq), ("z", sz), ("u", su)])?;
+        let a = self.batch_params(a.as_ref(), ParamSet::Standard, states)?;
+        let robot = &*self.robot;
+        let dict = evaluate(py, states, &[("zdot", vec![d.nz])], |i, out| {
+            robot.plant_terms(q.row(i), z.row(i), a.row(i), u.row(i), out);
+        })?;
+        dict.as_any().get_item("zdot")
+    }
+}
