@@ -5,6 +5,7 @@
 //! ([`mm_codegen::model::FormTapes`]: the closed or recursive form per quantity): slower than
 //! emitted code, but without a compilation step.
 
+use mm_codegen::eval::Tape;
 use mm_codegen::model::FormTapes;
 use mm_codegen::Model;
 use mm_runtime::{Dims, ParamSet, PlatformGeometry, RobotModel};
@@ -31,7 +32,14 @@ pub struct EvaluatedModel {
     base_columns: Vec<usize>,
     platform: PlatformGeometry,
     tapes: FormTapes,
+    // Gbar, Q*, C*, D*, B*, C_k and Y_k (standard parameters) in one tape.
+    all: Tape,
+    // Y_k a, Y_k^T e_z (standard parameters) and B* in one tape.
+    control: Tape,
 }
+
+/// The quantities of [`EvaluatedModel::eval_all`], in its output order.
+pub const ALL_QUANTITIES: [&str; 7] = ["G", "Q_star", "C_star", "D_star", "B_star", "C_k", "Y_k"];
 
 impl EvaluatedModel {
     /// Compiles the tapes of a generated model.
@@ -75,16 +83,66 @@ impl EvaluatedModel {
                 axle_midpoint: pl.axle_midpoint.into(),
             },
             tapes: model.form_tapes(),
+            all: model.fused_tape(&ALL_QUANTITIES),
+            control: model.fused_tape(&["Y_a", "Y_t_e", "B_star"]),
+        }
+    }
+
+    /// The full input vector of the tapes: `[q, z, zd, zd_dot, e_z, a, u]` from groups
+    /// (symbol offset, values); every other input is zero.
+    fn inputs(&self, parts: &[(usize, &[f64])]) -> Vec<f64> {
+        let mut x = vec![0.0; self.tapes.layout().len_all()];
+        for &(start, v) in parts {
+            x[start..start + v.len()].copy_from_slice(v);
+        }
+        x
+    }
+
+    /// Every quantity of [`ALL_QUANTITIES`] at one state in one evaluation, concatenated
+    /// row-major into `out`: Gbar (N x NZ), Q*, C*, D*, B*, C_k, and Y_k (NZ x P) in `set`
+    /// (with e_z), for standard parameters `a`. `out` needs `N NZ + 4 NZ^2 + NZ + NZ P` entries.
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_all(
+        &self,
+        set: ParamSet,
+        q: &[f64],
+        z: &[f64],
+        zd: &[f64],
+        zd_dot: &[f64],
+        e_z: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) {
+        let l = self.tapes.layout();
+        let x = self.inputs(&[
+            (0, q),
+            (l.z(), z),
+            (l.zd(), zd),
+            (l.zd_dot(), zd_dot),
+            (l.e_z(), e_z),
+            (l.a(), a),
+        ]);
+        let v: Vec<f64> = self.all.eval(&x);
+        let (nz, p) = (self.dims.nz, self.dims.p);
+        let head = v.len() - nz * p;
+        out[..head].copy_from_slice(&v[..head]);
+        match set {
+            ParamSet::Standard => out[head..head + nz * p].copy_from_slice(&v[head..]),
+            ParamSet::Base => {
+                let pb = self.base_columns.len();
+                for r in 0..nz {
+                    for (j, &c) in self.base_columns.iter().enumerate() {
+                        out[head + r * pb + j] = v[head + r * p + c];
+                    }
+                }
+            }
         }
     }
 
     /// Evaluates quantity `name` with the input groups `parts` (symbol offset, values); every
     /// other input is zero.
     fn eval(&self, name: &str, parts: &[(usize, &[f64])], out: &mut [f64]) {
-        let mut x = vec![0.0; self.tapes.layout().len_all()];
-        for &(start, v) in parts {
-            x[start..start + v.len()].copy_from_slice(v);
-        }
+        let x = self.inputs(parts);
         let v: Vec<f64> = self.tapes.eval(name, &x);
         out[..v.len()].copy_from_slice(&v);
     }
@@ -216,18 +274,20 @@ impl RobotModel for EvaluatedModel {
             (l.e_z(), e_z),
             (l.a(), &a_std[..]),
         ];
-        self.eval("Y_a", &parts, y_a);
+        let x = self.inputs(&parts);
+        let v: Vec<f64> = self.control.eval(&x);
+        let (nz, p) = (self.dims.nz, self.dims.p);
+        y_a[..nz].copy_from_slice(&v[..nz]);
+        let y_t_e_std = &v[nz..nz + p];
         match set {
-            ParamSet::Standard => self.eval("Y_t_e", &parts, y_t_e),
+            ParamSet::Standard => y_t_e[..p].copy_from_slice(y_t_e_std),
             ParamSet::Base => {
-                let mut full = vec![0.0; self.dims.p];
-                self.eval("Y_t_e", &parts, &mut full);
                 for (j, &c) in self.base_columns.iter().enumerate() {
-                    y_t_e[j] = full[c];
+                    y_t_e[j] = y_t_e_std[c];
                 }
             }
         }
-        self.b_star(q, b_star);
+        b_star[..nz * nz].copy_from_slice(&v[nz + p..]);
     }
     fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]) {
         let l = self.tapes.layout();

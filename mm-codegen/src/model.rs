@@ -248,21 +248,43 @@ impl FormTapes {
 }
 
 impl Model {
+    /// The expressions of an evaluable quantity: `G`, `B_star`, `C_k` or one of
+    /// [`crate::strategy::QUANTITIES`] (in its emitted form).
+    ///
+    /// # Panics
+    /// On an unknown name (a programming error).
+    pub fn quantity(&self, name: &str) -> &[Id] {
+        match name {
+            "G" => &self.sym.gbar,
+            "B_star" => &self.sym.b_star,
+            "C_k" => &self.c_k_expr,
+            other => self.forms.get(other),
+        }
+    }
+
     /// Tapes of the emitted quantities (what the emitted code computes, for run-time use).
     pub fn form_tapes(&self) -> FormTapes {
-        let g = &self.graph;
-        let mut tapes = vec![
-            ("G", Tape::new(g, &self.sym.gbar)),
-            ("B_star", Tape::new(g, &self.sym.b_star)),
-            ("C_k", Tape::new(g, &self.c_k_expr)),
-        ];
-        for name in crate::strategy::QUANTITIES {
-            tapes.push((name, Tape::new(g, self.forms.get(name))));
-        }
+        let mut names = vec!["G", "B_star", "C_k"];
+        names.extend(crate::strategy::QUANTITIES);
+        let tapes = names
+            .into_iter()
+            .map(|name| (name, Tape::new(&self.graph, self.quantity(name))))
+            .collect();
         FormTapes {
             layout: self.layout(),
             tapes,
         }
+    }
+
+    /// One tape of several quantities (names as in [`Model::quantity`]), their outputs
+    /// concatenated in order: subexpressions they share (the kinematics, the trigonometry) are
+    /// evaluated once.
+    pub fn fused_tape(&self, names: &[&str]) -> Tape {
+        let roots: Vec<Id> = names
+            .iter()
+            .flat_map(|n| self.quantity(n).iter().copied())
+            .collect();
+        Tape::new(&self.graph, &roots)
     }
 
     /// Derives the model of a mechanism, choosing each quantity's form by operation count.

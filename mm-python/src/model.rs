@@ -46,10 +46,17 @@ impl Params<'_> {
     }
 }
 
+/// What evaluates a model: the code `robot_model!` emitted, compiled into the package, or the
+/// generator's tapes of the same expressions.
+enum Backend {
+    Compiled(Rtr20),
+    Evaluated(Box<EvaluatedModel>),
+}
+
 /// A robot's reduced model, loaded from a description (the Python `Model` wraps it).
 #[pyclass(frozen, module = "mobile_manipulators._native")]
 pub struct NativeModel {
-    robot: Box<dyn RobotModel + Send + Sync>,
+    backend: Backend,
     compiled: bool,
     set: ParamSet,
     inspect_json: String,
@@ -90,13 +97,13 @@ pub fn load(
         let bytes = std::fs::read(&path)
             .map_err(|e| value_error(format!("{}: cannot read file: {e}", path.display())))?;
         let compiled = !overridden && is_rtr_2_0(&bytes);
-        let robot: Box<dyn RobotModel + Send + Sync> = if compiled {
-            Box::new(Rtr20)
+        let backend = if compiled {
+            Backend::Compiled(Rtr20)
         } else {
-            Box::new(EvaluatedModel::new(&model))
+            Backend::Evaluated(Box::new(EvaluatedModel::new(&model)))
         };
         Ok(NativeModel {
-            robot,
+            backend,
             compiled,
             set,
             inspect_json,
@@ -105,6 +112,13 @@ pub fn load(
 }
 
 impl NativeModel {
+    fn robot(&self) -> &(dyn RobotModel + Sync) {
+        match &self.backend {
+            Backend::Compiled(m) => m,
+            Backend::Evaluated(m) => &**m,
+        }
+    }
+
     fn set_or_default(&self, params: Option<&str>) -> PyResult<ParamSet> {
         params.map_or(Ok(self.set), param_set)
     }
@@ -117,9 +131,9 @@ impl NativeModel {
         set: ParamSet,
         states: States,
     ) -> PyResult<Params<'a>> {
-        let p = self.robot.dims().params(set);
+        let p = self.robot().dims().params(set);
         let Some(a) = a else {
-            return Ok(Params::Shared(self.robot.param_values(set)));
+            return Ok(Params::Shared(self.robot().param_values(set)));
         };
         let (r, s) = rows("a", a, p)?;
         if s.single {
@@ -136,7 +150,7 @@ impl NativeModel {
     /// The robot's name.
     #[getter]
     fn name(&self) -> String {
-        self.robot.name().to_string()
+        self.robot().name().to_string()
     }
 
     /// Whether the model runs code compiled into the package (else the generator's evaluator).
@@ -154,26 +168,38 @@ impl NativeModel {
     /// Names of q: x, y, theta, then the joints.
     #[getter]
     fn q_names(&self) -> Vec<String> {
-        self.robot.q_names().iter().map(|s| s.to_string()).collect()
+        self.robot()
+            .q_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 
     /// Names of z: the drive wheels, then the manipulator joints.
     #[getter]
     fn z_names(&self) -> Vec<String> {
-        self.robot.z_names().iter().map(|s| s.to_string()).collect()
+        self.robot()
+            .z_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 
     /// Units of q (`m` or `rad`).
     #[getter]
     fn q_units(&self) -> Vec<String> {
-        self.robot.q_units().iter().map(|s| s.to_string()).collect()
+        self.robot()
+            .q_units()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 
     /// Names of a parameter set.
     fn param_names_of(&self, params: &str) -> PyResult<Vec<String>> {
         let set = param_set(params)?;
         Ok(self
-            .robot
+            .robot()
             .param_names(set)
             .iter()
             .map(|s| s.to_string())
@@ -187,14 +213,14 @@ impl NativeModel {
         params: &str,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let set = param_set(params)?;
-        Ok(PyArray1::from_slice(py, self.robot.param_values(set)))
+        Ok(PyArray1::from_slice(py, self.robot().param_values(set)))
     }
 
     /// The standard-to-base map K (p_base x p): a_base = K a.
     #[getter]
     fn base_map<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let d = self.robot.dims();
-        let k = Array2::from_shape_vec((d.p_base, d.p), self.robot.base_map().to_vec())
+        let d = self.robot().dims();
+        let k = Array2::from_shape_vec((d.p_base, d.p), self.robot().base_map().to_vec())
             .map_err(value_error)?;
         Ok(k.into_pyarray(py))
     }
@@ -202,13 +228,13 @@ impl NativeModel {
     /// The drive-wheel radius r.
     #[getter]
     fn wheel_radius(&self) -> f64 {
-        self.robot.platform().radius
+        self.robot().platform().radius
     }
 
     /// The distance between the drive-wheel centres (2 b).
     #[getter]
     fn track(&self) -> f64 {
-        self.robot.platform().track
+        self.robot().platform().track
     }
 
     /// What `mm inspect --json` prints, as JSON text.
@@ -228,15 +254,15 @@ impl NativeModel {
         params: Option<&str>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let set = self.set_or_default(params)?;
-        let d = self.robot.dims();
+        let d = self.robot().dims();
         let (n, nz, p) = (d.n, d.nz, d.params(set));
         let (q, sq) = rows("q", &q, n)?;
         let (z, sz) = rows("z", &z, nz)?;
         let (zd, s_zd) = rows("zd", &zd, nz)?;
         let (zdd, s_zdd) = rows("zd_dot", &zd_dot, nz)?;
         let states = common(&[("q", sq), ("z", sz), ("zd", s_zd), ("zd_dot", s_zdd)])?;
-        let a = self.robot.param_values(ParamSet::Standard);
-        let robot = &*self.robot;
+        let a = self.robot().param_values(ParamSet::Standard);
+        let robot = self.robot();
         let outputs = [
             ("G", vec![n, nz]),
             ("Q_star", vec![nz, nz]),
@@ -246,9 +272,15 @@ impl NativeModel {
             ("C_k", vec![nz, nz]),
             ("Y_k", vec![nz, p]),
         ];
+        let backend = &self.backend;
         evaluate(py, states, &outputs, |i, out| {
             let (qi, zi, zdi, zddi) = (q.row(i), z.row(i), zd.row(i), zdd.row(i));
             let e_z: Vec<f64> = zi.iter().zip(zdi).map(|(a, b)| a - b).collect();
+            if let Backend::Evaluated(m) = backend {
+                // One tape for every quantity: shared subexpressions evaluated once.
+                m.eval_all(set, qi, zi, zdi, zddi, &e_z, a, out);
+                return;
+            }
             let (g, out) = out.split_at_mut(n * nz);
             robot.gbar(qi, g);
             let (qs, out) = out.split_at_mut(nz * nz);
@@ -281,7 +313,7 @@ impl NativeModel {
         params: Option<&str>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let set = self.set_or_default(params)?;
-        let d = self.robot.dims();
+        let d = self.robot().dims();
         let (n, nz, p) = (d.n, d.nz, d.params(set));
         let (q, sq) = rows("q", &q, n)?;
         let (z, sz) = rows("z", &z, nz)?;
@@ -298,7 +330,7 @@ impl NativeModel {
         };
         let states = common(&shapes)?;
         let a = self.batch_params(a.as_ref(), set, states)?;
-        let robot = &*self.robot;
+        let robot = self.robot();
         let outputs = [
             ("Y_a", vec![nz]),
             ("Y_t_e", vec![p]),
@@ -338,13 +370,13 @@ impl NativeModel {
         u: PyReadonlyArrayDyn<'py, f64>,
         a: Option<PyReadonlyArrayDyn<'py, f64>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let d = self.robot.dims();
+        let d = self.robot().dims();
         let (q, sq) = rows("q", &q, d.n)?;
         let (z, sz) = rows("z", &z, d.nz)?;
         let (u, su) = rows("u", &u, d.nz)?;
         let states = common(&[("q", sq), ("z", sz), ("u", su)])?;
         let a = self.batch_params(a.as_ref(), ParamSet::Standard, states)?;
-        let robot = &*self.robot;
+        let robot = self.robot();
         let dict = evaluate(py, states, &[("zdot", vec![d.nz])], |i, out| {
             robot.plant_terms(q.row(i), z.row(i), a.row(i), u.row(i), out);
         })?;
