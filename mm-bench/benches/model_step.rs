@@ -7,6 +7,7 @@
 //!
 //!     cargo bench -p mm-bench --bench model_step                       # every robot, the default forms
 //!     cargo bench -p mm-bench --bench model_step --features bench-closed   # also the closed forms (slow build)
+//!     cargo bench -p mm-bench --bench model_step --no-default-features     # rtr_2_0 and TIAGo only
 //!
 //! Per robot (group `<robot>`):
 //! - `control_terms`: the product forms of a step, Y_k a_hat, Y_k^T e_z and B* (what the
@@ -23,7 +24,9 @@ use mm_runtime::nalgebra::SVector;
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf");
 mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = Tiago);
+#[cfg(feature = "large-robots")]
 mm_macros::robot_model!("robots/tiago_dual.json", name = TiagoDual);
+#[cfg(feature = "large-robots")]
 mm_macros::robot_model!("robots/chain_30.urdf", name = Chain30);
 #[cfg(feature = "bench-closed")]
 mm_macros::robot_model!("robots/rtr_2_0.urdf", name = Rtr20Closed, strategy = closed);
@@ -153,8 +156,11 @@ macro_rules! bench_closed {
 fn bench_all(c: &mut Criterion) {
     bench_robot!(c, "rtr_2_0", Rtr20);
     bench_robot!(c, "tiago", Tiago);
-    bench_robot!(c, "tiago_dual", TiagoDual);
-    bench_robot!(c, "chain_30", Chain30);
+    #[cfg(feature = "large-robots")]
+    {
+        bench_robot!(c, "tiago_dual", TiagoDual);
+        bench_robot!(c, "chain_30", Chain30);
+    }
     #[cfg(feature = "bench-closed")]
     {
         bench_closed!(c, "rtr_2_0", Rtr20Closed);

@@ -3,7 +3,7 @@
 //! `robot_model!` runs the generator of `mm-codegen` at compile time and expands to a model
 //! type that implements `mm_runtime::RobotModel`:
 //!
-//! ```ignore
+//! ```text
 //! mm_macros::robot_model!("robots/rtr_2_0.urdf");                  // type Rtr20
 //! mm_macros::robot_model!("robots/rtr_2_0.json", name = MyRobot);  // a JSON description
 //! mm_macros::robot_model!(
@@ -14,6 +14,9 @@
 //!     strategy = recursive,
 //! );
 //! ```
+//!
+//! (A proc-macro crate cannot run its own doctests; `tests/ui-pass/` compiles and runs a call
+//! with every argument, and the examples of `mm-runtime` use the macro.)
 //!
 //! `strategy` chooses how the quantities are computed: `auto` (the default) takes, per
 //! quantity, the closed form or the recursive algorithms, whichever has fewer counted

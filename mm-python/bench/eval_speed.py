@@ -130,6 +130,18 @@ class PinocchioStep:
         return Gt @ M @ G, Gt @ (C @ G + M @ dG), Gt @ g, Gt @ self.B, Gt @ Y
 
 
+def table(rows):
+    """The README's table (markdown) of benchmark rows."""
+    out = ["| robot | N | `eval` | `control_terms` | `mm eval` | Pinocchio (Python) | `eval` / Pinocchio |",
+           "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in rows:
+        p = r.get("pinocchio")
+        ratio = f"{r['eval'] / p:.1f}x" if p else "-"
+        out.append(f"| {r['robot']} | {r['N']} | {r['eval']:,.0f} | {r['control_terms']:,.0f} | "
+                   f"{r['mm_eval']:,.0f} | {f'{p:,.0f}' if p else '-'} | {ratio} |")
+    return "\n".join(out) + "\n"
+
+
 def main():
     ap = argparse.ArgumentParser()
     default_mm = os.path.join(REPO, "target", "release", "mm")
@@ -159,14 +171,7 @@ def main():
                 lambda: [p.step(cfgs[i], q[i, 2], z[i]) for i in range(kk)], kk, repeats=3)
         rows.append(row)
     print(f"states per second ({os.cpu_count()} cores; `mm eval`: {args.mm})")
-    print("| robot | N | `eval` | `control_terms` | `mm eval` | Pinocchio (Python) | eval / Pinocchio |")
-    print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for r in rows:
-        p = r.get("pinocchio")
-        print(f"| {r['robot']} | {r['N']} | {r['eval']:.3g} | {r['control_terms']:.3g} | "
-              f"{r['mm_eval']:.3g} | {p:.3g} | {r['eval'] / p:.1f}x |" if p else
-              f"| {r['robot']} | {r['N']} | {r['eval']:.3g} | {r['control_terms']:.3g} | "
-              f"{r['mm_eval']:.3g} | - | - |")
+    print(table(rows), end="")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)

@@ -151,3 +151,23 @@ def test_parallel_batches_match_serial():
     for i in (0, 999, 1999):
         one = m.control_terms(q[i], z[i], zd[i], zdd[i])
         assert np.array_equal(one["Y_a"], big["Y_a"][i])
+
+
+def test_readme_speed_table_is_the_benchmark_file():
+    """The README's Python speed table is what mm-python/bench/eval_speed.py wrote to
+    mm-python/bench/eval_speed.json (rerun it with --json to refresh both)."""
+    import importlib.util
+    import os
+    from conftest import REPO
+
+    spec = importlib.util.spec_from_file_location(
+        "eval_speed", os.path.join(REPO, "mm-python", "bench", "eval_speed.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    with open(os.path.join(REPO, "mm-python", "bench", "eval_speed.json")) as f:
+        rows = json.load(f)
+    with open(os.path.join(REPO, "README.md")) as f:
+        readme = f.read()
+    start = readme.index("<!-- results:python-speed -->\n") + len("<!-- results:python-speed -->\n")
+    end = readme.index("<!-- /results:python-speed -->")
+    assert readme[start:end] == bench.table(rows)

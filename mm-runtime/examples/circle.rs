@@ -13,8 +13,14 @@ use std::path::PathBuf;
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf");
 
+/// The workspace root (this example belongs to mm-runtime, one level below it).
+fn workspace_root() -> PathBuf {
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    here.parent().unwrap_or(here).to_path_buf()
+}
+
 fn main() {
-    let out = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../target/circle"));
+    let out = workspace_root().join("target/circle");
     let study = CircleStudy::paper();
     let (summary, _) = match run_study(&Rtr20, &Circle::default(), &paper_arm(), &study, &out) {
         Ok(r) => r,
@@ -23,10 +29,7 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let robot = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../robots/rtr_2_0.urdf"
-    ));
+    let robot = workspace_root().join("robots/rtr_2_0.urdf");
     if let Err(e) = mm_runtime::study::record_description(&out, &robot) {
         eprintln!("error: {e}");
         std::process::exit(2);

@@ -12,8 +12,14 @@ use std::path::PathBuf;
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf");
 
+/// The workspace root (this example belongs to mm-runtime, one level below it).
+fn workspace_root() -> PathBuf {
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    here.parent().unwrap_or(here).to_path_buf()
+}
+
 fn main() {
-    let out = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../target/noise"));
+    let out = workspace_root().join("target/noise");
     let t_end: f64 = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
