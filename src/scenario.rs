@@ -449,26 +449,30 @@ fn one_line(message: &str) -> String {
 
 /// Reads and checks a scenario file (TOML); errors name the file and the key.
 pub fn load(path: &Path) -> Result<Prepared, String> {
-    let here = |m: String| format!("{}: {m}", path.display());
-    let text = std::fs::read_to_string(path).map_err(|e| here(format!("cannot read file: {e}")))?;
-    let s: Scenario = toml::from_str(&text).map_err(|e| here(one_line(&e.to_string())))?;
+    let origin = path.display().to_string();
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("{origin}: cannot read file: {e}"))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scenario".into());
-    prepare(s, &path.display().to_string(), dir, &stem)
+    from_toml(&text, &origin, dir, &stem)
 }
 
-/// Checks a scenario given as JSON text with the keys of the TOML file (the Python package's
-/// dictionaries). Relative paths are relative to `dir`; errors begin with `origin`.
-pub fn from_json(text: &str, origin: &str, dir: &Path) -> Result<Prepared, String> {
-    let s: Scenario = serde_json::from_str(text).map_err(|e| {
-        // The position in the JSON text means nothing to the dictionary's author.
-        let m = e.to_string();
-        let m = m.rfind(" at line ").map_or(&m[..], |i| &m[..i]);
-        format!("{origin}: {}", one_line(m))
-    })?;
+/// Checks a scenario given as TOML text: relative paths are relative to `dir`, errors begin
+/// with `origin`, and the default output directory is `target/<stem>`.
+pub fn from_toml(text: &str, origin: &str, dir: &Path, stem: &str) -> Result<Prepared, String> {
+    let s: Scenario =
+        toml::from_str(text).map_err(|e| format!("{origin}: {}", one_line(&e.to_string())))?;
+    prepare(s, origin, dir, stem)
+}
+
+/// [`from_toml`] for text that nobody wrote by hand (the Python package's dictionaries): a
+/// syntax or type error gives the parser's message without its position in the text.
+pub fn from_generated_toml(text: &str, origin: &str, dir: &Path) -> Result<Prepared, String> {
+    let s: Scenario =
+        toml::from_str(text).map_err(|e| format!("{origin}: {}", one_line(e.message())))?;
     prepare(s, origin, dir, "scenario")
 }
 
@@ -503,6 +507,17 @@ fn runs_of(s: &Scenario) -> Result<Vec<RunSpec>, String> {
             })
             .collect::<Result<Vec<_>, _>>()?,
         (None, None) => RunSpec::paper_three(),
+    })
+    .and_then(|runs: Vec<RunSpec>| {
+        for (i, r) in runs.iter().enumerate() {
+            if runs[..i].iter().any(|o| o.name == r.name) {
+                return Err(format!(
+                    "two runs are named '{}': their logs would overwrite each other",
+                    r.name
+                ));
+            }
+        }
+        Ok(runs)
     })
 }
 

@@ -47,8 +47,9 @@ fn shape_text(shape: &[usize]) -> String {
     }
 }
 
-/// Checks an input array: shape `(width,)` or `(k, width)`, contiguous, every entry finite.
-/// Messages name the input (and the state and entry of a non-finite value, as `mm eval` does).
+/// Checks an input array's shape: `(width,)` (one state) or `(k, width)`, and contiguity.
+/// A wrong length is `mm eval`'s message for the state (`state 0: 'q' has 7 entries, the model
+/// needs 8`); the values are checked by [`check_finite`].
 pub fn rows<'a>(
     name: &str,
     a: &'a PyReadonlyArrayDyn<'_, f64>,
@@ -58,36 +59,60 @@ pub fn rows<'a>(
     let states = match *shape {
         [w] if w == width => States { k: 1, single: true },
         [k, w] if w == width => States { k, single: false },
+        [w] => {
+            return Err(value_error(format!(
+                "state 0: '{name}' has {w} entries, the model needs {width}"
+            )))
+        }
+        [_, w] => {
+            return Err(value_error(format!(
+                "'{name}' has {w} entries per state, the model needs {width} (shape {})",
+                shape_text(shape)
+            )))
+        }
         _ => {
             return Err(value_error(format!(
-                "{name}: shape {}, the model needs ({width},) or (k, {width})",
+                "'{name}': shape {}, give one state ({width},) or k states (k, {width})",
                 shape_text(shape)
             )))
         }
     };
     let data = a
         .as_slice()
-        .map_err(|_| value_error(format!("{name}: the array is not contiguous")))?;
-    let rows = Rows { data, width };
+        .map_err(|_| value_error(format!("'{name}': the array is not contiguous")))?;
+    Ok((Rows { data, width }, states))
+}
+
+/// Checks that every entry is finite, state by state and in the inputs' order, as `mm eval`
+/// does (`state 1: 'q'[4] = NaN: must be finite`).
+pub fn check_finite(states: States, inputs: &[(&str, &Rows<'_>)]) -> PyResult<()> {
     for i in 0..states.k {
-        mm_codegen::report::check_state(i, &[(name, rows.row(i), width)]).map_err(value_error)?;
+        let parts: Vec<(&str, &[f64], usize)> = inputs
+            .iter()
+            .map(|&(name, r)| (name, r.row(i), r.width))
+            .collect();
+        mm_codegen::report::check_state(i, &parts).map_err(value_error)?;
     }
-    Ok((rows, states))
+    Ok(())
 }
 
 /// The common batch of several checked inputs: the same number of states and the same form
 /// (all 1-D or all 2-D).
 pub fn common(inputs: &[(&str, States)]) -> PyResult<States> {
     let (first, s) = inputs[0];
+    let describe = |t: States| {
+        if t.single {
+            "one state (1-D)".to_string()
+        } else {
+            format!("{} states (2-D)", t.k)
+        }
+    };
     for &(name, t) in &inputs[1..] {
         if t.single != s.single || t.k != s.k {
             return Err(value_error(format!(
-                "{name}: {} state{} ({}), {first} has {} ({}): give every input the same states",
-                t.k,
-                if t.k == 1 { "" } else { "s" },
-                if t.single { "1-D" } else { "2-D" },
-                s.k,
-                if s.single { "1-D" } else { "2-D" },
+                "'{name}' has {}, '{first}' has {}: give every input the same states",
+                describe(t),
+                describe(s)
             )));
         }
     }

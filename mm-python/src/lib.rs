@@ -2,9 +2,10 @@
 //! `mm-python/`): loading descriptions into models, batched evaluation of the reduced model
 //! (Gbar, Q*, C*, D*, B*, C_k, Y_k) and of its product forms, and scenario simulation.
 //!
-//! The Python layer (`python/mobile_manipulators/__init__.py`) converts inputs to contiguous
-//! float64 arrays and documents the API; everything is validated here, and every error is a
-//! `ValueError` with the one-line message the `mm` command line prints.
+//! The Python layer (`python/mobile_manipulators/__init__.py`) documents the API, converts
+//! inputs to contiguous float64 arrays (refusing what is not numeric) and writes scenario
+//! dictionaries as TOML; shapes, values, descriptions and scenarios are validated here. Every
+//! error is a `ValueError` with the one-line message the `mm` command line prints.
 #![warn(missing_docs)]
 
 mod batch;
@@ -19,7 +20,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::NativeModel>()?;
     m.add_function(wrap_pyfunction!(model::load, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate_file, m)?)?;
-    m.add_function(wrap_pyfunction!(simulate::simulate_json, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate_toml, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! `load()` and the native model: names, parameters, `inspect()`, and the batched evaluation of
 //! the reduced model (`eval`) and of its product forms (`control_terms`, `plant_terms`).
 
-use crate::batch::{common, evaluate, rows, Rows, States};
+use crate::batch::{check_finite, common, evaluate, rows, Rows, States};
 use crate::value_error;
 use mm_codegen::{report, GenerateOptions};
 use mm_runtime::{ParamSet, RobotModel};
@@ -80,7 +80,7 @@ pub fn load(
             Ok(pair) => Some(pair),
             Err(w) => {
                 return Err(value_error(format!(
-                    "drive_wheels: give two joint names, right wheel first (got {})",
+                    "drive_wheels: give two joint names, right wheel first (got {} names)",
                     w.len()
                 )))
             }
@@ -137,9 +137,16 @@ impl NativeModel {
         };
         let (r, s) = rows("a", a, p)?;
         if s.single {
+            check_finite(s, &[("a", &r)])?;
             Ok(Params::Shared(r.data))
         } else {
-            common(&[("states", states), ("a", s)])?;
+            if s.k != states.k {
+                return Err(value_error(format!(
+                    "'a' has {} states (2-D), the other inputs have {}: give one parameter vector, or one per state",
+                    s.k, states.k
+                )));
+            }
+            check_finite(s, &[("a", &r)])?;
             Ok(Params::PerState(r))
         }
     }
@@ -261,6 +268,10 @@ impl NativeModel {
         let (zd, s_zd) = rows("zd", &zd, nz)?;
         let (zdd, s_zdd) = rows("zd_dot", &zd_dot, nz)?;
         let states = common(&[("q", sq), ("z", sz), ("zd", s_zd), ("zd_dot", s_zdd)])?;
+        check_finite(
+            states,
+            &[("q", &q), ("z", &z), ("zd", &zd), ("zd_dot", &zdd)],
+        )?;
         let a = self.robot().param_values(ParamSet::Standard);
         let robot = self.robot();
         let outputs = [
@@ -329,6 +340,11 @@ impl NativeModel {
             None => None,
         };
         let states = common(&shapes)?;
+        let mut values = vec![("q", &q), ("z", &z), ("zd", &zd), ("zd_dot", &zdd)];
+        if let Some(e) = &e {
+            values.push(("e_z", e));
+        }
+        check_finite(states, &values)?;
         let a = self.batch_params(a.as_ref(), set, states)?;
         let robot = self.robot();
         let outputs = [
@@ -375,6 +391,7 @@ impl NativeModel {
         let (z, sz) = rows("z", &z, d.nz)?;
         let (u, su) = rows("u", &u, d.nz)?;
         let states = common(&[("q", sq), ("z", sz), ("u", su)])?;
+        check_finite(states, &[("q", &q), ("z", &z), ("u", &u)])?;
         let a = self.batch_params(a.as_ref(), ParamSet::Standard, states)?;
         let robot = self.robot();
         let dict = evaluate(py, states, &[("zdot", vec![d.nz])], |i, out| {

@@ -1,5 +1,5 @@
-//! Scenario simulation from Python: a TOML file or a dictionary (as JSON text) with the same
-//! keys, run as `mm simulate` runs it; the logs come back as arrays with the CSV columns.
+//! Scenario simulation from Python: a TOML file or a dictionary (written as TOML text) with the
+//! same keys, run as `mm simulate` runs it; the logs come back as arrays with the CSV columns.
 
 use crate::value_error;
 use mm_runtime::report::{log_header, log_row};
@@ -50,16 +50,17 @@ pub fn simulate_file<'py>(
     run(py, prep, path.display().to_string(), output)
 }
 
-/// Runs a scenario given as JSON text with the TOML file's keys; relative paths are relative
-/// to `dir`.
+/// Runs a scenario given as TOML text (a dictionary written by the Python layer); relative
+/// paths are relative to `dir`, errors begin with `scenario`.
 #[pyfunction]
 #[pyo3(signature = (text, dir, output=None))]
-pub fn simulate_json<'py>(
+pub fn simulate_toml<'py>(
     py: Python<'py>,
     text: &str,
     dir: PathBuf,
     output: Option<PathBuf>,
 ) -> PyResult<(String, Vec<Log<'py>>, String)> {
-    let prep = mm_tool::scenario::from_json(text, "scenario", &dir).map_err(value_error)?;
+    let prep =
+        mm_tool::scenario::from_generated_toml(text, "scenario", &dir).map_err(value_error)?;
     run(py, prep, "scenario".into(), output)
 }

@@ -45,7 +45,7 @@ def test_load_arguments():
         mm.load("no_such.urdf")
     with pytest.raises(ValueError, match=r"^params: unknown parameter set 'minimal' \(standard, base\)$"):
         mm.load(robot("rtr_2_0.urdf"), params="minimal")
-    for wheels in (["wheel_right_joint"], "wheel_right_joint", [1, 2]):
+    for wheels in (["wheel_right_joint"], "wheel_right_joint", [1, 2], 5):
         with pytest.raises(ValueError, match=r"^drive_wheels: give two joint names"):
             mm.load(robot("rtr_2_0.urdf"), drive_wheels=wheels)
     with pytest.raises(ValueError, match=r"drive wheel 'nope'"):
@@ -65,13 +65,13 @@ def good(model, k=None):
 
 def test_eval_shapes_and_values(model):
     q, z, zd, zdd = good(model, 3)
-    with pytest.raises(ValueError, match=r"^q: shape \(3, 7\), the model needs \(8,\) or \(k, 8\)$"):
+    with pytest.raises(ValueError, match=r"^'q' has 7 entries per state, the model needs 8 \(shape \(3, 7\)\)$"):
         model.eval(q[:, :7], z, zd, zdd)
-    with pytest.raises(ValueError, match=r"^zd_dot: shape \(2, 3, 5\)"):
+    with pytest.raises(ValueError, match=r"^'zd_dot': shape \(2, 3, 5\), give one state \(5,\) or k states \(k, 5\)$"):
         model.eval(q, z, zd, np.zeros((2, 3, 5)))
-    with pytest.raises(ValueError, match=r"^z: 2 states \(2-D\), q has 3 \(2-D\)"):
+    with pytest.raises(ValueError, match=r"^'z' has 2 states \(2-D\), 'q' has 3 states \(2-D\)"):
         model.eval(q, z[:2], zd, zdd)
-    with pytest.raises(ValueError, match=r"^zd: 1 state \(1-D\), q has 3 \(2-D\)"):
+    with pytest.raises(ValueError, match=r"^'zd' has one state \(1-D\), 'q' has 3 states \(2-D\)"):
         model.eval(q, z, zd[0], zdd)
     bad = q.copy()
     bad[1, 4] = math.nan
@@ -81,7 +81,7 @@ def test_eval_shapes_and_values(model):
     bad[2, 0] = math.inf
     with pytest.raises(ValueError, match=r"^state 2: 'z'\[0\] = inf: must be finite$"):
         model.eval(q, bad, zd, zdd)
-    with pytest.raises(ValueError, match=r"^q: not an array of numbers"):
+    with pytest.raises(ValueError, match=r"^'q': not an array of real numbers"):
         model.eval([["a"] * 8], z, zd, zdd)
     with pytest.raises(ValueError, match=r"^params: unknown parameter set 'x'"):
         model.eval(q, z, zd, zdd, params="x")
@@ -89,24 +89,32 @@ def test_eval_shapes_and_values(model):
 
 def test_product_forms_shapes_and_values(model):
     q, z, zd, zdd = good(model, 3)
-    with pytest.raises(ValueError, match=r"^e_z: shape \(3, 4\)"):
+    with pytest.raises(ValueError, match=r"^'e_z' has 4 entries per state, the model needs 5"):
         model.control_terms(q, z, zd, zdd, e_z=np.zeros((3, 4)))
-    with pytest.raises(ValueError, match=r"^a: shape \(3,\), the model needs"):
+    with pytest.raises(ValueError, match=r"^state 0: 'a' has 3 entries, the model needs 60$"):
         model.control_terms(q, z, zd, zdd, a=np.zeros(3))
-    with pytest.raises(ValueError, match=r"^a: 2 states \(2-D\), states has 3"):
+    with pytest.raises(ValueError, match=r"^'a' has 2 states \(2-D\), the other inputs have 3"):
         model.control_terms(q, z, zd, zdd, a=np.zeros((2, len(model.param_values))))
     a = np.array(model.param_values)
     a[0] = math.nan
     with pytest.raises(ValueError, match=r"^state 0: 'a'\[0\] = NaN: must be finite$"):
         model.control_terms(q, z, zd, zdd, a=a)
-    with pytest.raises(ValueError, match=r"^u: shape \(3, 2\)"):
+    with pytest.raises(ValueError, match=r"^'u' has 2 entries per state, the model needs 5"):
         model.plant_terms(q, z, np.zeros((3, 2)))
     u = np.zeros((3, len(model.z_names)))
     u[0, 1] = -math.inf
     with pytest.raises(ValueError, match=r"^state 0: 'u'\[1\] = -inf: must be finite$"):
         model.plant_terms(q, z, u)
-    with pytest.raises(ValueError, match=r"^a: shape"):
+    with pytest.raises(ValueError, match=r"^state 0: 'a' has 4 entries"):
         model.plant_terms(q, z, np.zeros((3, len(model.z_names))), a=np.zeros(4))
+    with pytest.raises(ValueError, match=r"^'a' has 2 states \(2-D\), the other inputs have 3"):
+        model.plant_terms(q, z, np.zeros((3, len(model.z_names))),
+                          a=np.zeros((2, len(model.param_values))))
+    with pytest.raises(ValueError, match=r"^params: unknown parameter set 'minimal'"):
+        model.control_terms(q, z, zd, zdd, params="minimal")
+    # Empty batches are empty, not errors.
+    assert model.control_terms(q[:0], z[:0], zd[:0], zdd[:0])["B_star"].shape == (0, 5, 5)
+    assert model.plant_terms(q[:0], z[:0], np.zeros((0, 5))).shape == (0, 5)
 
 
 def scenario(**changes):
@@ -140,7 +148,7 @@ def test_simulate_bad_scenarios(tmp_path):
     cases = [
         (dict(simulation__rtol=2.0), r"^scenario: simulation\.rtol = 2: must be a number in \(0, 1\)$"),
         (dict(simulation={"t_end": 0.5}), r"^scenario: missing field `integrator`$"),
-        (dict(simulation__t_end=math.nan), r"^scenario: simulation\.t_end = nan: must be a finite number$"),
+        (dict(simulation__t_end=math.nan), r"^scenario: simulation\.t_end = NaN: must be a finite number > 0$"),
         (dict(dynamic__gamma=-1.0), r"^scenario: dynamic\.gamma = -1: must be a finite number > 0$"),
         (dict(algorithms=["pid"]), r"^scenario: algorithms: unknown algorithm 'pid'"),
         (dict(trajectory={"kind": "spiral"}), r"^scenario: unknown variant `spiral`"),
@@ -151,5 +159,63 @@ def test_simulate_bad_scenarios(tmp_path):
     for changes, message in cases:
         with pytest.raises(ValueError, match=message):
             mm.simulate(scenario(**changes), output=tmp_path / "out")
-    with pytest.raises(ValueError, match=r"^scenario: .*is not a scenario value"):
+    with pytest.raises(ValueError, match=r"^scenario: simulation\.t_end: object is not a scenario value$"):
         mm.simulate(scenario(simulation__t_end=object()), output=tmp_path / "out")
+    with pytest.raises(ValueError, match=r"^scenario: a TOML file's path or a dict, not int$"):
+        mm.simulate(3)
+    with pytest.raises(ValueError, match=r"^scenario: two runs are named 'adaptive'"):
+        mm.simulate(scenario(algorithms=["adaptive", "adaptive"]), output=tmp_path / "out")
+
+
+@pytest.mark.parametrize("changes", [
+    dict(simulation__rtol=2.0), dict(simulation__t_end=math.nan), dict(dynamic__k0_arm=-math.inf),
+    dict(algorithms=["pid"]), dict(dynamic__speed=1.0), dict(kinematic={"k0": 0.0}),
+    dict(algorithms=["kinematic", "kinematic"]),
+])
+def test_scenario_messages_are_mm_simulates(mm_bin, tmp_path, changes):
+    """The same scenario as a dict and as a TOML file: the same message after the origin."""
+    from mobile_manipulators import _toml
+
+    s = scenario(**changes)
+    path = tmp_path / "s.toml"
+    path.write_text(_toml.dumps(dict(s, output=str(tmp_path / "out"))))
+    out = subprocess.run([mm_bin, "simulate", str(path), "--quiet"], capture_output=True, text=True)
+    assert out.returncode == 2, out.stderr
+    cli = out.stderr.strip().splitlines()[-1]
+    assert cli.startswith(f"error: {path}: ")
+    with pytest.raises(ValueError) as e:
+        mm.simulate(s, output=tmp_path / "out")
+    ours = str(e.value)
+    assert ours.startswith("scenario: ")
+    # A file's syntax and type errors also give their place in the file (line, column, the
+    # line itself); a dict's give the message alone.
+    assert cli[len(f"error: {path}: "):].endswith(ours[len("scenario: "):])
+
+
+def test_eval_messages_are_mm_evals(mm_bin, model, tmp_path):
+    """A state of the wrong length: `mm eval`'s message (after its file name)."""
+    path = tmp_path / "states.json"
+    path.write_text('{"states": [{"q": [0, 0, 0, 0, 0, 0, 0], "z": [0, 0, 0, 0, 0], '
+                    '"zd": [0, 0, 0, 0, 0], "zd_dot": [0, 0, 0, 0, 0]}]}')
+    out = subprocess.run([mm_bin, "eval", robot("rtr_2_0.urdf"), "--states", str(path)],
+                         capture_output=True, text=True)
+    assert out.returncode == 2
+    with pytest.raises(ValueError) as e:
+        model.eval(np.zeros(7), np.zeros(5), np.zeros(5), np.zeros(5))
+    assert out.stderr.strip() == f"error: {path}: {e.value}"
+
+
+def test_non_finite_values_are_found_state_by_state(model):
+    """As `mm eval` checks them: state 0's inputs before state 1's."""
+    q, z, zd, zdd = good(model, 3)
+    q[1, 0] = math.nan
+    z[0, 2] = math.inf
+    with pytest.raises(ValueError, match=r"^state 0: 'z'\[2\] = inf: must be finite$"):
+        model.eval(q, z, zd, zdd)
+
+
+def test_non_numeric_inputs(model):
+    q, z, zd, zdd = good(model)
+    for bad, kind in ((q.astype(complex), "complex128"), (q > 0, "bool"), (q.astype(str), "<U")):
+        with pytest.raises(ValueError, match=rf"^'q': not an array of real numbers \(dtype {kind}"):
+            model.eval(bad, z, zd, zdd)

@@ -3,6 +3,7 @@ the CSV logs the run wrote."""
 
 import csv
 import os
+import shutil
 
 import numpy as np
 
@@ -49,7 +50,8 @@ def test_dict_and_toml_agree_with_the_logs(tmp_path):
         for j, c in enumerate(rows[0]):
             assert np.allclose(table[:, j], cols[c], rtol=1e-9, atol=1e-300), (name, c)
         assert cols["t"][0] == 0.0 and abs(cols["t"][-1] - 0.5) < 1e-12
-        assert "q:theta1" in cols or any(k.startswith("q:") for k in cols)
+        assert [c for c in cols if c.startswith("q:")] == [
+            "q:" + n for n in mm.load(robot("rtr_2_0.urdf")).q_names]
     summary = from_dict["summary"]
     assert summary["robot"] == "rtr_2_0"
     a = summary["algorithms"]["adaptive"]
@@ -60,6 +62,9 @@ def test_dict_and_toml_agree_with_the_logs(tmp_path):
 
 def test_dict_without_output_writes_a_temporary_directory():
     out = mm.simulate(scenario(algorithms=["kinematic"]))
-    assert os.path.isfile(os.path.join(out["output"], "summary.json"))
-    assert os.path.isfile(os.path.join(out["output"], "kinematic.csv"))
-    assert robot("rtr_2_0.urdf")
+    try:
+        assert os.path.basename(out["output"]).startswith("mm-simulate-")
+        assert os.path.isfile(os.path.join(out["output"], "summary.json"))
+        assert os.path.isfile(os.path.join(out["output"], "kinematic.csv"))
+    finally:
+        shutil.rmtree(out["output"])

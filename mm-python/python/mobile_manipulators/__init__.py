@@ -22,12 +22,13 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import tempfile
 from typing import Any, Dict, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from . import _native
+from . import _native, _toml
 
 __version__: str = _native.__version__
 
@@ -38,11 +39,15 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 
 def _array(name: str, x: Any) -> np.ndarray:
-    """``x`` as a C-contiguous float64 array; a ValueError naming the input otherwise."""
+    """``x`` as a C-contiguous float64 array of its real numbers (integers included); a
+    ValueError naming the input for anything else (strings, booleans, complex numbers)."""
     try:
-        return np.ascontiguousarray(x, dtype=np.float64)
+        a = np.asarray(x)
     except (TypeError, ValueError) as e:
-        raise ValueError(f"{name}: not an array of numbers: {e}") from None
+        raise ValueError(f"'{name}': not an array of numbers: {e}") from None
+    if a.dtype.kind not in "fiu":
+        raise ValueError(f"'{name}': not an array of real numbers (dtype {a.dtype})")
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 def _optional(name: str, x: Any) -> Optional[np.ndarray]:
@@ -101,8 +106,9 @@ class Model:
 
     @property
     def param_names(self) -> list:
-        """Names of the default parameter set (10 per body for ``standard``:
-        m, m c_x, m c_y, m c_z, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz)."""
+        """Names of the default parameter set (10 per body for ``standard``, ``<body>.<p>``
+        with p in m, mx, my, mz (mass times centre of mass), Ixx, Ixy, Iyy, Ixz, Iyz, Izz
+        (inertia about the body frame's origin))."""
         return self._m.param_names_of(self.params)
 
     @property
@@ -209,35 +215,18 @@ def load(
     ``drive_wheels`` names the two drive-wheel joints (right wheel first) instead of the
     detected ones; ``params`` (``"standard"`` or ``"base"``) is the default parameter set.
     Raises ``ValueError`` with the description's one-line error."""
-    if drive_wheels is not None and (
-        isinstance(drive_wheels, str) or not all(isinstance(w, str) for w in drive_wheels)
-    ):
-        raise ValueError("drive_wheels: give two joint names, right wheel first")
-    wheels = None if drive_wheels is None else list(drive_wheels)
+    wheels = None
+    if drive_wheels is not None:
+        try:
+            wheels = None if isinstance(drive_wheels, str) else list(drive_wheels)
+        except TypeError:
+            wheels = None
+        if wheels is None or not all(isinstance(w, str) for w in wheels):
+            raise ValueError(
+                "drive_wheels: give two joint names, right wheel first "
+                f"(got {type(drive_wheels).__name__})"
+            )
     return Model(_native.load(os.fspath(path), wheels, params))
-
-
-def _plain(x: Any) -> Any:
-    """numpy scalars and arrays in a scenario dict, as JSON numbers and lists."""
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    raise TypeError(f"{type(x).__name__} is not a scenario value")
-
-
-def _check_finite(key: str, value: Any) -> None:
-    """Non-finite numbers cannot travel as JSON: name the key, as the TOML checks do."""
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    if isinstance(value, (float, np.floating)) and not np.isfinite(value):
-        raise ValueError(f"scenario: {key} = {value}: must be a finite number")
-    if isinstance(value, Mapping):
-        for k, v in value.items():
-            _check_finite(f"{key}.{k}" if key else str(k), v)
-    elif isinstance(value, (list, tuple)):
-        for i, v in enumerate(value):
-            _check_finite(f"{key}[{i}]", v)
 
 
 def _result(native: Any) -> Dict[str, Any]:
@@ -266,12 +255,18 @@ def simulate(
     directory)."""
     out = None if output is None else os.fspath(output)
     if isinstance(scenario, Mapping):
+        text = _toml.dumps(scenario)
+        temporary = None
         if out is None and "output" not in scenario:
-            out = tempfile.mkdtemp(prefix="mm-simulate-")
-        _check_finite("", scenario)
+            out = temporary = tempfile.mkdtemp(prefix="mm-simulate-")
         try:
-            text = json.dumps(dict(scenario), allow_nan=False, default=_plain)
-        except (TypeError, ValueError) as e:
-            raise ValueError(f"scenario: {e}") from None
-        return _result(_native.simulate_json(text, os.getcwd(), out))
-    return _result(_native.simulate_file(os.fspath(scenario), out))
+            return _result(_native.simulate_toml(text, os.getcwd(), out))
+        except ValueError:
+            if temporary is not None:
+                shutil.rmtree(temporary, ignore_errors=True)
+            raise
+    if not isinstance(scenario, (str, bytes)) and not hasattr(scenario, "__fspath__"):
+        raise ValueError(
+            f"scenario: a TOML file's path or a dict, not {type(scenario).__name__}"
+        )
+    return _result(_native.simulate_file(os.fsdecode(scenario), out))

@@ -61,6 +61,6 @@ def load(
 _Logs = List[Tuple[str, List[str], np.ndarray]]
 
 def simulate_file(path: str, output: Optional[str] = None) -> Tuple[str, _Logs, str]: ...
-def simulate_json(
+def simulate_toml(
     text: str, dir: str, output: Optional[str] = None
 ) -> Tuple[str, _Logs, str]: ...
