@@ -1,7 +1,7 @@
 //! Draws docs/images/scaling.png from docs/scaling.csv: ns per call and counted operations of
 //! the generated `control_terms` and `step_terms` (both strategies where built) against the
 //! number of coordinates, with Pinocchio's step beside them. The numbers come from
-//! `cargo bench -p mm-bench --bench model_step` and `benches/peer/build_and_run.sh` (docs/scaling.md).
+//! `cargo bench -p mm-bench --bench model_step --features large-robots` and `benches/peer/build_and_run.sh` (docs/scaling.md).
 //!
 //!     cargo run --example scaling_figure
 

@@ -5,9 +5,10 @@
 //! `zd_i = 0.2 + 0.03 i`, `zd_dot_i = -0.1 + 0.02 i`, `e_z = z - zd`, the description's
 //! parameters.
 //!
-//!     cargo bench -p mm-bench --bench model_step                       # every robot, the default forms
-//!     cargo bench -p mm-bench --bench model_step --features bench-closed   # also the closed forms (slow build)
-//!     cargo bench -p mm-bench --bench model_step --no-default-features     # rtr_2_0 and TIAGo only
+//!     cargo bench -p mm-bench --bench model_step --features large-robots   # every robot, the default forms
+//!     cargo bench -p mm-bench --bench model_step                          # rtr_2_0 and TIAGo only
+//!     cargo bench -p mm-bench --bench model_step --features large-robots,bench-closed
+//!                                                  # also the closed forms (slow build)
 //!
 //! Per robot (group `<robot>`):
 //! - `control_terms`: the product forms of a step, Y_k a_hat, Y_k^T e_z and B* (what the

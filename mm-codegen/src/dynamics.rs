@@ -9,9 +9,10 @@
 //!   `C_ij = sum_k 1/2 (dQ_ij/dq_k + dQ_ik/dq_j - dQ_jk/dq_i) qdot_k`.
 //! - D(q) = dV/dq with `V = g sum_b (m z_b + (R_b^T e_z) . m c)`.
 //! - With qdot = Gbar(q) z: `Q* = Gbar^T Q Gbar`, `C* = Gbar^T (C Gbar + Q dGbar/dt)` (erratum 1
-//!   of DESIGN.md: the lower-left block keeps Q21 dG/dt), `D* = Gbar^T D`, `B* = Gbar^T B`.
-//! - Property 2: `C_k = (dQ*/dt - C* - C*^T) / 2` (note 2: identically zero for this
-//!   factorization; the generator checks it and says so).
+//!   in docs/paper-corrections.md: the lower-left block keeps Q21 dG/dt), `D* = Gbar^T D`,
+//!   `B* = Gbar^T B`.
+//! - Property 2: `C_k = (dQ*/dt - C* - C*^T) / 2` (docs/paper-corrections.md section 4:
+//!   identically zero for this factorization; the generator checks it and says so).
 //! - The regressor: `Y_k(zd_dot, zd, e_z, z, q) a = Q* zd_dot + C* zd + D* - C_k e_z`.
 
 use crate::expr::{Graph, Id};
@@ -110,14 +111,6 @@ pub struct Symbolic {
     pub q_star_dot: Vec<Lin>,
     /// C_k = (dQ*/dt - C* - C*^T)/2 as derived, before the zero check.
     pub c_k: Vec<Lin>,
-}
-
-fn lin_of(p: u32, e: Id, g: &Graph) -> Lin {
-    if g.is_zero(e) {
-        Lin::zero()
-    } else {
-        Lin(vec![(p, e)])
-    }
 }
 
 /// `out = A^T X A` with `A` numeric-symbolic (rows x cols, row-major), `X` rows x rows.
@@ -365,7 +358,6 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
             c_k.push(acc.finish(g));
         }
     }
-    let _ = lin_of;
     Symbolic {
         layout,
         gbar: gb,

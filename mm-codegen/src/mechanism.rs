@@ -1,7 +1,7 @@
 //! From a description to a validated mechanism: the rigid bodies (fixed and locked joints
 //! merged), the generalized coordinates, the drive wheels and the platform's rolling geometry.
 //!
-//! Conventions (DESIGN.md section 2): q = (x, y, theta, the two drive-wheel angles, right wheel
+//! Conventions (the README's Conventions section): q = (x, y, theta, the two drive-wheel angles, right wheel
 //! first, the manipulator joints in depth-first order of the description); (x, y, theta) is the
 //! planar pose of the root link's frame.
 
@@ -1057,8 +1057,6 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
             .copied()
             .filter(|&k| !rigid(&infos, k) && !wheels.contains(&k)),
     );
-    let depth_rank: HashMap<usize, usize> =
-        order.iter().enumerate().map(|(i, &k)| (k, i)).collect();
     // Assign bodies by walking the joints in depth-first order, so a parent's body exists
     // before its children's. Wheel bodies are numbered first.
     let body_number: HashMap<usize, usize> = movable
@@ -1118,7 +1116,6 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
             body_of_link.insert(c, (b, Frame::identity()));
         }
     }
-    let _ = depth_rank;
     for b in &bodies[1..] {
         coords.push(b.joint.as_ref().map(|j| j.name.clone()).unwrap_or_default());
     }

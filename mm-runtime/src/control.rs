@@ -1,5 +1,5 @@
-//! The paper's control algorithms on a [`RobotModel`] plant (DESIGN.md section 5), as one
-//! closed-loop ODE each.
+//! The paper's control algorithms on a [`RobotModel`] plant, as one closed-loop ODE each (their
+//! forms below; the corrections to the printed paper in docs/paper-corrections.md).
 //!
 //! - [`Algorithm::Adaptive`]: Theorem 1. `e = q_r - q_rd`, `qdot_ref = qdot_rd - Lambda e`,
 //!   `z_d = (eta_r, qdot_ref)`, `e_z = z - z_d`, `zd_dot = (d eta_r/dt, qddot_rd - Lambda edot)`,
@@ -164,7 +164,7 @@ pub struct Robust {
 pub fn physical_bounds(a: &[f64], min_mass: f64, spread: f64) -> (Vec<f64>, Vec<f64>) {
     let mut lo = Vec::with_capacity(a.len());
     let mut hi = Vec::with_capacity(a.len());
-    for (body, chunk) in a.chunks(10).enumerate() {
+    for chunk in a.chunks(10) {
         let scale = chunk.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         for (k, &v) in chunk.iter().enumerate() {
             let r = spread * v.abs().max(scale);
@@ -175,7 +175,6 @@ pub fn physical_bounds(a: &[f64], min_mass: f64, spread: f64) -> (Vec<f64>, Vec<
             if k == 4 || k == 6 || k == 9 {
                 l = l.max(0.0);
             }
-            let _ = body;
             lo.push(l);
             hi.push(h.max(l));
         }

@@ -159,9 +159,7 @@ pub fn dormand_prince<O: Ode>(
                 }
                 tmp[i] = acc;
             }
-            let (head, tail) = k.split_at_mut(s);
-            let _ = head;
-            ode.rhs(t + C[s] * h, &tmp, &mut tail[0])?;
+            ode.rhs(t + C[s] * h, &tmp, &mut k[s])?;
         }
         let mut err: f64 = 0.0;
         for i in 0..n {

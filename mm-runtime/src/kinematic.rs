@@ -1,5 +1,6 @@
-//! The Lee-Lee-Teng kinematic controller of section 6.1 (DESIGN.md section 4), and the
-//! conversion of the unicycle velocities (v_r, w_r) into drive-wheel rates eta_r.
+//! The Lee-Lee-Teng kinematic controller of section 6.1 (docs/paper-corrections.md, sections 2
+//! and 3: sigma with h, and w_d in w_r), and the conversion of the unicycle velocities
+//! (v_r, w_r) into drive-wheel rates eta_r.
 //!
 //! Errors in the robot frame: `(x_e, y_e, theta_e) = Rot(Z, -theta) (x_d - x, y_d - y,
 //! theta_d - theta)`, and
