@@ -126,13 +126,20 @@ impl EvaluatedModel {
         let (nz, p) = (self.dims.nz, self.dims.p);
         let head = v.len() - nz * p;
         out[..head].copy_from_slice(&v[..head]);
+        self.columns_in(set, &v[head..], nz, &mut out[head..]);
+    }
+
+    /// Copies `rows` rows of a row-major matrix over the standard parameters (`full`) into
+    /// `out` in `set`: as they are, or only the base parameters' columns.
+    fn columns_in(&self, set: ParamSet, full: &[f64], rows: usize, out: &mut [f64]) {
+        let p = self.dims.p;
         match set {
-            ParamSet::Standard => out[head..head + nz * p].copy_from_slice(&v[head..]),
+            ParamSet::Standard => out[..rows * p].copy_from_slice(&full[..rows * p]),
             ParamSet::Base => {
                 let pb = self.base_columns.len();
-                for r in 0..nz {
+                for r in 0..rows {
                     for (j, &c) in self.base_columns.iter().enumerate() {
-                        out[head + r * pb + j] = v[head + r * p + c];
+                        out[r * pb + j] = full[r * p + c];
                     }
                 }
             }
@@ -237,19 +244,9 @@ impl RobotModel for EvaluatedModel {
             (l.zd_dot(), zd_dot),
             (l.e_z(), e_z),
         ];
-        match set {
-            ParamSet::Standard => self.eval("Y_k", &parts, out),
-            ParamSet::Base => {
-                let mut full = vec![0.0; nz * p];
-                self.eval("Y_k", &parts, &mut full);
-                let pb = self.base_columns.len();
-                for r in 0..nz {
-                    for (j, &c) in self.base_columns.iter().enumerate() {
-                        out[r * pb + j] = full[r * p + c];
-                    }
-                }
-            }
-        }
+        let mut full = vec![0.0; nz * p];
+        self.eval("Y_k", &parts, &mut full);
+        self.columns_in(set, &full, nz, out);
     }
     fn control_terms(
         &self,
@@ -278,15 +275,7 @@ impl RobotModel for EvaluatedModel {
         let v: Vec<f64> = self.control.eval(&x);
         let (nz, p) = (self.dims.nz, self.dims.p);
         y_a[..nz].copy_from_slice(&v[..nz]);
-        let y_t_e_std = &v[nz..nz + p];
-        match set {
-            ParamSet::Standard => y_t_e[..p].copy_from_slice(y_t_e_std),
-            ParamSet::Base => {
-                for (j, &c) in self.base_columns.iter().enumerate() {
-                    y_t_e[j] = y_t_e_std[c];
-                }
-            }
-        }
+        self.columns_in(set, &v[nz..nz + p], 1, y_t_e);
         b_star[..nz * nz].copy_from_slice(&v[nz + p..]);
     }
     fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]) {

@@ -45,6 +45,7 @@
 //! # control_rate = 1000.0              # sampled-data control with zero-order hold
 //! ```
 
+use mm_codegen::error::one_line;
 use mm_runtime::control::Algorithm;
 use mm_runtime::integrate::Integrator;
 use mm_runtime::kinematic::LltGains;
@@ -442,11 +443,6 @@ fn validate(s: &Scenario) -> Result<(), String> {
     Ok(())
 }
 
-/// A parser's message on one line.
-fn one_line(message: &str) -> String {
-    message.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
 /// Reads and checks a scenario file (TOML); errors name the file and the key.
 pub fn load(path: &Path) -> Result<Prepared, String> {
     let origin = path.display().to_string();
@@ -463,8 +459,7 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
 /// Checks a scenario given as TOML text: relative paths are relative to `dir`, errors begin
 /// with `origin`, and the default output directory is `target/<stem>`.
 pub fn from_toml(text: &str, origin: &str, dir: &Path, stem: &str) -> Result<Prepared, String> {
-    let s: Scenario =
-        toml::from_str(text).map_err(|e| format!("{origin}: {}", one_line(&e.to_string())))?;
+    let s: Scenario = toml::from_str(text).map_err(|e| format!("{origin}: {}", one_line(&e)))?;
     prepare(s, origin, dir, stem)
 }
 

@@ -68,7 +68,7 @@ pub fn esc(s: impl std::fmt::Display) -> String {
 }
 
 /// Folds a multi-line message from a third-party parser into one line.
-pub(crate) fn one_line(s: impl std::fmt::Display) -> String {
+pub fn one_line(s: impl std::fmt::Display) -> String {
     s.to_string()
         .split_whitespace()
         .collect::<Vec<_>>()

@@ -24,6 +24,11 @@ fn param_set(name: &str) -> PyResult<ParamSet> {
     }
 }
 
+/// Names as owned strings (for Python lists).
+fn owned(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
 fn set_name(set: ParamSet) -> &'static str {
     match set {
         ParamSet::Standard => "standard",
@@ -175,42 +180,25 @@ impl NativeModel {
     /// Names of q: x, y, theta, then the joints.
     #[getter]
     fn q_names(&self) -> Vec<String> {
-        self.robot()
-            .q_names()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
+        owned(self.robot().q_names())
     }
 
     /// Names of z: the drive wheels, then the manipulator joints.
     #[getter]
     fn z_names(&self) -> Vec<String> {
-        self.robot()
-            .z_names()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
+        owned(self.robot().z_names())
     }
 
     /// Units of q (`m` or `rad`).
     #[getter]
     fn q_units(&self) -> Vec<String> {
-        self.robot()
-            .q_units()
-            .iter()
-            .map(|s| s.to_string())
-            .collect()
+        owned(self.robot().q_units())
     }
 
     /// Names of a parameter set.
     fn param_names_of(&self, params: &str) -> PyResult<Vec<String>> {
         let set = param_set(params)?;
-        Ok(self
-            .robot()
-            .param_names(set)
-            .iter()
-            .map(|s| s.to_string())
-            .collect())
+        Ok(owned(self.robot().param_names(set)))
     }
 
     /// The description's values of a parameter set.
