@@ -31,6 +31,9 @@ pub struct EvaluatedModel {
     base_map: Vec<f64>,
     base_columns: Vec<usize>,
     platform: PlatformGeometry,
+    effort_limits: Vec<f64>,
+    velocity_limits: Vec<f64>,
+    position_limits: Vec<[f64; 2]>,
     tapes: FormTapes,
     // Gbar, Q*, C*, D*, B*, C_k and Y_k (standard parameters) in one tape.
     all: Tape,
@@ -69,6 +72,9 @@ impl EvaluatedModel {
                 .map(|(i, j)| model.base.map[(i, j)])
                 .collect(),
             base_columns: model.base.independent.clone(),
+            effort_limits: m.effort_limits(),
+            velocity_limits: m.velocity_limits(),
+            position_limits: m.position_limits(),
             platform: PlatformGeometry {
                 radius: pl.radius,
                 track: pl.track,
@@ -196,6 +202,15 @@ impl RobotModel for EvaluatedModel {
             ParamSet::Standard => &self.std_values,
             ParamSet::Base => &self.base_values,
         }
+    }
+    fn effort_limits(&self) -> &[f64] {
+        &self.effort_limits
+    }
+    fn velocity_limits(&self) -> &[f64] {
+        &self.velocity_limits
+    }
+    fn position_limits(&self) -> &[[f64; 2]] {
+        &self.position_limits
     }
     fn base_map(&self) -> &[f64] {
         &self.base_map

@@ -90,6 +90,18 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Stop the run at the first control sample at or after this time (s) and write its
+        /// checkpoint to --checkpoint (a sampled-data scenario of one run).
+        #[arg(long, requires = "checkpoint")]
+        stop_at: Option<f64>,
+        /// The checkpoint file --stop-at writes (JSON: the plant state and the controller's
+        /// snapshot).
+        #[arg(long, requires = "stop_at")]
+        checkpoint: Option<PathBuf>,
+        /// Continue the scenario's run from a checkpoint that --stop-at wrote; its log starts
+        /// at the checkpoint's sample.
+        #[arg(long, conflicts_with = "stop_at")]
+        resume: Option<PathBuf>,
     },
     /// Monte Carlo over the initial parameter estimate, initial offset and noise level: the
     /// success rate and the distribution of final errors (`mm sweep merge` combines slices).
@@ -215,7 +227,19 @@ fn run(cli: Cli) -> Result<String, String> {
                 .map_err(|e| format!("{}: cannot write file: {e}", output.display()))?;
             Ok(format!("wrote {}", output.display()))
         }
-        Command::Simulate { scenario, quiet } => simulate(&scenario, quiet),
+        Command::Simulate {
+            scenario,
+            quiet,
+            stop_at,
+            checkpoint,
+            resume,
+        } => simulate(
+            &scenario,
+            quiet,
+            stop_at,
+            checkpoint.as_deref(),
+            resume.as_deref(),
+        ),
         Command::Sweep {
             merge: Some(SweepCommand::Merge { paths, out }),
             ..
@@ -306,8 +330,15 @@ fn run(cli: Cli) -> Result<String, String> {
     }
 }
 
-fn simulate(path: &std::path::Path, quiet: bool) -> Result<String, String> {
+fn simulate(
+    path: &std::path::Path,
+    quiet: bool,
+    stop_at: Option<f64>,
+    checkpoint: Option<&std::path::Path>,
+    resume: Option<&std::path::Path>,
+) -> Result<String, String> {
     let prep = mm_tool::scenario::load(path)?;
+    let control = mm_tool::simulate::run_control(stop_at, resume)?;
     let runs = &prep.study.runs;
     let lengths: Vec<f64> = runs
         .iter()
@@ -331,9 +362,13 @@ fn simulate(path: &std::path::Path, quiet: bool) -> Result<String, String> {
         bar.set_message(runs[k].name.clone());
         bar.set_position((1000.0 * (before + t) / total) as u64);
     };
-    let result = mm_tool::simulate::run(&prep, &path.display().to_string(), &mut progress);
+    let result =
+        mm_tool::simulate::run(&prep, &path.display().to_string(), &control, &mut progress);
     bar.finish_and_clear();
     let outcome = result?;
+    if let Some(file) = checkpoint {
+        mm_tool::simulate::write_checkpoint(&outcome, file)?;
+    }
     let (summary, compiled) = (&outcome.summary, outcome.compiled);
     let mut out = format!(
         "{} ({}), {} runs in {:.3} s\n",

@@ -42,7 +42,10 @@
 //! atol = 1e-10
 //! max_step = 0.05
 //! log_interval = 0.02
-//! # control_rate = 1000.0              # sampled-data control with zero-order hold
+//! # timing = "sampled"                  # default: the controller runs at control_rate with the
+//! # control_rate = 1000.0               # command held; "continuous" co-integrates controller
+//! #                                     # and plant (the paper's study)
+//! # limits = true                       # torque saturation, position and velocity faults
 //! ```
 
 use mm_codegen::error::one_line;
@@ -51,13 +54,17 @@ use mm_runtime::integrate::Integrator;
 use mm_runtime::kinematic::LltGains;
 use mm_runtime::sim::SimOptions;
 use mm_runtime::study::{CircleStudy, RunSpec};
+use mm_runtime::trajectory::Segment;
 use mm_runtime::trajectory::{
     ArmTrajectory, Circle, ConstantArm, FigureEight, Line, PlatformTrajectory, SineArm, Waypoints,
 };
 use mm_runtime::ParamSet;
-use mm_runtime::Scalar;
+use mm_runtime::Real;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
+
+/// The control rate of a sampled-data scenario that names none, Hz.
+pub const DEFAULT_CONTROL_RATE: f64 = 1000.0;
 
 /// A whole scenario file.
 #[derive(Deserialize, Debug)]
@@ -249,8 +256,14 @@ pub struct SimulationSpec {
     pub max_step: Option<f64>,
     /// Step (RK4).
     pub dt: Option<f64>,
-    /// Sampled-data control rate, Hz.
+    /// Sampled-data control rate, Hz (1000 when absent).
     pub control_rate: Option<f64>,
+    /// "sampled" (the default: the controller is called at control_rate, the command held) or
+    /// "continuous" (controller and plant one ODE, as the paper's study).
+    pub timing: Option<String>,
+    /// Whether the controllers enforce the description's limits (torque saturation with frozen
+    /// adaptation, position and velocity faults); off when absent.
+    pub limits: Option<bool>,
     /// Log interval.
     pub log_interval: f64,
 }
@@ -264,19 +277,19 @@ pub enum AnyTrajectory {
     /// Figure eight.
     FigureEight(FigureEight),
     /// Waypoints.
-    Waypoints(Waypoints),
+    Waypoints(Waypoints<Vec<Segment>>),
 }
 
 /// An arm trajectory of any supported kind.
 pub enum AnyArm {
     /// Constant.
-    Constant(ConstantArm),
+    Constant(ConstantArm<Vec<f64>>),
     /// Sine.
-    Sine(SineArm),
+    Sine(SineArm<Vec<f64>>),
 }
 
 impl PlatformTrajectory for AnyTrajectory {
-    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+    fn pose<D: Real>(&self, t: D) -> [D; 3] {
         match self {
             AnyTrajectory::Circle(c) => c.pose(t),
             AnyTrajectory::Line(l) => l.pose(t),
@@ -293,10 +306,10 @@ impl ArmTrajectory for AnyArm {
             AnyArm::Sine(s) => s.len(),
         }
     }
-    fn position<D: Scalar>(&self, t: D, out: &mut [D]) {
+    fn position<D: Real>(&self, joint: usize, t: D) -> D {
         match self {
-            AnyArm::Constant(c) => c.position(t, out),
-            AnyArm::Sine(s) => s.position(t, out),
+            AnyArm::Constant(c) => c.position(joint, t),
+            AnyArm::Sine(s) => s.position(joint, t),
         }
     }
 }
@@ -548,6 +561,20 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
             )))
         }
     };
+    let control_rate = match sim.timing.as_deref().unwrap_or("sampled") {
+        "sampled" => Some(sim.control_rate.unwrap_or(DEFAULT_CONTROL_RATE)),
+        "continuous" if sim.control_rate.is_some() => {
+            return Err(here(
+                "simulation.control_rate: a continuous run has no control rate (remove it or set timing = \"sampled\")".into(),
+            ))
+        }
+        "continuous" => None,
+        other => {
+            return Err(here(format!(
+                "simulation.timing: unknown timing '{other}' (sampled, continuous)"
+            )))
+        }
+    };
     let k = &s.kinematic;
     let study = CircleStudy {
         root_pose0: s.initial.root_pose,
@@ -571,10 +598,11 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         sim: SimOptions {
             t_end: sim.t_end,
             integrator,
-            control_rate: sim.control_rate,
+            control_rate,
             log_interval: sim.log_interval,
         },
         robust: Default::default(),
+        limits: sim.limits.unwrap_or(false),
         noise: None,
         disturbance: Vec::new(),
         runs,

@@ -112,6 +112,10 @@ pub struct Joint {
     pub axis: [f64; 3],
     /// Position limits `[lower, upper]`, if given.
     pub limits: Option<[f64; 2]>,
+    /// Largest |torque| (N m) or |force| (N) of the joint's actuator, if given.
+    pub effort: Option<f64>,
+    /// Largest |velocity| (rad/s or m/s), if given.
+    pub velocity: Option<f64>,
     /// Mimic relation, if any.
     pub mimic: Option<Mimic>,
 }

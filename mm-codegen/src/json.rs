@@ -43,12 +43,14 @@
 //! `inertia` (`ixx ixy ixz iyy iyz izz`, missing entries are zero); `links[].collision[]` has a
 //! `cylinder` (`radius`, `length`) and an `origin`; `joints[]` has `name`, `type` (`fixed`,
 //! `revolute`, `continuous`, `prismatic`), `parent`, `child`, `origin`, `axis` (default x),
-//! `limits` (`[lower, upper]`) and `mimic` (`joint`, `multiplier`, `offset`).
+//! `limits` (`[lower, upper]`), `effort` (the actuator's largest |torque| in N m, or |force|
+//! in N), `velocity` (the largest |rate|) and `mimic` (`joint`, `multiplier`, `offset`).
 //! `platform.drive_wheels` names the two drive-wheel joints, right wheel first;
 //! `platform.wheel_radius` overrides the radius read from the collision cylinders; `lock` maps
 //! joint names (with `*` wildcards) to the value they are locked at; `actuated` lists continuous
 //! joints on the platform that belong to the manipulator rather than to a caster; `inertials`
-//! replaces the inertial of named links of a referenced URDF.
+//! replaces the inertial of named links of a referenced URDF; `effort` and `velocity` map joint
+//! names to actuator limits that replace the URDF's `<limit effort velocity>`.
 
 use crate::description::{
     Cylinder, Description, Inertial, Joint, JointKind, Link, Mimic, Options, Pose,
@@ -75,6 +77,10 @@ struct JsonDescription {
     actuated: Vec<String>,
     #[serde(default)]
     inertials: BTreeMap<String, JsonInertial>,
+    #[serde(default)]
+    effort: BTreeMap<String, f64>,
+    #[serde(default)]
+    velocity: BTreeMap<String, f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -146,6 +152,8 @@ struct JsonJoint {
     origin: Pose,
     axis: Option<[f64; 3]>,
     limits: Option<[f64; 2]>,
+    effort: Option<f64>,
+    velocity: Option<f64>,
     mimic: Option<JsonMimic>,
 }
 
@@ -264,6 +272,8 @@ pub fn parse_json(
                 origin: j.origin,
                 axis: j.axis.unwrap_or([1.0, 0.0, 0.0]),
                 limits: j.limits,
+                effort: j.effort,
+                velocity: j.velocity,
                 mimic: j.mimic.as_ref().map(|m| Mimic {
                     joint: m.joint.clone(),
                     multiplier: m.multiplier,
@@ -302,6 +312,22 @@ pub fn parse_json(
             ));
         };
         desc.links[i].inertial = Some(inertial.to_inertial());
+    }
+    for (field, map) in [("effort", &d.effort), ("velocity", &d.velocity)] {
+        for (joint, &v) in map {
+            let Some(j) = desc.joints.iter_mut().find(|j| &j.name == joint) else {
+                return Err(Error::invalid(
+                    path,
+                    format!("{field} '{joint}'"),
+                    "no joint of that name in the description",
+                ));
+            };
+            if field == "effort" {
+                j.effort = Some(v);
+            } else {
+                j.velocity = Some(v);
+            }
+        }
     }
     desc.options = Options {
         drive_wheels: d.platform.drive_wheels,

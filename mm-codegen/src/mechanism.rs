@@ -122,6 +122,10 @@ pub struct BodyJoint {
     pub axis: Vector3<f64>,
     /// Position limits, if the description gives them.
     pub limits: Option<[f64; 2]>,
+    /// The actuator's largest |torque| or |force|, if the description gives it.
+    pub effort: Option<f64>,
+    /// The largest |velocity|, if the description gives it.
+    pub velocity: Option<f64>,
 }
 
 /// One rigid body after merging fixed and locked joints.
@@ -218,6 +222,37 @@ impl Mechanism {
     /// Number of manipulator joints p.
     pub fn p(&self) -> usize {
         self.coords.len() - 5
+    }
+
+    /// The actuator effort limit (N m or N) per entry of z, infinite where the description
+    /// gives none.
+    pub fn effort_limits(&self) -> Vec<f64> {
+        self.z_limit(|j| j.effort)
+    }
+
+    /// The velocity limit per entry of z, infinite where the description gives none.
+    pub fn velocity_limits(&self) -> Vec<f64> {
+        self.z_limit(|j| j.velocity)
+    }
+
+    fn z_limit(&self, f: impl Fn(&BodyJoint) -> Option<f64>) -> Vec<f64> {
+        self.bodies[1..]
+            .iter()
+            .map(|b| b.joint.as_ref().and_then(&f).unwrap_or(f64::INFINITY))
+            .collect()
+    }
+
+    /// `[lower, upper]` per entry of q: infinite for the platform pose, the wheels and joints
+    /// without limits.
+    pub fn position_limits(&self) -> Vec<[f64; 2]> {
+        let free = [f64::NEG_INFINITY, f64::INFINITY];
+        let mut v = vec![free; 3];
+        v.extend(
+            self.bodies[1..]
+                .iter()
+                .map(|b| b.joint.as_ref().and_then(|j| j.limits).unwrap_or(free)),
+        );
+        v
     }
 
     /// Names of z = (eta, qdot_r): the drive-wheel and manipulator joint names.
@@ -547,6 +582,17 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                     el,
                     format!("invalid limits [{lo}, {hi}]"),
                 ));
+            }
+        }
+        for (what, v) in [("effort", j.effort), ("velocity", j.velocity)] {
+            if let Some(v) = v {
+                if v.is_nan() || v <= 0.0 {
+                    return Err(Error::invalid(
+                        path,
+                        el.clone(),
+                        format!("{what} limit = {v}: must be a number > 0 (or infinite)"),
+                    ));
+                }
             }
         }
         infos.push(JointInfo {
@@ -1109,6 +1155,8 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                     origin: pf.then(&infos[k].origin),
                     axis: infos[k].axis,
                     limits: j.limits,
+                    effort: j.effort,
+                    velocity: j.velocity,
                 }),
                 links: vec![j.child.clone()],
                 params: [0.0; 10],

@@ -81,6 +81,9 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<Description> {
                 origin: pose(&j.origin),
                 axis: j.axis.xyz.0,
                 limits: limited.then_some([j.limit.lower, j.limit.upper]),
+                // URDF's effort and velocity default to 0 when absent; 0 reads as "not given".
+                effort: (j.limit.effort != 0.0).then_some(j.limit.effort),
+                velocity: (j.limit.velocity != 0.0).then_some(j.limit.velocity),
                 mimic: j.mimic.as_ref().map(|m| Mimic {
                     joint: m.joint.clone(),
                     multiplier: m.multiplier.unwrap_or(1.0),

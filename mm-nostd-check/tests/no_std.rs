@@ -114,8 +114,8 @@ fn cargo_tree_check_sees_std() {
     let (_, features) = enabled_features("mm-nostd-check", &["--features", "mm-runtime/std"]);
     for (p, f) in [
         ("mm-runtime", "std"),
-        ("nalgebra", "std"),
         ("num-traits", "std"),
+        ("serde", "std"),
     ] {
         assert!(
             features.iter().any(|(q, g)| q == p && g == f),

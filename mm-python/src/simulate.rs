@@ -24,7 +24,7 @@ fn run<'py>(
     }
     let out_dir = prep.output.display().to_string();
     let outcome = py
-        .detach(move || mm_tool::simulate::run(&prep, &origin, &mut |_, _| {}))
+        .detach(move || mm_tool::simulate::run(&prep, &origin, &Default::default(), &mut |_, _| {}))
         .map_err(value_error)?;
     let summary = serde_json::to_string(&outcome.summary).map_err(value_error)?;
     let mut logs = Vec::with_capacity(outcome.logs.len());

@@ -22,12 +22,10 @@ pub const GAIN_SECONDS: f64 = 40.0;
 
 /// The paper's label of a run in Figures 2-4.
 pub fn paper_label(log: &RunLog) -> String {
-    match (log.algorithm, log.name == log.algorithm.name()) {
-        (Algorithm::Adaptive, true) => "a) new adaptive control".into(),
-        (Algorithm::ExactLinearization, true) => "b) exact linearization".into(),
-        (Algorithm::Kinematic, true) => "c) Lee, Lee & Teng without the dynamics (e_z = 0)".into(),
-        (Algorithm::SlotineLiKnown, true) => "Slotine-Li with the true parameters".into(),
-        _ => log.name.clone(),
+    if log.name == log.algorithm.name() {
+        log.algorithm.label().into()
+    } else {
+        log.name.clone()
     }
 }
 

@@ -18,8 +18,10 @@
 //! over dual numbers, so d(eta_r)/dt along the measured motion is one forward-mode evaluation.
 //! theta_e is never wrapped.
 
+use crate::controller::Fault;
+use crate::real::Real;
 use crate::trajectory::DesiredPlatform;
-use crate::{PlatformGeometry, Scalar};
+use crate::PlatformGeometry;
 
 /// Gains of the Lee-Lee-Teng law.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,34 +55,34 @@ impl Default for LltGains {
 
 impl LltGains {
     /// Checks the gains against the bounds of the law.
-    pub fn validate(&self) -> Result<(), String> {
-        let bad = |name: &str, v: f64, bound: &str| {
-            Err(format!(
-                "kinematic gain {name} = {v} is outside its bounds: {bound}"
-            ))
+    pub fn validate(&self) -> Result<(), Fault> {
+        let bad = |name: &'static str, value: f64, bound: &'static str, limit: Option<f64>| {
+            Err(Fault::Gain {
+                name,
+                index: None,
+                value,
+                bound,
+                limit,
+            })
         };
         if !(self.k0 > 0.0 && self.k0.is_finite()) {
-            return bad("k0", self.k0, "k0 > 0");
+            return bad("k0", self.k0, "k0 > 0", None);
         }
         if !(self.k1 > 0.0 && self.k1.is_finite()) {
-            return bad("k1", self.k1, "k1 > 0");
+            return bad("k1", self.k1, "k1 > 0", None);
         }
         if !(0.0..1.0).contains(&self.gamma) {
-            return bad("gamma", self.gamma, "0 <= gamma < 1");
+            return bad("gamma", self.gamma, "0 <= gamma < 1", None);
         }
         let emax = 1.0 / (2.0 * (1.0 + self.gamma));
         if !(self.eps > 0.0 && self.eps < emax) {
-            return bad(
-                "eps",
-                self.eps,
-                &format!("0 < eps < 1/(2(1+gamma)) = {emax}"),
-            );
+            return bad("eps", self.eps, "0 < eps < 1/(2(1+gamma))", Some(emax));
         }
         if !(self.delta > 0.0 && self.delta.is_finite()) {
-            return bad("delta", self.delta, "delta > 0");
+            return bad("delta", self.delta, "delta > 0", None);
         }
         if !self.t0.is_finite() {
-            return bad("t0", self.t0, "finite");
+            return bad("t0", self.t0, "finite", None);
         }
         Ok(())
     }
@@ -108,7 +110,7 @@ pub struct LltOutput<D> {
 }
 
 /// Evaluates the Lee-Lee-Teng law for the unicycle pose (x, y, theta) at time t.
-pub fn lee_lee_teng<D: Scalar>(
+pub fn lee_lee_teng<D: Real>(
     g: &LltGains,
     t: D,
     pose: [D; 3],
@@ -161,33 +163,35 @@ pub struct Unicycle {
 
 impl Unicycle {
     /// Derives the unicycle geometry from a platform's velocity map.
-    pub fn new(p: &PlatformGeometry) -> Result<Unicycle, String> {
+    pub fn new(p: &PlatformGeometry) -> Result<Unicycle, Fault> {
         let s = &p.velocity_map;
         let (mx, my) = (p.axle_midpoint[0], p.axle_midpoint[1]);
         // Velocity of the axle midpoint (root frame) per unit rate of each wheel.
         let vm = |i: usize| (s[i] - s[4 + i] * my, s[2 + i] + s[4 + i] * mx);
         let (a, b) = (vm(0), vm(1));
-        let na = (a.0 * a.0 + a.1 * a.1).sqrt();
+        let na = libm::sqrt(a.0 * a.0 + a.1 * a.1);
         if na == 0.0 {
-            return Err("the first drive wheel does not move the axle midpoint".into());
+            return Err(Fault::Platform(
+                "the first drive wheel does not move the axle midpoint",
+            ));
         }
         let n = (a.0 / na, a.1 / na);
         let v_of = |v: (f64, f64)| v.0 * n.0 + v.1 * n.1;
         let m = [v_of(a), v_of(b), s[4], s[5]];
         let det = m[0] * m[3] - m[1] * m[2];
-        if det.abs() < 1e-12 {
-            return Err("the wheel rates do not span (v, w)".into());
+        if libm::fabs(det) < 1e-12 {
+            return Err(Fault::Platform("the wheel rates do not span (v, w)"));
         }
         Ok(Unicycle {
             midpoint: [mx, my],
-            heading_offset: n.1.atan2(n.0),
+            heading_offset: libm::atan2(n.1, n.0),
             vw_of_eta: m,
             eta_of_vw: [m[3] / det, -m[1] / det, -m[2] / det, m[0] / det],
         })
     }
 
     /// The unicycle pose (axle midpoint, forward heading) of a root pose (x, y, theta).
-    pub fn pose<D: Scalar>(&self, root: [D; 3]) -> [D; 3] {
+    pub fn pose<D: Real>(&self, root: [D; 3]) -> [D; 3] {
         let (s, c) = (root[2].sin(), root[2].cos());
         [
             root[0] + c * self.midpoint[0] - s * self.midpoint[1],
@@ -197,7 +201,7 @@ impl Unicycle {
     }
 
     /// Wheel rates for unicycle velocities.
-    pub fn eta<D: Scalar>(&self, v: D, w: D) -> [D; 2] {
+    pub fn eta<D: Real>(&self, v: D, w: D) -> [D; 2] {
         let m = &self.eta_of_vw;
         [v * m[0] + w * m[1], v * m[2] + w * m[3]]
     }
@@ -212,8 +216,8 @@ impl Unicycle {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::real::Dual64;
     use crate::trajectory::{desired_platform, Circle, FigureEight, PlatformTrajectory};
-    use num_dual::Dual64;
     use proptest::prelude::*;
 
     fn sigma_identity<T: PlatformTrajectory>(traj: &T, g: &LltGains, t: f64, pose: [f64; 3]) {
@@ -275,7 +279,7 @@ mod tests {
             LltGains { delta: 0.0, ..ok },
             LltGains { k0: f64::NAN, ..ok },
         ] {
-            let e = bad.validate().unwrap_err();
+            let e = bad.validate().unwrap_err().to_string();
             assert!(e.contains("outside its bounds"), "{e}");
         }
     }

@@ -194,6 +194,21 @@ pub trait RobotModel {
     /// The reduced forward dynamics `zdot = Q*^-1 (B* u - C* z - D*)` for standard parameters
     /// `a` and torques `u` (NZ).
     fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]);
+    /// The largest |u_i| per entry of z (N m or N), from the description's effort limits;
+    /// infinite where it gives none. Empty: no limits known.
+    fn effort_limits(&self) -> &[f64] {
+        &[]
+    }
+    /// The largest |z_i| per entry of z, from the description's velocity limits; infinite where
+    /// it gives none. Empty: no limits known.
+    fn velocity_limits(&self) -> &[f64] {
+        &[]
+    }
+    /// `[lower, upper]` per entry of q, from the description's joint limits; infinite for the
+    /// platform pose, the wheels and unlimited joints. Empty: no limits known.
+    fn position_limits(&self) -> &[[f64; 2]] {
+        &[]
+    }
 }
 
 /// The first `K` entries of a slice as an array reference.

@@ -1,9 +1,22 @@
-//! The simulator: integrates a closed loop and logs it.
+//! The simulator: the plant `Q* zdot = B* u - C* z - D*`, `qdot = Gbar z` with the true
+//! parameters, driven by a [`Controller`], and its log.
+//!
+//! Two timings:
+//!
+//! - **sampled-data** (the default of scenarios, `control_rate` in Hz): the plant is integrated
+//!   between samples with the command held (zero-order hold); at each sample the simulator
+//!   measures q and z (with noise, if asked) and calls the controller's `update`, which
+//!   integrates its adaptation over the period itself. This is the code path a robot runs.
+//! - **continuous** (`control_rate = None`, the paper's study): controller and plant are one ODE,
+//!   the adaptive state (K, a_hat) part of it; at every integrator stage the adaptive state is
+//!   set from the ODE state and the controller's `evaluate` gives u and the rates.
+//!
+//! A velocity command (the kinematic controller) drives q directly: `qdot = Gbar(q) z_cmd`.
 
-use crate::control::{Algorithm, ClosedLoop, Held, Sample};
-use crate::integrate::{dormand_prince, rk4_step, Integrator, StepControl};
-use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
-use crate::RobotModel;
+use crate::control::{Noise, Sample};
+use crate::controller::{CommandKind, Controller, Measurement, Snapshot};
+use crate::integrate::{dormand_prince, rk4_step, Integrator, Ode, StepControl};
+use crate::{ParamSet, RobotModel};
 
 /// Largest state magnitude before a run counts as diverged.
 pub const DIVERGENCE_LIMIT: f64 = 1e8;
@@ -15,9 +28,10 @@ pub struct SimOptions {
     pub t_end: f64,
     /// The integrator.
     pub integrator: Integrator,
-    /// Sampled-data control at this rate (Hz) with zero-order hold; continuous when `None`.
+    /// Sampled-data control at this rate (Hz) with zero-order hold; continuous co-integration
+    /// of controller and plant when `None`.
     pub control_rate: Option<f64>,
-    /// Interval between logged samples, s.
+    /// Interval between logged samples, s (a multiple of the sample period when sampled).
     pub log_interval: f64,
 }
 
@@ -54,23 +68,82 @@ impl SimOptions {
     }
 }
 
+/// The simulated robot: the model with its true parameters, and what the controller does not
+/// know about.
+pub struct Plant<'a, M: RobotModel> {
+    /// The model.
+    pub model: &'a M,
+    /// The true standard parameters.
+    pub a_true: Vec<f64>,
+    /// The true parameters in the controller's parameter set (for V).
+    pub a_true_set: Vec<f64>,
+    /// An extra disturbance torque added to u at the plant (none by default).
+    pub disturbance: Option<Box<dyn Fn(f64) -> Vec<f64> + 'a>>,
+    /// Measurement noise on what the controller sees (sampled-data only).
+    pub noise: Option<Noise>,
+}
+
+impl<'a, M: RobotModel> Plant<'a, M> {
+    /// The model with the description's parameters, no disturbance and no noise;
+    /// `set` is the controller's parameter set.
+    pub fn nominal(model: &'a M, set: ParamSet) -> Self {
+        let a_true = model.param_values(ParamSet::Standard).to_vec();
+        let d = model.dims();
+        let a_true_set = match set {
+            ParamSet::Standard => a_true.clone(),
+            ParamSet::Base => {
+                let k = model.base_map();
+                (0..d.p_base)
+                    .map(|r| (0..d.p).map(|c| k[r * d.p + c] * a_true[c]).sum())
+                    .collect()
+            }
+        };
+        Plant {
+            model,
+            a_true,
+            a_true_set,
+            disturbance: None,
+            noise: None,
+        }
+    }
+}
+
+/// Where a sampled-data run stands between two samples: enough to continue it in another
+/// process exactly as if it had not stopped.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Checkpoint {
+    /// The index of the sample the run stopped at (its time is `sample / control_rate`).
+    pub sample: usize,
+    /// The plant state (q, z) at that sample.
+    pub plant: Vec<f64>,
+    /// The noise generator's state before that sample's draw.
+    pub rng: u64,
+    /// The adaptive integrator's next step size.
+    pub step: f64,
+    /// The controller's state after its update at that sample.
+    pub controller: Snapshot,
+}
+
 /// The result of a run.
 #[derive(Clone, Debug)]
 pub struct RunLog {
     /// The run's name in logs and summaries (the algorithm's name unless a study names it).
     pub name: String,
     /// The algorithm.
-    pub algorithm: Algorithm,
+    pub algorithm: crate::control::Algorithm,
     /// Names of q (the `q:<name>` columns of the CSV log).
     pub q_names: Vec<String>,
     /// Names of z (the `z:<name>` columns).
     pub z_names: Vec<String>,
     /// Logged samples at the log interval (and at the end).
     pub samples: Vec<Sample>,
-    /// The final closed-loop state.
+    /// The final plant state (q, and z for a torque controller).
     pub final_state: Vec<f64>,
     /// Integrator steps taken.
     pub steps: usize,
+    /// Where a run stopped early by [`RunControl::stop_at`] stands.
+    pub checkpoint: Option<Checkpoint>,
 }
 
 /// A small deterministic Gaussian generator (SplitMix64 + Box-Muller).
@@ -109,14 +182,178 @@ fn check(t: f64, x: &[f64]) -> Result<(), String> {
     Ok(())
 }
 
-fn sample<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
-    cl: &mut ClosedLoop<'_, M, T, A>,
+/// The closed loop as an ODE: the plant, with the command held (sampled-data) or the
+/// controller evaluated at every stage (continuous).
+struct Loop<'c, 'a, M: RobotModel> {
+    ctl: &'c mut (dyn Controller + 'a),
+    plant: &'c Plant<'a, M>,
+    /// The held command (sampled-data); `None`: continuous.
+    held: Option<Vec<f64>>,
+    velocity: bool,
+    n: usize,
+    nz: usize,
+    gbar: Vec<f64>,
+    b_star: Vec<f64>,
+    force: Vec<f64>,
+    zdot: Vec<f64>,
+}
+
+impl<M: RobotModel> Loop<'_, '_, M> {
+    /// Length of the plant part of the state.
+    fn plant_len(&self) -> usize {
+        if self.velocity {
+            self.n
+        } else {
+            self.n + self.nz
+        }
+    }
+}
+
+impl<M: RobotModel> Ode for Loop<'_, '_, M> {
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+        let (n, nz) = (self.n, self.nz);
+        let pl = self.plant_len();
+        let q = &x[..n];
+        let model = self.plant.model;
+        let cmd: &[f64] = match &self.held {
+            Some(u) => u,
+            None => {
+                self.ctl.write_adaptive(&x[pl..]);
+                let z = if self.velocity {
+                    &[][..]
+                } else {
+                    &x[n..n + nz]
+                };
+                let c = self
+                    .ctl
+                    .evaluate(t, &Measurement { q, z })
+                    .map_err(|e| e.to_string())?;
+                self.force.copy_from_slice(c.values());
+                self.ctl.adaptive_rates(&mut dx[pl..]);
+                &self.force
+            }
+        };
+        model.gbar(q, &mut self.gbar);
+        let z: &[f64] = if self.velocity { cmd } else { &x[n..n + nz] };
+        for (r, d) in dx.iter_mut().enumerate().take(n) {
+            *d = (0..nz).map(|c| self.gbar[r * nz + c] * z[c]).sum();
+        }
+        if self.velocity {
+            return Ok(());
+        }
+        let mut u = cmd.to_vec();
+        if let Some(dist) = &self.plant.disturbance {
+            // The disturbance enters as torques B*^-1 d added to u.
+            let mut dv = dist(t);
+            dv.resize(nz, 0.0);
+            model.b_star(q, &mut self.b_star);
+            let b = nalgebra::DMatrix::from_row_slice(nz, nz, &self.b_star);
+            let sol = b
+                .lu()
+                .solve(&nalgebra::DVector::from_vec(dv))
+                .ok_or_else(|| format!("t = {t:.6} s: B* is singular"))?;
+            for (ui, v) in u.iter_mut().zip(sol.iter()) {
+                *ui += v;
+            }
+        }
+        model.plant_terms(q, z, &self.plant.a_true, &u, &mut self.zdot);
+        if let Some((i, v)) = self.zdot.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(format!(
+                "t = {t:.6} s: the plant's zdot[{i}] (Q* not positive definite?) = {v}"
+            ));
+        }
+        dx[n..n + nz].copy_from_slice(&self.zdot);
+        Ok(())
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn quad(m: &[f64], v: &[f64]) -> f64 {
+    let n = v.len();
+    (0..n)
+        .map(|i| v[i] * (0..n).map(|j| m[i * n + j] * v[j]).sum::<f64>())
+        .sum()
+}
+
+/// The logged sample of the controller's last evaluation at the plant state (q, z).
+fn log_sample<M: RobotModel>(
+    ctl: &dyn Controller,
+    plant: &Plant<'_, M>,
     t: f64,
-    x: &[f64],
+    q: &[f64],
+    z: &[f64],
+    u_cmd: &[f64],
 ) -> Result<Sample, String> {
-    let s = cl
-        .evaluate(t, x, None, true)?
-        .expect("a requested sample is returned");
+    let model = plant.model;
+    let nz = z.len();
+    let r = ctl.report();
+    let mut q_star = vec![0.0; nz * nz];
+    model.q_star(q, &plant.a_true, &mut q_star);
+    let mut u = u_cmd.to_vec();
+    if ctl.kind() == CommandKind::Velocity {
+        // The torque the dynamics would need to follow z_d exactly (for the summary).
+        let (mut tau, mut yte, mut b) = (
+            vec![0.0; nz],
+            vec![0.0; plant.a_true.len()],
+            vec![0.0; nz * nz],
+        );
+        let zeros = vec![0.0; nz];
+        model.control_terms(
+            ParamSet::Standard,
+            q,
+            z,
+            z,
+            r.z_d_dot,
+            &zeros,
+            &plant.a_true,
+            &mut tau,
+            &mut yte,
+            &mut b,
+        );
+        let bm = nalgebra::DMatrix::from_row_slice(nz, nz, &b);
+        u = bm
+            .lu()
+            .solve(&nalgebra::DVector::from_vec(tau))
+            .ok_or_else(|| format!("t = {t:.6} s: B* is singular"))?
+            .iter()
+            .copied()
+            .collect();
+    }
+    let mut b = vec![0.0; nz * nz];
+    model.b_star(q, &mut b);
+    let bu: Vec<f64> = (0..nz)
+        .map(|i| (0..nz).map(|j| b[i * nz + j] * u[j]).sum())
+        .collect();
+    let mut d_star = vec![0.0; nz];
+    model.d_star(q, &plant.a_true, &mut d_star);
+    let v_param: f64 = 0.5
+        * r.gamma
+            .iter()
+            .zip(r.a_hat.iter().zip(&plant.a_true_set))
+            .map(|(g, (a, at))| g * (a - at).powi(2))
+            .sum::<f64>();
+    let s = Sample {
+        t,
+        platform_error: r.platform_error,
+        pose: r.pose,
+        desired: r.desired,
+        arm_error: r.arm_error.to_vec(),
+        e_z: r.e_z.to_vec(),
+        u,
+        k: r.k.to_vec(),
+        a_hat: r.a_hat.to_vec(),
+        v: 0.5 * quad(&q_star, r.e_z) + v_param,
+        input_power: dot(z, &bu),
+        gravity_power: dot(z, &d_star),
+        kinetic_energy: 0.5 * quad(&q_star, z),
+        q: q.to_vec(),
+        z: z.to_vec(),
+        k_dot: r.k_dot.to_vec(),
+        a_hat_dot: r.a_hat_dot.to_vec(),
+    };
     // Nothing non-finite goes into a log.
     let fields: [(&str, &[f64]); 6] = [
         ("u", &s.u),
@@ -137,36 +374,76 @@ fn sample<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     Ok(s)
 }
 
-/// Integrates a closed loop from `x0` and logs it.
-pub fn simulate<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
-    cl: &mut ClosedLoop<'_, M, T, A>,
-    x0: Vec<f64>,
-    opts: &SimOptions,
-) -> Result<RunLog, String> {
-    simulate_with_progress(cl, x0, opts, &mut |_| {})
+/// Where a run starts and when it stops early.
+#[derive(Clone, Debug, Default)]
+pub struct RunControl {
+    /// Continue a sampled-data run from a checkpoint (its controller state is restored here).
+    pub resume: Option<Checkpoint>,
+    /// Stop a sampled-data run at the first sample at or after this time, with a
+    /// [`Checkpoint`] in the log.
+    pub stop_at: Option<f64>,
 }
 
-/// [`simulate`], calling `progress` with the simulated time after every logged sample.
-pub fn simulate_with_progress<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
-    cl: &mut ClosedLoop<'_, M, T, A>,
-    x0: Vec<f64>,
+/// Runs `ctl` on `plant` from q(0), z(0) and logs it.
+pub fn simulate<M: RobotModel>(
+    ctl: &mut dyn Controller,
+    plant: &Plant<'_, M>,
+    q0: &[f64],
+    z0: &[f64],
     opts: &SimOptions,
+) -> Result<RunLog, String> {
+    simulate_with(
+        ctl,
+        plant,
+        q0,
+        z0,
+        opts,
+        &RunControl::default(),
+        &mut |_| {},
+    )
+}
+
+/// [`simulate`] with a start and stop ([`RunControl`]), calling `progress` with the simulated
+/// time after every logged sample.
+pub fn simulate_with<M: RobotModel>(
+    ctl: &mut dyn Controller,
+    plant: &Plant<'_, M>,
+    q0: &[f64],
+    z0: &[f64],
+    opts: &SimOptions,
+    run: &RunControl,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunLog, String> {
     opts.validate()?;
-    let mut x = x0;
-    check(0.0, &x)?;
-    let mut samples = vec![sample(cl, 0.0, &x)?];
-    let mut steps = 0;
-    // Segments: between control samples (sampled-data) or between log instants.
-    let seg = match opts.control_rate {
-        Some(rate) if rate > 0.0 && rate.is_finite() => 1.0 / rate,
-        Some(rate) => return Err(format!("invalid control rate {rate} Hz")),
-        None => opts.log_interval,
+    let model = plant.model;
+    let d = model.dims();
+    if q0.len() != d.n || z0.len() != d.nz {
+        return Err(format!(
+            "initial state: q has {}, z has {} entries; the model needs {} and {}",
+            q0.len(),
+            z0.len(),
+            d.n,
+            d.nz
+        ));
+    }
+    let velocity = ctl.kind() == CommandKind::Velocity;
+    let mut lp = Loop {
+        ctl,
+        plant,
+        held: None,
+        velocity,
+        n: d.n,
+        nz: d.nz,
+        gbar: vec![0.0; d.n * d.nz],
+        b_star: vec![0.0; d.nz * d.nz],
+        force: vec![0.0; d.nz],
+        zdot: vec![0.0; d.nz],
     };
-    let nseg = (opts.t_end / seg - 1e-9).ceil() as usize;
-    let every = ((opts.log_interval / seg).round() as usize).max(1);
-    let mut ctl = match opts.integrator {
+    let mut x = q0.to_vec();
+    if !velocity {
+        x.extend_from_slice(z0);
+    }
+    let mut ctl_step = match opts.integrator {
         Integrator::DormandPrince {
             rtol,
             atol,
@@ -184,75 +461,211 @@ pub fn simulate_with_progress<M: RobotModel, T: PlatformTrajectory, A: ArmTrajec
             h: dt,
         },
     };
-    if cl.noise.is_some() && opts.control_rate.is_none() {
-        return Err("measurement noise needs sampled-data control (set a control rate)".into());
+    let mut log = RunLog {
+        name: lp.ctl.name().to_string(),
+        algorithm: crate::control::Algorithm::from_name(lp.ctl.name())
+            .unwrap_or(crate::control::Algorithm::Adaptive),
+        q_names: model.q_names().iter().map(|s| s.to_string()).collect(),
+        z_names: model.z_names().iter().map(|s| s.to_string()).collect(),
+        samples: Vec::new(),
+        final_state: Vec::new(),
+        steps: 0,
+        checkpoint: None,
+    };
+    match opts.control_rate {
+        Some(rate) => sampled(
+            &mut lp,
+            &mut x,
+            rate,
+            opts,
+            &mut ctl_step,
+            run,
+            &mut log,
+            progress,
+        )?,
+        None => {
+            if plant.noise.is_some() {
+                return Err(
+                    "measurement noise needs sampled-data control (set a control rate)".into(),
+                );
+            }
+            if run.resume.is_some() || run.stop_at.is_some() {
+                return Err("stopping and resuming need sampled-data control".into());
+            }
+            continuous(&mut lp, x.clone(), opts, &mut ctl_step, &mut log, progress)?;
+            return Ok(log);
+        }
     }
-    let mut rng = Gaussian::new(cl.noise.as_ref().map(|n| n.seed).unwrap_or(0));
+    log.final_state = x;
+    Ok(log)
+}
+
+/// Integrates `x` over [t0, t1] with the loop's current command or law.
+fn integrate<M: RobotModel>(
+    lp: &mut Loop<'_, '_, M>,
+    x: &mut Vec<f64>,
+    t0: f64,
+    t1: f64,
+    integrator: Integrator,
+    step: &mut StepControl,
+) -> Result<usize, String> {
+    match integrator {
+        Integrator::Rk4 { dt } => {
+            let n = ((t1 - t0) / dt).ceil().max(1.0) as usize;
+            let h = (t1 - t0) / n as f64;
+            let mut out = vec![0.0; x.len()];
+            for i in 0..n {
+                let t = t0 + i as f64 * h;
+                rk4_step(lp, t, x, h, &mut out)?;
+                std::mem::swap(x, &mut out);
+                check(t + h, x)?;
+            }
+            Ok(n)
+        }
+        Integrator::DormandPrince { .. } => {
+            dormand_prince(lp, t0, t1, x, step, &mut |t, x| check(t, x))
+        }
+    }
+}
+
+/// The sampled-data run: an `update` per sample, the plant integrated with the command held.
+#[allow(clippy::too_many_arguments)]
+fn sampled<M: RobotModel>(
+    lp: &mut Loop<'_, '_, M>,
+    x: &mut Vec<f64>,
+    rate: f64,
+    opts: &SimOptions,
+    step: &mut StepControl,
+    run: &RunControl,
+    log: &mut RunLog,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(), String> {
+    let (n, nz) = (lp.n, lp.nz);
+    let period = 1.0 / rate;
+    let nseg = (opts.t_end / period - 1e-9).ceil() as usize;
+    let every = ((opts.log_interval / period).round() as usize).max(1);
+    let plant = lp.plant;
+    let mut rng = Gaussian::new(plant.noise.as_ref().map(|n| n.seed).unwrap_or(0));
+    let mut first = 0;
+    if let Some(c) = &run.resume {
+        if c.plant.len() != x.len() {
+            return Err(format!(
+                "checkpoint: the plant state has {} entries, this run {}",
+                c.plant.len(),
+                x.len()
+            ));
+        }
+        c.controller
+            .restore(plant.model, lp.ctl)
+            .map_err(|e| e.to_string())?;
+        x.copy_from_slice(&c.plant);
+        rng.0 = c.rng;
+        step.h = c.step;
+        first = c.sample;
+    }
+    check(first as f64 * period, x)?;
+    let mut measured = vec![0.0; n + nz];
+    for k in first..=nseg {
+        let t = (k as f64 * period).min(opts.t_end);
+        let rng_before = rng.0;
+        let (q, z) = x.split_at(n);
+        lp.ctl.advance(t).map_err(|e| e.to_string())?;
+        let logged = k % every == 0 || k == nseg;
+        if logged && (plant.noise.is_some() || k == nseg) {
+            // The log shows the law at the true state.
+            let c = lp
+                .ctl
+                .evaluate(t, &Measurement { q, z })
+                .map_err(|e| e.to_string())?;
+            let u = c.values().to_vec();
+            let zl = if lp.velocity { &u[..] } else { z };
+            log.samples.push(log_sample(&*lp.ctl, plant, t, q, zl, &u)?);
+            progress(t);
+        }
+        if k == nseg {
+            break;
+        }
+        measured[..n].copy_from_slice(q);
+        measured[n..n + z.len()].copy_from_slice(z);
+        if let Some(noise) = &plant.noise {
+            for (i, v) in measured.iter_mut().enumerate().take(n + z.len()) {
+                *v += if i < n { noise.q_std } else { noise.z_std } * rng.gaussian();
+            }
+        }
+        let (mq, mz) = measured.split_at(n);
+        let cmd = lp
+            .ctl
+            .evaluate(
+                t,
+                &Measurement {
+                    q: mq,
+                    z: &mz[..z.len()],
+                },
+            )
+            .map_err(|e| e.to_string())?;
+        let u = cmd.values().to_vec();
+        if logged && plant.noise.is_none() {
+            let zl = if lp.velocity { &u[..] } else { z };
+            log.samples.push(log_sample(&*lp.ctl, plant, t, q, zl, &u)?);
+            progress(t);
+        }
+        if run.stop_at.is_some_and(|s| t >= s) {
+            log.checkpoint = Some(Checkpoint {
+                sample: k,
+                plant: x.clone(),
+                rng: rng_before,
+                step: step.h,
+                controller: Snapshot::of(plant.model, &*lp.ctl),
+            });
+            return Ok(());
+        }
+        lp.held = Some(u);
+        let t1 = ((k + 1) as f64 * period).min(opts.t_end);
+        log.steps += integrate(lp, x, t, t1, opts.integrator, step)?;
+        lp.held = None;
+    }
+    Ok(())
+}
+
+/// The continuous run: controller and plant one ODE, logged at the log interval.
+fn continuous<M: RobotModel>(
+    lp: &mut Loop<'_, '_, M>,
+    mut x: Vec<f64>,
+    opts: &SimOptions,
+    step: &mut StepControl,
+    log: &mut RunLog,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(), String> {
+    let pl = lp.plant_len();
+    let mut a = vec![0.0; lp.ctl.adaptive_len()];
+    lp.ctl.read_adaptive(&mut a);
+    x.extend_from_slice(&a);
+    check(0.0, &x)?;
+    let seg = opts.log_interval;
+    let nseg = (opts.t_end / seg - 1e-9).ceil() as usize;
+    let sample_at = |lp: &mut Loop<'_, '_, M>, t: f64, x: &[f64]| -> Result<Sample, String> {
+        lp.ctl.write_adaptive(&x[pl..]);
+        let (q, z) = (&x[..lp.n], &x[lp.n..pl]);
+        let c = lp
+            .ctl
+            .evaluate(t, &Measurement { q, z })
+            .map_err(|e| e.to_string())?;
+        let u = c.values().to_vec();
+        let zl = if lp.velocity { &u[..] } else { z };
+        log_sample(&*lp.ctl, lp.plant, t, q, zl, &u)
+    };
+    let s0 = sample_at(lp, 0.0, &x)?;
+    log.samples.push(s0);
     for k in 0..nseg {
         let t0 = k as f64 * seg;
         let t1 = ((k + 1) as f64 * seg).min(opts.t_end);
-        if opts.control_rate.is_some() {
-            cl.hold = None;
-            // The controller sees the measured state: the true one plus noise, if any.
-            let measured = match &cl.noise {
-                Some(nz) => {
-                    let n = cl.model.dims().n;
-                    let nzs = cl.model.dims().nz;
-                    let mut m = x.clone();
-                    for (i, v) in m.iter_mut().enumerate().take(n + nzs) {
-                        let std = if i < n { nz.q_std } else { nz.z_std };
-                        *v += std * rng.gaussian();
-                    }
-                    if cl.algorithm == Algorithm::Kinematic {
-                        m.truncate(x.len());
-                    }
-                    m
-                }
-                None => x.clone(),
-            };
-            let s = sample(cl, t0, &measured)?;
-            cl.hold = Some(Held {
-                u: s.u,
-                k_dot: s.k_dot,
-                a_hat_dot: s.a_hat_dot,
-            });
-        }
-        match opts.integrator {
-            Integrator::Rk4 { dt } => {
-                if dt.is_nan() || dt <= 0.0 {
-                    return Err(format!("invalid RK4 step {dt}"));
-                }
-                let n = ((t1 - t0) / dt).ceil().max(1.0) as usize;
-                let h = (t1 - t0) / n as f64;
-                let mut out = vec![0.0; x.len()];
-                for i in 0..n {
-                    let t = t0 + i as f64 * h;
-                    rk4_step(cl, t, &x, h, &mut out)?;
-                    std::mem::swap(&mut x, &mut out);
-                    check(t + h, &x)?;
-                    steps += 1;
-                }
-            }
-            Integrator::DormandPrince { .. } => {
-                steps += dormand_prince(cl, t0, t1, &mut x, &mut ctl, &mut |t, x| check(t, x))?;
-            }
-        }
-        // Logged samples sit on segment ends, every `every` segments.
-        if (k + 1) % every == 0 || k + 1 == nseg {
-            let held = cl.hold.take();
-            samples.push(sample(cl, t1, &x)?);
-            progress(t1);
-            cl.hold = held;
-        }
+        log.steps += integrate(lp, &mut x, t0, t1, opts.integrator, step)?;
+        let s = sample_at(lp, t1, &x)?;
+        log.samples.push(s);
+        progress(t1);
     }
-    cl.hold = None;
-    Ok(RunLog {
-        name: cl.algorithm.name().to_string(),
-        algorithm: cl.algorithm,
-        q_names: cl.model.q_names().iter().map(|s| s.to_string()).collect(),
-        z_names: cl.model.z_names().iter().map(|s| s.to_string()).collect(),
-        samples,
-        final_state: x,
-        steps,
-    })
+    lp.ctl.write_adaptive(&x[pl..]);
+    x.truncate(pl);
+    log.final_state = x;
+    Ok(())
 }

@@ -5,11 +5,13 @@
 //! The paper gives no masses, gains or initial state; [`CircleStudy::paper`] fixes them here,
 //! in one place.
 
-use crate::control::{Algorithm, ClosedLoop, DynamicGains, Noise, Robust};
+use crate::control::{Algorithm, DynamicGains, Noise, Robust};
+use crate::controller::registry::ControllerSpec;
+use crate::controller::Limits;
 use crate::integrate::Integrator;
 use crate::kinematic::LltGains;
 use crate::report::{summarize, write_csv, AlgorithmSummary};
-use crate::sim::{simulate_with_progress, RunLog, SimOptions};
+use crate::sim::{simulate_with, Plant, RunControl, RunLog, SimOptions};
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::{ParamSet, RobotModel};
 use serde::Serialize;
@@ -46,6 +48,10 @@ pub struct CircleStudy {
     pub sim: SimOptions,
     /// Opt-in robust modifications of the adaptive law (off in the paper's study).
     pub robust: Robust,
+    /// Whether the controllers enforce the description's limits: torque saturation with frozen
+    /// adaptation, faults outside the position and velocity limits (off in the paper's study,
+    /// whose controllers have no input limits).
+    pub limits: bool,
     /// Measurement noise seen by the controller (sampled-data runs only; none in the study).
     pub noise: Option<Noise>,
     /// Amplitudes of an unmodelled disturbance torque d_i(t) = A_i sin(1.3 t + i) on each entry
@@ -159,6 +165,7 @@ impl CircleStudy {
                 log_interval: 0.02,
             },
             robust: Robust::default(),
+            limits: false,
             noise: None,
             disturbance: Vec::new(),
             runs: RunSpec::paper_three()
@@ -194,6 +201,7 @@ pub fn run_algorithm<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         arm,
         study,
         &RunSpec::of(algorithm),
+        &RunControl::default(),
         &mut |_| {},
     )
 }
@@ -205,10 +213,10 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     arm: &A,
     study: &CircleStudy,
     spec: &RunSpec,
+    run: &RunControl,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunLog, String> {
     let d = model.dims();
-    let a_true = model.param_values(ParamSet::Standard).to_vec();
     let p = d.params(study.params);
     let (kw, ka) = (
         spec.k0_wheels.unwrap_or(study.k0_wheels),
@@ -229,17 +237,8 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         gamma: vec![study.gamma; p],
         params: study.params,
     };
-    let mut cl = ClosedLoop::new(
-        model,
-        platform,
-        arm,
-        study.llt,
-        gains,
-        spec.algorithm,
-        a_true,
-    )?;
-    cl.robust = study.robust.clone();
-    cl.noise = study.noise.clone();
+    let mut plant = Plant::nominal(model, study.params);
+    plant.noise = study.noise.clone();
     if !study.disturbance.is_empty() {
         if study.disturbance.len() != d.nz {
             return Err(format!(
@@ -249,15 +248,15 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
             ));
         }
         let amp = study.disturbance.clone();
-        cl.disturbance = Some(Box::new(move |t: f64| {
+        plant.disturbance = Some(Box::new(move |t: f64| {
             amp.iter()
                 .enumerate()
                 .map(|(i, a)| a * (1.3 * t + i as f64).sin())
                 .collect()
         }));
     }
-    let a_hat0: Vec<f64> = cl
-        .a_true_set()
+    let a_hat0: Vec<f64> = plant
+        .a_true_set
         .iter()
         .map(|a| a * study.guess_factor)
         .collect();
@@ -273,7 +272,25 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     q0[5..].copy_from_slice(&study.arm0);
     let mut z0 = vec![0.0; d.nz];
     z0[..2].copy_from_slice(&study.eta0);
-    let x0 = cl.initial_state(&q0, &z0, &a_hat0)?;
+    let limits = if study.limits {
+        Limits::of_model(model)
+    } else {
+        Limits::none()
+    };
+    let spec_c = ControllerSpec {
+        algorithm: spec.algorithm,
+        llt: study.llt,
+        gains: &gains,
+        robust: &study.robust,
+        a_true: &plant.a_true,
+        a_true_set: &plant.a_true_set,
+        a_hat0: &a_hat0,
+        limits,
+    };
+    let mut ctl = spec
+        .algorithm
+        .build(model, platform, arm, spec_c)
+        .map_err(|e| e.to_string())?;
     let mut sim = study.sim;
     if let Some(t) = spec.t_end {
         sim.t_end = t;
@@ -281,7 +298,7 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     if let Some(l) = spec.log_interval {
         sim.log_interval = l;
     }
-    let mut log = simulate_with_progress(&mut cl, x0, &sim, progress)
+    let mut log = simulate_with(&mut *ctl, &plant, &q0, &z0, &sim, run, progress)
         .map_err(|e| format!("{}: {e}", spec.name))?;
     log.name = spec.name.clone();
     Ok(log)
@@ -301,27 +318,50 @@ pub fn run_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     study: &CircleStudy,
     out: &Path,
 ) -> Result<(StudySummary, Vec<RunLog>), String> {
-    run_study_with(model, platform, arm, study, out, &mut |_, _| {})
+    run_study_with(
+        model,
+        platform,
+        arm,
+        study,
+        out,
+        &RunControl::default(),
+        &mut |_, _| {},
+    )
 }
 
-/// [`run_study`], reporting (run index, simulated time) to `progress`.
+/// [`run_study`], started and stopped by `run` (a study of one run only: see
+/// [`RunControl`]; the stopped run's log holds the checkpoint), reporting (run index, simulated
+/// time) to `progress`.
 pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     model: &M,
     platform: &T,
     arm: &A,
     study: &CircleStudy,
     out: &Path,
+    run: &RunControl,
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<(StudySummary, Vec<RunLog>), String> {
     if study.runs.is_empty() {
         return Err("no run to do: the study lists no algorithm".into());
     }
+    if (run.stop_at.is_some() || run.resume.is_some()) && study.runs.len() != 1 {
+        return Err(format!(
+            "stopping or resuming a run needs a scenario of one run; this one has {}",
+            study.runs.len()
+        ));
+    }
     let start = std::time::Instant::now();
     let mut logs = Vec::new();
     for (k, spec) in study.runs.iter().enumerate() {
-        logs.push(run_spec(model, platform, arm, study, spec, &mut |t| {
-            progress(k, t)
-        })?);
+        logs.push(run_spec(
+            model,
+            platform,
+            arm,
+            study,
+            spec,
+            run,
+            &mut |t| progress(k, t),
+        )?);
     }
     let wall = start.elapsed().as_secs_f64();
     let tol = match study.sim.integrator {

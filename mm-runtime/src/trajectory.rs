@@ -6,14 +6,13 @@
 //! `xdot_d = cos(theta_d) v_d`, `ydot_d = sin(theta_d) v_d`, `thetadot_d = w_d`, and
 //! [`constraint_violation`] measures how far a trajectory is from satisfying it.
 
-use crate::Scalar;
-use num_dual::{Dual, Dual2, DualNum};
-use std::f64::consts::PI;
+use crate::real::{Dual, Dual2, Real};
+use core::f64::consts::PI;
 
 /// A desired platform motion (x_d(t), y_d(t), theta_d(t)).
 pub trait PlatformTrajectory: Send + Sync {
     /// The desired pose at time `t`, for any dual-number scalar.
-    fn pose<D: Scalar>(&self, t: D) -> [D; 3];
+    fn pose<D: Real>(&self, t: D) -> [D; 3];
 }
 
 /// A desired manipulator motion q_rd(t).
@@ -24,8 +23,9 @@ pub trait ArmTrajectory: Send + Sync {
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
-    /// The desired joint positions at time `t`.
-    fn position<D: Scalar>(&self, t: D, out: &mut [D]);
+    /// The desired position of joint `joint` (0-based, below [`ArmTrajectory::len`]) at time
+    /// `t`.
+    fn position<D: Real>(&self, joint: usize, t: D) -> D;
 }
 
 /// The desired platform state at one time: pose, v_d, w_d (and their derivative parts when the
@@ -45,7 +45,7 @@ pub struct DesiredPlatform<D> {
 }
 
 /// Evaluates a platform trajectory with its first derivative (by dual numbers over `D`).
-pub fn desired_platform<T: PlatformTrajectory, D: Scalar>(traj: &T, t: D) -> DesiredPlatform<D> {
+pub fn desired_platform<T: PlatformTrajectory, D: Real>(traj: &T, t: D) -> DesiredPlatform<D> {
     let p = traj.pose(Dual::new(t, D::from(1.0)));
     let (x, y, th) = (p[0].re, p[1].re, p[2].re);
     let (xd, yd, thd) = (p[0].eps, p[1].eps, p[2].eps);
@@ -65,16 +65,30 @@ pub fn constraint_violation<T: PlatformTrajectory>(traj: &T, t: f64) -> f64 {
     -p[0].eps * p[2].re.sin() + p[1].eps * p[2].re.cos()
 }
 
-/// Position, velocity and acceleration of an arm trajectory at `t` (by second-order duals).
+/// Position, velocity and acceleration of an arm trajectory at `t` (by second-order duals),
+/// written into the first `traj.len()` entries of `q`, `qd` and `qdd`.
+pub fn arm_state_into<T: ArmTrajectory>(
+    traj: &T,
+    t: f64,
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &mut [f64],
+) {
+    for j in 0..traj.len() {
+        let (v, d1, d2) = traj.position(j, Dual2::variable2(t)).parts();
+        q[j] = v;
+        qd[j] = d1;
+        qdd[j] = d2;
+    }
+}
+
+/// [`arm_state_into`] into new vectors.
+#[cfg(feature = "std")]
 pub fn arm_state<T: ArmTrajectory>(traj: &T, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = traj.len();
-    let mut v = vec![Dual2::from(0.0); n];
-    traj.position(Dual2::new(t, 1.0, 0.0), &mut v);
-    (
-        v.iter().map(|d| d.re).collect(),
-        v.iter().map(|d| d.v1).collect(),
-        v.iter().map(|d| d.v2).collect(),
-    )
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    arm_state_into(traj, t, &mut q, &mut qd, &mut qdd);
+    (q, qd, qdd)
 }
 
 /// The paper's circle: x_d = R sin(w t), y_d = -R cos(w t), theta_d = w t (R = 10, w = 1 in
@@ -97,7 +111,7 @@ impl Default for Circle {
 }
 
 impl PlatformTrajectory for Circle {
-    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+    fn pose<D: Real>(&self, t: D) -> [D; 3] {
         let a = t * self.rate;
         [a.sin() * self.radius, -a.cos() * self.radius, a]
     }
@@ -115,7 +129,7 @@ pub struct Line {
 }
 
 impl PlatformTrajectory for Line {
-    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+    fn pose<D: Real>(&self, t: D) -> [D; 3] {
         let s = t * self.speed;
         [
             s * self.heading.cos() + self.start[0],
@@ -142,7 +156,7 @@ pub struct FigureEight {
 }
 
 impl PlatformTrajectory for FigureEight {
-    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+    fn pose<D: Real>(&self, t: D) -> [D; 3] {
         // Differentiate the position once more inside to get the tangent direction.
         let p = |s: Dual<D>| {
             let a = s * self.rate;
@@ -167,6 +181,16 @@ impl PlatformTrajectory for FigureEight {
     }
 }
 
+/// One segment of [`Waypoints`]: its start time and, per coordinate, the quintic coefficients
+/// c0..c5 in the local time s = t - start.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Segment {
+    /// Start time of the segment.
+    pub start: f64,
+    /// Per coordinate (x, y, theta): c0..c5.
+    pub coefs: [[f64; 6]; 3],
+}
+
 /// A piecewise quintic through waypoints (x, y, theta) at given times, with zero velocity and
 /// acceleration at the first and last waypoint and velocities at the inner waypoints from the
 /// neighbouring slopes. Each coordinate is interpolated on its own, so the nonholonomic
@@ -177,74 +201,117 @@ impl PlatformTrajectory for FigureEight {
 /// of 2 pi to lie within pi of the previous one, so that a heading given as 3.0 then -3.0 turns
 /// by 0.28 rad, not by -6 rad (theta_e is never wrapped, so the law would follow the long
 /// way round).
+///
+/// `S` holds the segments: a `Vec<Segment>` from [`Waypoints::new`], or a caller's buffer from
+/// [`Waypoints::new_in`] (no allocation).
 #[derive(Clone, Debug)]
-pub struct Waypoints {
-    times: Vec<f64>,
-    // Per segment, per coordinate: quintic coefficients c0..c5 in the local time s = t - t_k.
-    coefs: Vec<[[f64; 6]; 3]>,
+pub struct Waypoints<S> {
+    segments: S,
 }
 
-impl Waypoints {
-    /// A trajectory through `points` at `times` (strictly increasing, at least two).
-    pub fn new(times: &[f64], points: &[[f64; 3]]) -> Result<Waypoints, String> {
-        if times.len() < 2 || times.len() != points.len() {
-            return Err("waypoints need at least two times and one point per time".into());
-        }
-        if times.windows(2).any(|w| w[1] <= w[0]) || times.iter().any(|t| !t.is_finite()) {
-            return Err("waypoint times must be finite and strictly increasing".into());
-        }
-        if points.iter().flatten().any(|v| !v.is_finite()) {
-            return Err("waypoint poses must be finite".into());
-        }
-        let mut points = points.to_vec();
-        for k in 1..points.len() {
-            let prev = points[k - 1][2];
-            let turns = ((prev - points[k][2]) / (2.0 * PI)).round();
-            points[k][2] += 2.0 * PI * turns;
-        }
-        let n = times.len();
-        let mut vel = vec![[0.0; 3]; n];
-        for k in 1..n - 1 {
+/// Checks waypoint times and poses.
+fn check_waypoints(times: &[f64], points: &[[f64; 3]]) -> Result<(), &'static str> {
+    if times.len() < 2 || times.len() != points.len() {
+        return Err("waypoints need at least two times and one point per time");
+    }
+    if times.windows(2).any(|w| w[1] <= w[0]) || times.iter().any(|t| !t.is_finite()) {
+        return Err("waypoint times must be finite and strictly increasing");
+    }
+    if points.iter().flatten().any(|v| !v.is_finite()) {
+        return Err("waypoint poses must be finite");
+    }
+    Ok(())
+}
+
+/// Waypoint `k` with its heading unwrapped against the previous (unwrapped) one.
+fn unwrapped(points: &[[f64; 3]], k: usize, prev_theta: f64) -> [f64; 3] {
+    let mut p = points[k];
+    if k > 0 {
+        let turns = libm::round((prev_theta - p[2]) / (2.0 * PI));
+        p[2] += 2.0 * PI * turns;
+    }
+    p
+}
+
+/// Fills `out` (one entry per interval) with the quintic segments.
+fn fill_segments(times: &[f64], points: &[[f64; 3]], out: &mut [Segment]) {
+    let n = times.len();
+    // Unwrapped points k-1, k, k+1 as the loop moves along.
+    let mut cur = unwrapped(points, 0, 0.0);
+    let mut next = unwrapped(points, 1, cur[2]);
+    let mut v_cur = [0.0; 3];
+    for k in 0..n - 1 {
+        let after = (k + 2 < n).then(|| unwrapped(points, k + 2, next[2]));
+        let mut v_next = [0.0; 3];
+        if let Some(a) = after {
             for c in 0..3 {
-                let s0 = (points[k][c] - points[k - 1][c]) / (times[k] - times[k - 1]);
-                let s1 = (points[k + 1][c] - points[k][c]) / (times[k + 1] - times[k]);
-                vel[k][c] = 0.5 * (s0 + s1);
+                let s0 = (next[c] - cur[c]) / (times[k + 1] - times[k]);
+                let s1 = (a[c] - next[c]) / (times[k + 2] - times[k + 1]);
+                v_next[c] = 0.5 * (s0 + s1);
             }
         }
-        let mut coefs = Vec::with_capacity(n - 1);
-        for k in 0..n - 1 {
-            let h = times[k + 1] - times[k];
-            let mut seg = [[0.0; 6]; 3];
-            for c in 0..3 {
-                let (p0, p1, v0, v1) = (points[k][c], points[k + 1][c], vel[k][c], vel[k + 1][c]);
-                // Quintic with zero end accelerations.
-                let d = p1 - p0 - v0 * h;
-                let e = v1 - v0;
-                let c3 = (10.0 * d - 4.0 * e * h) / h.powi(3);
-                let c4 = (-15.0 * d + 7.0 * e * h) / h.powi(4);
-                let c5 = (6.0 * d - 3.0 * e * h) / h.powi(5);
-                seg[c] = [p0, v0, 0.0, c3, c4, c5];
-            }
-            coefs.push(seg);
+        let h = times[k + 1] - times[k];
+        let mut seg = Segment {
+            start: times[k],
+            coefs: [[0.0; 6]; 3],
+        };
+        for c in 0..3 {
+            let (p0, p1, v0, v1) = (cur[c], next[c], v_cur[c], v_next[c]);
+            // Quintic with zero end accelerations.
+            let d = p1 - p0 - v0 * h;
+            let e = v1 - v0;
+            let c3 = (10.0 * d - 4.0 * e * h) / (h * h * h);
+            let c4 = (-15.0 * d + 7.0 * e * h) / (h * h * h * h);
+            let c5 = (6.0 * d - 3.0 * e * h) / (h * h * h * h * h);
+            seg.coefs[c] = [p0, v0, 0.0, c3, c4, c5];
         }
-        Ok(Waypoints {
-            times: times.to_vec(),
-            coefs,
-        })
+        out[k] = seg;
+        cur = next;
+        v_cur = v_next;
+        if let Some(a) = after {
+            next = a;
+        }
     }
 }
 
-impl PlatformTrajectory for Waypoints {
-    fn pose<D: Scalar>(&self, t: D) -> [D; 3] {
+#[cfg(feature = "std")]
+impl Waypoints<Vec<Segment>> {
+    /// A trajectory through `points` at `times` (strictly increasing, at least two).
+    pub fn new(times: &[f64], points: &[[f64; 3]]) -> Result<Self, String> {
+        check_waypoints(times, points)?;
+        let mut segments = vec![Segment::default(); times.len() - 1];
+        fill_segments(times, points, &mut segments);
+        Ok(Waypoints { segments })
+    }
+}
+
+impl<'a> Waypoints<&'a mut [Segment]> {
+    /// [`Waypoints::new`] into a caller's buffer of at least `times.len() - 1` segments, without
+    /// allocation.
+    pub fn new_in(
+        times: &[f64],
+        points: &[[f64; 3]],
+        buffer: &'a mut [Segment],
+    ) -> Result<Self, &'static str> {
+        check_waypoints(times, points)?;
+        if buffer.len() < times.len() - 1 {
+            return Err("the segment buffer is shorter than the number of waypoint intervals");
+        }
+        let segments = &mut buffer[..times.len() - 1];
+        fill_segments(times, points, segments);
+        Ok(Waypoints { segments })
+    }
+}
+
+impl<S: AsRef<[Segment]> + Send + Sync> PlatformTrajectory for Waypoints<S> {
+    fn pose<D: Real>(&self, t: D) -> [D; 3] {
+        let segs = self.segments.as_ref();
         let tr = t.re();
-        let k = match self.times.iter().rposition(|&tk| tk <= tr) {
-            Some(k) => k.min(self.coefs.len() - 1),
-            None => 0,
-        };
-        let s = t - self.times[k];
+        let k = segs.iter().rposition(|s| s.start <= tr).unwrap_or(0);
+        let s = t - segs[k].start;
         let mut out = [D::from(0.0); 3];
         for (c, o) in out.iter_mut().enumerate() {
-            let a = &self.coefs[k][c];
+            let a = &segs[k].coefs[c];
             let mut acc = D::from(a[5]);
             for i in (0..5).rev() {
                 acc = acc * s + a[i];
@@ -255,46 +322,47 @@ impl PlatformTrajectory for Waypoints {
     }
 }
 
-/// A constant arm posture.
+/// A constant arm posture; `S` holds the joint positions (a `Vec<f64>`, an array or a slice).
 #[derive(Clone, Debug)]
-pub struct ConstantArm(pub Vec<f64>);
+pub struct ConstantArm<S>(pub S);
 
-impl ArmTrajectory for ConstantArm {
+impl<S: AsRef<[f64]> + Send + Sync> ArmTrajectory for ConstantArm<S> {
     fn len(&self) -> usize {
-        self.0.len()
+        self.0.as_ref().len()
     }
-    fn position<D: Scalar>(&self, _t: D, out: &mut [D]) {
-        for (o, &v) in out.iter_mut().zip(&self.0) {
-            *o = D::from(v);
-        }
+    fn position<D: Real>(&self, joint: usize, _t: D) -> D {
+        D::from(self.0.as_ref()[joint])
     }
 }
 
-/// A sinusoidal arm motion q_i = c_i + A_i sin(w_i t).
+/// A sinusoidal arm motion q_i = c_i + A_i sin(w_i t); `S` holds one value per joint.
 #[derive(Clone, Debug)]
-pub struct SineArm {
+pub struct SineArm<S> {
     /// Centres c_i.
-    pub centre: Vec<f64>,
+    pub centre: S,
     /// Amplitudes A_i.
-    pub amplitude: Vec<f64>,
+    pub amplitude: S,
     /// Rates w_i.
-    pub rate: Vec<f64>,
+    pub rate: S,
 }
 
-impl ArmTrajectory for SineArm {
+impl<S: AsRef<[f64]> + Send + Sync> ArmTrajectory for SineArm<S> {
     fn len(&self) -> usize {
-        self.centre.len()
+        self.centre.as_ref().len()
     }
-    fn position<D: Scalar>(&self, t: D, out: &mut [D]) {
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = (t * self.rate[i]).sin() * self.amplitude[i] + self.centre[i];
-        }
+    fn position<D: Real>(&self, joint: usize, t: D) -> D {
+        let (c, a, w) = (
+            self.centre.as_ref()[joint],
+            self.amplitude.as_ref()[joint],
+            self.rate.as_ref()[joint],
+        );
+        (t * w).sin() * a + c
     }
 }
 
 /// The paper's desired arm posture (pi/2, 1, pi/2).
-pub fn paper_arm() -> ConstantArm {
-    ConstantArm(vec![PI / 2.0, 1.0, PI / 2.0])
+pub fn paper_arm() -> ConstantArm<[f64; 3]> {
+    ConstantArm([PI / 2.0, 1.0, PI / 2.0])
 }
 
 #[cfg(test)]
@@ -427,9 +495,9 @@ mod tests {
     #[test]
     fn arm_derivatives_are_exact() {
         let a = SineArm {
-            centre: vec![1.0],
-            amplitude: vec![0.5],
-            rate: vec![2.0],
+            centre: [1.0],
+            amplitude: [0.5],
+            rate: [2.0],
         };
         let (q, qd, qdd) = arm_state(&a, 0.3);
         assert!((q[0] - (1.0 + 0.5 * (0.6f64).sin())).abs() < 1e-15);

@@ -1881,6 +1881,33 @@ impl Rtr20 {
     ];
     /// The axle midpoint in the root frame.
     pub const AXLE_MIDPOINT: [f64; 3] = [0.3_f64, 0.0_f64, 0.0_f64];
+    /// The actuator's largest |u_i| per entry of z (N m or N; infinite: not given).
+    pub const EFFORT_LIMITS: [f64; 5] = [
+        f64::INFINITY,
+        f64::INFINITY,
+        200.0_f64,
+        500.0_f64,
+        100.0_f64,
+    ];
+    /// The largest |z_i| per entry of z (infinite: not given).
+    pub const VELOCITY_LIMITS: [f64; 5] = [
+        f64::INFINITY,
+        f64::INFINITY,
+        3.0_f64,
+        1.0_f64,
+        3.0_f64,
+    ];
+    /// `[lower, upper]` per entry of q (infinite: not limited).
+    pub const POSITION_LIMITS: [[f64; 2]; 8] = [
+        [f64::NEG_INFINITY, f64::INFINITY],
+        [f64::NEG_INFINITY, f64::INFINITY],
+        [f64::NEG_INFINITY, f64::INFINITY],
+        [f64::NEG_INFINITY, f64::INFINITY],
+        [f64::NEG_INFINITY, f64::INFINITY],
+        [(-3.14159_f64), 3.14159_f64],
+        [0.0_f64, 1.5_f64],
+        [(-3.14159_f64), 3.14159_f64],
+    ];
     /// Gbar(q) (N x (m+p)): qdot = Gbar(q) z, the rolling constraints' null space G in the platform block, the identity for the manipulator (paper (2), (7)).
     #[inline]
     pub fn gbar(
@@ -7389,6 +7416,15 @@ impl ::mm_runtime::RobotModel for Rtr20 {
     }
     fn base_map(&self) -> &[f64] {
         &Self::BASE_MAP
+    }
+    fn effort_limits(&self) -> &[f64] {
+        &Self::EFFORT_LIMITS
+    }
+    fn velocity_limits(&self) -> &[f64] {
+        &Self::VELOCITY_LIMITS
+    }
+    fn position_limits(&self) -> &[[f64; 2]] {
+        &Self::POSITION_LIMITS
     }
     fn platform(&self) -> ::mm_runtime::PlatformGeometry {
         ::mm_runtime::PlatformGeometry {

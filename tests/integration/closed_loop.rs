@@ -1,9 +1,9 @@
 //! Closed-loop behaviour of the paper's controllers on the generated rtr_2_0 model.
 
-use crate::support::Rtr20;
-use mm_runtime::control::{Algorithm, ClosedLoop, DynamicGains};
+use crate::support::{adaptive, Rtr20};
+use mm_runtime::control::{Algorithm, DynamicGains};
 use mm_runtime::integrate::Integrator;
-use mm_runtime::sim::{simulate, SimOptions};
+use mm_runtime::sim::{simulate, Plant, SimOptions};
 use mm_runtime::study::{run_algorithm, CircleStudy};
 use mm_runtime::trajectory::{paper_arm, Circle};
 use mm_runtime::{ParamSet, RobotModel};
@@ -176,29 +176,19 @@ fn a_divergent_loop_stops_with_the_time_and_the_quantity() {
     };
     let circle = Circle::default();
     let arm = paper_arm();
-    let a = Rtr20.param_values(ParamSet::Standard).to_vec();
-    let mut cl = ClosedLoop::new(
-        &Rtr20,
-        &circle,
-        &arm,
-        Default::default(),
-        gains,
-        Algorithm::Adaptive,
-        a,
-    )
-    .unwrap();
     let mut q0 = vec![0.0; d.n];
     q0[1] = -10.0;
     q0[5..].copy_from_slice(&[1.0, 1.0, 1.0]);
     let guess = vec![1e6; d.p_base];
-    let x0 = cl.initial_state(&q0, &vec![0.0; d.nz], &guess).unwrap();
+    let mut cl = adaptive(&Rtr20, &circle, &arm, Default::default(), &gains, &guess).unwrap();
+    let plant = Plant::nominal(&Rtr20, ParamSet::Base);
     let opts = SimOptions {
         t_end: 5.0,
         integrator: Integrator::Rk4 { dt: 1e-3 },
         control_rate: None,
         log_interval: 0.01,
     };
-    let err = simulate(&mut cl, x0, &opts).unwrap_err();
+    let err = simulate(&mut *cl, &plant, &q0, &vec![0.0; d.nz], &opts).unwrap_err();
     assert!(err.starts_with("t = "), "{err}");
     assert!(
         err.contains("state[") || err.contains("u[") || err.contains("Q*"),
@@ -222,31 +212,17 @@ fn gains_outside_their_bounds_are_refused() {
         eps: 0.6,
         ..Default::default()
     };
-    let e = ClosedLoop::new(
-        &Rtr20,
-        &circle,
-        &arm,
-        llt,
-        gains.clone(),
-        Algorithm::Adaptive,
-        a.clone(),
-    )
-    .err()
-    .unwrap();
+    let e = adaptive(&Rtr20, &circle, &arm, llt, &gains, &a)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("eps"), "{e}");
-    let mut g = gains;
+    let mut g = gains.clone();
     g.k0[0] = 0.0;
-    let e = ClosedLoop::new(
-        &Rtr20,
-        &circle,
-        &arm,
-        Default::default(),
-        g,
-        Algorithm::Adaptive,
-        a,
-    )
-    .err()
-    .unwrap();
+    let e = adaptive(&Rtr20, &circle, &arm, Default::default(), &g, &a)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("K(0)"), "{e}");
 }
 

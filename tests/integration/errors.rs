@@ -98,7 +98,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "json_unknown_field.json",
-        "error: tests/fixtures/errors/json_unknown_field.json: line 4, column 12: unknown field `platfrom`, expected one of `name`, `urdf`, `links`, `joints`, `platform`, `lock`, `actuated`, `inertials`",
+        "error: tests/fixtures/errors/json_unknown_field.json: line 4, column 12: unknown field `platfrom`, expected one of `name`, `urdf`, `links`, `joints`, `platform`, `lock`, `actuated`, `inertials`, `effort`, `velocity`",
     ),
     (
         "json_wrong_type.json",
@@ -251,6 +251,14 @@ const CASES: &[(&str, &str)] = &[
     (
         "inverted_limits.urdf",
         "error: tests/fixtures/errors/inverted_limits.urdf: joint 'arm_joint': invalid limits [1.5, -1.5]",
+    ),
+    (
+        "negative_effort.urdf",
+        "error: tests/fixtures/errors/negative_effort.urdf: joint 'arm_joint': effort limit = -10: must be a number > 0 (or infinite)",
+    ),
+    (
+        "json_effort_unknown_joint.json",
+        "error: tests/fixtures/errors/json_effort_unknown_joint.json: effort 'arm_jont': no joint of that name in the description",
     ),
     (
         "mimic_missing_leader.urdf",

@@ -4,6 +4,7 @@
 mod support;
 
 mod closed_loop;
+mod controller;
 mod emitted_model;
 mod errors;
 mod eval_cli;

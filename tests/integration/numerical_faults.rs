@@ -2,15 +2,15 @@
 //! and its value; nothing non-finite reaches a log. And a long run of the pure law stays
 //! bounded and converged with flat memory.
 
-use crate::support::Rtr20;
-use mm_runtime::control::{Algorithm, ClosedLoop, DynamicGains};
+use crate::support::{adaptive, Rtr20};
+use mm_runtime::control::{Algorithm, DynamicGains};
 use mm_runtime::integrate::Integrator;
 use mm_runtime::kinematic::{lee_lee_teng, LltGains};
-use mm_runtime::sim::{simulate, SimOptions};
+use mm_runtime::real::Dual64;
+use mm_runtime::sim::{simulate, Plant, RunLog, SimOptions};
 use mm_runtime::study::{run_algorithm, CircleStudy};
 use mm_runtime::trajectory::{desired_platform, paper_arm, Circle, Waypoints};
 use mm_runtime::{Dims, ParamSet, PlatformGeometry, RobotModel};
-use num_dual::Dual64;
 
 fn opts(t_end: f64) -> SimOptions {
     SimOptions {
@@ -30,20 +30,31 @@ fn gains(d: Dims, k0: f64) -> DynamicGains {
     }
 }
 
-fn start(
-    cl: &mut ClosedLoop<
-        '_,
-        impl RobotModel,
-        impl mm_runtime::trajectory::PlatformTrajectory,
-        impl mm_runtime::trajectory::ArmTrajectory,
-    >,
-) -> Vec<f64> {
-    let d = cl.model.dims();
+/// Runs the adaptive law (base parameters, a_hat(0) the true values, K(0) = `k0`) on `model`
+/// along `platform` and the paper's arm motion, continuous timing, RK4 at 1 ms.
+fn run_adaptive<M: RobotModel>(
+    model: &M,
+    platform: &impl mm_runtime::trajectory::PlatformTrajectory,
+    k0: f64,
+    t_end: f64,
+) -> Result<RunLog, String> {
+    let d = model.dims();
+    let plant = Plant::nominal(model, ParamSet::Base);
+    let g = gains(d, k0);
+    let arm = paper_arm();
+    let mut cl = adaptive(
+        model,
+        platform,
+        &arm,
+        LltGains::default(),
+        &g,
+        &plant.a_true_set,
+    )
+    .map_err(|e| e.to_string())?;
     let mut q0 = vec![0.0; d.n];
     q0[1] = -10.0;
     q0[5..].copy_from_slice(&[1.5, 1.0, 1.5]);
-    let a0: Vec<f64> = cl.a_true_set().to_vec();
-    cl.initial_state(&q0, &vec![0.0; d.nz], &a0).unwrap()
+    simulate(&mut *cl, &plant, &q0, &vec![0.0; d.nz], &opts(t_end))
 }
 
 #[test]
@@ -54,20 +65,7 @@ fn a_trajectory_that_breaks_the_constraint_is_stopped() {
         &[[0.0, -10.0, 0.0], [1.0, -10.0, 0.0], [3.0, -9.0, 0.5]],
     )
     .unwrap();
-    let arm = paper_arm();
-    let a = Rtr20.param_values(ParamSet::Standard).to_vec();
-    let mut cl = ClosedLoop::new(
-        &Rtr20,
-        &w,
-        &arm,
-        LltGains::default(),
-        gains(Rtr20.dims(), 50.0),
-        Algorithm::Adaptive,
-        a,
-    )
-    .unwrap();
-    let x0 = start(&mut cl);
-    let err = simulate(&mut cl, x0, &opts(5.0)).unwrap_err();
+    let err = run_adaptive(&Rtr20, &w, 50.0, 5.0).unwrap_err();
     assert!(err.starts_with("t = "), "{err}");
     assert!(
         err.contains("nonholonomic constraint (20)") && err.contains("lateral velocity"),
@@ -170,23 +168,8 @@ impl RobotModel for BadInput {
 
 #[test]
 fn singular_and_ill_conditioned_input_matrices_are_stopped() {
-    let circle = Circle::default();
-    let arm = paper_arm();
     for scale in [0.0, 1e-14] {
-        let m = BadInput(scale);
-        let a = m.param_values(ParamSet::Standard).to_vec();
-        let mut cl = ClosedLoop::new(
-            &m,
-            &circle,
-            &arm,
-            LltGains::default(),
-            gains(m.dims(), 50.0),
-            Algorithm::Adaptive,
-            a,
-        )
-        .unwrap();
-        let x0 = start(&mut cl);
-        let err = simulate(&mut cl, x0, &opts(1.0)).unwrap_err();
+        let err = run_adaptive(&BadInput(scale), &Circle::default(), 50.0, 1.0).unwrap_err();
         assert!(
             err.starts_with("t = 0.000000 s: B* is singular or ill-conditioned; pivot ratio = "),
             "{err}"
@@ -196,21 +179,7 @@ fn singular_and_ill_conditioned_input_matrices_are_stopped() {
 
 #[test]
 fn huge_gains_stop_with_the_time_and_the_state_not_nan_in_a_log() {
-    let circle = Circle::default();
-    let arm = paper_arm();
-    let a = Rtr20.param_values(ParamSet::Standard).to_vec();
-    let mut cl = ClosedLoop::new(
-        &Rtr20,
-        &circle,
-        &arm,
-        LltGains::default(),
-        gains(Rtr20.dims(), 1e9),
-        Algorithm::Adaptive,
-        a,
-    )
-    .unwrap();
-    let x0 = start(&mut cl);
-    let err = simulate(&mut cl, x0, &opts(1.0)).unwrap_err();
+    let err = run_adaptive(&Rtr20, &Circle::default(), 1e9, 1.0).unwrap_err();
     assert!(err.starts_with("t = "), "{err}");
     assert!(
         err.contains("diverged") || err.contains("state[") || err.contains("u["),

@@ -56,10 +56,10 @@ fn robust_options_bound_what_the_pure_law_lets_grow() {
         .iter()
         .find(|(r, _)| r.name == "projection")
         .unwrap();
-    // The integrated estimates (the raw state, not the projected value the controller uses)
-    // stay within their box up to a small overshoot of one integration step.
+    // The estimates at the end of the run (the controller's own state) stay within their box
+    // up to a small overshoot of one sample period.
     let p = lo.len();
-    let raw = &plog.final_state[plog.final_state.len() - p..];
+    let raw = &plog.samples.last().unwrap().a_hat;
     let mut at_bound = 0;
     for i in 0..p {
         let tol = 1e-3 * (hi[i] - lo[i]).max(1e-6);
@@ -76,7 +76,7 @@ fn robust_options_bound_what_the_pure_law_lets_grow() {
     }
     // ... and the projection was active: the pure law leaves the same box.
     let (_, pure_log) = results.iter().find(|(r, _)| r.name == "pure law").unwrap();
-    let pure_raw = &pure_log.final_state[pure_log.final_state.len() - p..];
+    let pure_raw = &pure_log.samples.last().unwrap().a_hat;
     let outside = (0..p)
         .filter(|&i| pure_raw[i] < lo[i] || pure_raw[i] > hi[i])
         .count();

@@ -34,3 +34,33 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).expect("a scratch directory");
     d
 }
+
+/// The adaptive law of Theorem 1 on `model` through the controller registry, with the given
+/// kinematic gains, dynamic gains and a_hat(0) (in the gains' parameter set), no robust options
+/// and no actuator limits.
+pub fn adaptive<'a, M, T, A>(
+    model: &'a M,
+    platform: &'a T,
+    arm: &'a A,
+    llt: mm_runtime::kinematic::LltGains,
+    gains: &'a mm_runtime::control::DynamicGains,
+    a_hat0: &'a [f64],
+) -> Result<Box<dyn mm_runtime::controller::Controller + 'a>, mm_runtime::controller::Fault>
+where
+    M: mm_runtime::RobotModel,
+    T: mm_runtime::trajectory::PlatformTrajectory,
+    A: mm_runtime::trajectory::ArmTrajectory,
+{
+    static NO_ROBUST: std::sync::OnceLock<mm_runtime::control::Robust> = std::sync::OnceLock::new();
+    let spec = mm_runtime::controller::ControllerSpec {
+        algorithm: mm_runtime::controller::Algorithm::Adaptive,
+        llt,
+        gains,
+        robust: NO_ROBUST.get_or_init(Default::default),
+        a_true: a_hat0,
+        a_true_set: a_hat0,
+        a_hat0,
+        limits: mm_runtime::controller::Limits::none(),
+    };
+    mm_runtime::controller::Algorithm::Adaptive.build(model, platform, arm, spec)
+}

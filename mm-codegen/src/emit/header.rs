@@ -1,7 +1,7 @@
 //! The model type, its documentation and its constants (names, units, parameters, the base map,
 //! the platform geometry), up to the opening of its `impl` block.
 
-use super::{lit, EmitOptions};
+use super::{lit, lit_or_inf, EmitOptions};
 use crate::model::Model;
 use crate::strategy::Strategy;
 use std::fmt::Write;
@@ -15,6 +15,13 @@ fn strs(v: &[String]) -> String {
 
 fn floats(v: &[f64]) -> String {
     v.iter().map(|&x| lit(x)).collect::<Vec<_>>().join(", ")
+}
+
+fn limits(v: &[f64]) -> String {
+    v.iter()
+        .map(|&x| lit_or_inf(x))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The per-quantity strategy, for the type's documentation.
@@ -107,6 +114,12 @@ impl {ty} {{
     pub const VELOCITY_MAP: [f64; 6] = [{vmap}];
     /// The axle midpoint in the root frame.
     pub const AXLE_MIDPOINT: [f64; 3] = [{axle}];
+    /// The actuator's largest |u_i| per entry of z (N m or N; infinite: not given).
+    pub const EFFORT_LIMITS: [f64; {nz}] = [{effort}];
+    /// The largest |z_i| per entry of z (infinite: not given).
+    pub const VELOCITY_LIMITS: [f64; {nz}] = [{velocity}];
+    /// `[lower, upper]` per entry of q (infinite: not limited).
+    pub const POSITION_LIMITS: [[f64; 2]; {n}] = [{position}];
 "#,
         name = m.name,
         source = opts.source,
@@ -133,6 +146,14 @@ impl {ty} {{
                 .collect::<Vec<_>>()
         ),
         axle = floats(&[pl.axle_midpoint.x, pl.axle_midpoint.y, pl.axle_midpoint.z]),
+        effort = limits(&m.effort_limits()),
+        velocity = limits(&m.velocity_limits()),
+        position = m
+            .position_limits()
+            .iter()
+            .map(|[lo, hi]| format!("[{}, {}]", lit_or_inf(*lo), lit_or_inf(*hi)))
+            .collect::<Vec<_>>()
+            .join(", "),
     );
     out
 }

@@ -51,6 +51,17 @@ pub fn type_name_for(robot: &str) -> String {
     s
 }
 
+/// A literal that may be infinite (limits).
+fn lit_or_inf(x: f64) -> String {
+    if x == f64::INFINITY {
+        "f64::INFINITY".into()
+    } else if x == f64::NEG_INFINITY {
+        "f64::NEG_INFINITY".into()
+    } else {
+        lit(x)
+    }
+}
+
 fn lit(x: f64) -> String {
     if x.is_finite() {
         let s = format!("{x:?}");

@@ -18,6 +18,9 @@ impl {rt}::RobotModel for {ty} {{
         match set {{ {rt}::ParamSet::Standard => &Self::PARAM_VALUES, {rt}::ParamSet::Base => &Self::BASE_PARAM_VALUES }}
     }}
     fn base_map(&self) -> &[f64] {{ &Self::BASE_MAP }}
+    fn effort_limits(&self) -> &[f64] {{ &Self::EFFORT_LIMITS }}
+    fn velocity_limits(&self) -> &[f64] {{ &Self::VELOCITY_LIMITS }}
+    fn position_limits(&self) -> &[[f64; 2]] {{ &Self::POSITION_LIMITS }}
     fn platform(&self) -> {rt}::PlatformGeometry {{
         {rt}::PlatformGeometry {{ radius: Self::WHEEL_RADIUS, track: Self::TRACK, velocity_map: Self::VELOCITY_MAP, axle_midpoint: Self::AXLE_MIDPOINT }}
     }}

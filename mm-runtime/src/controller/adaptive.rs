@@ -1,0 +1,463 @@
+//! The adaptive law of Theorem 1:
+//! `u = B*^-1 (Y_k(zd_dot, z_d, e_z, z, q) a_hat - K e_z)`, `dK_i/dt = e_z,i^2`,
+//! `d a_hat/dt = -Gamma^-1 Y_k^T e_z`, with the opt-in robust modifications, torque saturation
+//! and anti-windup. With adaptation off it is Slotine-Li with known parameters (constant K,
+//! a_hat fixed at the value given).
+
+use super::layer::{KinematicLayer, PlatformRef, RefParts};
+use super::limits::{AntiWindup, Limits};
+use super::linalg::solve_b_star;
+use super::workspace::Carver;
+use super::{
+    check_finite, check_len, Command, CommandKind, Controller, ControllerState, Fault, Measurement,
+    Report,
+};
+use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
+use crate::{Dims, ParamSet, RobotModel};
+
+/// Opt-in robust modifications of the adaptive law; all off by default.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RobustOptions<'a> {
+    /// sigma-modification of the gains: dK_i/dt = e_z,i^2 - sigma_k (K_i - K_i(0)); 0 is off.
+    pub sigma_k: f64,
+    /// sigma-modification of the estimates: d a_hat/dt = -Gamma^-1 (Y_k^T e_z + sigma_a
+    /// (a_hat - a_hat(0))); 0 is off.
+    pub sigma_a: f64,
+    /// Dead zone: dK_i/dt = 0 while |e_z,i| <= dead_zone, and d a_hat/dt = 0 while every
+    /// |e_z,i| <= dead_zone; 0 is off.
+    pub dead_zone: f64,
+    /// Projection of a_hat onto the box [lower, upper].
+    pub projection: Option<(&'a [f64], &'a [f64])>,
+    /// Projection of the gains onto `K_i <= gain_bound[i]`.
+    pub gain_bound: Option<&'a [f64]>,
+}
+
+/// Settings of an [`Adaptive`] controller.
+#[derive(Clone, Copy, Debug)]
+pub struct AdaptiveConfig<'a> {
+    /// The kinematic layer.
+    pub layer: KinematicLayer,
+    /// Lambda (diagonal), one per manipulator joint.
+    pub lambda: &'a [f64],
+    /// K(0) (diagonal), one per entry of z.
+    pub k0: &'a [f64],
+    /// Gamma (diagonal), one per parameter of the set.
+    pub gamma: &'a [f64],
+    /// a_hat(0), in the parameter set.
+    pub a_hat0: &'a [f64],
+    /// The parameter set of the regressor.
+    pub params: ParamSet,
+    /// Robust modifications.
+    pub robust: RobustOptions<'a>,
+    /// Actuator limits.
+    pub limits: Limits<'a>,
+    /// Whether K and a_hat adapt; `false` is Slotine-Li with known parameters.
+    pub adapt: bool,
+}
+
+/// The adaptive controller of Theorem 1 (see the module docs of [`crate::controller`]).
+pub struct Adaptive<'a, M, T, A, S> {
+    model: &'a M,
+    platform: &'a T,
+    arm: &'a A,
+    cfg: AdaptiveConfig<'a>,
+    dims: Dims,
+    p: usize,
+    ws: S,
+    t_last: Option<f64>,
+    cmd: Command,
+    plat: PlatformRef,
+}
+
+/// The named slices of the workspace.
+struct Parts<'w> {
+    k: &'w mut [f64],
+    a_hat: &'w mut [f64],
+    k_dot: &'w mut [f64],
+    a_hat_dot: &'w mut [f64],
+    r: RefParts<'w>,
+    y_t_e: &'w mut [f64],
+    b_star: &'w mut [f64],
+    lu: &'w mut [f64],
+}
+
+fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
+    let (n, nz) = (d.n, d.nz);
+    let np = nz - 2;
+    let mut c = Carver::new(ws);
+    Parts {
+        k: c.take(nz),
+        a_hat: c.take(p),
+        k_dot: c.take(nz),
+        a_hat_dot: c.take(p),
+        r: RefParts {
+            gbar: c.take(n * nz),
+            qdot: c.take(n),
+            zd: c.take(nz),
+            zd_dot: c.take(nz),
+            e_z: c.take(nz),
+            e: c.take(np),
+            qa: c.take(np),
+            qad: c.take(np),
+            qadd: c.take(np),
+        },
+        y_t_e: c.take(p),
+        b_star: c.take(nz * nz),
+        lu: c.take(nz * nz),
+    }
+}
+
+/// Checks that every entry of a gain is positive and finite.
+pub(crate) fn positive_gain(name: &'static str, v: &[f64]) -> Result<(), Fault> {
+    match v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+        Some(index) => Err(Fault::Gain {
+            name,
+            index: Some(index),
+            value: v[index],
+            bound: "must be positive and finite",
+            limit: None,
+        }),
+        None => Ok(()),
+    }
+}
+
+impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory, S> Adaptive<'a, M, T, A, S>
+where
+    S: AsRef<[f64]> + AsMut<[f64]>,
+{
+    /// Length of the workspace for a model's dimensions and a parameter set.
+    pub const fn workspace_len(d: Dims, set: ParamSet) -> usize {
+        let p = match set {
+            ParamSet::Standard => d.p,
+            ParamSet::Base => d.p_base,
+        };
+        let nz = d.nz;
+        3 * p + 5 * nz + d.n * nz + d.n + 4 * (nz - 2) + 2 * nz * nz
+    }
+
+    /// A controller on `model` following `platform` and `arm`, its state in `workspace` (at
+    /// least [`Adaptive::workspace_len`] entries).
+    pub fn new(
+        model: &'a M,
+        platform: &'a T,
+        arm: &'a A,
+        cfg: AdaptiveConfig<'a>,
+        mut workspace: S,
+    ) -> Result<Self, Fault> {
+        let d = model.dims();
+        let p = d.params(cfg.params);
+        if d.nz > super::MAX_Z || d.nz < 2 {
+            return Err(Fault::Dimension {
+                what: "z",
+                got: d.nz,
+                need: super::MAX_Z,
+            });
+        }
+        check_len("the arm trajectory", arm.len(), d.nz - 2)?;
+        check_len("Lambda", cfg.lambda.len(), d.nz - 2)?;
+        check_len("K(0)", cfg.k0.len(), d.nz)?;
+        check_len("Gamma", cfg.gamma.len(), p)?;
+        check_len("a_hat(0)", cfg.a_hat0.len(), p)?;
+        positive_gain("Lambda", cfg.lambda)?;
+        positive_gain("K(0)", cfg.k0)?;
+        positive_gain("Gamma", cfg.gamma)?;
+        check_finite(0.0, "a_hat(0)", cfg.a_hat0)?;
+        cfg.limits.validate(d.n, d.nz)?;
+        if let Some((lo, hi)) = cfg.robust.projection {
+            check_len("the projection's lower bounds", lo.len(), p)?;
+            check_len("the projection's upper bounds", hi.len(), p)?;
+        }
+        if let Some(b) = cfg.robust.gain_bound {
+            check_len("the gain bounds", b.len(), d.nz)?;
+        }
+        let len = Self::workspace_len(d, cfg.params);
+        if workspace.as_ref().len() < len {
+            return Err(Fault::Dimension {
+                what: "the workspace",
+                got: workspace.as_ref().len(),
+                need: len,
+            });
+        }
+        let w = parts(workspace.as_mut(), d, p);
+        w.k.copy_from_slice(cfg.k0);
+        w.a_hat.copy_from_slice(cfg.a_hat0);
+        w.k_dot.fill(0.0);
+        w.a_hat_dot.fill(0.0);
+        Ok(Adaptive {
+            model,
+            platform,
+            arm,
+            cfg,
+            dims: d,
+            p,
+            ws: workspace,
+            t_last: None,
+            cmd: Command::new(CommandKind::Torque, d.nz),
+            plat: PlatformRef::default(),
+        })
+    }
+
+    /// The laws (11)-(13) with the robust modifications and anti-windup into `k_dot` and
+    /// `a_hat_dot`.
+    fn rates(cfg: &AdaptiveConfig<'_>, w: &mut Parts<'_>, saturated: bool) {
+        let rb = &cfg.robust;
+        let frozen = !cfg.adapt || (saturated && cfg.limits.anti_windup == AntiWindup::Freeze);
+        if frozen {
+            w.k_dot.fill(0.0);
+            w.a_hat_dot.fill(0.0);
+            return;
+        }
+        for i in 0..w.k.len() {
+            let e = w.r.e_z[i];
+            let mut r = if libm::fabs(e) > rb.dead_zone {
+                e * e
+            } else {
+                0.0
+            };
+            if rb.sigma_k > 0.0 {
+                r -= rb.sigma_k * (w.k[i] - cfg.k0[i]);
+            }
+            if let Some(kmax) = rb.gain_bound {
+                if w.k[i] >= kmax[i] && r > 0.0 {
+                    r = 0.0;
+                }
+            }
+            w.k_dot[i] = r;
+        }
+        let in_dead_zone =
+            rb.dead_zone > 0.0 && w.r.e_z.iter().all(|e| libm::fabs(*e) <= rb.dead_zone);
+        for j in 0..w.a_hat.len() {
+            let mut acc = w.y_t_e[j];
+            if rb.sigma_a > 0.0 {
+                acc += rb.sigma_a * (w.a_hat[j] - cfg.a_hat0[j]);
+            }
+            let mut rate = if in_dead_zone {
+                0.0
+            } else {
+                -acc / cfg.gamma[j]
+            };
+            if let Some((lo, hi)) = rb.projection {
+                if (w.a_hat[j] <= lo[j] && rate < 0.0) || (w.a_hat[j] >= hi[j] && rate > 0.0) {
+                    rate = 0.0;
+                }
+            }
+            w.a_hat_dot[j] = rate;
+        }
+    }
+}
+
+impl<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory, S> Controller
+    for Adaptive<'_, M, T, A, S>
+where
+    S: AsRef<[f64]> + AsMut<[f64]>,
+{
+    fn name(&self) -> &'static str {
+        if self.cfg.adapt {
+            "adaptive"
+        } else {
+            "slotine_li_known"
+        }
+    }
+
+    fn kind(&self) -> CommandKind {
+        CommandKind::Torque
+    }
+
+    fn params(&self) -> ParamSet {
+        self.cfg.params
+    }
+
+    fn advance(&mut self, t: f64) -> Result<(), Fault> {
+        if !t.is_finite() {
+            return Err(Fault::NonFinite {
+                t,
+                what: "t",
+                index: 0,
+                value: t,
+            });
+        }
+        let Some(t0) = self.t_last else {
+            self.t_last = Some(t);
+            return Ok(());
+        };
+        if t < t0 {
+            return Err(Fault::Time { t, previous: t0 });
+        }
+        let h = t - t0;
+        let w = parts(self.ws.as_mut(), self.dims, self.p);
+        for (k, r) in w.k.iter_mut().zip(w.k_dot.iter()) {
+            *k += h * r;
+        }
+        for (a, r) in w.a_hat.iter_mut().zip(w.a_hat_dot.iter()) {
+            *a += h * r;
+        }
+        if let Some((lo, hi)) = self.cfg.robust.projection {
+            for j in 0..w.a_hat.len() {
+                w.a_hat[j] = w.a_hat[j].clamp(lo[j], hi[j]);
+            }
+        }
+        if let Some(kmax) = self.cfg.robust.gain_bound {
+            for (k, m) in w.k.iter_mut().zip(kmax) {
+                *k = k.min(*m);
+            }
+        }
+        self.t_last = Some(t);
+        Ok(())
+    }
+
+    fn evaluate(&mut self, t: f64, meas: &Measurement<'_>) -> Result<&Command, Fault> {
+        let d = self.dims;
+        check_len("q", meas.q.len(), d.n)?;
+        check_len("z", meas.z.len(), d.nz)?;
+        check_finite(t, "q", meas.q)?;
+        check_finite(t, "z", meas.z)?;
+        self.cfg.limits.check(t, meas.q, Some(meas.z))?;
+        let mut w = parts(self.ws.as_mut(), d, self.p);
+        self.plat = self.cfg.layer.reference(
+            self.model,
+            self.platform,
+            self.arm,
+            self.cfg.lambda,
+            t,
+            meas.q,
+            Some(meas.z),
+            &mut w.r,
+        )?;
+        // Y_k a_hat - K e_z and Y_k^T e_z, without forming Y_k.
+        let u = self.cmd.values_mut();
+        self.model.control_terms(
+            self.cfg.params,
+            meas.q,
+            meas.z,
+            w.r.zd,
+            w.r.zd_dot,
+            w.r.e_z,
+            w.a_hat,
+            u,
+            w.y_t_e,
+            w.b_star,
+        );
+        for ((u, k), e) in u.iter_mut().zip(w.k.iter()).zip(w.r.e_z.iter()) {
+            *u -= k * e;
+        }
+        solve_b_star(t, w.b_star, w.lu, d.nz, u)?;
+        check_finite(t, "u", u)?;
+        let saturated = self.cfg.limits.saturate(&mut self.cmd);
+        Self::rates(&self.cfg, &mut w, saturated);
+        Ok(&self.cmd)
+    }
+
+    fn report(&self) -> Report<'_> {
+        let (d, p) = (self.dims, self.p);
+        let ws = self.ws.as_ref();
+        // The same layout as `parts`, read-only.
+        let (nz, np, n) = (d.nz, d.nz - 2, d.n);
+        let mut o = 0;
+        let mut next = |len: usize| {
+            let s = &ws[o..o + len];
+            o += len;
+            s
+        };
+        let k = next(nz);
+        let a_hat = next(p);
+        let k_dot = next(nz);
+        let a_hat_dot = next(p);
+        let _gbar = next(n * nz);
+        let _qdot = next(n);
+        let z_d = next(nz);
+        let z_d_dot = next(nz);
+        let e_z = next(nz);
+        let arm_error = next(np);
+        Report {
+            pose: self.plat.pose,
+            desired: self.plat.desired,
+            platform_error: self.plat.error,
+            arm_error,
+            z_d,
+            z_d_dot,
+            e_z,
+            k,
+            a_hat,
+            k_dot,
+            a_hat_dot,
+            gamma: if self.cfg.adapt { self.cfg.gamma } else { &[] },
+            params: self.cfg.params,
+        }
+    }
+
+    fn adaptive_len(&self) -> usize {
+        if self.cfg.adapt {
+            self.dims.nz + self.p
+        } else {
+            0
+        }
+    }
+
+    fn read_adaptive(&self, out: &mut [f64]) {
+        if self.cfg.adapt {
+            let nz = self.dims.nz;
+            out[..nz + self.p].copy_from_slice(&self.ws.as_ref()[..nz + self.p]);
+        }
+    }
+
+    fn write_adaptive(&mut self, x: &[f64]) {
+        if !self.cfg.adapt {
+            return;
+        }
+        let nz = self.dims.nz;
+        let w = parts(self.ws.as_mut(), self.dims, self.p);
+        w.k.copy_from_slice(&x[..nz]);
+        w.a_hat.copy_from_slice(&x[nz..nz + self.p]);
+        // The estimate the law uses is the state projected onto the box (an integrator can
+        // step slightly past a bound).
+        if let Some((lo, hi)) = self.cfg.robust.projection {
+            for j in 0..w.a_hat.len() {
+                w.a_hat[j] = w.a_hat[j].clamp(lo[j], hi[j]);
+            }
+        }
+    }
+
+    fn adaptive_rates(&self, out: &mut [f64]) {
+        if self.cfg.adapt {
+            let nz = self.dims.nz;
+            let ws = self.ws.as_ref();
+            out[..nz].copy_from_slice(&ws[nz + self.p..2 * nz + self.p]);
+            out[nz..nz + self.p].copy_from_slice(&ws[2 * nz + self.p..2 * nz + 2 * self.p]);
+        }
+    }
+
+    fn state(&self) -> ControllerState<'_> {
+        let r = self.report();
+        ControllerState {
+            t: self.t_last,
+            k: r.k,
+            a_hat: r.a_hat,
+            k_dot: r.k_dot,
+            a_hat_dot: r.a_hat_dot,
+        }
+    }
+
+    fn restore(&mut self, s: &ControllerState<'_>) -> Result<(), Fault> {
+        let (nz, p) = (self.dims.nz, self.p);
+        check_len("the restored K", s.k.len(), nz)?;
+        check_len("the restored a_hat", s.a_hat.len(), p)?;
+        check_len("the restored dK/dt", s.k_dot.len(), nz)?;
+        check_len("the restored d a_hat/dt", s.a_hat_dot.len(), p)?;
+        let t = s.t.unwrap_or(0.0);
+        for (what, v) in [
+            ("the restored K", s.k),
+            ("the restored a_hat", s.a_hat),
+            ("the restored dK/dt", s.k_dot),
+            ("the restored d a_hat/dt", s.a_hat_dot),
+        ] {
+            check_finite(t, what, v)?;
+        }
+        let w = parts(self.ws.as_mut(), self.dims, p);
+        w.k.copy_from_slice(s.k);
+        w.a_hat.copy_from_slice(s.a_hat);
+        w.k_dot.copy_from_slice(s.k_dot);
+        w.a_hat_dot.copy_from_slice(s.a_hat_dot);
+        self.t_last = s.t;
+        Ok(())
+    }
+}

@@ -1,0 +1,265 @@
+//! Computed torque with the description's parameters (the paper's exact-linearization
+//! baseline): `u = B*^-1 (Q* (zd_dot - K e_z) + C* z + D*)`, so that `de_z/dt = -K e_z`.
+
+use super::adaptive::positive_gain;
+use super::layer::{KinematicLayer, PlatformRef, RefParts};
+use super::limits::Limits;
+use super::linalg::solve_b_star;
+use super::workspace::Carver;
+use super::{
+    check_finite, check_len, Command, CommandKind, Controller, ControllerState, Fault, Measurement,
+    Report,
+};
+use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
+use crate::{Dims, ParamSet, RobotModel};
+
+/// Settings of a [`ComputedTorque`] controller.
+#[derive(Clone, Copy, Debug)]
+pub struct ComputedTorqueConfig<'a> {
+    /// The kinematic layer.
+    pub layer: KinematicLayer,
+    /// Lambda (diagonal), one per manipulator joint.
+    pub lambda: &'a [f64],
+    /// K (diagonal), one per entry of z: the rate of de_z/dt = -K e_z.
+    pub k: &'a [f64],
+    /// The standard parameters the law uses (the description's, or identified ones).
+    pub a: &'a [f64],
+    /// Actuator limits.
+    pub limits: Limits<'a>,
+}
+
+/// Computed torque (see the module docs of [`crate::controller`]).
+pub struct ComputedTorque<'a, M, T, A, S> {
+    model: &'a M,
+    platform: &'a T,
+    arm: &'a A,
+    cfg: ComputedTorqueConfig<'a>,
+    dims: Dims,
+    ws: S,
+    t_last: Option<f64>,
+    cmd: Command,
+    plat: PlatformRef,
+}
+
+struct Parts<'w> {
+    r: RefParts<'w>,
+    accel: &'w mut [f64],
+    zeros: &'w mut [f64],
+    y_t_e: &'w mut [f64],
+    b_star: &'w mut [f64],
+    lu: &'w mut [f64],
+}
+
+fn parts(ws: &mut [f64], d: Dims) -> Parts<'_> {
+    let (n, nz) = (d.n, d.nz);
+    let np = nz - 2;
+    let mut c = Carver::new(ws);
+    Parts {
+        r: RefParts {
+            gbar: c.take(n * nz),
+            qdot: c.take(n),
+            zd: c.take(nz),
+            zd_dot: c.take(nz),
+            e_z: c.take(nz),
+            e: c.take(np),
+            qa: c.take(np),
+            qad: c.take(np),
+            qadd: c.take(np),
+        },
+        accel: c.take(nz),
+        zeros: c.take(nz),
+        y_t_e: c.take(d.p),
+        b_star: c.take(nz * nz),
+        lu: c.take(nz * nz),
+    }
+}
+
+impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory, S> ComputedTorque<'a, M, T, A, S>
+where
+    S: AsRef<[f64]> + AsMut<[f64]>,
+{
+    /// Length of the workspace for a model's dimensions.
+    pub const fn workspace_len(d: Dims) -> usize {
+        let nz = d.nz;
+        d.n * nz + d.n + 5 * nz + 4 * (nz - 2) + d.p + 2 * nz * nz
+    }
+
+    /// A controller on `model` following `platform` and `arm`, its scratch in `workspace` (at
+    /// least [`ComputedTorque::workspace_len`] entries).
+    pub fn new(
+        model: &'a M,
+        platform: &'a T,
+        arm: &'a A,
+        cfg: ComputedTorqueConfig<'a>,
+        workspace: S,
+    ) -> Result<Self, Fault> {
+        let d = model.dims();
+        if d.nz > super::MAX_Z || d.nz < 2 {
+            return Err(Fault::Dimension {
+                what: "z",
+                got: d.nz,
+                need: super::MAX_Z,
+            });
+        }
+        check_len("the arm trajectory", arm.len(), d.nz - 2)?;
+        check_len("Lambda", cfg.lambda.len(), d.nz - 2)?;
+        check_len("K", cfg.k.len(), d.nz)?;
+        check_len("the parameters", cfg.a.len(), d.p)?;
+        positive_gain("Lambda", cfg.lambda)?;
+        positive_gain("K", cfg.k)?;
+        check_finite(0.0, "the parameters", cfg.a)?;
+        cfg.limits.validate(d.n, d.nz)?;
+        let len = Self::workspace_len(d);
+        if workspace.as_ref().len() < len {
+            return Err(Fault::Dimension {
+                what: "the workspace",
+                got: workspace.as_ref().len(),
+                need: len,
+            });
+        }
+        Ok(ComputedTorque {
+            model,
+            platform,
+            arm,
+            cfg,
+            dims: d,
+            ws: workspace,
+            t_last: None,
+            cmd: Command::new(CommandKind::Torque, d.nz),
+            plat: PlatformRef::default(),
+        })
+    }
+}
+
+/// The time bookkeeping of a controller without adaptive state.
+pub(crate) fn advance_time(t_last: &mut Option<f64>, t: f64) -> Result<(), Fault> {
+    if !t.is_finite() {
+        return Err(Fault::NonFinite {
+            t,
+            what: "t",
+            index: 0,
+            value: t,
+        });
+    }
+    if let Some(t0) = *t_last {
+        if t < t0 {
+            return Err(Fault::Time { t, previous: t0 });
+        }
+    }
+    *t_last = Some(t);
+    Ok(())
+}
+
+/// Restores the time of a controller without adaptive state (K and a_hat must be empty).
+pub(crate) fn restore_time(t_last: &mut Option<f64>, s: &ControllerState<'_>) -> Result<(), Fault> {
+    check_len("the restored K", s.k.len(), 0)?;
+    check_len("the restored a_hat", s.a_hat.len(), 0)?;
+    *t_last = s.t;
+    Ok(())
+}
+
+/// A view of the reference slices in a workspace laid out as `RefParts` from offset 0.
+pub(crate) fn reference_view(ws: &[f64], d: Dims) -> (&[f64], &[f64], &[f64], &[f64]) {
+    let (n, nz) = (d.n, d.nz);
+    let o = n * nz + n;
+    (
+        &ws[o..o + nz],
+        &ws[o + nz..o + 2 * nz],
+        &ws[o + 2 * nz..o + 3 * nz],
+        &ws[o + 3 * nz..o + 3 * nz + nz - 2],
+    )
+}
+
+impl<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory, S> Controller
+    for ComputedTorque<'_, M, T, A, S>
+where
+    S: AsRef<[f64]> + AsMut<[f64]>,
+{
+    fn name(&self) -> &'static str {
+        "exact_linearization"
+    }
+
+    fn kind(&self) -> CommandKind {
+        CommandKind::Torque
+    }
+
+    fn advance(&mut self, t: f64) -> Result<(), Fault> {
+        advance_time(&mut self.t_last, t)
+    }
+
+    fn evaluate(&mut self, t: f64, meas: &Measurement<'_>) -> Result<&Command, Fault> {
+        let d = self.dims;
+        check_len("q", meas.q.len(), d.n)?;
+        check_len("z", meas.z.len(), d.nz)?;
+        check_finite(t, "q", meas.q)?;
+        check_finite(t, "z", meas.z)?;
+        self.cfg.limits.check(t, meas.q, Some(meas.z))?;
+        let w = &mut parts(self.ws.as_mut(), d);
+        self.plat = self.cfg.layer.reference(
+            self.model,
+            self.platform,
+            self.arm,
+            self.cfg.lambda,
+            t,
+            meas.q,
+            Some(meas.z),
+            &mut w.r,
+        )?;
+        // Q* (zd_dot - K e_z) + C* z + D* is Y_k(zd_dot - K e_z, z, 0, z, q) a: the product
+        // form with z_d = z and e_z = 0.
+        for i in 0..d.nz {
+            w.accel[i] = w.r.zd_dot[i] - self.cfg.k[i] * w.r.e_z[i];
+        }
+        w.zeros.fill(0.0);
+        let u = self.cmd.values_mut();
+        self.model.control_terms(
+            ParamSet::Standard,
+            meas.q,
+            meas.z,
+            meas.z,
+            w.accel,
+            w.zeros,
+            self.cfg.a,
+            u,
+            w.y_t_e,
+            w.b_star,
+        );
+        solve_b_star(t, w.b_star, w.lu, d.nz, u)?;
+        check_finite(t, "u", u)?;
+        self.cfg.limits.saturate(&mut self.cmd);
+        Ok(&self.cmd)
+    }
+
+    fn report(&self) -> Report<'_> {
+        let (z_d, z_d_dot, e_z, arm_error) = reference_view(self.ws.as_ref(), self.dims);
+        Report {
+            pose: self.plat.pose,
+            desired: self.plat.desired,
+            platform_error: self.plat.error,
+            arm_error,
+            z_d,
+            z_d_dot,
+            e_z,
+            k: self.cfg.k,
+            a_hat: self.cfg.a,
+            k_dot: &[],
+            a_hat_dot: &[],
+            gamma: &[],
+            params: ParamSet::Standard,
+        }
+    }
+
+    fn state(&self) -> ControllerState<'_> {
+        ControllerState {
+            t: self.t_last,
+            k: &[],
+            a_hat: &[],
+            k_dot: &[],
+            a_hat_dot: &[],
+        }
+    }
+
+    fn restore(&mut self, s: &ControllerState<'_>) -> Result<(), Fault> {
+        restore_time(&mut self.t_last, s)
+    }
+}

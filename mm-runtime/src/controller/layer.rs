@@ -1,0 +1,168 @@
+//! The kinematic layer every controller shares: the desired trajectories, Lee-Lee-Teng's eta_r
+//! with its time derivative along the measured motion (by dual numbers), the arm's reference
+//! `qdot_ref = qdot_rd - Lambda e`, and e_z.
+
+use super::linalg::mat_vec;
+use super::Fault;
+use crate::kinematic::{lee_lee_teng, LltGains, Unicycle};
+use crate::real::Dual64;
+use crate::trajectory::{
+    arm_state_into, constraint_violation, desired_platform, ArmTrajectory, PlatformTrajectory,
+};
+use crate::{PlatformGeometry, RobotModel};
+
+/// Relative tolerance on the lateral velocity of a desired trajectory (constraint (20)).
+pub const NONHOLONOMIC_TOLERANCE: f64 = 1e-6;
+
+/// Smallest |alpha| of the kinematic law accepted (the gain bounds keep it near 1).
+pub const MIN_ALPHA: f64 = 1e-3;
+
+/// Lee-Lee-Teng's gains and the platform's unicycle geometry.
+#[derive(Clone, Copy, Debug)]
+pub struct KinematicLayer {
+    /// The kinematic gains.
+    pub llt: LltGains,
+    /// The unicycle geometry of the platform.
+    pub unicycle: Unicycle,
+}
+
+impl KinematicLayer {
+    /// Checks the gains and derives the unicycle from the platform geometry.
+    pub fn new(llt: LltGains, platform: &PlatformGeometry) -> Result<Self, Fault> {
+        llt.validate()?;
+        Ok(KinematicLayer {
+            llt,
+            unicycle: Unicycle::new(platform)?,
+        })
+    }
+}
+
+/// The slices the layer reads and writes (lengths: n, nz or np = nz - 2).
+pub(crate) struct RefParts<'a> {
+    pub gbar: &'a mut [f64],
+    pub qdot: &'a mut [f64],
+    pub zd: &'a mut [f64],
+    pub zd_dot: &'a mut [f64],
+    pub e_z: &'a mut [f64],
+    pub e: &'a mut [f64],
+    pub qa: &'a mut [f64],
+    pub qad: &'a mut [f64],
+    pub qadd: &'a mut [f64],
+}
+
+/// The platform part of the layer's output.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PlatformRef {
+    pub pose: [f64; 3],
+    pub desired: [f64; 3],
+    pub error: [f64; 3],
+}
+
+impl KinematicLayer {
+    /// eta_r and d(eta_r)/dt along the motion `qdot`, with the platform errors.
+    fn eta_r<T: PlatformTrajectory>(
+        &self,
+        platform: &T,
+        t: f64,
+        q: &[f64],
+        qdot: &[f64],
+    ) -> Result<([f64; 2], [f64; 2], PlatformRef), Fault> {
+        let td = Dual64::new(t, 1.0);
+        let root = [
+            Dual64::new(q[0], qdot[0]),
+            Dual64::new(q[1], qdot[1]),
+            Dual64::new(q[2], qdot[2]),
+        ];
+        let pose = self.unicycle.pose(root);
+        let des = desired_platform(platform, td);
+        let lateral = constraint_violation(platform, t);
+        if libm::fabs(lateral) > NONHOLONOMIC_TOLERANCE * libm::fabs(des.v.re).max(1.0)
+            || !lateral.is_finite()
+        {
+            return Err(Fault::Nonholonomic { t, lateral });
+        }
+        let out = lee_lee_teng(&self.llt, td, pose, &des);
+        if out.alpha.re.is_nan() || libm::fabs(out.alpha.re) <= MIN_ALPHA {
+            return Err(Fault::Alpha {
+                t,
+                alpha: out.alpha.re,
+            });
+        }
+        let eta = self.unicycle.eta(out.v_r, out.w_r);
+        for (index, value) in [eta[0].re, eta[1].re, eta[0].eps, eta[1].eps]
+            .into_iter()
+            .enumerate()
+        {
+            if !value.is_finite() {
+                return Err(Fault::NonFinite {
+                    t,
+                    what: "eta_r (kinematic layer)",
+                    index,
+                    value,
+                });
+            }
+        }
+        let r = PlatformRef {
+            pose: [pose[0].re, pose[1].re, pose[2].re],
+            desired: [des.x.re, des.y.re, des.theta.re],
+            error: [
+                des.x.re - pose[0].re,
+                des.y.re - pose[1].re,
+                des.theta.re - pose[2].re,
+            ],
+        };
+        Ok(([eta[0].re, eta[1].re], [eta[0].eps, eta[1].eps], r))
+    }
+
+    /// The reference at `(t, q, z)`: z_d, dz_d/dt, e_z and e into `w`, with Gbar(q) and
+    /// qdot = Gbar z. With `z = None` (a velocity command), z is the reference itself: eta_r is
+    /// evaluated along the arm's part of the motion, then along the whole motion it generates,
+    /// and e_z is zero.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn reference<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
+        &self,
+        model: &M,
+        platform: &T,
+        arm: &A,
+        lambda: &[f64],
+        t: f64,
+        q: &[f64],
+        z: Option<&[f64]>,
+        w: &mut RefParts<'_>,
+    ) -> Result<PlatformRef, Fault> {
+        let (n, nz) = (w.qdot.len(), w.zd.len());
+        let np = nz - 2;
+        model.gbar(q, w.gbar);
+        arm_state_into(arm, t, w.qa, w.qad, w.qadd);
+        for i in 0..np {
+            w.e[i] = q[5 + i] - w.qa[i];
+            w.zd[2 + i] = w.qad[i] - lambda[i] * w.e[i];
+        }
+        if z.is_none() {
+            // e_z holds the trial velocity while it is built.
+            w.e_z[..2].fill(0.0);
+            w.e_z[2..].copy_from_slice(&w.zd[2..]);
+            mat_vec(w.gbar, n, nz, w.e_z, w.qdot);
+            let (eta, _, _) = self.eta_r(platform, t, q, w.qdot)?;
+            w.e_z[..2].copy_from_slice(&eta);
+        }
+        let zv: &[f64] = z.unwrap_or(w.e_z);
+        mat_vec(w.gbar, n, nz, zv, w.qdot);
+        let (eta, eta_dot, r) = self.eta_r(platform, t, q, w.qdot)?;
+        w.zd[..2].copy_from_slice(&eta);
+        w.zd_dot[..2].copy_from_slice(&eta_dot);
+        for i in 0..np {
+            let edot = zv[2 + i] - w.qad[i];
+            w.zd_dot[2 + i] = w.qadd[i] - lambda[i] * edot;
+        }
+        match z {
+            Some(z) => {
+                for ((e, z), zd) in w.e_z.iter_mut().zip(&z[..nz]).zip(w.zd.iter()) {
+                    *e = z - zd;
+                }
+            }
+            None => w.e_z.fill(0.0),
+        }
+        Ok(r)
+    }
+}

@@ -1,0 +1,247 @@
+//! Controllers that a robot's control loop calls: no `std`, no allocation after construction.
+//!
+//! A [`Controller`] takes a [`Measurement`] (q and z sampled at time t) and returns a
+//! [`Command`]: torques u, or for robots whose wheels and joints take velocity commands, a
+//! velocity z_cmd. The simulator calls the same objects ([`crate::sim`]), so what runs in the
+//! study is what runs on a robot.
+//!
+//! - [`Adaptive`]: the adaptive law of Theorem 1 (standard or base parameters, the robust
+//!   options), and with adaptation off, Slotine-Li with known parameters;
+//! - [`ComputedTorque`]: computed torque with the description's parameters (exact
+//!   linearization, `de_z/dt = -K e_z`);
+//! - [`KinematicOnly`]: Lee-Lee-Teng and `qdot_ref`, returned as a velocity command.
+//!
+//! Every controller keeps its dimension-dependent state and scratch in one `f64` buffer that the
+//! caller provides (`S: AsRef<[f64]> + AsMut<[f64]>`: a `Vec<f64>` with `std`, an array or a
+//! `&mut [f64]` on a microcontroller), sized by the controller's `workspace_len`.
+//!
+//! **Sample-period rule.** The adaptation laws dK_i/dt = e_z,i^2 and
+//! d a_hat/dt = -Gamma^-1 Y_k^T e_z are integrated by the controller over each sample period
+//! with the rates held from the previous sample (zero-order hold of the rates): with h the time
+//! since the last update, `K += h dK/dt` and `a_hat += h d a_hat/dt`, then the law is evaluated
+//! at the new measurement. The rule is exact for the sampled-data loop as it is simulated (the
+//! rates are constant between samples, as the torques are), so the adaptive state at a sample
+//! is the one the plant saw, and it is explicit: nothing is solved at run time.
+
+mod adaptive;
+mod computed_torque;
+mod fault;
+mod layer;
+mod limits;
+mod linalg;
+mod velocity;
+mod workspace;
+
+#[cfg(feature = "std")]
+pub mod registry;
+#[cfg(feature = "std")]
+mod snapshot;
+
+pub use adaptive::{Adaptive, AdaptiveConfig, RobustOptions};
+pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
+pub use fault::Fault;
+pub use layer::{KinematicLayer, MIN_ALPHA, NONHOLONOMIC_TOLERANCE};
+pub use limits::{AntiWindup, Limits};
+pub use linalg::MAX_B_STAR_CONDITION;
+#[cfg(feature = "std")]
+pub use registry::{Algorithm, ControllerSpec};
+#[cfg(feature = "std")]
+pub use snapshot::{Snapshot, SnapshotError, SNAPSHOT_FORMAT};
+pub use velocity::{KinematicOnly, KinematicOnlyConfig};
+
+use crate::ParamSet;
+
+/// The largest z (drive wheels and manipulator joints) a [`Command`] holds.
+pub const MAX_Z: usize = 64;
+
+/// What a controller measures at one instant.
+#[derive(Clone, Copy, Debug)]
+pub struct Measurement<'a> {
+    /// q: x, y, theta, the wheel angles, the joint positions (N entries).
+    pub q: &'a [f64],
+    /// z: the drive-wheel rates eta and the joint rates (NZ entries); a [`KinematicOnly`]
+    /// controller ignores it.
+    pub z: &'a [f64],
+}
+
+/// What a command drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CommandKind {
+    /// Torques (N m) and forces (N) on z.
+    Torque,
+    /// Velocities z_cmd (rad/s, m/s) for wheels and joints that take velocity commands.
+    Velocity,
+}
+
+/// One command: NZ values of the kind the controller produces, with the entries the
+/// saturation clipped.
+#[derive(Clone, Copy, Debug)]
+pub struct Command {
+    kind: CommandKind,
+    len: usize,
+    values: [f64; MAX_Z],
+    saturated: u64,
+}
+
+impl Command {
+    pub(crate) fn new(kind: CommandKind, len: usize) -> Command {
+        Command {
+            kind,
+            len,
+            values: [0.0; MAX_Z],
+            saturated: 0,
+        }
+    }
+
+    /// What the values drive.
+    pub fn kind(&self) -> CommandKind {
+        self.kind
+    }
+
+    /// The command: u (torques) or z_cmd (velocities), one per entry of z.
+    pub fn values(&self) -> &[f64] {
+        &self.values[..self.len]
+    }
+
+    pub(crate) fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.values[..self.len]
+    }
+
+    /// Whether entry `i` was clipped to its effort limit.
+    pub fn is_saturated(&self, i: usize) -> bool {
+        i < self.len && self.saturated & (1u64 << i) != 0
+    }
+
+    /// Whether any entry was clipped.
+    pub fn any_saturated(&self) -> bool {
+        self.saturated != 0
+    }
+
+    pub(crate) fn set_saturated(&mut self, mask: u64) {
+        self.saturated = mask;
+    }
+}
+
+/// The controller's view of one evaluation, for logs and diagnostics.
+#[derive(Clone, Copy, Debug)]
+pub struct Report<'a> {
+    /// Unicycle pose (x, y, theta) of the measurement.
+    pub pose: [f64; 3],
+    /// Desired unicycle pose.
+    pub desired: [f64; 3],
+    /// Platform errors in the world frame: desired - pose.
+    pub platform_error: [f64; 3],
+    /// Arm errors e = q_r - q_rd.
+    pub arm_error: &'a [f64],
+    /// z_d = (eta_r, qdot_ref).
+    pub z_d: &'a [f64],
+    /// dz_d/dt.
+    pub z_d_dot: &'a [f64],
+    /// e_z = z - z_d (zero for a velocity command).
+    pub e_z: &'a [f64],
+    /// K (the constant K of a non-adaptive law).
+    pub k: &'a [f64],
+    /// a_hat in the controller's parameter set (empty for a kinematic controller).
+    pub a_hat: &'a [f64],
+    /// dK/dt.
+    pub k_dot: &'a [f64],
+    /// d a_hat/dt.
+    pub a_hat_dot: &'a [f64],
+    /// Gamma (diagonal; empty unless adaptive).
+    pub gamma: &'a [f64],
+    /// The parameter set of a_hat.
+    pub params: ParamSet,
+}
+
+/// The adaptive state of a controller at one instant: what [`Controller::state`] returns and
+/// [`Controller::restore`] takes (borrowed, no allocation; [`Snapshot`] is the owned,
+/// serializable form).
+#[derive(Clone, Copy, Debug)]
+pub struct ControllerState<'a> {
+    /// Time of the last update; `None` before the first.
+    pub t: Option<f64>,
+    /// K.
+    pub k: &'a [f64],
+    /// a_hat.
+    pub a_hat: &'a [f64],
+    /// dK/dt held from the last update.
+    pub k_dot: &'a [f64],
+    /// d a_hat/dt held from the last update.
+    pub a_hat_dot: &'a [f64],
+}
+
+/// A controller a control loop calls once per sample.
+///
+/// `update` is `advance` (integrate the adaptation over the period, see the module's
+/// sample-period rule) followed by `evaluate` (the law at the measurement). The continuous-time
+/// co-integration of the study calls `evaluate` alone, with the adaptive state set from its ODE
+/// state.
+pub trait Controller {
+    /// The controller's name in logs and scenario files.
+    fn name(&self) -> &'static str;
+
+    /// What the commands drive.
+    fn kind(&self) -> CommandKind;
+
+    /// One sample: integrates the adaptation up to `t` and evaluates the law at `meas`.
+    fn update(&mut self, t: f64, meas: &Measurement<'_>) -> Result<&Command, Fault> {
+        self.advance(t)?;
+        self.evaluate(t, meas)
+    }
+
+    /// Integrates the adaptive state from the last update to `t` with the held rates; `t` must
+    /// be after the last update (equal is allowed and does nothing).
+    fn advance(&mut self, t: f64) -> Result<(), Fault>;
+
+    /// Evaluates the law at `(t, meas)` with the current adaptive state, and holds its rates for
+    /// the next `advance`.
+    fn evaluate(&mut self, t: f64, meas: &Measurement<'_>) -> Result<&Command, Fault>;
+
+    /// The last evaluation, for logs.
+    fn report(&self) -> Report<'_>;
+
+    /// Number of continuous states (K and a_hat: NZ + P for the adaptive law, 0 otherwise).
+    fn adaptive_len(&self) -> usize {
+        0
+    }
+
+    /// Writes K then a_hat into `out` (length [`Controller::adaptive_len`]).
+    fn read_adaptive(&self, _out: &mut [f64]) {}
+
+    /// Sets K then a_hat from `x` (length [`Controller::adaptive_len`]).
+    fn write_adaptive(&mut self, _x: &[f64]) {}
+
+    /// Writes the held rates dK/dt then d a_hat/dt into `out`.
+    fn adaptive_rates(&self, _out: &mut [f64]) {}
+
+    /// The adaptive state (K, a_hat, their held rates, the last update's time).
+    fn state(&self) -> ControllerState<'_>;
+
+    /// Sets the adaptive state; lengths must match.
+    fn restore(&mut self, state: &ControllerState<'_>) -> Result<(), Fault>;
+
+    /// The parameter set of a_hat.
+    fn params(&self) -> ParamSet {
+        ParamSet::Standard
+    }
+}
+
+pub(crate) fn check_len(what: &'static str, got: usize, need: usize) -> Result<(), Fault> {
+    if got == need {
+        Ok(())
+    } else {
+        Err(Fault::Dimension { what, got, need })
+    }
+}
+
+pub(crate) fn check_finite(t: f64, what: &'static str, v: &[f64]) -> Result<(), Fault> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(Fault::NonFinite {
+            t,
+            what,
+            index,
+            value: v[index],
+        }),
+        None => Ok(()),
+    }
+}

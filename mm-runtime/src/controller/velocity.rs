@@ -1,0 +1,195 @@
+//! The kinematic controller alone: Lee-Lee-Teng's eta_r for the drive wheels and
+//! `qdot_ref = qdot_rd - Lambda e` for the joints, returned as a velocity command z_cmd for
+//! robots whose wheels and joints take velocity commands (the paper's baseline c, where the
+//! platform follows eta_r exactly).
+
+use super::adaptive::positive_gain;
+use super::computed_torque::{advance_time, reference_view, restore_time};
+use super::layer::{KinematicLayer, PlatformRef, RefParts};
+use super::limits::Limits;
+use super::workspace::Carver;
+use super::{
+    check_finite, check_len, Command, CommandKind, Controller, ControllerState, Fault, Measurement,
+    Report,
+};
+use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
+use crate::{Dims, ParamSet, RobotModel};
+
+/// Settings of a [`KinematicOnly`] controller.
+#[derive(Clone, Copy, Debug)]
+pub struct KinematicOnlyConfig<'a> {
+    /// The kinematic layer.
+    pub layer: KinematicLayer,
+    /// Lambda (diagonal), one per manipulator joint.
+    pub lambda: &'a [f64],
+    /// Limits: a command above `velocity` is clipped to it (the `effort` limits do not apply to
+    /// a velocity command); positions outside `position` are a fault.
+    pub limits: Limits<'a>,
+}
+
+/// The kinematic controller (see the module docs of [`crate::controller`]).
+pub struct KinematicOnly<'a, M, T, A, S> {
+    model: &'a M,
+    platform: &'a T,
+    arm: &'a A,
+    cfg: KinematicOnlyConfig<'a>,
+    dims: Dims,
+    ws: S,
+    t_last: Option<f64>,
+    cmd: Command,
+    plat: PlatformRef,
+}
+
+fn parts(ws: &mut [f64], d: Dims) -> RefParts<'_> {
+    let (n, nz) = (d.n, d.nz);
+    let np = nz - 2;
+    let mut c = Carver::new(ws);
+    RefParts {
+        gbar: c.take(n * nz),
+        qdot: c.take(n),
+        zd: c.take(nz),
+        zd_dot: c.take(nz),
+        e_z: c.take(nz),
+        e: c.take(np),
+        qa: c.take(np),
+        qad: c.take(np),
+        qadd: c.take(np),
+    }
+}
+
+impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory, S> KinematicOnly<'a, M, T, A, S>
+where
+    S: AsRef<[f64]> + AsMut<[f64]>,
+{
+    /// Length of the workspace for a model's dimensions.
+    pub const fn workspace_len(d: Dims) -> usize {
+        d.n * d.nz + d.n + 3 * d.nz + 4 * (d.nz - 2)
+    }
+
+    /// A controller on `model` following `platform` and `arm`, its scratch in `workspace` (at
+    /// least [`KinematicOnly::workspace_len`] entries).
+    pub fn new(
+        model: &'a M,
+        platform: &'a T,
+        arm: &'a A,
+        cfg: KinematicOnlyConfig<'a>,
+        workspace: S,
+    ) -> Result<Self, Fault> {
+        let d = model.dims();
+        if d.nz > super::MAX_Z || d.nz < 2 {
+            return Err(Fault::Dimension {
+                what: "z",
+                got: d.nz,
+                need: super::MAX_Z,
+            });
+        }
+        check_len("the arm trajectory", arm.len(), d.nz - 2)?;
+        check_len("Lambda", cfg.lambda.len(), d.nz - 2)?;
+        positive_gain("Lambda", cfg.lambda)?;
+        cfg.limits.validate(d.n, d.nz)?;
+        let len = Self::workspace_len(d);
+        if workspace.as_ref().len() < len {
+            return Err(Fault::Dimension {
+                what: "the workspace",
+                got: workspace.as_ref().len(),
+                need: len,
+            });
+        }
+        Ok(KinematicOnly {
+            model,
+            platform,
+            arm,
+            cfg,
+            dims: d,
+            ws: workspace,
+            t_last: None,
+            cmd: Command::new(CommandKind::Velocity, d.nz),
+            plat: PlatformRef::default(),
+        })
+    }
+}
+
+impl<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory, S> Controller
+    for KinematicOnly<'_, M, T, A, S>
+where
+    S: AsRef<[f64]> + AsMut<[f64]>,
+{
+    fn name(&self) -> &'static str {
+        "kinematic"
+    }
+
+    fn kind(&self) -> CommandKind {
+        CommandKind::Velocity
+    }
+
+    fn advance(&mut self, t: f64) -> Result<(), Fault> {
+        advance_time(&mut self.t_last, t)
+    }
+
+    fn evaluate(&mut self, t: f64, meas: &Measurement<'_>) -> Result<&Command, Fault> {
+        let d = self.dims;
+        check_len("q", meas.q.len(), d.n)?;
+        check_finite(t, "q", meas.q)?;
+        self.cfg.limits.check(t, meas.q, None)?;
+        let mut w = parts(self.ws.as_mut(), d);
+        self.plat = self.cfg.layer.reference(
+            self.model,
+            self.platform,
+            self.arm,
+            self.cfg.lambda,
+            t,
+            meas.q,
+            None,
+            &mut w,
+        )?;
+        self.cmd.values_mut().copy_from_slice(w.zd);
+        let mut mask = 0u64;
+        for (i, (v, &lim)) in self
+            .cmd
+            .values_mut()
+            .iter_mut()
+            .zip(self.cfg.limits.velocity)
+            .enumerate()
+        {
+            if libm::fabs(*v) > lim {
+                *v = v.clamp(-lim, lim);
+                mask |= 1 << i;
+            }
+        }
+        self.cmd.set_saturated(mask);
+        Ok(&self.cmd)
+    }
+
+    fn report(&self) -> Report<'_> {
+        let (z_d, z_d_dot, e_z, arm_error) = reference_view(self.ws.as_ref(), self.dims);
+        Report {
+            pose: self.plat.pose,
+            desired: self.plat.desired,
+            platform_error: self.plat.error,
+            arm_error,
+            z_d,
+            z_d_dot,
+            e_z,
+            k: &[],
+            a_hat: &[],
+            k_dot: &[],
+            a_hat_dot: &[],
+            gamma: &[],
+            params: ParamSet::Standard,
+        }
+    }
+
+    fn state(&self) -> ControllerState<'_> {
+        ControllerState {
+            t: self.t_last,
+            k: &[],
+            a_hat: &[],
+            k_dot: &[],
+            a_hat_dot: &[],
+        }
+    }
+
+    fn restore(&mut self, s: &ControllerState<'_>) -> Result<(), Fault> {
+        restore_time(&mut self.t_last, s)
+    }
+}
