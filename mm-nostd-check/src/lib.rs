@@ -12,6 +12,12 @@
 //!
 //! with fixed-size arrays on the stack: no std, no allocator, no heap.
 //!
+//! It also runs the adaptive law of Theorem 1 as a robot's controller would: an
+//! [`mm_runtime::controller::Adaptive`] over the emitted rtr_2_0 model, with its workspace a
+//! fixed-size array on the stack ([`rtr_2_0_adaptive`]), exported to C as
+//! `mm_rtr_2_0_adaptive` in the bare-metal build. `tests/no_std.rs` links that staticlib into a
+//! C program and runs it.
+//!
 //! `tests/no_std.rs` proves that nothing in this crate's dependency graph links `std` (or
 //! `alloc`): it checks the resolved features with `cargo tree` and builds the crate as a
 //! `panic = "abort"` staticlib with its own `#[panic_handler]` (`--cfg mm_bare_metal`), which
@@ -21,7 +27,13 @@
 
 pub use mm_runtime::{Dims, ParamSet, RobotModel};
 
+use mm_runtime::controller::{
+    Adaptive, AdaptiveConfig, Controller, Fault, KinematicLayer, Limits, Measurement,
+    RobustOptions,
+};
+use mm_runtime::kinematic::LltGains;
 use mm_runtime::nalgebra::SMatrix;
+use mm_runtime::trajectory::{Circle, ConstantArm};
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf", name = Rtr20);
 // TIAGo is left out of the bare-metal build: that build proves the dependency graph free of std,
@@ -155,6 +167,94 @@ pub fn regressor_force(
     Ok(())
 }
 
+/// The adaptive controller of [`rtr_2_0_adaptive`]: the emitted model, the paper's circle and
+/// arm posture, the workspace an array.
+type Rtr20Adaptive<'a> = Adaptive<'a, Rtr20, Circle, ConstantArm<[f64; 3]>, [f64; RTR_2_0_WORKSPACE]>;
+
+/// Length of the rtr_2_0 adaptive controller's workspace (base parameters), known at compile
+/// time.
+pub const RTR_2_0_WORKSPACE: usize = Adaptive::<Rtr20, Circle, ConstantArm<[f64; 3]>, [f64; 0]>::workspace_len(
+    Dims {
+        n: Rtr20::N,
+        nz: Rtr20::NZ,
+        p: Rtr20::P,
+        p_base: Rtr20::P_BASE,
+    },
+    ParamSet::Base,
+);
+
+/// The adaptive law of Theorem 1 on rtr_2_0 with the paper's study settings (the circle of
+/// radius 10 m at 1 rad/s, the arm at (pi/2, 1, pi/2), Lambda = 2, K(0) = (300, 300, 20, 20,
+/// 20), Gamma = 1, a_hat(0) = 0.6 a in the base parameters, the description's actuator
+/// limits), run over the samples `t[i]`, `q[i]`, `z[i]`: `u[i]` is the command of sample i.
+/// The controller and its workspace live on the stack: no heap.
+///
+/// # Errors
+/// The first sample's [`Fault`] (the earlier samples' commands are written).
+pub fn rtr_2_0_adaptive(
+    t: &[f64],
+    q: &[[f64; Rtr20::N]],
+    z: &[[f64; Rtr20::NZ]],
+    u: &mut [[f64; Rtr20::NZ]],
+) -> Result<(), Fault> {
+    let n = t.len().min(q.len()).min(z.len()).min(u.len());
+    let circle = Circle {
+        radius: 10.0,
+        rate: 1.0,
+    };
+    let half_pi = core::f64::consts::FRAC_PI_2;
+    let arm = ConstantArm([half_pi, 1.0, half_pi]);
+    let mut a_hat0 = Rtr20::BASE_PARAM_VALUES;
+    for a in &mut a_hat0 {
+        *a *= 0.6;
+    }
+    let cfg = AdaptiveConfig {
+        layer: KinematicLayer::new(LltGains::default(), &Rtr20.platform())?,
+        lambda: &[2.0; 3],
+        k0: &[300.0, 300.0, 20.0, 20.0, 20.0],
+        gamma: &[1.0; Rtr20::P_BASE],
+        a_hat0: &a_hat0,
+        params: ParamSet::Base,
+        robust: RobustOptions::default(),
+        limits: Limits::of_model(&Rtr20),
+        adapt: true,
+    };
+    let mut ctl: Rtr20Adaptive<'_> =
+        Adaptive::new(&Rtr20, &circle, &arm, cfg, [0.0; RTR_2_0_WORKSPACE])?;
+    for i in 0..n {
+        let cmd = ctl.update(t[i], &Measurement { q: &q[i], z: &z[i] })?;
+        u[i].copy_from_slice(cmd.values());
+    }
+    Ok(())
+}
+
+/// A [`core::fmt::Write`] into a byte buffer that truncates (a fault's message for C).
+pub struct ByteWriter<'a> {
+    buf: &'a mut [u8],
+    len: usize,
+}
+
+impl<'a> ByteWriter<'a> {
+    /// A writer into `buf`, empty.
+    pub fn new(buf: &'a mut [u8]) -> Self {
+        ByteWriter { buf, len: 0 }
+    }
+    /// The bytes written.
+    pub fn written(&self) -> &[u8] {
+        &self.buf[..self.len]
+    }
+}
+
+impl core::fmt::Write for ByteWriter<'_> {
+    fn write_str(&mut self, s: &str) -> core::fmt::Result {
+        let room = self.buf.len() - self.len;
+        let k = s.len().min(room);
+        self.buf[self.len..self.len + k].copy_from_slice(&s.as_bytes()[..k]);
+        self.len += k;
+        Ok(())
+    }
+}
+
 /// The bare-metal build of `tests/no_std.rs`: a `#[panic_handler]`, which is a duplicate lang
 /// item (a compile error) as soon as any crate in the graph links `std`.
 #[cfg(mm_bare_metal)]
@@ -192,6 +292,45 @@ mod bare_metal {
         match r {
             Ok(()) => 0,
             Err(_) => -1,
+        }
+    }
+
+    /// [`super::rtr_2_0_adaptive`] for C: `n` samples, `t` (n), `q` (n x N, row-major), `z`
+    /// (n x NZ), the commands into `u` (n x NZ). Returns 0, or -1 with the fault's one-line
+    /// message in `msg` (NUL-terminated, truncated to `msg_len`).
+    ///
+    /// # Safety
+    /// The pointers must be valid for the sizes above (`u` and `msg` for writing).
+    #[no_mangle]
+    pub unsafe extern "C" fn mm_rtr_2_0_adaptive(
+        n: usize,
+        t: *const f64,
+        q: *const f64,
+        z: *const f64,
+        u: *mut f64,
+        msg: *mut u8,
+        msg_len: usize,
+    ) -> i32 {
+        use crate::Rtr20 as M;
+        use core::slice::{from_raw_parts, from_raw_parts_mut};
+        let t = from_raw_parts(t, n);
+        let q = from_raw_parts(q as *const [f64; M::N], n);
+        let z = from_raw_parts(z as *const [f64; M::NZ], n);
+        let u = from_raw_parts_mut(u as *mut [f64; M::NZ], n);
+        match super::rtr_2_0_adaptive(t, q, z, u) {
+            Ok(()) => 0,
+            Err(fault) => {
+                if msg_len > 0 {
+                    let buf = from_raw_parts_mut(msg, msg_len);
+                    let end = {
+                        let mut w = super::ByteWriter::new(&mut buf[..msg_len - 1]);
+                        let _ = core::fmt::write(&mut w, format_args!("{fault}"));
+                        w.written().len()
+                    };
+                    buf[end] = 0;
+                }
+                -1
+            }
         }
     }
 }

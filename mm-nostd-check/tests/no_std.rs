@@ -11,7 +11,10 @@
 //!    is error E0152 (`panic_handler_detects_a_transitive_std` shows that on a two-crate
 //!    example). The archive is then read: its object files come from `core`,
 //!    `compiler_builtins`, libm, nalgebra and its no_std dependencies, mm-runtime and this crate,
-//!    and from no `std` or `alloc`.
+//!    and from no `std` or `alloc`. A C program is then linked against the archive and run: it
+//!    calls the exported adaptive controller (`mm_rtr_2_0_adaptive`: the `Controller` of
+//!    mm-runtime, its workspace on the stack) over 20 samples and one faulty sample, and its
+//!    torques and fault message equal those of the same controller called from Rust.
 //! 2. `dependency_graph_enables_no_std_feature`: `cargo tree` on this package alone (as
 //!    `cargo build -p mm-nostd-check` resolves it, resolver 2, proc-macro and build-script
 //!    dependencies left out because they run on the host and do not link into the artifact)
@@ -234,13 +237,109 @@ fn bare_metal_staticlib_builds_without_std() {
             "the staticlib contains {k}: {crates:?}"
         );
     }
-    // The exported control step is in it.
+    // The exported control step and adaptive controller are in it.
+    for sym in ["mm_rtr_2_0_step", "mm_rtr_2_0_adaptive"] {
+        assert!(
+            bytes.windows(sym.len()).any(|w| w == sym.as_bytes()),
+            "the exported function {sym} is missing"
+        );
+    }
+    run_adaptive_from_c(&archive);
+}
+
+/// The measurements both the C program and the Rust reference feed the controller: sample k at
+/// t = k ms near the circle's start, then one sample back in time (a fault).
+fn measurement(k: usize) -> (f64, [f64; 8], [f64; 5]) {
+    let t = k as f64 * 1e-3;
+    (
+        t,
+        [0.01 * t, -10.1, 0.0, 0.0, 0.0, 1.5 + 0.1 * t, 1.0, 1.5],
+        [5.0 + t, 5.0 - t, 0.01, 0.0, 0.0],
+    )
+}
+
+/// Links the bare-metal staticlib into a C program (with the system's C compiler, the linker
+/// rustc uses), runs the adaptive controller there over 20 samples and a faulty one, and
+/// compares its torques and fault message with the same controller called from Rust.
+fn run_adaptive_from_c(archive: &Path) {
+    const SAMPLES: usize = 20;
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("adaptive_from_c");
+    std::fs::create_dir_all(&dir).unwrap();
+    let main_c = r#"#include <stdio.h>
+#include <stddef.h>
+int mm_rtr_2_0_adaptive(size_t n, const double *t, const double *q, const double *z,
+                        double *u, unsigned char *msg, size_t msg_len);
+/* The host's precompiled core is built for unwinding and refers to the personality routine,
+   which a panic=abort build never calls; a firmware's panic=abort core has no such reference. */
+void rust_eh_personality(void) {}
+#define S 21
+int main(void) {
+    double t[S], q[S * 8], z[S * 5], u[S * 5];
+    unsigned char msg[256];
+    for (int k = 0; k < S; k++) {
+        int j = k < S - 1 ? k : 5; /* the last sample goes back in time */
+        double tk = j * 1e-3;
+        double qk[8] = {0.01 * tk, -10.1, 0.0, 0.0, 0.0, 1.5 + 0.1 * tk, 1.0, 1.5};
+        double zk[5] = {5.0 + tk, 5.0 - tk, 0.01, 0.0, 0.0};
+        t[k] = tk;
+        for (int i = 0; i < 8; i++) q[k * 8 + i] = qk[i];
+        for (int i = 0; i < 5; i++) z[k * 5 + i] = zk[i];
+    }
+    int ok = mm_rtr_2_0_adaptive(S - 1, t, q, z, u, msg, sizeof msg);
+    for (int k = 0; k < S - 1; k++)
+        for (int i = 0; i < 5; i++) printf("%.17g\n", u[k * 5 + i]);
+    int bad = mm_rtr_2_0_adaptive(S, t, q, z, u, msg, sizeof msg);
+    printf("%d %d %s\n", ok, bad, msg);
+    return 0;
+}
+"#;
+    std::fs::write(dir.join("main.c"), main_c).unwrap();
+    let exe = dir.join("adaptive");
+    let cc = std::env::var_os("CC").unwrap_or_else(|| "cc".into());
+    let out = Command::new(cc)
+        .arg(dir.join("main.c"))
+        .arg(archive)
+        .arg("-o")
+        .arg(&exe)
+        .output()
+        .expect("cannot run the C compiler");
     assert!(
-        bytes
-            .windows(b"mm_rtr_2_0_step".len())
-            .any(|w| w == b"mm_rtr_2_0_step"),
-        "the exported step function is missing"
+        out.status.success(),
+        "the C program does not link against the staticlib:\n{}",
+        String::from_utf8_lossy(&out.stderr)
     );
+    let out = Command::new(&exe).output().expect("cannot run the C program");
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), SAMPLES * 5 + 1, "{stdout}");
+    // The same samples through the Rust API.
+    let mut t = [0.0; SAMPLES];
+    let mut q = [[0.0; 8]; SAMPLES];
+    let mut z = [[0.0; 5]; SAMPLES];
+    for k in 0..SAMPLES {
+        (t[k], q[k], z[k]) = measurement(k);
+    }
+    let mut u = [[0.0; 5]; SAMPLES];
+    mm_nostd_check::rtr_2_0_adaptive(&t, &q, &z, &mut u).unwrap();
+    for k in 0..SAMPLES {
+        for i in 0..5 {
+            let c: f64 = lines[k * 5 + i].parse().unwrap();
+            let r = u[k][i];
+            assert!(r.is_finite() && r != 0.0 || i >= 2, "u[{k}][{i}] = {r}");
+            assert!(
+                (c - r).abs() <= 1e-12 * r.abs().max(1.0),
+                "sample {k}, u[{i}]: C {c}, Rust {r}"
+            );
+        }
+    }
+    // The faulty sample: the message comes through the C buffer, formatted without alloc.
+    let (t5, ..) = measurement(5);
+    let (t19, ..) = measurement(SAMPLES - 1);
+    let expected = format!(
+        "0 -1 t = {t5:.6} s: the update time is not after the previous update's {t19:.6} s"
+    );
+    assert_eq!(lines[SAMPLES * 5], expected);
 }
 
 /// The mechanism of the check above, on two tiny crates: a `#[panic_handler]` in a `no_std`

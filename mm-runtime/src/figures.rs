@@ -22,10 +22,9 @@ pub const GAIN_SECONDS: f64 = 40.0;
 
 /// The paper's label of a run in Figures 2-4.
 pub fn paper_label(log: &RunLog) -> String {
-    if log.name == log.algorithm.name() {
-        log.algorithm.label().into()
-    } else {
-        log.name.clone()
+    match log.algorithm {
+        Some(a) if log.name == a.name() => a.label().into(),
+        _ => log.name.clone(),
     }
 }
 
@@ -33,7 +32,7 @@ pub fn paper_label(log: &RunLog) -> String {
 /// any other algorithm a scenario asks for), not the study's variants such as small gains.
 fn paper_runs(logs: &[RunLog]) -> Vec<&RunLog> {
     logs.iter()
-        .filter(|l| l.name == l.algorithm.name())
+        .filter(|l| l.name == l.controller)
         .collect()
 }
 
@@ -68,7 +67,7 @@ pub fn write_figures<M: RobotModel>(
     }
     let adaptive: Vec<&RunLog> = logs
         .iter()
-        .filter(|l| l.algorithm == Algorithm::Adaptive)
+        .filter(|l| l.algorithm == Some(Algorithm::Adaptive))
         .collect();
     if let Some(ad) = adaptive.first() {
         arm_figure(model, ad, &out.join("fig5_arm_errors.png"))?;

@@ -157,7 +157,7 @@ pub fn summarize(log: &RunLog, v_tol: f64) -> AlgorithmSummary {
     }
     let tail: Vec<&crate::control::Sample> = s.iter().filter(|x| x.t >= 0.9 * last.t).collect();
     AlgorithmSummary {
-        algorithm: log.algorithm.name().to_string(),
+        algorithm: log.controller.clone(),
         t_end: last.t,
         max_abs_error_last_10pct: ErrorSet::max_of(&tail),
         initial_abs_error: ErrorSet::abs_of(&s[0]),

@@ -130,8 +130,10 @@ pub struct Checkpoint {
 pub struct RunLog {
     /// The run's name in logs and summaries (the algorithm's name unless a study names it).
     pub name: String,
-    /// The algorithm.
-    pub algorithm: crate::control::Algorithm,
+    /// The controller's name ([`Controller::name`]).
+    pub controller: String,
+    /// The registered algorithm of that name; `None` for a controller of the user's own.
+    pub algorithm: Option<crate::control::Algorithm>,
     /// Names of q (the `q:<name>` columns of the CSV log).
     pub q_names: Vec<String>,
     /// Names of z (the `z:<name>` columns).
@@ -463,8 +465,8 @@ pub fn simulate_with<M: RobotModel>(
     };
     let mut log = RunLog {
         name: lp.ctl.name().to_string(),
-        algorithm: crate::control::Algorithm::from_name(lp.ctl.name())
-            .unwrap_or(crate::control::Algorithm::Adaptive),
+        controller: lp.ctl.name().to_string(),
+        algorithm: crate::control::Algorithm::from_name(lp.ctl.name()).ok(),
         q_names: model.q_names().iter().map(|s| s.to_string()).collect(),
         z_names: model.z_names().iter().map(|s| s.to_string()).collect(),
         samples: Vec::new(),
