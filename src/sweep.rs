@@ -31,7 +31,7 @@
 
 use crate::scenario::Prepared;
 use mm_runtime::control::{Algorithm, Noise};
-use mm_runtime::plot::{Figure, Panel, Series};
+use mm_runtime::plot::{log_histogram, Figure, Panel, Series};
 use mm_runtime::study::{run_algorithm, CircleStudy};
 use mm_runtime::trajectory::{ArmTrajectory, PlatformTrajectory};
 use mm_runtime::RobotModel;
@@ -823,39 +823,6 @@ pub fn to_text(r: &Report) -> String {
     s
 }
 
-/// A histogram of log10 values as a step curve, with 20 bins spanning the data.
-fn histogram(values: &[f64], bins: usize) -> Vec<(f64, f64)> {
-    let logs: Vec<f64> = values
-        .iter()
-        .filter(|v| v.is_finite() && **v > 0.0)
-        .map(|v| v.log10())
-        .collect();
-    if logs.is_empty() {
-        return Vec::new();
-    }
-    let lo = logs.iter().cloned().fold(f64::INFINITY, f64::min);
-    let hi = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let (lo, hi) = if hi - lo < 1e-9 {
-        (lo - 0.5, hi + 0.5)
-    } else {
-        (lo, hi)
-    };
-    let w = (hi - lo) / bins as f64;
-    let mut counts = vec![0usize; bins];
-    for x in &logs {
-        let b = (((x - lo) / w) as usize).min(bins - 1);
-        counts[b] += 1;
-    }
-    let mut pts = vec![(lo, 0.0)];
-    for (b, c) in counts.iter().enumerate() {
-        let (a, z) = (lo + b as f64 * w, lo + (b + 1) as f64 * w);
-        pts.push((a, *c as f64));
-        pts.push((z, *c as f64));
-    }
-    pts.push((hi, 0.0));
-    pts
-}
-
 /// Writes report.json and histogram.png into `dir`; returns the report.
 pub fn write_report(dir: &Path, h: &Header, records: &[RunRecord]) -> Result<Report, String> {
     std::fs::create_dir_all(dir)
@@ -870,7 +837,7 @@ pub fn write_report(dir: &Path, h: &Header, records: &[RunRecord]) -> Result<Rep
         .filter_map(|r| r.platform_error_norm)
         .collect();
     let ae: Vec<f64> = records.iter().filter_map(|r| r.arm_error_norm).collect();
-    let (hp, ha) = (histogram(&pe, 20), histogram(&ae, 20));
+    let (hp, ha) = (log_histogram(&pe, 20), log_histogram(&ae, 20));
     let tol = h.tolerance.log10();
     let top = |pts: &[(f64, f64)]| pts.iter().map(|p| p.1).fold(1.0, f64::max);
     let (lp, la) = ([(tol, 0.0), (tol, top(&hp))], [(tol, 0.0), (tol, top(&ha))]);

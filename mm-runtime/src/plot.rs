@@ -197,6 +197,40 @@ impl<'a> Figure<'a> {
     }
 }
 
+/// A histogram of the log10 of the positive finite `values` as a step curve (x: log10 value,
+/// y: count), with `bins` bins spanning the data.
+pub fn log_histogram(values: &[f64], bins: usize) -> Vec<(f64, f64)> {
+    let logs: Vec<f64> = values
+        .iter()
+        .filter(|v| v.is_finite() && **v > 0.0)
+        .map(|v| v.log10())
+        .collect();
+    if logs.is_empty() {
+        return Vec::new();
+    }
+    let lo = logs.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if hi - lo < 1e-9 {
+        (lo - 0.5, hi + 0.5)
+    } else {
+        (lo, hi)
+    };
+    let w = (hi - lo) / bins as f64;
+    let mut counts = vec![0usize; bins];
+    for x in &logs {
+        let b = (((x - lo) / w) as usize).min(bins - 1);
+        counts[b] += 1;
+    }
+    let mut pts = vec![(lo, 0.0)];
+    for (b, c) in counts.iter().enumerate() {
+        let (a, z) = (lo + b as f64 * w, lo + (b + 1) as f64 * w);
+        pts.push((a, *c as f64));
+        pts.push((z, *c as f64));
+    }
+    pts.push((hi, 0.0));
+    pts
+}
+
 /// Writes an RGB buffer as a PNG file.
 pub fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());

@@ -194,10 +194,159 @@ struct Loop<'c, 'a, M: RobotModel> {
     velocity: bool,
     n: usize,
     nz: usize,
+    scratch: PlantScratch,
+    force: Vec<f64>,
+}
+
+/// Buffers of the plant's right-hand side.
+struct PlantScratch {
     gbar: Vec<f64>,
     b_star: Vec<f64>,
-    force: Vec<f64>,
     zdot: Vec<f64>,
+}
+
+impl PlantScratch {
+    fn new(n: usize, nz: usize) -> Self {
+        PlantScratch {
+            gbar: vec![0.0; n * nz],
+            b_star: vec![0.0; nz * nz],
+            zdot: vec![0.0; nz],
+        }
+    }
+}
+
+/// The plant's rates at (t, x) under the command `cmd`: `qdot = Gbar z` and, for torques,
+/// `Q* zdot = B* (u + B*^-1 d) - C* z - D*`; for a velocity command z is the command.
+fn plant_rhs<M: RobotModel>(
+    plant: &Plant<'_, M>,
+    s: &mut PlantScratch,
+    t: f64,
+    x: &[f64],
+    cmd: &[f64],
+    velocity: bool,
+    dx: &mut [f64],
+) -> Result<(), String> {
+    let model = plant.model;
+    let d = model.dims();
+    let (n, nz) = (d.n, d.nz);
+    let q = &x[..n];
+    model.gbar(q, &mut s.gbar);
+    let z: &[f64] = if velocity { cmd } else { &x[n..n + nz] };
+    for (r, d) in dx.iter_mut().enumerate().take(n) {
+        *d = (0..nz).map(|c| s.gbar[r * nz + c] * z[c]).sum();
+    }
+    if velocity {
+        return Ok(());
+    }
+    let mut u = cmd.to_vec();
+    if let Some(dist) = &plant.disturbance {
+        // The disturbance enters as torques B*^-1 d added to u.
+        let mut dv = dist(t);
+        dv.resize(nz, 0.0);
+        model.b_star(q, &mut s.b_star);
+        let b = nalgebra::DMatrix::from_row_slice(nz, nz, &s.b_star);
+        let sol = b
+            .lu()
+            .solve(&nalgebra::DVector::from_vec(dv))
+            .ok_or_else(|| format!("t = {t:.6} s: B* is singular"))?;
+        for (ui, v) in u.iter_mut().zip(sol.iter()) {
+            *ui += v;
+        }
+    }
+    model.plant_terms(q, z, &plant.a_true, &u, &mut s.zdot);
+    if let Some((i, v)) = s.zdot.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(format!(
+            "t = {t:.6} s: the plant's zdot[{i}] (Q* not positive definite?) = {v}"
+        ));
+    }
+    dx[n..n + nz].copy_from_slice(&s.zdot);
+    Ok(())
+}
+
+/// The plant alone, stepped by its caller with a held torque command: a plant process or a
+/// hardware-in-the-loop bench, where the controller runs elsewhere. Fixed-step RK4.
+pub struct PlantStepper<'p, 'a, M: RobotModel> {
+    plant: &'p Plant<'a, M>,
+    scratch: PlantScratch,
+    x: Vec<f64>,
+    out: Vec<f64>,
+    u: Vec<f64>,
+    t: f64,
+}
+
+impl<'p, 'a, M: RobotModel> PlantStepper<'p, 'a, M> {
+    /// The plant at q(0), z(0), t = 0.
+    pub fn new(plant: &'p Plant<'a, M>, q0: &[f64], z0: &[f64]) -> Result<Self, String> {
+        let d = plant.model.dims();
+        if q0.len() != d.n || z0.len() != d.nz {
+            return Err(format!(
+                "initial state: q has {}, z has {} entries; the model needs {} and {}",
+                q0.len(),
+                z0.len(),
+                d.n,
+                d.nz
+            ));
+        }
+        let mut x = q0.to_vec();
+        x.extend_from_slice(z0);
+        check(0.0, &x)?;
+        Ok(PlantStepper {
+            plant,
+            scratch: PlantScratch::new(d.n, d.nz),
+            out: vec![0.0; x.len()],
+            x,
+            u: vec![0.0; d.nz],
+            t: 0.0,
+        })
+    }
+
+    /// Integrates the plant over `period` s with the torques `u` held, in RK4 steps of at most
+    /// `dt` s.
+    pub fn step(&mut self, u: &[f64], period: f64, dt: f64) -> Result<(), String> {
+        if u.len() != self.u.len() {
+            return Err(format!("u has {} entries, z has {}", u.len(), self.u.len()));
+        }
+        if !(period.is_finite() && period > 0.0 && dt.is_finite() && dt > 0.0) {
+            return Err(format!("period = {period}, dt = {dt}: must be finite and > 0"));
+        }
+        self.u.copy_from_slice(u);
+        let k = (period / dt).ceil().max(1.0) as usize;
+        let h = period / k as f64;
+        for _ in 0..k {
+            let mut x = std::mem::take(&mut self.x);
+            let mut out = std::mem::take(&mut self.out);
+            let r = rk4_step(self, self.t, &x, h, &mut out);
+            std::mem::swap(&mut x, &mut out);
+            self.x = x;
+            self.out = out;
+            r?;
+            self.t += h;
+            check(self.t, &self.x)?;
+        }
+        Ok(())
+    }
+
+    /// The time, s.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    /// q.
+    pub fn q(&self) -> &[f64] {
+        &self.x[..self.plant.model.dims().n]
+    }
+    /// z.
+    pub fn z(&self) -> &[f64] {
+        &self.x[self.plant.model.dims().n..]
+    }
+}
+
+impl<M: RobotModel> Ode for PlantStepper<'_, '_, M> {
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+        let u = std::mem::take(&mut self.u);
+        let r = plant_rhs(self.plant, &mut self.scratch, t, x, &u, false, dx);
+        self.u = u;
+        r
+    }
 }
 
 impl<M: RobotModel> Loop<'_, '_, M> {
@@ -216,7 +365,6 @@ impl<M: RobotModel> Ode for Loop<'_, '_, M> {
         let (n, nz) = (self.n, self.nz);
         let pl = self.plant_len();
         let q = &x[..n];
-        let model = self.plant.model;
         let cmd: &[f64] = match &self.held {
             Some(u) => u,
             None => {
@@ -235,37 +383,7 @@ impl<M: RobotModel> Ode for Loop<'_, '_, M> {
                 &self.force
             }
         };
-        model.gbar(q, &mut self.gbar);
-        let z: &[f64] = if self.velocity { cmd } else { &x[n..n + nz] };
-        for (r, d) in dx.iter_mut().enumerate().take(n) {
-            *d = (0..nz).map(|c| self.gbar[r * nz + c] * z[c]).sum();
-        }
-        if self.velocity {
-            return Ok(());
-        }
-        let mut u = cmd.to_vec();
-        if let Some(dist) = &self.plant.disturbance {
-            // The disturbance enters as torques B*^-1 d added to u.
-            let mut dv = dist(t);
-            dv.resize(nz, 0.0);
-            model.b_star(q, &mut self.b_star);
-            let b = nalgebra::DMatrix::from_row_slice(nz, nz, &self.b_star);
-            let sol = b
-                .lu()
-                .solve(&nalgebra::DVector::from_vec(dv))
-                .ok_or_else(|| format!("t = {t:.6} s: B* is singular"))?;
-            for (ui, v) in u.iter_mut().zip(sol.iter()) {
-                *ui += v;
-            }
-        }
-        model.plant_terms(q, z, &self.plant.a_true, &u, &mut self.zdot);
-        if let Some((i, v)) = self.zdot.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(format!(
-                "t = {t:.6} s: the plant's zdot[{i}] (Q* not positive definite?) = {v}"
-            ));
-        }
-        dx[n..n + nz].copy_from_slice(&self.zdot);
-        Ok(())
+        plant_rhs(self.plant, &mut self.scratch, t, x, cmd, self.velocity, dx)
     }
 }
 
@@ -436,10 +554,8 @@ pub fn simulate_with<M: RobotModel>(
         velocity,
         n: d.n,
         nz: d.nz,
-        gbar: vec![0.0; d.n * d.nz],
-        b_star: vec![0.0; d.nz * d.nz],
+        scratch: PlantScratch::new(d.n, d.nz),
         force: vec![0.0; d.nz],
-        zdot: vec![0.0; d.nz],
     };
     let mut x = q0.to_vec();
     if !velocity {
