@@ -187,8 +187,14 @@ fn percentile(v: &[f64], p: f64) -> f64 {
 fn figure(t: &Timing, path: &std::path::Path) -> Result<(), String> {
     let hu = log_histogram(&t.update_us, 40);
     let hp = log_histogram(&t.period_us, 40);
-    let budget = [(3.0, 0.0), (3.0, hu.iter().map(|p| p.1).fold(1.0, f64::max))];
-    let nominal = [(3.0, 0.0), (3.0, hp.iter().map(|p| p.1).fold(1.0, f64::max))];
+    let budget = [
+        (3.0, 0.0),
+        (3.0, hu.iter().map(|p| p.1).fold(1.0, f64::max)),
+    ];
+    let nominal = [
+        (3.0, 0.0),
+        (3.0, hp.iter().map(|p| p.1).fold(1.0, f64::max)),
+    ];
     let panels = vec![
         Panel::new(
             format!(
@@ -225,7 +231,12 @@ fn controller_process(seconds: f64, out: PathBuf) -> Result<String, String> {
     let addr = socket.local_addr().map_err(|e| e.to_string())?;
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let mut child = Command::new(exe)
-        .args(["--plant", &addr.to_string(), "--seconds", &seconds.to_string()])
+        .args([
+            "--plant",
+            &addr.to_string(),
+            "--seconds",
+            &seconds.to_string(),
+        ])
         .spawn()
         .map_err(|e| format!("cannot start the plant process: {e}"))?;
     // The adaptive law of Theorem 1 with the paper's study settings, as a robot would hold it.
@@ -252,7 +263,8 @@ fn controller_process(seconds: f64, out: PathBuf) -> Result<String, String> {
         limits: Limits::of_model(&Rtr20),
         adapt: true,
     };
-    type Ctl<'a> = Adaptive<'a, Rtr20, Circle, mm_runtime::trajectory::ConstantArm<[f64; 3]>, Vec<f64>>;
+    type Ctl<'a> =
+        Adaptive<'a, Rtr20, Circle, mm_runtime::trajectory::ConstantArm<[f64; 3]>, Vec<f64>>;
     let ws = vec![0.0; Ctl::workspace_len(d, ParamSet::Base)];
     let mut ctl = Ctl::new(&Rtr20, &circle, &arm, cfg, ws).map_err(|e| e.to_string())?;
     let timing = control(&socket, &mut ctl);

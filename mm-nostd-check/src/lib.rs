@@ -28,8 +28,7 @@
 pub use mm_runtime::{Dims, ParamSet, RobotModel};
 
 use mm_runtime::controller::{
-    Adaptive, AdaptiveConfig, Controller, Fault, KinematicLayer, Limits, Measurement,
-    RobustOptions,
+    Adaptive, AdaptiveConfig, Controller, Fault, KinematicLayer, Limits, Measurement, RobustOptions,
 };
 use mm_runtime::kinematic::LltGains;
 use mm_runtime::nalgebra::SMatrix;
@@ -169,19 +168,21 @@ pub fn regressor_force(
 
 /// The adaptive controller of [`rtr_2_0_adaptive`]: the emitted model, the paper's circle and
 /// arm posture, the workspace an array.
-type Rtr20Adaptive<'a> = Adaptive<'a, Rtr20, Circle, ConstantArm<[f64; 3]>, [f64; RTR_2_0_WORKSPACE]>;
+type Rtr20Adaptive<'a> =
+    Adaptive<'a, Rtr20, Circle, ConstantArm<[f64; 3]>, [f64; RTR_2_0_WORKSPACE]>;
 
 /// Length of the rtr_2_0 adaptive controller's workspace (base parameters), known at compile
 /// time.
-pub const RTR_2_0_WORKSPACE: usize = Adaptive::<Rtr20, Circle, ConstantArm<[f64; 3]>, [f64; 0]>::workspace_len(
-    Dims {
-        n: Rtr20::N,
-        nz: Rtr20::NZ,
-        p: Rtr20::P,
-        p_base: Rtr20::P_BASE,
-    },
-    ParamSet::Base,
-);
+pub const RTR_2_0_WORKSPACE: usize =
+    Adaptive::<Rtr20, Circle, ConstantArm<[f64; 3]>, [f64; 0]>::workspace_len(
+        Dims {
+            n: Rtr20::N,
+            nz: Rtr20::NZ,
+            p: Rtr20::P,
+            p_base: Rtr20::P_BASE,
+        },
+        ParamSet::Base,
+    );
 
 /// The adaptive law of Theorem 1 on rtr_2_0 with the paper's study settings (the circle of
 /// radius 10 m at 1 rad/s, the arm at (pi/2, 1, pi/2), Lambda = 2, K(0) = (300, 300, 20, 20,

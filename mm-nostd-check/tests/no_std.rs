@@ -308,7 +308,9 @@ int main(void) {
         "the C program does not link against the staticlib:\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let out = Command::new(&exe).output().expect("cannot run the C program");
+    let out = Command::new(&exe)
+        .output()
+        .expect("cannot run the C program");
     assert!(out.status.success());
     let stdout = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = stdout.lines().collect();

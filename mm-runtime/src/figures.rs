@@ -31,9 +31,7 @@ pub fn paper_label(log: &RunLog) -> String {
 /// The runs of Figures 2-4: every run named after its algorithm (the paper's a), b), c), and
 /// any other algorithm a scenario asks for), not the study's variants such as small gains.
 fn paper_runs(logs: &[RunLog]) -> Vec<&RunLog> {
-    logs.iter()
-        .filter(|l| l.name == l.controller)
-        .collect()
+    logs.iter().filter(|l| l.name == l.controller).collect()
 }
 
 /// Writes every figure of the study into `out`.

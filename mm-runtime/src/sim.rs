@@ -307,7 +307,9 @@ impl<'p, 'a, M: RobotModel> PlantStepper<'p, 'a, M> {
             return Err(format!("u has {} entries, z has {}", u.len(), self.u.len()));
         }
         if !(period.is_finite() && period > 0.0 && dt.is_finite() && dt > 0.0) {
-            return Err(format!("period = {period}, dt = {dt}: must be finite and > 0"));
+            return Err(format!(
+                "period = {period}, dt = {dt}: must be finite and > 0"
+            ));
         }
         self.u.copy_from_slice(u);
         let k = (period / dt).ceil().max(1.0) as usize;

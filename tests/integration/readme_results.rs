@@ -157,3 +157,65 @@ fn readme_speed_table_matches_docs_scaling_csv() {
     }
     check_block("speed", &fresh);
 }
+
+/// The README's controller-update table is docs/controller_update.csv's (written by `MM_BENCH_RECORD=1
+/// cargo bench -p mm-bench --bench controller_update`), and the recorded medians meet the
+/// targets: rtr_2_0 at most 2 µs, TIAGo at most 10 µs, nothing over the 1 ms budget.
+#[test]
+fn readme_controller_update_table_matches_docs_csv() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let csv = std::fs::read_to_string(root.join("docs/controller_update.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let mut fresh = String::from(
+        "| robot | N | updates | median | 99.9 % | max | over 1 ms | median / 1 ms |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+    );
+    for l in lines {
+        let r: Vec<&str> = l.split(',').collect();
+        let get = |c: &str| -> f64 { r[col(c)].parse().unwrap() };
+        let (med, over) = (get("median_ns"), get("over_1ms"));
+        let target = if r[col("robot")] == "rtr_2_0" {
+            2000.0
+        } else {
+            10000.0
+        };
+        assert!(med <= target, "{}: median {med} ns above {target}", r[0]);
+        assert_eq!(over, 0.0, "{}: updates over 1 ms", r[0]);
+        fresh.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1e} |\n",
+            r[col("robot")],
+            r[col("N")],
+            r[col("updates")],
+            r[col("median_ns")],
+            r[col("p999_ns")],
+            r[col("max_ns")],
+            r[col("over_1ms")],
+            med / 1e6
+        ));
+    }
+    check_block("controller-update", &fresh);
+}
+
+/// The README's control-loop numbers are docs/control_loop.json's (the `timing.json` of
+/// `cargo run --release --example control_loop`, copied with its figure).
+#[test]
+fn readme_control_loop_block_matches_docs_json() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("docs/control_loop.json")).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let f = |a: &str, b: &str| j[a][b].as_f64().unwrap();
+    let fresh = format!(
+        "| cycles | update median [µs] | update 99.9 % [µs] | update max [µs] | period median [µs] | period 99.9 % [µs] | period max [µs] | updates over 1 ms | late commands |\n| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n| {} | {:.2} | {:.2} | {:.1} | {:.1} | {:.0} | {:.0} | {} | {} |\n",
+        j["updates"],
+        f("update_us", "median"),
+        f("update_us", "p99_9"),
+        f("update_us", "max"),
+        f("period_us", "median"),
+        f("period_us", "p99_9"),
+        f("period_us", "max"),
+        j["updates_over_1ms"],
+        j["late_commands"]
+    );
+    check_block("control-loop", &fresh);
+}
