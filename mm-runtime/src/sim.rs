@@ -14,7 +14,7 @@
 //! A velocity command (the kinematic controller) drives q directly: `qdot = Gbar(q) z_cmd`.
 
 use crate::control::{Noise, Sample};
-use crate::controller::{CommandKind, Controller, Measurement, Snapshot};
+use crate::controller::{CommandKind, Controller, Fault, Measurement, Snapshot};
 use crate::integrate::{dormand_prince, rk4_step, Integrator, Ode, StepControl};
 use crate::{ParamSet, RobotModel};
 
@@ -376,16 +376,41 @@ impl<M: RobotModel> Ode for Loop<'_, '_, M> {
                 } else {
                     &x[n..n + nz]
                 };
+                let model = self.plant.model;
                 let c = self
                     .ctl
                     .evaluate(t, &Measurement { q, z })
-                    .map_err(|e| e.to_string())?;
+                    .map_err(|e| fault_text(model, &e))?;
                 self.force.copy_from_slice(c.values());
                 self.ctl.adaptive_rates(&mut dx[pl..]);
                 &self.force
             }
         };
         plant_rhs(self.plant, &mut self.scratch, t, x, cmd, self.velocity, dx)
+    }
+}
+
+/// A controller fault's message with the names of the coordinates it points at: `q[6]`
+/// becomes `q[6] (theta2)`, `z[3]` becomes `z[3] (theta1)`.
+pub fn fault_text<M: RobotModel + ?Sized>(model: &M, f: &Fault) -> String {
+    let text = f.to_string();
+    let (vector, index, names) = match *f {
+        Fault::PositionLimit { index, .. } => ("q", index, model.q_names()),
+        Fault::VelocityLimit { index, .. } => ("z", index, model.z_names()),
+        Fault::NonFinite {
+            what: "q", index, ..
+        } => ("q", index, model.q_names()),
+        Fault::NonFinite {
+            what: "z", index, ..
+        } => ("z", index, model.z_names()),
+        _ => return text,
+    };
+    match names.get(index) {
+        Some(name) => {
+            let at = format!("{vector}[{index}]");
+            text.replacen(&at, &format!("{at} ({name})"), 1)
+        }
+        None => text,
     }
 }
 
@@ -689,14 +714,14 @@ fn sampled<M: RobotModel>(
         let t = (k as f64 * period).min(opts.t_end);
         let rng_before = rng.0;
         let (q, z) = x.split_at(n);
-        lp.ctl.advance(t).map_err(|e| e.to_string())?;
+        lp.ctl.advance(t).map_err(|e| fault_text(plant.model, &e))?;
         let logged = k % every == 0 || k == nseg;
         if logged && (plant.noise.is_some() || k == nseg) {
             // The log shows the law at the true state.
             let c = lp
                 .ctl
                 .evaluate(t, &Measurement { q, z })
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| fault_text(plant.model, &e))?;
             let u = c.values().to_vec();
             let zl = if lp.velocity { &u[..] } else { z };
             log.samples.push(log_sample(&*lp.ctl, plant, t, q, zl, &u)?);
@@ -722,7 +747,7 @@ fn sampled<M: RobotModel>(
                     z: &mz[..z.len()],
                 },
             )
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| fault_text(plant.model, &e))?;
         let u = cmd.values().to_vec();
         if logged && plant.noise.is_none() {
             let zl = if lp.velocity { &u[..] } else { z };
@@ -766,10 +791,11 @@ fn continuous<M: RobotModel>(
     let sample_at = |lp: &mut Loop<'_, '_, M>, t: f64, x: &[f64]| -> Result<Sample, String> {
         lp.ctl.write_adaptive(&x[pl..]);
         let (q, z) = (&x[..lp.n], &x[lp.n..pl]);
+        let model = lp.plant.model;
         let c = lp
             .ctl
             .evaluate(t, &Measurement { q, z })
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| fault_text(model, &e))?;
         let u = c.values().to_vec();
         let zl = if lp.velocity { &u[..] } else { z };
         log_sample(&*lp.ctl, lp.plant, t, q, zl, &u)

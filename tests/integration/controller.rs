@@ -2,7 +2,7 @@
 //! simulation converging to the continuous one as the period shrinks, torque saturation with
 //! anti-windup, limit faults, and a run stopped, snapshotted and resumed in another process.
 
-use crate::support::{adaptive, mm, scratch, Rtr20, Tiago};
+use crate::support::{adaptive, allocations, mm, scratch, Rtr20, Tiago};
 use mm_runtime::control::{Algorithm, DynamicGains, Robust};
 use mm_runtime::controller::{
     AntiWindup, Controller, ControllerSpec, Fault, Limits, Measurement, Snapshot,
@@ -12,37 +12,6 @@ use mm_runtime::sim::{simulate, Plant, RunLog, SimOptions};
 use mm_runtime::study::{run_algorithm, CircleStudy};
 use mm_runtime::trajectory::{paper_arm, Circle, ConstantArm};
 use mm_runtime::{ParamSet, RobotModel};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-/// The system allocator, counting the allocations of each thread (the test harness runs tests
-/// on parallel threads; a thread-local count sees only the test's own).
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
 
 /// Every registered controller on `model`, K(0) = 5, a_hat(0) = 0.6 a (base parameters).
 fn each_controller<'a, M: RobotModel>(
@@ -382,12 +351,21 @@ fn measurements_outside_the_limits_are_faults() {
         e.to_string(),
         "t = 0.001000 s: position limit: q[6] = 1.6 is outside [0, 1.5]"
     );
+    assert_eq!(
+        mm_runtime::sim::fault_text(&Rtr20, &e),
+        "t = 0.001000 s: position limit: q[6] (theta2) = 1.6 is outside [0, 1.5]"
+    );
     q[6] = 1.0;
     z[3] = -1.25;
     let e = ctl.update(2e-3, &Measurement { q: &q, z: &z }).unwrap_err();
     assert_eq!(
         e.to_string(),
         "t = 0.002000 s: velocity limit: |z[3]| = 1.25 exceeds 1"
+    );
+    // The simulator's message names the coordinate.
+    assert_eq!(
+        mm_runtime::sim::fault_text(&Rtr20, &e),
+        "t = 0.002000 s: velocity limit: |z[3] (theta2)| = 1.25 exceeds 1"
     );
     z[3] = f64::NAN;
     let e = ctl.update(3e-3, &Measurement { q: &q, z: &z }).unwrap_err();

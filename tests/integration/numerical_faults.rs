@@ -2,7 +2,7 @@
 //! and its value; nothing non-finite reaches a log. And a long run of the pure law stays
 //! bounded and converged with flat memory.
 
-use crate::support::{adaptive, Rtr20};
+use crate::support::{adaptive, peak_heap_growth, Rtr20};
 use mm_runtime::control::{Algorithm, DynamicGains};
 use mm_runtime::integrate::Integrator;
 use mm_runtime::kinematic::{lee_lee_teng, LltGains};
@@ -202,40 +202,34 @@ fn the_kinematic_law_is_finite_at_zero_error() {
     }
 }
 
-fn rss_kib() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    s.lines()
-        .find(|l| l.starts_with("VmRSS:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|v| v.parse().ok())
-}
-
 /// 600 s of the circle study with the paper's pure law: K stays bounded (it settles), the errors
-/// stay converged, and memory does not grow with the length of the run.
+/// stay converged, and the heap does not grow with the length of the run beyond its log.
 #[test]
 fn long_run_stays_bounded_and_converged() {
     let mut study = CircleStudy::paper();
     study.sim.log_interval = 1.0;
     study.sim.t_end = 100.0;
-    let short = run_algorithm(
-        &Rtr20,
-        &Circle::default(),
-        &paper_arm(),
-        &study,
-        Algorithm::Adaptive,
-    )
-    .unwrap();
-    let rss_short = rss_kib();
+    let (short, heap_short) = peak_heap_growth(|| {
+        run_algorithm(
+            &Rtr20,
+            &Circle::default(),
+            &paper_arm(),
+            &study,
+            Algorithm::Adaptive,
+        )
+        .unwrap()
+    });
     study.sim.t_end = 600.0;
-    let long = run_algorithm(
-        &Rtr20,
-        &Circle::default(),
-        &paper_arm(),
-        &study,
-        Algorithm::Adaptive,
-    )
-    .unwrap();
-    let rss_long = rss_kib();
+    let (long, heap_long) = peak_heap_growth(|| {
+        run_algorithm(
+            &Rtr20,
+            &Circle::default(),
+            &paper_arm(),
+            &study,
+            Algorithm::Adaptive,
+        )
+        .unwrap()
+    });
     let s = &long.samples;
     let end = s.last().unwrap();
     let mid = s.iter().find(|x| x.t >= 300.0).unwrap();
@@ -267,8 +261,13 @@ fn long_run_stays_bounded_and_converged() {
     );
     assert_eq!(short.samples.len(), 101);
     assert_eq!(long.samples.len(), 601);
-    if let (Some(a), Some(b)) = (rss_short, rss_long) {
-        eprintln!("resident memory after 100 s: {a} KiB, after 600 s: {b} KiB");
-        assert!(b < a + 16 * 1024, "memory grew from {a} KiB to {b} KiB");
-    }
+    // The peak heap of the 600 s run is the 100 s run's plus its longer log (500 samples of
+    // about 1 KiB), not a growth with the number of steps.
+    let per_sample = (heap_long - heap_short) / 500;
+    eprintln!("peak heap of the run: {heap_short} B over 100 s, {heap_long} B over 600 s");
+    assert!(heap_short > 0);
+    assert!(
+        per_sample < 4096,
+        "the peak heap grew by {per_sample} B per extra logged sample ({heap_short} -> {heap_long})"
+    );
 }

@@ -9,8 +9,8 @@ use super::limits::{AntiWindup, Limits};
 use super::linalg::solve_b_star;
 use super::workspace::Carver;
 use super::{
-    check_finite, check_len, Command, CommandKind, Controller, ControllerState, Fault, Measurement,
-    Report,
+    check_finite, check_len, check_measurement, check_setup, check_workspace, Command, CommandKind,
+    Controller, ControllerState, Fault, Measurement, Report,
 };
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::{Dims, ParamSet, RobotModel};
@@ -82,25 +82,14 @@ struct Parts<'w> {
 }
 
 fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
-    let (n, nz) = (d.n, d.nz);
-    let np = nz - 2;
+    let nz = d.nz;
     let mut c = Carver::new(ws);
     Parts {
         k: c.take(nz),
         a_hat: c.take(p),
         k_dot: c.take(nz),
         a_hat_dot: c.take(p),
-        r: RefParts {
-            gbar: c.take(n * nz),
-            qdot: c.take(n),
-            zd: c.take(nz),
-            zd_dot: c.take(nz),
-            e_z: c.take(nz),
-            e: c.take(np),
-            qa: c.take(np),
-            qad: c.take(np),
-            qadd: c.take(np),
-        },
+        r: RefParts::carve(&mut c, d),
         y_t_e: c.take(p),
         b_star: c.take(nz * nz),
         lu: c.take(nz * nz),
@@ -131,8 +120,7 @@ where
             ParamSet::Standard => d.p,
             ParamSet::Base => d.p_base,
         };
-        let nz = d.nz;
-        3 * p + 5 * nz + d.n * nz + d.n + 4 * (nz - 2) + 2 * nz * nz
+        2 * d.nz + 3 * p + RefParts::len(d) + 2 * d.nz * d.nz
     }
 
     /// A controller on `model` following `platform` and `arm`, its state in `workspace` (at
@@ -146,23 +134,13 @@ where
     ) -> Result<Self, Fault> {
         let d = model.dims();
         let p = d.params(cfg.params);
-        if d.nz > super::MAX_Z || d.nz < 2 {
-            return Err(Fault::Dimension {
-                what: "z",
-                got: d.nz,
-                need: super::MAX_Z,
-            });
-        }
-        check_len("the arm trajectory", arm.len(), d.nz - 2)?;
-        check_len("Lambda", cfg.lambda.len(), d.nz - 2)?;
+        check_setup(d, arm.len(), cfg.lambda, &cfg.limits)?;
         check_len("K(0)", cfg.k0.len(), d.nz)?;
         check_len("Gamma", cfg.gamma.len(), p)?;
         check_len("a_hat(0)", cfg.a_hat0.len(), p)?;
-        positive_gain("Lambda", cfg.lambda)?;
         positive_gain("K(0)", cfg.k0)?;
         positive_gain("Gamma", cfg.gamma)?;
         check_finite(0.0, "a_hat(0)", cfg.a_hat0)?;
-        cfg.limits.validate(d.n, d.nz)?;
         if let Some((lo, hi)) = cfg.robust.projection {
             check_len("the projection's lower bounds", lo.len(), p)?;
             check_len("the projection's upper bounds", hi.len(), p)?;
@@ -170,14 +148,7 @@ where
         if let Some(b) = cfg.robust.gain_bound {
             check_len("the gain bounds", b.len(), d.nz)?;
         }
-        let len = Self::workspace_len(d, cfg.params);
-        if workspace.as_ref().len() < len {
-            return Err(Fault::Dimension {
-                what: "the workspace",
-                got: workspace.as_ref().len(),
-                need: len,
-            });
-        }
+        check_workspace(workspace.as_ref().len(), Self::workspace_len(d, cfg.params))?;
         let w = parts(workspace.as_mut(), d, p);
         w.k.copy_from_slice(cfg.k0);
         w.a_hat.copy_from_slice(cfg.a_hat0);
@@ -307,11 +278,7 @@ where
 
     fn evaluate(&mut self, t: f64, meas: &Measurement<'_>) -> Result<&Command, Fault> {
         let d = self.dims;
-        check_len("q", meas.q.len(), d.n)?;
-        check_len("z", meas.z.len(), d.nz)?;
-        check_finite(t, "q", meas.q)?;
-        check_finite(t, "z", meas.z)?;
-        self.cfg.limits.check(t, meas.q, Some(meas.z))?;
+        check_measurement(d, t, meas, &self.cfg.limits, true)?;
         let mut w = parts(self.ws.as_mut(), d, self.p);
         self.plat = self.cfg.layer.reference(
             self.model,

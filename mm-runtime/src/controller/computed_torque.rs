@@ -7,8 +7,8 @@ use super::limits::Limits;
 use super::linalg::solve_b_star;
 use super::workspace::Carver;
 use super::{
-    check_finite, check_len, Command, CommandKind, Controller, ControllerState, Fault, Measurement,
-    Report,
+    check_finite, check_len, check_measurement, check_setup, check_workspace, Command, CommandKind,
+    Controller, ControllerState, Fault, Measurement, Report,
 };
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::{Dims, ParamSet, RobotModel};
@@ -51,21 +51,10 @@ struct Parts<'w> {
 }
 
 fn parts(ws: &mut [f64], d: Dims) -> Parts<'_> {
-    let (n, nz) = (d.n, d.nz);
-    let np = nz - 2;
+    let nz = d.nz;
     let mut c = Carver::new(ws);
     Parts {
-        r: RefParts {
-            gbar: c.take(n * nz),
-            qdot: c.take(n),
-            zd: c.take(nz),
-            zd_dot: c.take(nz),
-            e_z: c.take(nz),
-            e: c.take(np),
-            qa: c.take(np),
-            qad: c.take(np),
-            qadd: c.take(np),
-        },
+        r: RefParts::carve(&mut c, d),
         accel: c.take(nz),
         zeros: c.take(nz),
         y_t_e: c.take(d.p),
@@ -80,8 +69,7 @@ where
 {
     /// Length of the workspace for a model's dimensions.
     pub const fn workspace_len(d: Dims) -> usize {
-        let nz = d.nz;
-        d.n * nz + d.n + 5 * nz + 4 * (nz - 2) + d.p + 2 * nz * nz
+        RefParts::len(d) + 2 * d.nz + d.p + 2 * d.nz * d.nz
     }
 
     /// A controller on `model` following `platform` and `arm`, its scratch in `workspace` (at
@@ -94,29 +82,12 @@ where
         workspace: S,
     ) -> Result<Self, Fault> {
         let d = model.dims();
-        if d.nz > super::MAX_Z || d.nz < 2 {
-            return Err(Fault::Dimension {
-                what: "z",
-                got: d.nz,
-                need: super::MAX_Z,
-            });
-        }
-        check_len("the arm trajectory", arm.len(), d.nz - 2)?;
-        check_len("Lambda", cfg.lambda.len(), d.nz - 2)?;
+        check_setup(d, arm.len(), cfg.lambda, &cfg.limits)?;
         check_len("K", cfg.k.len(), d.nz)?;
         check_len("the parameters", cfg.a.len(), d.p)?;
-        positive_gain("Lambda", cfg.lambda)?;
         positive_gain("K", cfg.k)?;
         check_finite(0.0, "the parameters", cfg.a)?;
-        cfg.limits.validate(d.n, d.nz)?;
-        let len = Self::workspace_len(d);
-        if workspace.as_ref().len() < len {
-            return Err(Fault::Dimension {
-                what: "the workspace",
-                got: workspace.as_ref().len(),
-                need: len,
-            });
-        }
+        check_workspace(workspace.as_ref().len(), Self::workspace_len(d))?;
         Ok(ComputedTorque {
             model,
             platform,
@@ -189,11 +160,7 @@ where
 
     fn evaluate(&mut self, t: f64, meas: &Measurement<'_>) -> Result<&Command, Fault> {
         let d = self.dims;
-        check_len("q", meas.q.len(), d.n)?;
-        check_len("z", meas.z.len(), d.nz)?;
-        check_finite(t, "q", meas.q)?;
-        check_finite(t, "z", meas.z)?;
-        self.cfg.limits.check(t, meas.q, Some(meas.z))?;
+        check_measurement(d, t, meas, &self.cfg.limits, true)?;
         let w = &mut parts(self.ws.as_mut(), d);
         self.plat = self.cfg.layer.reference(
             self.model,
@@ -250,13 +217,7 @@ where
     }
 
     fn state(&self) -> ControllerState<'_> {
-        ControllerState {
-            t: self.t_last,
-            k: &[],
-            a_hat: &[],
-            k_dot: &[],
-            a_hat_dot: &[],
-        }
+        ControllerState::time_only(self.t_last)
     }
 
     fn restore(&mut self, s: &ControllerState<'_>) -> Result<(), Fault> {

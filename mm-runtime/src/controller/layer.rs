@@ -50,6 +50,30 @@ pub(crate) struct RefParts<'a> {
     pub qadd: &'a mut [f64],
 }
 
+impl<'a> RefParts<'a> {
+    /// The layer's slices, carved next from `c`.
+    pub(crate) fn carve(c: &mut super::workspace::Carver<'a>, d: crate::Dims) -> Self {
+        let (n, nz) = (d.n, d.nz);
+        let np = nz - 2;
+        RefParts {
+            gbar: c.take(n * nz),
+            qdot: c.take(n),
+            zd: c.take(nz),
+            zd_dot: c.take(nz),
+            e_z: c.take(nz),
+            e: c.take(np),
+            qa: c.take(np),
+            qad: c.take(np),
+            qadd: c.take(np),
+        }
+    }
+
+    /// Their total length.
+    pub(crate) const fn len(d: crate::Dims) -> usize {
+        d.n * d.nz + d.n + 3 * d.nz + 4 * (d.nz - 2)
+    }
+}
+
 /// The platform part of the layer's output.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct PlatformRef {

@@ -170,6 +170,19 @@ pub struct ControllerState<'a> {
     pub a_hat_dot: &'a [f64],
 }
 
+impl ControllerState<'static> {
+    /// The state of a controller without adaptive state: the time alone.
+    pub fn time_only(t: Option<f64>) -> Self {
+        ControllerState {
+            t,
+            k: &[],
+            a_hat: &[],
+            k_dot: &[],
+            a_hat_dot: &[],
+        }
+    }
+}
+
 /// A controller a control loop calls once per sample.
 ///
 /// `update` is `advance` (integrate the adaptation over the period, see the module's
@@ -224,6 +237,56 @@ pub trait Controller {
     fn params(&self) -> ParamSet {
         ParamSet::Standard
     }
+}
+
+/// What every controller's `new` checks: z within [`MAX_Z`] (and at least the two wheels), the
+/// arm trajectory and Lambda one per joint, Lambda > 0, and the limits.
+pub(crate) fn check_setup(
+    d: crate::Dims,
+    arm_len: usize,
+    lambda: &[f64],
+    limits: &Limits<'_>,
+) -> Result<(), Fault> {
+    if d.nz > MAX_Z || d.nz < 2 {
+        return Err(Fault::Dimension {
+            what: "z",
+            got: d.nz,
+            need: MAX_Z,
+        });
+    }
+    check_len("the arm trajectory", arm_len, d.nz - 2)?;
+    check_len("Lambda", lambda.len(), d.nz - 2)?;
+    adaptive::positive_gain("Lambda", lambda)?;
+    limits.validate(d.n, d.nz)
+}
+
+/// The caller's workspace holds at least `need` entries.
+pub(crate) fn check_workspace(got: usize, need: usize) -> Result<(), Fault> {
+    if got < need {
+        return Err(Fault::Dimension {
+            what: "the workspace",
+            got,
+            need,
+        });
+    }
+    Ok(())
+}
+
+/// A measurement's lengths, finiteness and limits (z only where the controller reads it).
+pub(crate) fn check_measurement(
+    d: crate::Dims,
+    t: f64,
+    meas: &Measurement<'_>,
+    limits: &Limits<'_>,
+    uses_z: bool,
+) -> Result<(), Fault> {
+    check_len("q", meas.q.len(), d.n)?;
+    check_finite(t, "q", meas.q)?;
+    if uses_z {
+        check_len("z", meas.z.len(), d.nz)?;
+        check_finite(t, "z", meas.z)?;
+    }
+    limits.check(t, meas.q, uses_z.then_some(meas.z))
 }
 
 pub(crate) fn check_len(what: &'static str, got: usize, need: usize) -> Result<(), Fault> {

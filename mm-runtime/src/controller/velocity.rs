@@ -3,14 +3,13 @@
 //! robots whose wheels and joints take velocity commands (the paper's baseline c, where the
 //! platform follows eta_r exactly).
 
-use super::adaptive::positive_gain;
 use super::computed_torque::{advance_time, reference_view, restore_time};
 use super::layer::{KinematicLayer, PlatformRef, RefParts};
 use super::limits::Limits;
 use super::workspace::Carver;
 use super::{
-    check_finite, check_len, Command, CommandKind, Controller, ControllerState, Fault, Measurement,
-    Report,
+    check_measurement, check_setup, check_workspace, Command, CommandKind, Controller,
+    ControllerState, Fault, Measurement, Report,
 };
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::{Dims, ParamSet, RobotModel};
@@ -41,20 +40,7 @@ pub struct KinematicOnly<'a, M, T, A, S> {
 }
 
 fn parts(ws: &mut [f64], d: Dims) -> RefParts<'_> {
-    let (n, nz) = (d.n, d.nz);
-    let np = nz - 2;
-    let mut c = Carver::new(ws);
-    RefParts {
-        gbar: c.take(n * nz),
-        qdot: c.take(n),
-        zd: c.take(nz),
-        zd_dot: c.take(nz),
-        e_z: c.take(nz),
-        e: c.take(np),
-        qa: c.take(np),
-        qad: c.take(np),
-        qadd: c.take(np),
-    }
+    RefParts::carve(&mut Carver::new(ws), d)
 }
 
 impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory, S> KinematicOnly<'a, M, T, A, S>
@@ -63,7 +49,7 @@ where
 {
     /// Length of the workspace for a model's dimensions.
     pub const fn workspace_len(d: Dims) -> usize {
-        d.n * d.nz + d.n + 3 * d.nz + 4 * (d.nz - 2)
+        RefParts::len(d)
     }
 
     /// A controller on `model` following `platform` and `arm`, its scratch in `workspace` (at
@@ -76,25 +62,8 @@ where
         workspace: S,
     ) -> Result<Self, Fault> {
         let d = model.dims();
-        if d.nz > super::MAX_Z || d.nz < 2 {
-            return Err(Fault::Dimension {
-                what: "z",
-                got: d.nz,
-                need: super::MAX_Z,
-            });
-        }
-        check_len("the arm trajectory", arm.len(), d.nz - 2)?;
-        check_len("Lambda", cfg.lambda.len(), d.nz - 2)?;
-        positive_gain("Lambda", cfg.lambda)?;
-        cfg.limits.validate(d.n, d.nz)?;
-        let len = Self::workspace_len(d);
-        if workspace.as_ref().len() < len {
-            return Err(Fault::Dimension {
-                what: "the workspace",
-                got: workspace.as_ref().len(),
-                need: len,
-            });
-        }
+        check_setup(d, arm.len(), cfg.lambda, &cfg.limits)?;
+        check_workspace(workspace.as_ref().len(), Self::workspace_len(d))?;
         Ok(KinematicOnly {
             model,
             platform,
@@ -128,9 +97,7 @@ where
 
     fn evaluate(&mut self, t: f64, meas: &Measurement<'_>) -> Result<&Command, Fault> {
         let d = self.dims;
-        check_len("q", meas.q.len(), d.n)?;
-        check_finite(t, "q", meas.q)?;
-        self.cfg.limits.check(t, meas.q, None)?;
+        check_measurement(d, t, meas, &self.cfg.limits, false)?;
         let mut w = parts(self.ws.as_mut(), d);
         self.plat = self.cfg.layer.reference(
             self.model,
@@ -180,13 +147,7 @@ where
     }
 
     fn state(&self) -> ControllerState<'_> {
-        ControllerState {
-            t: self.t_last,
-            k: &[],
-            a_hat: &[],
-            k_dot: &[],
-            a_hat_dot: &[],
-        }
+        ControllerState::time_only(self.t_last)
     }
 
     fn restore(&mut self, s: &ControllerState<'_>) -> Result<(), Fault> {
