@@ -101,7 +101,7 @@ fn plant_process(controller: SocketAddr, seconds: f64) -> Result<(), String> {
             match socket.recv(&mut recv) {
                 Ok(len) => {
                     decode(&recv[..len], &mut packet);
-                    if packet.first() == Some(&(k as f64)) {
+                    if packet.len() == 1 + Rtr20::NZ && packet[0] == k as f64 {
                         u.copy_from_slice(&packet[1..]);
                         fresh = true;
                         break;
@@ -143,14 +143,26 @@ fn control(socket: &UdpSocket, ctl: &mut dyn Controller) -> Result<Timing, Strin
     };
     let (mut first, mut last): (Option<Instant>, Option<Instant>) = (None, None);
     let n = Rtr20::N;
+    // A plant that stops sending (it failed, or its last packet was lost) ends the loop.
+    socket
+        .set_read_timeout(Some(Duration::from_secs(2)))
+        .map_err(|e| e.to_string())?;
     loop {
         // read(): the joint states.
-        let (len, from) = socket.recv_from(&mut recv).map_err(|e| e.to_string())?;
+        let (len, from) = socket
+            .recv_from(&mut recv)
+            .map_err(|e| format!("no state packet from the plant within 2 s: {e}"))?;
         let arrived = Instant::now();
         decode(&recv[..len], &mut state);
-        if state[0] < 0.0 {
+        if state.first().is_some_and(|k| *k < 0.0) && state.len() == 2 {
             t.plant_late = state[1] as usize;
             return Ok(t);
+        }
+        if state.len() != 2 + n + Rtr20::NZ {
+            return Err(format!(
+                "a state packet of {len} bytes: expected {}",
+                8 * (2 + n + Rtr20::NZ)
+            ));
         }
         let (k, time) = (state[0], state[1]);
         let t0 = *first.get_or_insert(arrived);
@@ -268,6 +280,10 @@ fn controller_process(seconds: f64, out: PathBuf) -> Result<String, String> {
     let ws = vec![0.0; Ctl::workspace_len(d, ParamSet::Base)];
     let mut ctl = Ctl::new(&Rtr20, &circle, &arm, cfg, ws).map_err(|e| e.to_string())?;
     let timing = control(&socket, &mut ctl);
+    if timing.is_err() {
+        // A fault or a lost plant: stop the plant process too.
+        let _ = child.kill();
+    }
     let status = child.wait().map_err(|e| e.to_string())?;
     let t = timing?;
     if !status.success() {

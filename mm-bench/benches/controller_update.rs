@@ -4,8 +4,8 @@
 //!     cargo bench -p mm-bench --bench controller_update
 //!
 //! Two measurements per robot:
-//! - criterion's estimate of one update (group `controller_update`, function `<robot>`), the
-//!   median of its samples;
+//! - criterion's estimate of the time of one update (group `controller_update`, function
+//!   `<robot>`), with its confidence interval;
 //! - a budget pass: 10^6 consecutive updates at t = k ms, each timed on its own with
 //!   `Instant` (which adds its own few tens of ns), summarized as median, 99.9th percentile and
 //!   maximum, and the count above 1 ms. `MM_BENCH_RECORD=1` writes the summary to

@@ -328,13 +328,20 @@ int main(void) {
         for i in 0..5 {
             let c: f64 = lines[k * 5 + i].parse().unwrap();
             let r = u[k][i];
-            assert!(r.is_finite() && r != 0.0 || i >= 2, "u[{k}][{i}] = {r}");
+            assert!(r.is_finite(), "u[{k}][{i}] = {r}");
             assert!(
                 (c - r).abs() <= 1e-12 * r.abs().max(1.0),
                 "sample {k}, u[{i}]: C {c}, Rust {r}"
             );
         }
     }
+    // The torques respond to the state: the wheels are driven (the platform is behind its
+    // reference) and the arm's torques change as the prismatic joint moves.
+    assert!(
+        u.iter().all(|s| s[0].abs() > 1.0 && s[1].abs() > 1.0),
+        "{u:?}"
+    );
+    assert_ne!(u[0][3], u[SAMPLES - 1][3]);
     // The faulty sample: the message comes through the C buffer, formatted without alloc.
     let (t5, ..) = measurement(5);
     let (t19, ..) = measurement(SAMPLES - 1);

@@ -1,7 +1,7 @@
 //! Logs and summaries of simulation runs: CSV files and the summary JSON of a study (figures
 //! are in [`crate::plot`]).
 
-use crate::control::Sample;
+use crate::control::{Algorithm, Sample};
 use crate::sim::RunLog;
 use serde::Serialize;
 use std::io::Write;
@@ -178,23 +178,21 @@ pub fn summarize(log: &RunLog, v_tol: f64) -> AlgorithmSummary {
 
 /// The paper's label of a run name in tables (the study's four runs; other names as they are).
 pub fn run_label(name: &str) -> String {
-    match name {
-        "adaptive" => "a) adaptive (Theorem 1)".into(),
-        "exact_linearization" => "b) exact linearization".into(),
-        "kinematic" => "c) Lee-Lee-Teng alone".into(),
-        "adaptive_small_gains" => "a) from small gains".into(),
-        "slotine_li_known" => "Slotine-Li, true parameters".into(),
-        other => other.into(),
+    match (name, Algorithm::from_name(name)) {
+        (_, Ok(a)) => a.table_label().into(),
+        ("adaptive_small_gains", _) => "a) from small gains".into(),
+        (other, _) => other.into(),
     }
 }
 
-/// The order of runs in tables: the paper's a), b), c), then the others by name.
+/// The order of runs in tables: the paper's a), b), c), its small-gains variant, then the
+/// others by name.
 fn table_order(name: &str) -> (usize, &str) {
-    let rank = match name {
-        "adaptive" => 0,
-        "exact_linearization" => 1,
-        "kinematic" => 2,
-        "adaptive_small_gains" => 3,
+    let rank = match (name, Algorithm::from_name(name)) {
+        (_, Ok(a)) if a != Algorithm::SlotineLiKnown => {
+            Algorithm::ALL.iter().position(|&b| b == a).unwrap_or(4)
+        }
+        ("adaptive_small_gains", _) => 3,
         _ => 4,
     };
     (rank, name)

@@ -113,6 +113,8 @@ impl<'a, M: RobotModel> Plant<'a, M> {
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Checkpoint {
+    /// The control rate of the run, Hz.
+    pub control_rate: f64,
     /// The index of the sample the run stopped at (its time is `sample / control_rate`).
     pub sample: usize,
     /// The plant state (q, z) at that sample.
@@ -123,6 +125,24 @@ pub struct Checkpoint {
     pub step: f64,
     /// The controller's state after its update at that sample.
     pub controller: Snapshot,
+    /// FNV-1a hash of the fields above but the controller's (which has its own checksum).
+    pub checksum: String,
+}
+
+impl Checkpoint {
+    /// The checksum of the plant part: the rate, the sample, the plant state, the generator
+    /// state and the step size.
+    pub fn compute_checksum(&self) -> String {
+        use crate::controller::{hash_floats, HASH_START};
+        let mut h = hash_floats(
+            HASH_START,
+            &[self.control_rate, self.sample as f64, self.step],
+        );
+        h = hash_floats(h, &self.plant);
+        // The generator state is a u64: its bits, not a rounded value.
+        h = hash_floats(h, &[f64::from_bits(self.rng)]);
+        format!("{h:016x}")
+    }
 }
 
 /// The result of a run.
@@ -693,6 +713,26 @@ fn sampled<M: RobotModel>(
     let mut rng = Gaussian::new(plant.noise.as_ref().map(|n| n.seed).unwrap_or(0));
     let mut first = 0;
     if let Some(c) = &run.resume {
+        let sum = c.compute_checksum();
+        if c.checksum != sum {
+            return Err(format!(
+                "corrupt checkpoint: checksum {} does not match its contents ({sum}): the file was changed or damaged",
+                c.checksum
+            ));
+        }
+        if c.control_rate != rate {
+            return Err(format!(
+                "checkpoint: taken at a control rate of {} Hz, this run's is {rate} Hz",
+                c.control_rate
+            ));
+        }
+        if c.sample > nseg {
+            return Err(format!(
+                "checkpoint: at t = {} s, after this run's end t_end = {} s",
+                c.sample as f64 * period,
+                opts.t_end
+            ));
+        }
         if c.plant.len() != x.len() {
             return Err(format!(
                 "checkpoint: the plant state has {} entries, this run {}",
@@ -755,13 +795,17 @@ fn sampled<M: RobotModel>(
             progress(t);
         }
         if run.stop_at.is_some_and(|s| t >= s) {
-            log.checkpoint = Some(Checkpoint {
+            let mut c = Checkpoint {
+                control_rate: rate,
                 sample: k,
                 plant: x.clone(),
                 rng: rng_before,
                 step: step.h,
                 controller: Snapshot::of(plant.model, &*lp.ctl),
-            });
+                checksum: String::new(),
+            };
+            c.checksum = c.compute_checksum();
+            log.checkpoint = Some(c);
             return Ok(());
         }
         lp.held = Some(u);

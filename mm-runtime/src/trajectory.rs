@@ -26,6 +26,10 @@ pub trait ArmTrajectory: Send + Sync {
     /// The desired position of joint `joint` (0-based, below [`ArmTrajectory::len`]) at time
     /// `t`.
     fn position<D: Real>(&self, joint: usize, t: D) -> D;
+    /// Checks the trajectory's own data (a controller calls it when it is built).
+    fn check(&self) -> Result<(), &'static str> {
+        Ok(())
+    }
 }
 
 /// The desired platform state at one time: pose, v_d, w_d (and their derivative parts when the
@@ -187,11 +191,14 @@ impl PlatformTrajectory for FigureEight {
 pub struct Segment {
     /// Start time of the segment.
     pub start: f64,
+    /// Its length, s.
+    pub duration: f64,
     /// Per coordinate (x, y, theta): c0..c5.
     pub coefs: [[f64; 6]; 3],
 }
 
-/// A piecewise quintic through waypoints (x, y, theta) at given times, with zero velocity and
+/// A piecewise quintic through waypoints (x, y, theta) at given times, holding the first pose
+/// before the first time and the last after the last, with zero velocity and
 /// acceleration at the first and last waypoint and velocities at the inner waypoints from the
 /// neighbouring slopes. Each coordinate is interpolated on its own, so the nonholonomic
 /// constraint (20) holds only where the waypoints are consistent with it: check it with
@@ -253,6 +260,7 @@ fn fill_segments(times: &[f64], points: &[[f64; 3]], out: &mut [Segment]) {
         let h = times[k + 1] - times[k];
         let mut seg = Segment {
             start: times[k],
+            duration: h,
             coefs: [[0.0; 6]; 3],
         };
         for c in 0..3 {
@@ -308,7 +316,15 @@ impl<S: AsRef<[Segment]> + Send + Sync> PlatformTrajectory for Waypoints<S> {
         let segs = self.segments.as_ref();
         let tr = t.re();
         let k = segs.iter().rposition(|s| s.start <= tr).unwrap_or(0);
-        let s = t - segs[k].start;
+        let seg = &segs[k];
+        // Before the first waypoint and after the last the pose holds (zero velocity).
+        let s = if tr < seg.start {
+            D::from(0.0)
+        } else if tr > seg.start + seg.duration {
+            D::from(seg.duration)
+        } else {
+            t - seg.start
+        };
         let mut out = [D::from(0.0); 3];
         for (c, o) in out.iter_mut().enumerate() {
             let a = &segs[k].coefs[c];
@@ -349,6 +365,21 @@ pub struct SineArm<S> {
 impl<S: AsRef<[f64]> + Send + Sync> ArmTrajectory for SineArm<S> {
     fn len(&self) -> usize {
         self.centre.as_ref().len()
+    }
+    fn check(&self) -> Result<(), &'static str> {
+        let n = self.centre.as_ref().len();
+        if self.amplitude.as_ref().len() != n || self.rate.as_ref().len() != n {
+            return Err("the sine arm motion needs one centre, amplitude and rate per joint");
+        }
+        let all = [
+            self.centre.as_ref(),
+            self.amplitude.as_ref(),
+            self.rate.as_ref(),
+        ];
+        if all.iter().any(|v| v.iter().any(|x| !x.is_finite())) {
+            return Err("the sine arm motion's centres, amplitudes and rates must be finite");
+        }
+        Ok(())
     }
     fn position<D: Real>(&self, joint: usize, t: D) -> D {
         let (c, a, w) = (

@@ -69,10 +69,9 @@ fn updates_do_not_allocate<M: RobotModel>(model: &M, radius: f64, arm0: Vec<f64>
         &robust,
         &a,
         &mut |alg, mut ctl| {
-            ctl.update(0.0, &Measurement { q: &q, z: &z }).unwrap();
             let before = allocations();
             let mut checksum = 0.0;
-            for k in 1..=2000 {
+            for k in 0..2000 {
                 let t = k as f64 * 1e-3;
                 q[0] = 0.01 * t;
                 q[5] = arm0[0] + 0.01 * t.sin();
@@ -464,7 +463,44 @@ fn mismatched_and_corrupt_snapshots_are_refused() {
     short.k.pop();
     short.checksum = short.compute_checksum();
     let e = short.restore(&Rtr20, &mut *fresh).unwrap_err().to_string();
-    assert!(e.contains("K") && e.contains("4") && e.contains("5"), "{e}");
+    assert_eq!(
+        e,
+        "controller snapshot refused: the restored K has 4 entries, the model needs 5"
+    );
+    // Another controller (computed torque) of the same robot.
+    let robust = Robust::default();
+    let spec = ControllerSpec {
+        algorithm: Algorithm::ExactLinearization,
+        llt: Default::default(),
+        gains: &gains,
+        robust: &robust,
+        a_true: Rtr20.param_values(ParamSet::Standard),
+        a_true_set: &a,
+        a_hat0: &a,
+        limits: Limits::none(),
+    };
+    let mut ct = Algorithm::ExactLinearization
+        .build(&Rtr20, &circle, &arm, spec)
+        .unwrap();
+    let e = snap.restore(&Rtr20, &mut *ct).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "controller snapshot mismatch: controller is 'adaptive' in the snapshot, 'exact_linearization' here"
+    );
+    // The same law set up with another K(0).
+    let other_k = DynamicGains {
+        k0: vec![6.0; d.nz],
+        ..gains.clone()
+    };
+    let mut retuned = adaptive(&Rtr20, &circle, &arm, Default::default(), &other_k, &a).unwrap();
+    let e = snap.restore(&Rtr20, &mut *retuned).unwrap_err().to_string();
+    assert!(
+        e.starts_with(
+            "controller snapshot mismatch: settings (gains, a_hat(0), robust options, limits) is '"
+        ),
+        "{e}"
+    );
+    assert_eq!(snap.mode, "adapting");
 }
 
 /// Writes a one-run sampled-data scenario of the adaptive law on rtr_2_0.
@@ -625,4 +661,271 @@ fn a_run_resumed_in_another_process_continues_identically() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("broken.json: not a checkpoint"), "{err}");
+}
+
+/// A controller of the user's own (a joint-space PD law with gravity compensation D*(q) on the
+/// arm, the wheels damped) runs in the simulator through the same trait.
+struct ArmPd {
+    cmd: mm_runtime::controller::Command,
+    t_last: Option<f64>,
+    gravity: [f64; 5],
+}
+
+impl Controller for ArmPd {
+    fn name(&self) -> &'static str {
+        "arm_pd"
+    }
+    fn kind(&self) -> mm_runtime::controller::CommandKind {
+        mm_runtime::controller::CommandKind::Torque
+    }
+    fn advance(&mut self, t: f64) -> Result<(), Fault> {
+        self.t_last = Some(t);
+        Ok(())
+    }
+    fn evaluate(
+        &mut self,
+        _t: f64,
+        meas: &Measurement<'_>,
+    ) -> Result<&mm_runtime::controller::Command, Fault> {
+        let target = [1.5, 1.0, 1.5];
+        Rtr20.d_star(
+            meas.q,
+            Rtr20.param_values(ParamSet::Standard),
+            &mut self.gravity,
+        );
+        // Wheels damped, arm joints PD towards the target; both with gravity compensation.
+        let (kp, kd) = (
+            [0.0, 0.0, 400.0, 400.0, 400.0],
+            [50.0, 50.0, 80.0, 80.0, 80.0],
+        );
+        let error = [0.0, 0.0, target[0], target[1], target[2]];
+        let u = self.cmd.values_mut();
+        for (i, u) in u.iter_mut().enumerate() {
+            let e = if i < 2 { 0.0 } else { error[i] - meas.q[3 + i] };
+            *u = self.gravity[i] + kp[i] * e - kd[i] * meas.z[i];
+        }
+        Ok(&self.cmd)
+    }
+    fn report(&self) -> mm_runtime::controller::Report<'_> {
+        mm_runtime::controller::Report {
+            pose: [0.0; 3],
+            desired: [0.0; 3],
+            platform_error: [0.0; 3],
+            arm_error: &[],
+            z_d: &[],
+            z_d_dot: &[],
+            e_z: &[],
+            k: &[],
+            a_hat: &[],
+            k_dot: &[],
+            a_hat_dot: &[],
+            gamma: &[],
+            params: ParamSet::Standard,
+        }
+    }
+    fn state(&self) -> mm_runtime::controller::ControllerState<'_> {
+        mm_runtime::controller::ControllerState::time_only(self.t_last)
+    }
+    fn restore(&mut self, s: &mm_runtime::controller::ControllerState<'_>) -> Result<(), Fault> {
+        self.t_last = s.t;
+        Ok(())
+    }
+    fn reset_clock(&mut self) {
+        self.t_last = None;
+    }
+}
+
+#[test]
+fn a_controller_of_your_own_runs_in_the_simulator() {
+    let d = Rtr20.dims();
+    let mut ctl = ArmPd {
+        cmd: mm_runtime::controller::Command::new(
+            mm_runtime::controller::CommandKind::Torque,
+            d.nz,
+        ),
+        t_last: None,
+        gravity: [0.0; 5],
+    };
+    let plant = Plant::nominal(&Rtr20, ParamSet::Base);
+    let q0 = [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.5, 1.0];
+    let opts = SimOptions {
+        t_end: 5.0,
+        integrator: Integrator::Rk4 { dt: 1e-3 },
+        control_rate: Some(1000.0),
+        log_interval: 0.1,
+    };
+    let log = simulate(&mut ctl, &plant, &q0, &[0.0; 5], &opts).unwrap();
+    assert_eq!(log.controller, "arm_pd");
+    assert_eq!(log.algorithm, None);
+    let q = &log.samples.last().unwrap().q;
+    for (j, target) in [1.5, 1.0, 1.5].iter().enumerate() {
+        assert!(
+            (q[5 + j] - target).abs() < 1e-3,
+            "joint {j} at {} (target {target})",
+            q[5 + j]
+        );
+    }
+}
+
+/// The paper's study sampled at 1 kHz with measurement noise: stopped at 3 s, its checkpoint
+/// through JSON into a fresh controller, resumed: every logged value from 3 s on equals the
+/// uninterrupted run's exactly. A checkpoint changed on disk, from another control rate or past
+/// the run's end is refused.
+#[test]
+fn a_resumed_run_equals_the_uninterrupted_one_exactly() {
+    use mm_runtime::sim::{simulate_with, Checkpoint, RunControl};
+    let mut study = CircleStudy::paper();
+    study.sim = SimOptions {
+        t_end: 5.0,
+        integrator: Integrator::DormandPrince {
+            rtol: 1e-8,
+            atol: 1e-10,
+            max_step: 1e-3,
+        },
+        control_rate: Some(1000.0),
+        log_interval: 0.05,
+    };
+    let d = Rtr20.dims();
+    let gains = DynamicGains {
+        lambda: vec![2.0; 3],
+        k0: vec![300.0, 300.0, 20.0, 20.0, 20.0],
+        gamma: vec![1.0; d.p_base],
+        params: ParamSet::Base,
+    };
+    let mut plant = Plant::nominal(&Rtr20, ParamSet::Base);
+    plant.noise = Some(mm_runtime::control::Noise {
+        q_std: 1e-3,
+        z_std: 1e-2,
+        seed: 5,
+    });
+    let guess: Vec<f64> = plant.a_true_set.iter().map(|a| 0.6 * a).collect();
+    let (circle, arm) = (Circle::default(), paper_arm());
+    let mut q0 = vec![0.0; d.n];
+    q0[..3].copy_from_slice(&study.root_pose0);
+    q0[5..].copy_from_slice(&study.arm0);
+    let mut z0 = vec![0.0; d.nz];
+    z0[..2].copy_from_slice(&study.eta0);
+    let run = |rc: &RunControl| {
+        let mut ctl = adaptive(&Rtr20, &circle, &arm, study.llt, &gains, &guess).unwrap();
+        simulate_with(&mut *ctl, &plant, &q0, &z0, &study.sim, rc, &mut |_| {})
+    };
+    let whole = run(&RunControl::default()).unwrap();
+    let stopped = run(&RunControl {
+        stop_at: Some(3.0),
+        resume: None,
+    })
+    .unwrap();
+    let json = serde_json::to_string(stopped.checkpoint.as_ref().unwrap()).unwrap();
+    let checkpoint: Checkpoint = serde_json::from_str(&json).unwrap();
+    let resumed = run(&RunControl {
+        stop_at: None,
+        resume: Some(checkpoint.clone()),
+    })
+    .unwrap();
+    let tail: Vec<_> = whole.samples.iter().filter(|s| s.t >= 3.0 - 1e-9).collect();
+    assert_eq!(tail.len(), resumed.samples.len());
+    for (a, b) in tail.iter().zip(&resumed.samples) {
+        assert_eq!(a.t, b.t);
+        assert_eq!(
+            (&a.q, &a.z, &a.u, &a.k, &a.a_hat),
+            (&b.q, &b.z, &b.u, &b.k, &b.a_hat)
+        );
+        assert_eq!(a.v, b.v);
+    }
+    assert_eq!(whole.final_state, resumed.final_state);
+    // Refusals.
+    let mut edited = checkpoint.clone();
+    edited.plant[0] += 1e-3;
+    let e = run(&RunControl {
+        stop_at: None,
+        resume: Some(edited),
+    })
+    .unwrap_err();
+    assert!(e.starts_with("corrupt checkpoint: checksum"), "{e}");
+    let mut late = checkpoint.clone();
+    late.sample = 6000;
+    late.checksum = late.compute_checksum();
+    let e = run(&RunControl {
+        stop_at: None,
+        resume: Some(late),
+    })
+    .unwrap_err();
+    assert_eq!(
+        e,
+        "checkpoint: at t = 6 s, after this run's end t_end = 5 s"
+    );
+    let mut other_rate = checkpoint;
+    other_rate.control_rate = 500.0;
+    other_rate.checksum = other_rate.compute_checksum();
+    let e = run(&RunControl {
+        stop_at: None,
+        resume: Some(other_rate),
+    })
+    .unwrap_err();
+    assert_eq!(
+        e,
+        "checkpoint: taken at a control rate of 500 Hz, this run's is 1000 Hz"
+    );
+}
+
+/// Settings that would make an update panic are refused when the controller is built.
+#[test]
+fn bad_settings_are_refused_at_construction() {
+    use mm_runtime::controller::{Adaptive, AdaptiveConfig, KinematicLayer, RobustOptions};
+    use mm_runtime::trajectory::SineArm;
+    let d = Rtr20.dims();
+    let (lambda, k0, gamma) = ([2.0; 3], [5.0; 5], vec![1.0; d.p_base]);
+    let a = Rtr20.param_values(ParamSet::Base).to_vec();
+    let (lo, hi) = (vec![1.0; d.p_base], vec![0.0; d.p_base]);
+    let circle = Circle::default();
+    let build = |arm: &SineArm<Vec<f64>>, robust: RobustOptions<'_>| {
+        let cfg = AdaptiveConfig {
+            layer: KinematicLayer::new(Default::default(), &Rtr20.platform()).unwrap(),
+            lambda: &lambda,
+            k0: &k0,
+            gamma: &gamma,
+            a_hat0: &a,
+            params: ParamSet::Base,
+            robust,
+            limits: Limits::none(),
+            adapt: true,
+        };
+        let len = Adaptive::<Rtr20, Circle, SineArm<Vec<f64>>, Vec<f64>>::workspace_len(
+            d,
+            ParamSet::Base,
+        );
+        Adaptive::new(&Rtr20, &circle, arm, cfg, vec![0.0; len])
+            .err()
+            .map(|e| e.to_string())
+    };
+    let good = SineArm {
+        centre: vec![1.5, 1.0, 1.5],
+        amplitude: vec![0.1; 3],
+        rate: vec![1.0; 3],
+    };
+    assert_eq!(build(&good, RobustOptions::default()), None);
+    let short = SineArm {
+        amplitude: vec![0.1; 2],
+        ..good.clone()
+    };
+    assert_eq!(
+        build(&short, RobustOptions::default()).unwrap(),
+        "the sine arm motion needs one centre, amplitude and rate per joint"
+    );
+    let inverted = RobustOptions {
+        projection: Some((&lo, &hi)),
+        ..Default::default()
+    };
+    assert_eq!(
+        build(&good, inverted).unwrap(),
+        "the projection box[0] = 1: lower must not exceed upper = 0"
+    );
+    let negative = RobustOptions {
+        sigma_k: -1.0,
+        ..Default::default()
+    };
+    assert_eq!(
+        build(&good, negative).unwrap(),
+        "sigma_k = -1 is outside its bounds: must be finite and >= 0"
+    );
 }

@@ -110,6 +110,52 @@ pub(crate) fn positive_gain(name: &'static str, v: &[f64]) -> Result<(), Fault> 
     }
 }
 
+/// The robust options' values: sigmas and the dead zone finite and >= 0, the projection box
+/// (lower <= upper, not NaN) and the gain bounds (not NaN) one per entry.
+fn check_robust(rb: &RobustOptions<'_>, p: usize, nz: usize) -> Result<(), Fault> {
+    for (name, v) in [
+        ("sigma_k", rb.sigma_k),
+        ("sigma_a", rb.sigma_a),
+        ("dead_zone", rb.dead_zone),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Fault::Gain {
+                name,
+                index: None,
+                value: v,
+                bound: "must be finite and >= 0",
+                limit: None,
+            });
+        }
+    }
+    if let Some((lo, hi)) = rb.projection {
+        check_len("the projection's lower bounds", lo.len(), p)?;
+        check_len("the projection's upper bounds", hi.len(), p)?;
+        if let Some(j) = (0..p).find(|&j| lo[j].is_nan() || hi[j].is_nan() || lo[j] > hi[j]) {
+            return Err(Fault::Gain {
+                name: "the projection box",
+                index: Some(j),
+                value: lo[j],
+                bound: "lower must not exceed upper",
+                limit: Some(hi[j]),
+            });
+        }
+    }
+    if let Some(b) = rb.gain_bound {
+        check_len("the gain bounds", b.len(), nz)?;
+        if let Some(i) = b.iter().position(|x| x.is_nan()) {
+            return Err(Fault::Gain {
+                name: "the gain bounds",
+                index: Some(i),
+                value: b[i],
+                bound: "must be a number",
+                limit: None,
+            });
+        }
+    }
+    Ok(())
+}
+
 impl<'a, M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory, S> Adaptive<'a, M, T, A, S>
 where
     S: AsRef<[f64]> + AsMut<[f64]>,
@@ -134,20 +180,14 @@ where
     ) -> Result<Self, Fault> {
         let d = model.dims();
         let p = d.params(cfg.params);
-        check_setup(d, arm.len(), cfg.lambda, &cfg.limits)?;
+        check_setup(d, arm, cfg.lambda, &cfg.limits)?;
         check_len("K(0)", cfg.k0.len(), d.nz)?;
         check_len("Gamma", cfg.gamma.len(), p)?;
         check_len("a_hat(0)", cfg.a_hat0.len(), p)?;
         positive_gain("K(0)", cfg.k0)?;
         positive_gain("Gamma", cfg.gamma)?;
         check_finite(0.0, "a_hat(0)", cfg.a_hat0)?;
-        if let Some((lo, hi)) = cfg.robust.projection {
-            check_len("the projection's lower bounds", lo.len(), p)?;
-            check_len("the projection's upper bounds", hi.len(), p)?;
-        }
-        if let Some(b) = cfg.robust.gain_bound {
-            check_len("the gain bounds", b.len(), d.nz)?;
-        }
+        check_robust(&cfg.robust, p, d.nz)?;
         check_workspace(workspace.as_ref().len(), Self::workspace_len(d, cfg.params))?;
         let w = parts(workspace.as_mut(), d, p);
         w.k.copy_from_slice(cfg.k0);
@@ -361,14 +401,14 @@ where
     }
 
     fn read_adaptive(&self, out: &mut [f64]) {
-        if self.cfg.adapt {
-            let nz = self.dims.nz;
-            out[..nz + self.p].copy_from_slice(&self.ws.as_ref()[..nz + self.p]);
+        let len = self.adaptive_len();
+        if len > 0 && out.len() >= len {
+            out[..len].copy_from_slice(&self.ws.as_ref()[..len]);
         }
     }
 
     fn write_adaptive(&mut self, x: &[f64]) {
-        if !self.cfg.adapt {
+        if !self.cfg.adapt || x.len() < self.adaptive_len() {
             return;
         }
         let nz = self.dims.nz;
@@ -385,7 +425,7 @@ where
     }
 
     fn adaptive_rates(&self, out: &mut [f64]) {
-        if self.cfg.adapt {
+        if self.cfg.adapt && out.len() >= self.adaptive_len() {
             let nz = self.dims.nz;
             let ws = self.ws.as_ref();
             out[..nz].copy_from_slice(&ws[nz + self.p..2 * nz + self.p]);
@@ -411,6 +451,7 @@ where
         check_len("the restored dK/dt", s.k_dot.len(), nz)?;
         check_len("the restored d a_hat/dt", s.a_hat_dot.len(), p)?;
         let t = s.t.unwrap_or(0.0);
+        check_finite(t, "the restored time", &[t])?;
         for (what, v) in [
             ("the restored K", s.k),
             ("the restored a_hat", s.a_hat),
@@ -426,5 +467,45 @@ where
         w.a_hat_dot.copy_from_slice(s.a_hat_dot);
         self.t_last = s.t;
         Ok(())
+    }
+
+    fn reset_clock(&mut self) {
+        self.t_last = None;
+    }
+
+    fn settings_hash(&self) -> u64 {
+        let c = &self.cfg;
+        let rb = &c.robust;
+        let mut h = super::HASH_START;
+        for v in [c.lambda, c.k0, c.gamma, c.a_hat0] {
+            h = super::hash_floats(h, v);
+        }
+        h = c.layer.hash(h);
+        h = super::hash_floats(
+            h,
+            &[
+                rb.sigma_k,
+                rb.sigma_a,
+                rb.dead_zone,
+                f64::from(u8::from(c.adapt)),
+            ],
+        );
+        if let Some((lo, hi)) = rb.projection {
+            h = super::hash_floats(super::hash_floats(h, lo), hi);
+        }
+        if let Some(b) = rb.gain_bound {
+            h = super::hash_floats(h, b);
+        }
+        c.limits.hash(h)
+    }
+
+    fn mode(&self) -> &'static str {
+        if !self.cfg.adapt {
+            "fixed"
+        } else if self.cmd.any_saturated() && self.cfg.limits.anti_windup == AntiWindup::Freeze {
+            "frozen"
+        } else {
+            "adapting"
+        }
     }
 }

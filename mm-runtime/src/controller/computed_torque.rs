@@ -82,7 +82,7 @@ where
         workspace: S,
     ) -> Result<Self, Fault> {
         let d = model.dims();
-        check_setup(d, arm.len(), cfg.lambda, &cfg.limits)?;
+        check_setup(d, arm, cfg.lambda, &cfg.limits)?;
         check_len("K", cfg.k.len(), d.nz)?;
         check_len("the parameters", cfg.a.len(), d.p)?;
         positive_gain("K", cfg.k)?;
@@ -125,6 +125,11 @@ pub(crate) fn advance_time(t_last: &mut Option<f64>, t: f64) -> Result<(), Fault
 pub(crate) fn restore_time(t_last: &mut Option<f64>, s: &ControllerState<'_>) -> Result<(), Fault> {
     check_len("the restored K", s.k.len(), 0)?;
     check_len("the restored a_hat", s.a_hat.len(), 0)?;
+    check_len("the restored dK/dt", s.k_dot.len(), 0)?;
+    check_len("the restored d a_hat/dt", s.a_hat_dot.len(), 0)?;
+    if let Some(t) = s.t {
+        check_finite(t, "the restored time", &[t])?;
+    }
     *t_last = s.t;
     Ok(())
 }
@@ -222,5 +227,16 @@ where
 
     fn restore(&mut self, s: &ControllerState<'_>) -> Result<(), Fault> {
         restore_time(&mut self.t_last, s)
+    }
+
+    fn reset_clock(&mut self) {
+        self.t_last = None;
+    }
+
+    fn settings_hash(&self) -> u64 {
+        let c = &self.cfg;
+        let h = super::hash_floats(super::HASH_START, c.lambda);
+        let h = super::hash_floats(super::hash_floats(h, c.k), c.a);
+        c.limits.hash(c.layer.hash(h))
     }
 }

@@ -108,11 +108,8 @@ impl fmt::Display for Fault {
                 limit,
             } => {
                 match index {
-                    Some(i) => write!(f, "gain {name} has entry {value} (entry {i}): {bound}")?,
-                    None => write!(
-                        f,
-                        "kinematic gain {name} = {value} is outside its bounds: {bound}"
-                    )?,
+                    Some(i) => write!(f, "{name}[{i}] = {value}: {bound}")?,
+                    None => write!(f, "{name} = {value} is outside its bounds: {bound}")?,
                 }
                 if let Some(l) = limit {
                     write!(f, " = {l}")?;

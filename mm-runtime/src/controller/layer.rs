@@ -27,6 +27,16 @@ pub struct KinematicLayer {
 }
 
 impl KinematicLayer {
+    /// The gains and geometry into a settings hash.
+    pub(crate) fn hash(&self, h: u64) -> u64 {
+        let g = &self.llt;
+        let u = &self.unicycle;
+        let h = super::hash_floats(h, &[g.k0, g.k1, g.eps, g.gamma, g.t0, g.delta]);
+        let h = super::hash_floats(h, &u.midpoint);
+        let h = super::hash_floats(h, &[u.heading_offset]);
+        super::hash_floats(super::hash_floats(h, &u.vw_of_eta), &u.eta_of_vw)
+    }
+
     /// Checks the gains and derives the unicycle from the platform geometry.
     pub fn new(llt: LltGains, platform: &PlatformGeometry) -> Result<Self, Fault> {
         llt.validate()?;

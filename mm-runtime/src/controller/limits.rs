@@ -49,6 +49,19 @@ impl<'a> Limits<'a> {
         }
     }
 
+    /// The limits into a settings hash.
+    pub(crate) fn hash(&self, h: u64) -> u64 {
+        let mut h = super::hash_floats(h, self.effort);
+        h = super::hash_floats(h, self.velocity);
+        for p in self.position {
+            h = super::hash_floats(h, p);
+        }
+        super::hash_floats(
+            h,
+            &[f64::from(u8::from(self.anti_windup == AntiWindup::Freeze))],
+        )
+    }
+
     /// Checks the slices' lengths and values.
     pub(crate) fn validate(&self, n: usize, nz: usize) -> Result<(), Fault> {
         for (what, v) in [

@@ -84,10 +84,12 @@ pub struct Command {
 }
 
 impl Command {
-    pub(crate) fn new(kind: CommandKind, len: usize) -> Command {
+    /// A zero command of `len` entries (at most [`MAX_Z`]; a longer one is cut to it), for a
+    /// controller of your own.
+    pub fn new(kind: CommandKind, len: usize) -> Command {
         Command {
             kind,
-            len,
+            len: len.min(MAX_Z),
             values: [0.0; MAX_Z],
             saturated: 0,
         }
@@ -103,7 +105,8 @@ impl Command {
         &self.values[..self.len]
     }
 
-    pub(crate) fn values_mut(&mut self) -> &mut [f64] {
+    /// The values, to write (for a controller of your own).
+    pub fn values_mut(&mut self) -> &mut [f64] {
         &mut self.values[..self.len]
     }
 
@@ -117,7 +120,8 @@ impl Command {
         self.saturated != 0
     }
 
-    pub(crate) fn set_saturated(&mut self, mask: u64) {
+    /// Marks the clipped entries: bit i of `mask` for entry i.
+    pub fn set_saturated(&mut self, mask: u64) {
         self.saturated = mask;
     }
 }
@@ -237,21 +241,65 @@ pub trait Controller {
     fn params(&self) -> ParamSet {
         ParamSet::Standard
     }
+
+    /// Forgets the time of the last update, so that the next `update` integrates nothing: call
+    /// it after a restart (after [`Controller::restore`]) when the robot was stopped in between,
+    /// so that the held rates are not integrated over the outage.
+    fn reset_clock(&mut self);
+
+    /// A hash of the settings the state depends on (gains, a_hat(0), robust options, limits),
+    /// so that a snapshot is not restored into a controller set up differently; 0 when the
+    /// controller has none.
+    fn settings_hash(&self) -> u64 {
+        0
+    }
+
+    /// What the adaptation is doing: `adapting`, `frozen` (anti-windup while the last command
+    /// was clipped) or `fixed` (no adaptive state).
+    fn mode(&self) -> &'static str {
+        "fixed"
+    }
 }
+
+/// FNV-1a over `f64` values, continuing from `h` (the settings hash of a controller: start from
+/// [`HASH_START`]).
+pub fn hash_floats(h: u64, v: &[f64]) -> u64 {
+    let mut h = h;
+    for x in v {
+        for b in x.to_bits().to_le_bytes().iter().chain(&[0xff]) {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h ^= 0xfe;
+    h.wrapping_mul(0x0000_0100_0000_01b3)
+}
+
+/// The FNV-1a offset basis (the start of [`hash_floats`]).
+pub const HASH_START: u64 = 0xcbf2_9ce4_8422_2325;
 
 /// What every controller's `new` checks: z within [`MAX_Z`] (and at least the two wheels), the
 /// arm trajectory and Lambda one per joint, Lambda > 0, and the limits.
-pub(crate) fn check_setup(
+pub(crate) fn check_setup<A: crate::trajectory::ArmTrajectory>(
     d: crate::Dims,
-    arm_len: usize,
+    arm: &A,
     lambda: &[f64],
     limits: &Limits<'_>,
 ) -> Result<(), Fault> {
-    if d.nz > MAX_Z || d.nz < 2 {
+    arm.check().map_err(Fault::Trajectory)?;
+    let arm_len = arm.len();
+    if d.nz > MAX_Z {
         return Err(Fault::Dimension {
-            what: "z",
+            what: "z (at most MAX_Z)",
             got: d.nz,
             need: MAX_Z,
+        });
+    }
+    if d.nz < 2 {
+        return Err(Fault::Dimension {
+            what: "z (the two drive wheels at least)",
+            got: d.nz,
+            need: 2,
         });
     }
     check_len("the arm trajectory", arm_len, d.nz - 2)?;

@@ -76,6 +76,16 @@ impl Algorithm {
         }
     }
 
+    /// The label of a run of this algorithm in the results tables (README, `mm simulate`).
+    pub fn table_label(self) -> &'static str {
+        match self {
+            Algorithm::Adaptive => "a) adaptive (Theorem 1)",
+            Algorithm::ExactLinearization => "b) exact linearization",
+            Algorithm::Kinematic => "c) Lee-Lee-Teng alone",
+            Algorithm::SlotineLiKnown => "Slotine-Li, true parameters",
+        }
+    }
+
     /// The algorithm of a name (see [`Algorithm::name`]); the error lists the known names.
     pub fn from_name(name: &str) -> Result<Algorithm, String> {
         Algorithm::ALL

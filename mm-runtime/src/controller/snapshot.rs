@@ -47,6 +47,11 @@ pub struct Snapshot {
     pub params: String,
     /// FNV-1a hash of the robot's name, dimensions, parameter names and description values.
     pub fingerprint: String,
+    /// The controller's settings hash ([`Controller::settings_hash`]: gains, a_hat(0), robust
+    /// options, limits).
+    pub settings: String,
+    /// What the adaptation was doing ([`Controller::mode`]): `adapting`, `frozen` or `fixed`.
+    pub mode: String,
     /// Time of the last update (none before the first).
     pub t: Option<f64>,
     /// K.
@@ -121,6 +126,8 @@ impl Snapshot {
             controller: ctl.name().to_string(),
             params: set_name(ctl.params()).to_string(),
             fingerprint: fingerprint(model, ctl.params()),
+            settings: format!("{:016x}", ctl.settings_hash()),
+            mode: ctl.mode().to_string(),
             t: s.t,
             k: s.k.to_vec(),
             a_hat: s.a_hat.to_vec(),
@@ -141,6 +148,8 @@ impl Snapshot {
             &self.controller,
             &self.params,
             &self.fingerprint,
+            &self.settings,
+            &self.mode,
         ] {
             h.eat(s.as_bytes());
         }
@@ -195,6 +204,14 @@ impl Snapshot {
                 "fingerprint (parameter names and values)",
                 &fp,
                 &self.fingerprint,
+            );
+        }
+        let settings = format!("{:016x}", ctl.settings_hash());
+        if self.settings != settings {
+            return mismatch(
+                "settings (gains, a_hat(0), robust options, limits)",
+                &settings,
+                &self.settings,
             );
         }
         if let Some(t) = self.t {

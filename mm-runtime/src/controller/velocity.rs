@@ -62,7 +62,7 @@ where
         workspace: S,
     ) -> Result<Self, Fault> {
         let d = model.dims();
-        check_setup(d, arm.len(), cfg.lambda, &cfg.limits)?;
+        check_setup(d, arm, cfg.lambda, &cfg.limits)?;
         check_workspace(workspace.as_ref().len(), Self::workspace_len(d))?;
         Ok(KinematicOnly {
             model,
@@ -152,5 +152,17 @@ where
 
     fn restore(&mut self, s: &ControllerState<'_>) -> Result<(), Fault> {
         restore_time(&mut self.t_last, s)
+    }
+
+    fn reset_clock(&mut self) {
+        self.t_last = None;
+    }
+
+    fn settings_hash(&self) -> u64 {
+        let c = &self.cfg;
+        c.limits.hash(
+            c.layer
+                .hash(super::hash_floats(super::HASH_START, c.lambda)),
+        )
     }
 }
