@@ -1,10 +1,13 @@
 //! The `mm` tool's library: scenarios for `mm simulate` and running them, the compiled-in
-//! paper's robot and a run-time evaluated model for robots that are not compiled in, Monte Carlo sweeps for `mm sweep`, and animations for `mm animate`.
+//! paper's robot and a run-time evaluated model for robots that are not compiled in, Monte Carlo
+//! sweeps for `mm sweep`, animations for `mm animate`, and parameter identification from
+//! measured data for `mm identify`.
 #![warn(missing_docs)]
 
 pub mod animate;
 pub mod compiled;
 pub mod evaluated;
+pub mod identify;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;

@@ -36,6 +36,14 @@ enum Params {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    /// Ordinary least squares.
+    Ols,
+    /// Weighted least squares (per joint, by the residual deviation of a first OLS fit).
+    Wls,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum StrategyArg {
     /// Per quantity, the form with fewer counted operations.
     Auto,
@@ -157,6 +165,26 @@ enum Command {
         /// Side of the square image, pixels.
         #[arg(long, default_value_t = 480)]
         size: u32,
+    },
+    /// Identify the base inertial parameters from measured data (a CSV of t, q:, qd:, qdd:,
+    /// tau: columns): least squares with standard deviations, unidentifiable parameters and
+    /// torque RMSE (see mm_tool::identify).
+    Identify {
+        /// Robot description (.urdf or .json).
+        robot: PathBuf,
+        /// The measured data (CSV).
+        #[arg(long)]
+        data: PathBuf,
+        /// ols: ordinary least squares; wls: each joint weighted by its residual deviation.
+        #[arg(long, value_enum, default_value = "ols")]
+        method: MethodArg,
+        /// Low-pass cut-off (Hz) of the derivatives computed from positions (default: 10 Hz or
+        /// a fifth of the sampling rate, the lower).
+        #[arg(long)]
+        cutoff: Option<f64>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
     },
     /// Evaluate G, Q*, C*, D*, B*, C_k and Y_k at the states of a JSON file.
     Eval {
@@ -310,6 +338,36 @@ fn run(cli: Cli) -> Result<String, String> {
                 output.display(),
                 anim.frames.len()
             ))
+        }
+        Command::Identify {
+            robot,
+            data,
+            method,
+            cutoff,
+            json,
+        } => {
+            use mm_tool::identify::{identify, read_csv, to_text, Method};
+            let method = match method {
+                MethodArg::Ols => Method::Ols,
+                MethodArg::Wls => Method::Wls,
+            };
+            let run = |model: &dyn mm_runtime::RobotModel| {
+                let d = read_csv(&data, model)?;
+                identify(model, d, method, cutoff, &data)
+            };
+            let bytes = std::fs::read(&robot)
+                .map_err(|e| format!("{}: cannot read file: {e}", robot.display()))?;
+            let r = if mm_tool::compiled::is_rtr_2_0(&bytes) {
+                run(&mm_tool::compiled::Rtr20)?
+            } else {
+                let model = mm_codegen::load_model(&robot).map_err(|e| e.to_string())?;
+                run(&mm_tool::evaluated::EvaluatedModel::new(&model))?
+            };
+            if json {
+                serde_json::to_string_pretty(&r).map_err(|e| e.to_string())
+            } else {
+                Ok(to_text(&r))
+            }
         }
         Command::Eval {
             robot,

@@ -33,8 +33,10 @@ pub struct BaseParams {
     pub fit_residual: f64,
 }
 
-/// Column-pivoted Householder QR; returns the pivot order and |R_kk| in that order.
-fn pivoted_qr(mut a: DMatrix<f64>) -> (Vec<usize>, Vec<f64>) {
+/// Column-pivoted Householder QR (rank-revealing: the pivot is the remaining column of largest
+/// norm); returns the pivot order and |R_kk| in that order. Used for the base parameters and for
+/// the identifiable parameters of measured data.
+pub fn pivoted_qr(mut a: DMatrix<f64>) -> (Vec<usize>, Vec<f64>) {
     let (m, n) = a.shape();
     let mut perm: Vec<usize> = (0..n).collect();
     let mut diag = Vec::with_capacity(n.min(m));

@@ -10,6 +10,7 @@ mod errors;
 mod eval_cli;
 mod fuzz_regressions;
 mod golden_model;
+mod identify;
 mod json_description;
 mod limits;
 mod numerical_faults;

@@ -1,0 +1,691 @@
+//! Identification of the base inertial parameters from measured data (`mm identify`).
+//!
+//! **Data.** A CSV file with a header: column `t` (s, strictly increasing), then any of
+//! `q:<name>` (a coordinate of q: `x`, `y`, `theta` or a joint), `qd:<joint>` and
+//! `qdd:<joint>` (rates and accelerations of the entries of z: the drive wheels and the
+//! manipulator joints) and `tau:<joint>` (the actuator's torque in N m, or force in N), in SI
+//! units. Coordinates that are absent are at rest at 0, so an arm identified with the base parked
+//! is one file. Every field must be a finite number: an empty field, `NaN` or text is an error
+//! naming the file, line and column, and nothing is fitted.
+//!
+//! **Derivatives.** A rate or acceleration that the file does not give comes from the position
+//! (or the rate): the signal is low-pass filtered without phase lag (a second-order Butterworth
+//! filter run forward and backward, so fourth order in magnitude, cut-off `--cutoff`, default
+//! the smaller of 10 Hz and a fifth of the sampling rate) and differentiated by central
+//! differences; the `ceil(fs / cutoff)` samples at either end, where the filter has not
+//! settled, give no rows. The measured torques are filtered the same way when any derivative is
+//! computed, so that the equations see one delay-free bandwidth. Non-uniform sampling is first
+//! resampled by linear interpolation onto the uniform grid of the same span and count.
+//!
+//! **Rows.** At every sample the model gives `Y_base(zdot, z, 0, z, q) a_base = B* u`
+//! (Q* zdot + C* z + D* = B* u with z_d = z and e_z = 0); only the entries of z with a `tau:`
+//! column give rows.
+//!
+//! **Identifiability.** The stacked regressor's columns are scaled to unit norm and factored by
+//! the generator's rank-revealing pivoted QR; a base parameter is identifiable when its pivot
+//! exceeds `RANK_TOLERANCE` times the largest. The others are reported as unidentifiable and
+//! held at their description values.
+//!
+//! **Methods.** `ols`: least squares on the identifiable base parameters. `wls`: each joint's
+//! rows weighted by the inverse of that joint's residual standard deviation from a first OLS
+//! fit. Standard deviations come from the residual covariance, `sigma^2 (W^T W)^-1`.
+
+use mm_codegen::base_params::pivoted_qr;
+use mm_runtime::{ParamSet, RobotModel};
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+use std::path::Path;
+
+/// Relative pivot below which a base parameter counts as unidentifiable from the data.
+pub const RANK_TOLERANCE: f64 = 1e-8;
+
+/// The default cut-off frequency, Hz (or a fifth of the sampling rate, if lower).
+pub const DEFAULT_CUTOFF: f64 = 10.0;
+
+/// What a column measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Q,
+    Qd,
+    Qdd,
+    Tau,
+}
+
+/// The measured data, on a uniform time grid.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// q per sample (N entries; absent coordinates 0).
+    q: Vec<Vec<f64>>,
+    /// Which entries of q, z, zdot and tau the file gave.
+    given: [Vec<bool>; 4],
+    /// z, zdot and tau per sample (NZ entries each).
+    z: Vec<Vec<f64>>,
+    zdot: Vec<Vec<f64>>,
+    tau: Vec<Vec<f64>>,
+    /// Whether the samples were resampled onto a uniform grid.
+    pub resampled: bool,
+}
+
+fn field_error(path: &Path, line: usize, column: usize, msg: impl std::fmt::Display) -> String {
+    format!("{}: line {line}, column {column}: {msg}", path.display())
+}
+
+/// The header's columns (`None` for `t`) and the index of `t`.
+#[allow(clippy::type_complexity)]
+fn parse_header(
+    header: &str,
+    path: &Path,
+    q_names: &[&str],
+    z_names: &[&str],
+) -> Result<(Vec<Option<(Kind, usize)>>, usize), String> {
+    let mut cols: Vec<Option<(Kind, usize)>> = Vec::new();
+    let mut t_col = None;
+    for (c, name) in header.split(',').map(str::trim).enumerate() {
+        let col = c + 1;
+        if name == "t" {
+            if t_col.replace(c).is_some() {
+                return Err(field_error(path, 1, col, "a second column `t`"));
+            }
+            cols.push(None);
+            continue;
+        }
+        let (prefix, joint) = name.split_once(':').ok_or_else(|| {
+            field_error(
+                path,
+                1,
+                col,
+                format!(
+                    "unknown column `{name}` (t, q:<name>, qd:<joint>, qdd:<joint>, tau:<joint>)"
+                ),
+            )
+        })?;
+        let (kind, names) = match prefix {
+            "q" => (Kind::Q, q_names),
+            "qd" => (Kind::Qd, z_names),
+            "qdd" => (Kind::Qdd, z_names),
+            "tau" => (Kind::Tau, z_names),
+            _ => {
+                return Err(field_error(
+                    path,
+                    1,
+                    col,
+                    format!(
+                    "unknown column `{name}` (t, q:<name>, qd:<joint>, qdd:<joint>, tau:<joint>)"
+                ),
+                ))
+            }
+        };
+        let Some(i) = names.iter().position(|n| *n == joint) else {
+            let what = if kind != Kind::Q && ["x", "y", "theta"].contains(&joint) {
+                "the platform pose has positions only (q:x, q:y, q:theta); its rates follow from the wheels'".to_string()
+            } else {
+                format!(
+                    "no coordinate `{joint}` in the model ({})",
+                    names.join(", ")
+                )
+            };
+            return Err(field_error(
+                path,
+                1,
+                col,
+                format!("column `{name}`: {what}"),
+            ));
+        };
+        if cols.iter().flatten().any(|&(k, j)| k == kind && j == i) {
+            return Err(field_error(
+                path,
+                1,
+                col,
+                format!("a second column `{name}`"),
+            ));
+        }
+        cols.push(Some((kind, i)));
+    }
+    let Some(t_col) = t_col else {
+        return Err(format!("{}: line 1: no column `t`", path.display()));
+    };
+    if !cols.iter().flatten().any(|(k, _)| *k == Kind::Tau) {
+        return Err(format!(
+            "{}: line 1: no `tau:` column, so nothing to fit",
+            path.display()
+        ));
+    }
+    Ok((cols, t_col))
+}
+
+/// Reads a data file for `model`; every problem is one line naming the file, line and column.
+pub fn read_csv<M: RobotModel + ?Sized>(path: &Path, model: &M) -> Result<Data, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read file: {e}", path.display()))?;
+    parse_csv(&text, path, model)
+}
+
+/// [`read_csv`] of text already read (`path` names it in errors).
+pub fn parse_csv<M: RobotModel + ?Sized>(
+    text: &str,
+    path: &Path,
+    model: &M,
+) -> Result<Data, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, header)) = lines.next() else {
+        return Err(format!("{}: the file is empty (no header)", path.display()));
+    };
+    let (q_names, z_names) = (model.q_names(), model.z_names());
+    let (cols, t_col) = parse_header(header, path, q_names, z_names)?;
+    let (n, nz) = (q_names.len(), z_names.len());
+    let mut given = [
+        vec![false; n],
+        vec![false; nz],
+        vec![false; nz],
+        vec![false; nz],
+    ];
+    for &(k, i) in cols.iter().flatten() {
+        given[k as usize][i] = true;
+    }
+    let mut t = Vec::new();
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (l, line) in lines {
+        let line_no = l + 1;
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != cols.len() {
+            return Err(format!(
+                "{}: line {line_no}: {} fields, the header has {}",
+                path.display(),
+                fields.len(),
+                cols.len()
+            ));
+        }
+        let mut vals = Vec::with_capacity(fields.len());
+        for (c, f) in fields.iter().enumerate() {
+            if f.is_empty() {
+                return Err(field_error(path, line_no, c + 1, "empty field"));
+            }
+            let v: f64 = f
+                .parse()
+                .map_err(|_| field_error(path, line_no, c + 1, format!("`{f}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(field_error(
+                    path,
+                    line_no,
+                    c + 1,
+                    format!("{v} is not a finite number"),
+                ));
+            }
+            vals.push(v);
+        }
+        let tv = vals[t_col];
+        if let Some(&prev) = t.last() {
+            if tv <= prev {
+                return Err(field_error(
+                    path,
+                    line_no,
+                    t_col + 1,
+                    format!("t = {tv} is not after the previous sample's {prev}"),
+                ));
+            }
+        }
+        t.push(tv);
+        rows.push(vals);
+    }
+    if t.len() < 3 {
+        return Err(format!(
+            "{}: {} samples: at least 3 are needed",
+            path.display(),
+            t.len()
+        ));
+    }
+    // Onto a uniform grid.
+    let span = t[t.len() - 1] - t[0];
+    let dt = span / (t.len() - 1) as f64;
+    let resampled = t
+        .iter()
+        .enumerate()
+        .any(|(k, &tk)| (tk - (t[0] + k as f64 * dt)).abs() > 1e-6 * dt);
+    let grid: Vec<f64> = (0..t.len()).map(|k| t[0] + k as f64 * dt).collect();
+    let column = |c: usize| -> Vec<f64> {
+        let v: Vec<f64> = rows.iter().map(|r| r[c]).collect();
+        if resampled {
+            interpolate(&t, &v, &grid)
+        } else {
+            v
+        }
+    };
+    let m = grid.len();
+    let mut data = Data {
+        t: grid.clone(),
+        q: vec![vec![0.0; n]; m],
+        given,
+        z: vec![vec![0.0; nz]; m],
+        zdot: vec![vec![0.0; nz]; m],
+        tau: vec![vec![0.0; nz]; m],
+        resampled,
+    };
+    for (c, col) in cols.iter().enumerate() {
+        let Some((kind, i)) = *col else { continue };
+        let v = column(c);
+        for (k, x) in v.into_iter().enumerate() {
+            match kind {
+                Kind::Q => data.q[k][i] = x,
+                Kind::Qd => data.z[k][i] = x,
+                Kind::Qdd => data.zdot[k][i] = x,
+                Kind::Tau => data.tau[k][i] = x,
+            }
+        }
+    }
+    Ok(data)
+}
+
+/// Linear interpolation of (t, v) at `at` (inside [t_0, t_last]).
+fn interpolate(t: &[f64], v: &[f64], at: &[f64]) -> Vec<f64> {
+    let mut j = 0;
+    at.iter()
+        .map(|&x| {
+            while j + 2 < t.len() && t[j + 1] < x {
+                j += 1;
+            }
+            let w = ((x - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
+            v[j] + w * (v[j + 1] - v[j])
+        })
+        .collect()
+}
+
+/// A second-order Butterworth low-pass at `fc` for sampling step `dt`, run forward then
+/// backward (zero phase). The signal is first extended at both ends by its odd reflection
+/// (`2 x_0 - x_k`) over three settling lengths (`3 ceil(1 / (fc dt))` samples, at most the signal's
+/// length), so that a ramp or a slope at the ends passes without a start-up transient; each pass
+/// starts at rest at its first value.
+pub fn filtfilt(x: &[f64], dt: f64, fc: f64) -> Vec<f64> {
+    let n = x.len();
+    let pad = (3.0 * (1.0 / (fc * dt)).ceil()).min((n - 1) as f64) as usize;
+    let mut ext = Vec::with_capacity(n + 2 * pad);
+    ext.extend((1..=pad).rev().map(|k| 2.0 * x[0] - x[k]));
+    ext.extend_from_slice(x);
+    ext.extend((1..=pad).map(|k| 2.0 * x[n - 1] - x[n - 1 - k]));
+    let y = filtfilt_raw(&ext, dt, fc);
+    y[pad..pad + n].to_vec()
+}
+
+/// [`filtfilt`] without the end extension.
+fn filtfilt_raw(x: &[f64], dt: f64, fc: f64) -> Vec<f64> {
+    let k = (std::f64::consts::PI * fc * dt).tan();
+    let q = std::f64::consts::SQRT_2;
+    let norm = 1.0 / (1.0 + q * k + k * k);
+    let b0 = k * k * norm;
+    let (b1, b2) = (2.0 * b0, b0);
+    let a1 = 2.0 * (k * k - 1.0) * norm;
+    let a2 = (1.0 - q * k + k * k) * norm;
+    let pass = |x: &mut Vec<f64>| {
+        let (mut x1, mut x2) = (x[0], x[0]);
+        let (mut y1, mut y2) = (x[0], x[0]);
+        for v in x.iter_mut() {
+            let x0 = *v;
+            let y0 = b0 * x0 + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+            (x2, x1, y2, y1) = (x1, x0, y1, y0);
+            *v = y0;
+        }
+    };
+    let mut y = x.to_vec();
+    pass(&mut y);
+    y.reverse();
+    pass(&mut y);
+    y.reverse();
+    y
+}
+
+/// Central differences (one-sided at the ends).
+fn derivative(x: &[f64], dt: f64) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|k| {
+            if k == 0 {
+                (x[1] - x[0]) / dt
+            } else if k == n - 1 {
+                (x[n - 1] - x[n - 2]) / dt
+            } else {
+                (x[k + 1] - x[k - 1]) / (2.0 * dt)
+            }
+        })
+        .collect()
+}
+
+/// Fills the rates and accelerations the file did not give; returns the cut-off used (Hz) and
+/// the samples to drop at either end (`None` and 0 when nothing was derived).
+fn derive(
+    data: &mut Data,
+    cutoff: Option<f64>,
+    wheel_and_joint_q: &[usize],
+) -> (Option<f64>, usize) {
+    let nz = data.z[0].len();
+    let g = &data.given;
+    let needs = (0..nz).any(|i| {
+        let q = g[0][wheel_and_joint_q[i]];
+        // Something to differentiate, and a derivative missing.
+        (q || g[1][i]) && !(g[1][i] && g[2][i])
+    });
+    if !needs {
+        return (None, 0);
+    }
+    let dt = data.t[1] - data.t[0];
+    let fs = 1.0 / dt;
+    let fc = cutoff.unwrap_or(DEFAULT_CUTOFF.min(fs / 5.0));
+    let series = |v: &Vec<Vec<f64>>, i: usize| -> Vec<f64> { v.iter().map(|r| r[i]).collect() };
+    for (i, &qi) in wheel_and_joint_q.iter().enumerate() {
+        if !data.given[1][i] && data.given[0][qi] {
+            let d = derivative(&filtfilt(&series(&data.q, qi), dt, fc), dt);
+            for (k, v) in d.into_iter().enumerate() {
+                data.z[k][i] = v;
+            }
+        }
+        if !data.given[2][i] && (data.given[1][i] || data.given[0][qi]) {
+            let z = if data.given[1][i] {
+                filtfilt(&series(&data.z, i), dt, fc)
+            } else {
+                series(&data.z, i)
+            };
+            let d = derivative(&z, dt);
+            for (k, v) in d.into_iter().enumerate() {
+                data.zdot[k][i] = v;
+            }
+        }
+        if data.given[3][i] {
+            let f = filtfilt(&series(&data.tau, i), dt, fc);
+            for (k, v) in f.into_iter().enumerate() {
+                data.tau[k][i] = v;
+            }
+        }
+    }
+    (Some(fc), (fs / fc).ceil() as usize)
+}
+
+/// The identification method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Ordinary least squares.
+    Ols,
+    /// Least squares with each joint's rows weighted by its inverse residual deviation.
+    Wls,
+}
+
+/// The result of an identification (what `mm identify --json` prints).
+#[derive(Clone, Debug, Serialize)]
+pub struct Identified {
+    /// The joints with a `tau:` column, in z order.
+    pub joints: Vec<String>,
+    /// RMSE of the description's torques on the data, per joint (N m or N).
+    pub rmse_nominal: Vec<f64>,
+    /// RMSE of the identified torques on the data, per joint.
+    pub rmse_identified: Vec<f64>,
+    /// The method.
+    pub method: Method,
+    /// Samples read, and the rows (equations) fitted.
+    pub samples: usize,
+    /// Rows of the stacked regressor.
+    pub rows: usize,
+    /// The low-pass cut-off used for derivatives, Hz (none when the file gave every one).
+    pub cutoff_hz: Option<f64>,
+    /// Whether the data were resampled onto a uniform grid.
+    pub resampled: bool,
+    /// Base parameter names.
+    pub base_names: Vec<String>,
+    /// Their description values.
+    pub base_nominal: Vec<f64>,
+    /// Their identified values (description values where unidentifiable).
+    pub base_identified: Vec<f64>,
+    /// Their standard deviations (0 where unidentifiable).
+    pub base_std: Vec<f64>,
+    /// Whether each is identifiable from the data.
+    pub identifiable: Vec<bool>,
+    /// The rank of the scaled regressor, and the relative tolerance that decided it.
+    pub rank: usize,
+    /// [`RANK_TOLERANCE`].
+    pub rank_tolerance: f64,
+    /// Condition number of the (scaled) regressor of the identifiable parameters.
+    pub condition: f64,
+}
+
+/// The stacked regressor W (rows: the used samples times the joints with torques; columns:
+/// the base parameters) and the measured generalized forces y = B* u.
+fn stack<M: RobotModel + ?Sized>(
+    model: &M,
+    data: &Data,
+    joints: &[usize],
+    used: &[usize],
+    origin: &Path,
+) -> Result<(DMatrix<f64>, DVector<f64>), String> {
+    let d = model.dims();
+    let (nz, pb) = (d.nz, d.p_base);
+    let rows = used.len() * joints.len();
+    let mut w = DMatrix::<f64>::zeros(rows, pb);
+    let mut y = DVector::<f64>::zeros(rows);
+    let (mut yk, mut b) = (vec![0.0; nz * pb], vec![0.0; nz * nz]);
+    let zero = vec![0.0; nz];
+    for (r, &k) in used.iter().enumerate() {
+        let (q, z, zdot, tau) = (&data.q[k], &data.z[k], &data.zdot[k], &data.tau[k]);
+        model.y_k(ParamSet::Base, zdot, z, &zero, z, q, &mut yk);
+        model.b_star(q, &mut b);
+        for (j, &i) in joints.iter().enumerate() {
+            let row = r * joints.len() + j;
+            for c in 0..pb {
+                w[(row, c)] = yk[i * pb + c];
+            }
+            let mut bu = 0.0;
+            for c in 0..nz {
+                if b[i * nz + c] != 0.0 && !data.given[3][c] {
+                    return Err(format!(
+                        "{}: the equation of {} needs tau:{} (B* couples them)",
+                        origin.display(),
+                        model.z_names()[i],
+                        model.z_names()[c]
+                    ));
+                }
+                bu += b[i * nz + c] * tau[c];
+            }
+            y[row] = bu;
+        }
+    }
+    Ok((w, y))
+}
+
+/// Fits the base parameters of `model` to `data`.
+pub fn identify<M: RobotModel + ?Sized>(
+    model: &M,
+    mut data: Data,
+    method: Method,
+    cutoff: Option<f64>,
+    origin: &Path,
+) -> Result<Identified, String> {
+    let d = model.dims();
+    let (n, nz, pb) = (d.n, d.nz, d.p_base);
+    if let Some(c) = cutoff {
+        let nyquist = 0.5 / (data.t[1] - data.t[0]);
+        if !(c.is_finite() && c > 0.0 && c < nyquist) {
+            return Err(format!(
+                "--cutoff {c}: must be a frequency in (0, {nyquist}) Hz (the data's Nyquist frequency)"
+            ));
+        }
+    }
+    // The q index of each entry of z: the wheel angles then the joints.
+    let zq: Vec<usize> = (0..nz).map(|i| n - nz + i).collect();
+    let (fc, edge) = derive(&mut data, cutoff, &zq);
+    let joints: Vec<usize> = (0..nz).filter(|&i| data.given[3][i]).collect();
+    let m = data.t.len();
+    if m <= 2 * edge {
+        return Err(format!(
+            "{}: {m} samples, all within the filter's {edge}-sample settling at the ends",
+            origin.display()
+        ));
+    }
+    let used: Vec<usize> = (edge..m - edge).collect();
+    let rows = used.len() * joints.len();
+    let (w, y) = stack(model, &data, &joints, &used, origin)?;
+    let a_nom = model.param_values(ParamSet::Base).to_vec();
+    // Identifiable columns: rank-revealing pivoted QR of the column-scaled regressor.
+    let norms: Vec<f64> = (0..pb).map(|c| w.column(c).norm()).collect();
+    let mut scaled = w.clone();
+    for (c, &nc) in norms.iter().enumerate() {
+        if nc > 0.0 {
+            scaled.column_mut(c).scale_mut(1.0 / nc);
+        }
+    }
+    let (perm, diag) = pivoted_qr(scaled);
+    let top = diag.first().copied().unwrap_or(0.0);
+    let rank = diag
+        .iter()
+        .take_while(|&&v| v > RANK_TOLERANCE * top && top > 0.0)
+        .count();
+    let mut identifiable = vec![false; pb];
+    for &c in &perm[..rank] {
+        identifiable[c] = true;
+    }
+    let id: Vec<usize> = (0..pb).filter(|&c| identifiable[c]).collect();
+    if rows <= id.len() {
+        return Err(format!(
+            "{}: {rows} equations for {} identifiable parameters: too few samples (no residual to estimate the deviations from)",
+            origin.display(),
+            id.len()
+        ));
+    }
+    // Right-hand side without the held (unidentifiable) parameters.
+    let mut rhs = y.clone();
+    for c in (0..pb).filter(|&c| !identifiable[c]) {
+        rhs.axpy(-a_nom[c], &w.column(c).clone_owned(), 1.0);
+    }
+    let wid = DMatrix::from_fn(rows, id.len(), |r, j| w[(r, id[j])] / norms[id[j]]);
+    // (solution, its covariance, condition number, unweighted residual)
+    type Solved = (DVector<f64>, DMatrix<f64>, f64, DVector<f64>);
+    let solve = |weights: &[f64]| -> Result<Solved, String> {
+        let mut a = wid.clone();
+        let mut bvec = rhs.clone();
+        for r in 0..rows {
+            let s = weights[r % joints.len()];
+            a.row_mut(r).scale_mut(s);
+            bvec[r] *= s;
+        }
+        let svd = a.clone().svd(true, true);
+        let x = svd.solve(&bvec, 0.0).map_err(|e| e.to_string())?;
+        let res = &bvec - &a * &x;
+        let sigma2 = res.norm_squared() / (rows - id.len()) as f64;
+        let s = &svd.singular_values;
+        let v = svd.v_t.as_ref().ok_or("the SVD has no V")?.transpose();
+        let cov = &v * DMatrix::from_diagonal(&s.map(|x| 1.0 / (x * x))) * v.transpose() * sigma2;
+        let cond = s.max() / s.min();
+        let unweighted = &rhs - &wid * &x;
+        Ok((x, cov, cond, unweighted))
+    };
+    let ones = vec![1.0; joints.len()];
+    let (mut x, mut cov, mut cond, res) = solve(&ones)?;
+    if method == Method::Wls {
+        let per_joint: Vec<f64> = (0..joints.len())
+            .map(|j| {
+                let s: f64 = (j..rows)
+                    .step_by(joints.len())
+                    .map(|r| res[r] * res[r])
+                    .sum();
+                (s / used.len() as f64).sqrt()
+            })
+            .collect();
+        let floor = per_joint.iter().cloned().fold(0.0, f64::max) * 1e-12 + f64::MIN_POSITIVE;
+        let weights: Vec<f64> = per_joint.iter().map(|s| 1.0 / s.max(floor)).collect();
+        (x, cov, cond, _) = solve(&weights)?;
+    }
+    let mut a_id = a_nom.clone();
+    let mut std = vec![0.0; pb];
+    for (j, &c) in id.iter().enumerate() {
+        a_id[c] = x[j] / norms[c];
+        std[c] = cov[(j, j)].max(0.0).sqrt() / norms[c];
+    }
+    let rmse = |a: &[f64]| -> Vec<f64> {
+        let pred = &w * DVector::from_column_slice(a);
+        (0..joints.len())
+            .map(|j| {
+                let s: f64 = (j..rows)
+                    .step_by(joints.len())
+                    .map(|r| (pred[r] - y[r]).powi(2))
+                    .sum();
+                (s / used.len() as f64).sqrt()
+            })
+            .collect()
+    };
+    Ok(Identified {
+        joints: joints
+            .iter()
+            .map(|&i| model.z_names()[i].to_string())
+            .collect(),
+        rmse_nominal: rmse(&a_nom),
+        rmse_identified: rmse(&a_id),
+        method,
+        samples: m,
+        rows,
+        cutoff_hz: fc,
+        resampled: data.resampled,
+        base_names: model
+            .param_names(ParamSet::Base)
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        base_nominal: a_nom,
+        base_identified: a_id,
+        base_std: std,
+        identifiable,
+        rank,
+        rank_tolerance: RANK_TOLERANCE,
+        condition: cond,
+    })
+}
+
+/// The identification as the text `mm identify` prints.
+pub fn to_text(r: &Identified) -> String {
+    let mut s = format!(
+        "{} samples, {} equations ({} joints with torques), method {:?}{}{}\n",
+        r.samples,
+        r.rows,
+        r.joints.len(),
+        r.method,
+        r.cutoff_hz
+            .map(|c| format!(", derivatives low-pass filtered at {c:.3} Hz"))
+            .unwrap_or_default(),
+        if r.resampled { ", resampled" } else { "" }
+    );
+    s.push_str(&format!(
+        "rank {} of {} base parameters (relative tolerance {:e}), condition number {:.3e}\n\n",
+        r.rank,
+        r.base_names.len(),
+        r.rank_tolerance,
+        r.condition
+    ));
+    s.push_str(&format!(
+        "{:<28} {:>14} {:>14} {:>12} {:>8}\n",
+        "base parameter", "description", "identified", "std", "std %"
+    ));
+    for i in 0..r.base_names.len() {
+        if r.identifiable[i] {
+            let rel = 100.0 * r.base_std[i] / r.base_identified[i].abs().max(1e-300);
+            s.push_str(&format!(
+                "{:<28} {:>14.6e} {:>14.6e} {:>12.3e} {:>8.2}\n",
+                r.base_names[i], r.base_nominal[i], r.base_identified[i], r.base_std[i], rel
+            ));
+        } else {
+            s.push_str(&format!(
+                "{:<28} {:>14.6e} {:>14} {:>12} {:>8}\n",
+                r.base_names[i], r.base_nominal[i], "unidentifiable", "-", "-"
+            ));
+        }
+    }
+    s.push_str(&format!(
+        "\n{:<24} {:>14} {:>14}\n",
+        "torque RMSE", "description", "identified"
+    ));
+    for (j, name) in r.joints.iter().enumerate() {
+        s.push_str(&format!(
+            "{:<24} {:>14.4e} {:>14.4e}\n",
+            name, r.rmse_nominal[j], r.rmse_identified[j]
+        ));
+    }
+    s
+}

@@ -1,0 +1,318 @@
+//! `mm identify` on data made from known parameters: rtr_2_0 with the platform and the arm
+//! moving (multi-sine joint motions, the wheels' rates varying), torques from the model's own
+//! inverse dynamics with the description's parameters. Without noise the base parameters come
+//! back to 1e-8; with noise on the torques the truth lies within 3 standard deviations for at
+//! least 95 % of them; from positions alone (filtered derivatives) the torques still fit; bad
+//! data is refused with the file, line and column.
+
+use crate::support::{mm, scratch, Rtr20};
+use mm_runtime::{ParamSet, RobotModel};
+use mm_tool::identify::{identify, parse_csv, Method};
+use nalgebra::{DMatrix, DVector};
+use std::path::Path;
+
+/// Joint motions: (centre, amplitudes, base frequency in Hz) per entry of z; the wheels' entries
+/// are their angles.
+const MOTION: [(f64, [f64; 2], f64); 5] = [
+    (0.0, [3.0, 1.0], 0.11),
+    (0.0, [2.5, 1.5], 0.13),
+    (1.5, [0.8, 0.4], 0.17),
+    (0.8, [0.3, 0.15], 0.21),
+    (1.5, [0.9, 0.5], 0.23),
+];
+
+/// Position, rate and acceleration of entry i at t.
+fn motion(i: usize, t: f64) -> (f64, f64, f64) {
+    let (c, a, f) = MOTION[i];
+    let w = 2.0 * std::f64::consts::PI * f;
+    let (w1, w2) = (w, 2.7 * w);
+    let drift = if i < 2 { 2.0 * t } else { 0.0 };
+    (
+        c + drift + a[0] * (w1 * t).sin() + a[1] * (w2 * t + 0.5).sin(),
+        if i < 2 { 2.0 } else { 0.0 }
+            + a[0] * w1 * (w1 * t).cos()
+            + a[1] * w2 * (w2 * t + 0.5).cos(),
+        -a[0] * w1 * w1 * (w1 * t).sin() - a[1] * w2 * w2 * (w2 * t + 0.5).sin(),
+    )
+}
+
+/// A deterministic standard normal sequence (SplitMix64 and Box-Muller).
+struct Normal(u64);
+
+impl Normal {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn next(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+/// The data as CSV: `samples` at `rate` Hz, torques from the description's parameters plus
+/// Gaussian noise of `noise` N m; with `derivatives`, the qd and qdd columns too.
+fn rtr_csv(samples: usize, rate: f64, noise: f64, derivatives: bool, seed: u64) -> String {
+    let d = Rtr20.dims();
+    let names = Rtr20.z_names();
+    let mut head = vec!["t".to_string()];
+    for n in names {
+        head.push(format!("q:{n}"));
+        if derivatives {
+            head.push(format!("qd:{n}"));
+            head.push(format!("qdd:{n}"));
+        }
+        head.push(format!("tau:{n}"));
+    }
+    let mut out = head.join(",") + "\n";
+    let a = Rtr20.param_values(ParamSet::Base);
+    let mut rng = Normal(seed);
+    let (mut yk, mut b) = (vec![0.0; d.nz * d.p_base], vec![0.0; d.nz * d.nz]);
+    for k in 0..samples {
+        let t = k as f64 / rate;
+        let mut q = vec![0.0; d.n];
+        let (mut z, mut zdot) = (vec![0.0; d.nz], vec![0.0; d.nz]);
+        for i in 0..d.nz {
+            (q[3 + i], z[i], zdot[i]) = motion(i, t);
+        }
+        Rtr20.y_k(ParamSet::Base, &zdot, &z, &[0.0; 5], &z, &q, &mut yk);
+        Rtr20.b_star(&q, &mut b);
+        let force: Vec<f64> = (0..d.nz)
+            .map(|i| (0..d.p_base).map(|c| yk[i * d.p_base + c] * a[c]).sum())
+            .collect();
+        let u = DMatrix::from_row_slice(d.nz, d.nz, &b)
+            .lu()
+            .solve(&DVector::from_vec(force))
+            .unwrap();
+        let mut row = vec![format!("{t:.17e}")];
+        for i in 0..d.nz {
+            row.push(format!("{:.17e}", q[3 + i]));
+            if derivatives {
+                row.push(format!("{:.17e}", z[i]));
+                row.push(format!("{:.17e}", zdot[i]));
+            }
+            row.push(format!("{:.17e}", u[i] + noise * rng.next()));
+        }
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+fn fit(csv: &str, method: Method) -> mm_tool::identify::Identified {
+    let path = Path::new("data.csv");
+    let data = parse_csv(csv, path, &Rtr20).unwrap();
+    identify(&Rtr20, data, method, None, path).unwrap()
+}
+
+#[test]
+fn noise_free_data_recovers_the_base_parameters() {
+    let r = fit(&rtr_csv(4000, 200.0, 0.0, true, 1), Method::Ols);
+    assert_eq!(
+        r.rank,
+        Rtr20::P_BASE,
+        "unidentifiable: {:?}",
+        r.identifiable
+    );
+    for i in 0..Rtr20::P_BASE {
+        let (a, b) = (r.base_identified[i], r.base_nominal[i]);
+        assert!(
+            (a - b).abs() <= 1e-8 * b.abs().max(1e-3),
+            "{}: identified {a}, true {b}",
+            r.base_names[i]
+        );
+    }
+    assert!(
+        r.rmse_identified.iter().all(|e| *e < 1e-8),
+        "{:?}",
+        r.rmse_identified
+    );
+    assert_eq!(r.joints, Rtr20.z_names());
+    assert!(r.cutoff_hz.is_none() && !r.resampled);
+}
+
+#[test]
+fn with_noise_the_truth_lies_within_three_deviations() {
+    for method in [Method::Ols, Method::Wls] {
+        let r = fit(&rtr_csv(4000, 200.0, 0.5, true, 7), method);
+        let inside = (0..Rtr20::P_BASE)
+            .filter(|&i| (r.base_identified[i] - r.base_nominal[i]).abs() <= 3.0 * r.base_std[i])
+            .count();
+        assert!(
+            inside as f64 >= 0.95 * Rtr20::P_BASE as f64,
+            "{method:?}: {inside} of {} within 3 sigma",
+            Rtr20::P_BASE
+        );
+        // The residual is the noise: RMSE about 0.5 N m on every joint.
+        for e in &r.rmse_identified {
+            assert!((0.4..0.6).contains(e), "{method:?}: RMSE {e}");
+        }
+    }
+}
+
+#[test]
+fn positions_alone_give_filtered_derivatives_that_fit() {
+    // 1 kHz, derivatives from positions: the torques are fitted to a few hundredths of a
+    // N m (the filter's attenuation of the motion), and the identified model fits the data at
+    // least as well as the description does (least squares over all joints together).
+    let r = fit(&rtr_csv(20000, 1000.0, 0.0, false, 1), Method::Ols);
+    assert_eq!(r.cutoff_hz, Some(10.0));
+    eprintln!(
+        "RMSE: identified {:?}, description {:?}",
+        r.rmse_identified, r.rmse_nominal
+    );
+    for (j, id) in r.rmse_identified.iter().enumerate() {
+        assert!(*id < 0.2, "joint {j}: RMSE {id}");
+    }
+    let total = |v: &[f64]| v.iter().map(|e| e * e).sum::<f64>();
+    assert!(total(&r.rmse_identified) <= total(&r.rmse_nominal));
+    for i in 0..Rtr20::P_BASE {
+        let (a, b) = (r.base_identified[i], r.base_nominal[i]);
+        assert!(
+            (a - b).abs() <= 0.05 * b.abs().max(0.1),
+            "{}: identified {a}, true {b}",
+            r.base_names[i]
+        );
+    }
+}
+
+#[test]
+fn non_uniform_sampling_is_resampled() {
+    let csv = rtr_csv(2000, 200.0, 0.0, true, 1);
+    // Jitter every other time stamp by 0.1 ms (the values stay those of the nominal times, so
+    // the fit is approximate).
+    let jittered: String = csv
+        .lines()
+        .enumerate()
+        .map(|(k, l)| {
+            if k > 1 && k % 2 == 0 {
+                let (t, rest) = l.split_once(',').unwrap();
+                let t: f64 = t.parse().unwrap();
+                format!("{:.17e},{rest}\n", t + 1e-4)
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let r = fit(&jittered, Method::Ols);
+    assert!(r.resampled);
+    assert_eq!(r.samples, 2000);
+}
+
+#[test]
+fn bad_data_is_refused_with_file_line_and_column() {
+    let path = Path::new("bad.csv");
+    let err = |text: &str| parse_csv(text, path, &Rtr20).unwrap_err();
+    assert_eq!(
+        err("t,q:theta1,tau:elbow\n0,1,2\n"),
+        "bad.csv: line 1, column 3: column `tau:elbow`: no coordinate `elbow` in the model (wheel_right_joint, wheel_left_joint, theta1, theta2, theta3)"
+    );
+    assert_eq!(
+        err("t,position,tau:theta1\n"),
+        "bad.csv: line 1, column 2: unknown column `position` (t, q:<name>, qd:<joint>, qdd:<joint>, tau:<joint>)"
+    );
+    assert_eq!(
+        err("t,qd:x,tau:theta1\n"),
+        "bad.csv: line 1, column 2: column `qd:x`: the platform pose has positions only (q:x, q:y, q:theta); its rates follow from the wheels'"
+    );
+    assert_eq!(
+        err("q:theta1,tau:theta1\n0,1\n"),
+        "bad.csv: line 1: no column `t`"
+    );
+    assert_eq!(
+        err("t,q:theta1\n0,1\n"),
+        "bad.csv: line 1: no `tau:` column, so nothing to fit"
+    );
+    let ok_head = "t,q:theta1,tau:theta1\n";
+    assert_eq!(
+        err(&format!("{ok_head}0,1,2\n0.1,1,NaN\n")),
+        "bad.csv: line 3, column 3: NaN is not a finite number"
+    );
+    assert_eq!(
+        err(&format!("{ok_head}0,1,2\n0.1,,2\n")),
+        "bad.csv: line 3, column 2: empty field"
+    );
+    assert_eq!(
+        err(&format!("{ok_head}0,1,2\n0.1,one,2\n")),
+        "bad.csv: line 3, column 2: `one` is not a number"
+    );
+    assert_eq!(
+        err(&format!("{ok_head}0,1,2\n0.1,1,2\n0.1,1,2\n")),
+        "bad.csv: line 4, column 1: t = 0.1 is not after the previous sample's 0.1"
+    );
+    assert_eq!(
+        err(&format!("{ok_head}0,1,2\n0.1,1\n")),
+        "bad.csv: line 3: 2 fields, the header has 3"
+    );
+    assert_eq!(
+        err(&format!("{ok_head}0,1,2\n")),
+        "bad.csv: 1 samples: at least 3 are needed"
+    );
+    // Too few equations for the parameters: 3 samples of 5 joints.
+    let data = parse_csv(&rtr_csv(3, 200.0, 0.0, true, 1), path, &Rtr20).unwrap();
+    let e = identify(&Rtr20, data, Method::Ols, None, path).unwrap_err();
+    assert_eq!(
+        e,
+        "bad.csv: 15 equations for 15 identifiable parameters: too few samples (no residual to estimate the deviations from)"
+    );
+    // One joint moving: the parameters it does not excite are reported, not guessed.
+    let one = format!(
+        "t,q:theta1,qd:theta1,qdd:theta1,tau:theta1\n{}",
+        (0..10)
+            .map(|k| format!("{},{},0.1,0.2,3\n", k as f64 * 0.01, 0.1 * k as f64))
+            .collect::<String>()
+    );
+    let data = parse_csv(&one, path, &Rtr20).unwrap();
+    let r = identify(&Rtr20, data, Method::Ols, None, path).unwrap();
+    assert_eq!(r.rank, 1);
+    assert_eq!(r.identifiable.iter().filter(|x| **x).count(), 1);
+    for i in (0..Rtr20::P_BASE).filter(|&i| !r.identifiable[i]) {
+        assert_eq!(r.base_identified[i], r.base_nominal[i]);
+        assert_eq!(r.base_std[i], 0.0);
+    }
+}
+
+#[test]
+fn mm_identify_prints_a_table_and_json() {
+    let dir = scratch("identify_cli");
+    let file = dir.join("rtr.csv");
+    std::fs::write(&file, rtr_csv(2000, 200.0, 0.2, true, 3)).unwrap();
+    let f = file.to_str().unwrap();
+    let out = mm(&["identify", "robots/rtr_2_0.urdf", "--data", f, "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["joints"].as_array().unwrap().len(), 5);
+    assert_eq!(j["rmse_nominal"].as_array().unwrap().len(), 5);
+    assert_eq!(j["rmse_identified"].as_array().unwrap().len(), 5);
+    let out = mm(&[
+        "identify",
+        "robots/rtr_2_0.urdf",
+        "--data",
+        f,
+        "--method",
+        "wls",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("torque RMSE") && text.contains("condition number"),
+        "{text}"
+    );
+    // A bad file: exit status 2, one line.
+    std::fs::write(&file, "t,tau:theta9\n").unwrap();
+    let out = mm(&["identify", "robots/rtr_2_0.urdf", "--data", f]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("line 1, column 2: column `tau:theta9`"),
+        "{err}"
+    );
+}
