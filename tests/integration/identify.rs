@@ -316,3 +316,98 @@ fn mm_identify_prints_a_table_and_json() {
         "{err}"
     );
 }
+
+/// TIAGo with the base parked and the torso and arm moving (the head still): 8,000 samples of
+/// 8 joints. The parameters the motion excites come back to 1e-8; the others (the head's, the
+/// platform's) are reported unidentifiable. Prints the time of the fit.
+#[test]
+fn tiago_arm_and_torso_identified_with_the_base_parked() {
+    use crate::support::Tiago;
+    let d = Tiago.dims();
+    let names = Tiago.z_names();
+    // torso_lift_joint and arm_1..arm_7: z entries 2 and 5..11 (after the wheels and the head).
+    let moving: Vec<usize> = (0..d.nz)
+        .filter(|&i| names[i].starts_with("torso") || names[i].starts_with("arm"))
+        .collect();
+    assert_eq!(moving.len(), 8, "{names:?}");
+    let centre = |i: usize| {
+        if names[i].starts_with("torso") {
+            0.15
+        } else {
+            0.3
+        }
+    };
+    let amp = |i: usize| {
+        if names[i].starts_with("torso") {
+            0.05
+        } else {
+            0.4
+        }
+    };
+    let mut head: Vec<String> = vec!["t".into()];
+    for &i in &moving {
+        for p in ["q", "qd", "qdd", "tau"] {
+            head.push(format!("{p}:{}", names[i]));
+        }
+    }
+    let mut csv = head.join(",") + "\n";
+    let a = Tiago.param_values(ParamSet::Base);
+    let (mut yk, mut b) = (vec![0.0; d.nz * d.p_base], vec![0.0; d.nz * d.nz]);
+    for k in 0..8000 {
+        let t = k as f64 * 2e-3;
+        let (mut q, mut z, mut zdot) = (vec![0.0; d.n], vec![0.0; d.nz], vec![0.0; d.nz]);
+        for (m, &i) in moving.iter().enumerate() {
+            let (w1, w2) = (0.7 + 0.31 * m as f64, 1.9 + 0.23 * m as f64);
+            let (c, a1) = (centre(i), amp(i));
+            q[3 + i] = c + a1 * (w1 * t).sin() + 0.5 * a1 * (w2 * t + 0.3).sin();
+            z[i] = a1 * w1 * (w1 * t).cos() + 0.5 * a1 * w2 * (w2 * t + 0.3).cos();
+            zdot[i] = -a1 * w1 * w1 * (w1 * t).sin() - 0.5 * a1 * w2 * w2 * (w2 * t + 0.3).sin();
+        }
+        Tiago.y_k(ParamSet::Base, &zdot, &z, &vec![0.0; d.nz], &z, &q, &mut yk);
+        Tiago.b_star(&q, &mut b);
+        let force: Vec<f64> = (0..d.nz)
+            .map(|i| (0..d.p_base).map(|c| yk[i * d.p_base + c] * a[c]).sum())
+            .collect();
+        let u = DMatrix::from_row_slice(d.nz, d.nz, &b)
+            .lu()
+            .solve(&DVector::from_vec(force))
+            .unwrap();
+        let mut row = vec![format!("{t:.17e}")];
+        for &i in &moving {
+            for v in [q[3 + i], z[i], zdot[i], u[i]] {
+                row.push(format!("{v:.17e}"));
+            }
+        }
+        csv.push_str(&row.join(","));
+        csv.push('\n');
+    }
+    let path = Path::new("tiago.csv");
+    let start = std::time::Instant::now();
+    let data = parse_csv(&csv, path, &Tiago).unwrap();
+    let r = identify(&Tiago, data, Method::Ols, None, path).unwrap();
+    eprintln!(
+        "TIAGo: {} samples x {} joints ({} rows x {} base parameters, rank {}) read and fitted in {:.2} s",
+        r.samples,
+        r.joints.len(),
+        r.rows,
+        d.p_base,
+        r.rank,
+        start.elapsed().as_secs_f64()
+    );
+    assert_eq!(r.joints.len(), 8);
+    assert!(r.rank > 20 && r.rank < d.p_base, "rank {}", r.rank);
+    for i in 0..d.p_base {
+        let (a, b) = (r.base_identified[i], r.base_nominal[i]);
+        assert!(
+            (a - b).abs() <= 1e-8 * b.abs().max(1e-3),
+            "{}: identified {a}, true {b}",
+            r.base_names[i]
+        );
+    }
+    // The head's and the platform's parameters are not excited.
+    for (i, name) in r.base_names.iter().enumerate() {
+        if name.starts_with("head") || name.starts_with("base") {
+            assert!(!r.identifiable[i], "{name} counted as identifiable");
+        }
+    }
+}
