@@ -410,6 +410,8 @@ pub enum Method {
     Ols,
     /// Least squares with each joint's rows weighted by its inverse residual deviation.
     Wls,
+    /// No fit: an identified description checked against new data (`--validate`).
+    Validate,
 }
 
 /// The result of an identification (what `mm identify --json` prints).
@@ -600,18 +602,7 @@ pub fn identify<M: RobotModel + ?Sized>(
         a_id[c] = x[j] / norms[c];
         std[c] = cov[(j, j)].max(0.0).sqrt() / norms[c];
     }
-    let rmse = |a: &[f64]| -> Vec<f64> {
-        let pred = &w * DVector::from_column_slice(a);
-        (0..joints.len())
-            .map(|j| {
-                let s: f64 = (j..rows)
-                    .step_by(joints.len())
-                    .map(|r| (pred[r] - y[r]).powi(2))
-                    .sum();
-                (s / used.len() as f64).sqrt()
-            })
-            .collect()
-    };
+    let rmse = |a: &[f64]| joint_rmse(&w, &y, a, joints.len(), used.len());
     Ok(Identified {
         joints: joints
             .iter()
@@ -652,13 +643,15 @@ pub fn to_text(r: &Identified) -> String {
             .unwrap_or_default(),
         if r.resampled { ", resampled" } else { "" }
     );
-    s.push_str(&format!(
-        "rank {} of {} base parameters (relative tolerance {:e}), condition number {:.3e}\n\n",
-        r.rank,
-        r.base_names.len(),
-        r.rank_tolerance,
-        r.condition
-    ));
+    if r.method != Method::Validate {
+        s.push_str(&format!(
+            "rank {} of {} base parameters (relative tolerance {:e}), condition number {:.3e}\n\n",
+            r.rank,
+            r.base_names.len(),
+            r.rank_tolerance,
+            r.condition
+        ));
+    }
     s.push_str(&format!(
         "{:<28} {:>14} {:>14} {:>12} {:>8}\n",
         "base parameter", "description", "identified", "std", "std %"
@@ -688,4 +681,216 @@ pub fn to_text(r: &Identified) -> String {
         ));
     }
     s
+}
+
+/// A standard parameter vector with the identified base parameters: the description's values
+/// moved by the least change that gives them, `a = a_nom + K^+ (a_base - K a_nom)` (K the
+/// standard-to-base map). The base parameters fix only combinations of the standard ones; this
+/// picks the combination nearest the description.
+pub fn standard_estimate<M: RobotModel + ?Sized>(
+    model: &M,
+    base: &[f64],
+) -> Result<Vec<f64>, String> {
+    let d = model.dims();
+    let k = DMatrix::from_row_slice(d.p_base, d.p, model.base_map());
+    let a_nom = DVector::from_column_slice(model.param_values(ParamSet::Standard));
+    let delta = DVector::from_column_slice(base) - &k * &a_nom;
+    let k_pinv = k.pseudo_inverse(1e-12).map_err(|e| e.to_string())?;
+    let a = a_nom + k_pinv * delta;
+    Ok(a.iter().copied().collect())
+}
+
+/// One body's standard parameters `[m, m c, I about the body origin]` as a JSON inertial (mass,
+/// mass centre, inertia about it); an error names the body if they are not physical.
+fn inertial_json(body: &str, p: &[f64]) -> Result<serde_json::Value, String> {
+    let m = p[0];
+    if !(m > 0.0 && m.is_finite()) {
+        return Err(format!(
+            "body '{body}': the identified mass is {m}, not positive: the least-squares estimate is not physical (more exciting data, or a physically consistent method, is needed)"
+        ));
+    }
+    let c = [p[1] / m, p[2] / m, p[3] / m];
+    let cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    // I_c = I_o - m (|c|^2 E - c c^T), in the order ixx, ixy, iyy, ixz, iyz, izz of p[4..].
+    let ixx = p[4] - m * (cc - c[0] * c[0]);
+    let ixy = p[5] + m * c[0] * c[1];
+    let iyy = p[6] - m * (cc - c[1] * c[1]);
+    let ixz = p[7] + m * c[0] * c[2];
+    let iyz = p[8] + m * c[1] * c[2];
+    let izz = p[9] - m * (cc - c[2] * c[2]);
+    Ok(serde_json::json!({
+        "mass": m,
+        "origin": { "xyz": c },
+        "inertia": { "ixx": ixx, "ixy": ixy, "ixz": ixz, "iyy": iyy, "iyz": iyz, "izz": izz },
+    }))
+}
+
+/// The identified description in the project's JSON format: the description `robot` (a URDF,
+/// referenced by its absolute path, or a JSON description, copied) with `inertials` overrides
+/// that give every body the standard parameters `a` (the body's own link carries the body's
+/// mass properties, the other links merged into it none).
+pub fn identified_description(
+    robot: &Path,
+    mechanism: &mm_codegen::Mechanism,
+    a: &[f64],
+) -> Result<serde_json::Value, String> {
+    let abs = std::fs::canonicalize(robot)
+        .map_err(|e| format!("{}: cannot resolve the path: {e}", robot.display()))?;
+    let mut out = if robot.extension().is_some_and(|e| e == "json") {
+        let text = std::fs::read_to_string(robot)
+            .map_err(|e| format!("{}: cannot read file: {e}", robot.display()))?;
+        let mut v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", robot.display()))?;
+        if let Some(u) = v.get("urdf").and_then(|u| u.as_str()) {
+            let dir = abs.parent().unwrap_or(Path::new("/"));
+            v["urdf"] = serde_json::Value::String(dir.join(u).display().to_string());
+        }
+        v
+    } else {
+        serde_json::json!({ "urdf": abs.display().to_string() })
+    };
+    let mut inertials = serde_json::Map::new();
+    for (b, body) in mechanism.bodies.iter().enumerate() {
+        let p = &a[10 * b..10 * b + 10];
+        inertials.insert(body.name.clone(), inertial_json(&body.name, p)?);
+        for link in &body.links[1..] {
+            inertials.insert(
+                link.clone(),
+                serde_json::json!({ "mass": 0.0, "inertia": {} }),
+            );
+        }
+    }
+    if let Some(old) = out.get("inertials").and_then(|v| v.as_object()) {
+        for (k, v) in old {
+            inertials.entry(k.clone()).or_insert_with(|| v.clone());
+        }
+    }
+    out["inertials"] = serde_json::Value::Object(inertials);
+    Ok(out)
+}
+
+/// The same table for new data without fitting: the description's base parameters (`model`)
+/// against those of an identified model (`identified`, the same robot), on `data`.
+pub fn validate<M: RobotModel + ?Sized, N: RobotModel + ?Sized>(
+    model: &M,
+    identified: &N,
+    mut data: Data,
+    cutoff: Option<f64>,
+    origin: &Path,
+) -> Result<Identified, String> {
+    let d = model.dims();
+    if identified.dims() != d
+        || identified.param_names(ParamSet::Base) != model.param_names(ParamSet::Base)
+    {
+        return Err(format!(
+            "the identified description is not of this robot: its base parameters ({}) differ from the robot's ({})",
+            identified.param_names(ParamSet::Base).len(),
+            d.p_base
+        ));
+    }
+    let zq: Vec<usize> = (0..d.nz).map(|i| d.n - d.nz + i).collect();
+    let (fc, edge) = derive(&mut data, cutoff, &zq);
+    let joints: Vec<usize> = (0..d.nz).filter(|&i| data.given[3][i]).collect();
+    let m = data.t.len();
+    if m <= 2 * edge {
+        return Err(format!(
+            "{}: {m} samples, all within the filter's {edge}-sample settling at the ends",
+            origin.display()
+        ));
+    }
+    let used: Vec<usize> = (edge..m - edge).collect();
+    let (w, y) = stack(model, &data, &joints, &used, origin)?;
+    let a_nom = model.param_values(ParamSet::Base).to_vec();
+    let a_id = identified.param_values(ParamSet::Base).to_vec();
+    let rows = w.nrows();
+    Ok(Identified {
+        joints: joints
+            .iter()
+            .map(|&i| model.z_names()[i].to_string())
+            .collect(),
+        rmse_nominal: joint_rmse(&w, &y, &a_nom, joints.len(), used.len()),
+        rmse_identified: joint_rmse(&w, &y, &a_id, joints.len(), used.len()),
+        method: Method::Validate,
+        samples: m,
+        rows,
+        cutoff_hz: fc,
+        resampled: data.resampled,
+        base_names: model
+            .param_names(ParamSet::Base)
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        base_nominal: a_nom,
+        base_identified: a_id,
+        base_std: vec![0.0; d.p_base],
+        identifiable: vec![true; d.p_base],
+        rank: d.p_base,
+        rank_tolerance: RANK_TOLERANCE,
+        condition: f64::NAN,
+    })
+}
+
+/// Per-joint RMSE of `W a` against `y` (rows interleaved by joint).
+fn joint_rmse(
+    w: &DMatrix<f64>,
+    y: &DVector<f64>,
+    a: &[f64],
+    joints: usize,
+    samples: usize,
+) -> Vec<f64> {
+    let pred = w * DVector::from_column_slice(a);
+    (0..joints)
+        .map(|j| {
+            let s: f64 = (j..w.nrows())
+                .step_by(joints)
+                .map(|r| (pred[r] - y[r]).powi(2))
+                .sum();
+            (s / samples as f64).sqrt()
+        })
+        .collect()
+}
+
+/// What `mm identify` is asked.
+pub struct Request<'a> {
+    /// The robot description.
+    pub robot: &'a Path,
+    /// The data file.
+    pub data: &'a Path,
+    /// The method.
+    pub method: Method,
+    /// The low-pass cut-off, Hz.
+    pub cutoff: Option<f64>,
+    /// Where to write the identified description.
+    pub output: Option<&'a Path>,
+    /// An identified description to check instead of fitting.
+    pub validate: Option<&'a Path>,
+}
+
+/// Runs `mm identify`: the compiled-in model for rtr_2_0, the generator's evaluator otherwise.
+pub fn run(req: &Request<'_>) -> Result<Identified, String> {
+    let model = mm_codegen::load_model(req.robot).map_err(|e| e.to_string())?;
+    let bytes = std::fs::read(req.robot)
+        .map_err(|e| format!("{}: cannot read file: {e}", req.robot.display()))?;
+    let evaluated;
+    let m: &dyn RobotModel = if crate::compiled::is_rtr_2_0(&bytes) {
+        &crate::compiled::Rtr20
+    } else {
+        evaluated = crate::evaluated::EvaluatedModel::new(&model);
+        &evaluated
+    };
+    let data = read_csv(req.data, m)?;
+    if let Some(v) = req.validate {
+        let other = mm_codegen::load_model(v).map_err(|e| e.to_string())?;
+        let other = crate::evaluated::EvaluatedModel::new(&other);
+        return validate(m, &other, data, req.cutoff, req.data);
+    }
+    let r = identify(m, data, req.method, req.cutoff, req.data)?;
+    if let Some(out) = req.output {
+        let a = standard_estimate(m, &r.base_identified)?;
+        let desc = identified_description(req.robot, &model.mechanism, &a)?;
+        let text = serde_json::to_string_pretty(&desc).map_err(|e| e.to_string())?;
+        std::fs::write(out, text + "\n")
+            .map_err(|e| format!("{}: cannot write file: {e}", out.display()))?;
+    }
+    Ok(r)
 }

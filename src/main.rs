@@ -182,6 +182,13 @@ enum Command {
         /// a fifth of the sampling rate, the lower).
         #[arg(long)]
         cutoff: Option<f64>,
+        /// Write the identified description (the project's JSON format: the description with
+        /// inertial overrides) to this file.
+        #[arg(short, long, conflicts_with = "validate")]
+        output: Option<PathBuf>,
+        /// Check an identified description (from -o) against the data instead of fitting.
+        #[arg(long)]
+        validate: Option<PathBuf>,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -344,29 +351,27 @@ fn run(cli: Cli) -> Result<String, String> {
             data,
             method,
             cutoff,
+            output,
+            validate,
             json,
         } => {
-            use mm_tool::identify::{identify, read_csv, to_text, Method};
             let method = match method {
-                MethodArg::Ols => Method::Ols,
-                MethodArg::Wls => Method::Wls,
+                MethodArg::Ols => mm_tool::identify::Method::Ols,
+                MethodArg::Wls => mm_tool::identify::Method::Wls,
             };
-            let run = |model: &dyn mm_runtime::RobotModel| {
-                let d = read_csv(&data, model)?;
-                identify(model, d, method, cutoff, &data)
+            let opts = mm_tool::identify::Request {
+                robot: &robot,
+                data: &data,
+                method,
+                cutoff,
+                output: output.as_deref(),
+                validate: validate.as_deref(),
             };
-            let bytes = std::fs::read(&robot)
-                .map_err(|e| format!("{}: cannot read file: {e}", robot.display()))?;
-            let r = if mm_tool::compiled::is_rtr_2_0(&bytes) {
-                run(&mm_tool::compiled::Rtr20)?
-            } else {
-                let model = mm_codegen::load_model(&robot).map_err(|e| e.to_string())?;
-                run(&mm_tool::evaluated::EvaluatedModel::new(&model))?
-            };
+            let r = mm_tool::identify::run(&opts)?;
             if json {
                 serde_json::to_string_pretty(&r).map_err(|e| e.to_string())
             } else {
-                Ok(to_text(&r))
+                Ok(mm_tool::identify::to_text(&r))
             }
         }
         Command::Eval {

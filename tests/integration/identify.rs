@@ -411,3 +411,97 @@ fn tiago_arm_and_torso_identified_with_the_base_parked() {
         }
     }
 }
+
+/// The description's own parameters written as an identified description load back as the
+/// same bodies (rtr_2_0 with its merged caster and battery, TIAGo with its many merged links).
+#[test]
+fn identified_descriptions_round_trip_the_parameters() {
+    for robot in ["robots/rtr_2_0.urdf", "robots/tiago_no_hand.urdf"] {
+        let path = crate::support::root().join(robot);
+        let model = mm_codegen::load_model(&path).unwrap();
+        let a: Vec<f64> = model.param_values.clone();
+        let desc = mm_tool::identify::identified_description(&path, &model.mechanism, &a).unwrap();
+        let dir = scratch("identify_round_trip");
+        let out = dir.join("identified.json");
+        std::fs::write(&out, serde_json::to_string_pretty(&desc).unwrap()).unwrap();
+        let back = mm_codegen::load_model(&out).unwrap();
+        assert_eq!(back.param_names, model.param_names);
+        for (i, (x, y)) in back.param_values.iter().zip(&a).enumerate() {
+            assert!(
+                (x - y).abs() <= 1e-10 * y.abs().max(1.0),
+                "{robot}: {} = {x}, written {y}",
+                model.param_names[i]
+            );
+        }
+    }
+}
+
+/// `mm identify -o` writes a description that loads and carries the identified base
+/// parameters; `--validate` checks it on new data without fitting.
+#[test]
+fn mm_identify_writes_and_validates_an_identified_description() {
+    let dir = scratch("identify_output");
+    let (fit_csv, new_csv, out) = (
+        dir.join("fit.csv"),
+        dir.join("new.csv"),
+        dir.join("id.json"),
+    );
+    std::fs::write(&fit_csv, rtr_csv(3000, 200.0, 0.3, true, 11)).unwrap();
+    std::fs::write(&new_csv, rtr_csv(1500, 150.0, 0.3, true, 12)).unwrap();
+    let (f, n, o) = (
+        fit_csv.to_str().unwrap(),
+        new_csv.to_str().unwrap(),
+        out.to_str().unwrap(),
+    );
+    let res = mm(&[
+        "identify",
+        "robots/rtr_2_0.urdf",
+        "--data",
+        f,
+        "-o",
+        o,
+        "--json",
+    ]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let fit: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
+    let model = mm_codegen::load_model(&out).unwrap();
+    let base = model.base_param_values();
+    for (i, v) in fit["base_identified"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+    {
+        let v = v.as_f64().unwrap();
+        assert!(
+            (base[i] - v).abs() <= 1e-9 * v.abs().max(1e-3),
+            "base parameter {i}: description {}, fit {v}",
+            base[i]
+        );
+    }
+    let res = mm(&[
+        "identify",
+        "robots/rtr_2_0.urdf",
+        "--validate",
+        o,
+        "--data",
+        n,
+        "--json",
+    ]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
+    assert_eq!(v["method"], "validate");
+    for e in v["rmse_identified"].as_array().unwrap() {
+        // The noise (0.3 N m) plus the identification error.
+        let e = e.as_f64().unwrap();
+        assert!((0.25..0.4).contains(&e), "RMSE {e}");
+    }
+}
