@@ -449,6 +449,10 @@ pub struct Identified {
     pub rank_tolerance: f64,
     /// Condition number of the (scaled) regressor of the identifiable parameters.
     pub condition: f64,
+    /// Per joint, (t, measured force - predicted force) of the description and of the fit, at
+    /// every sample that gave a row (for the residual figure).
+    #[serde(skip)]
+    pub residuals: Vec<[Vec<(f64, f64)>; 2]>,
 }
 
 /// The stacked regressor W (rows: the used samples times the joints with torques; columns:
@@ -603,6 +607,7 @@ pub fn identify<M: RobotModel + ?Sized>(
         std[c] = cov[(j, j)].max(0.0).sqrt() / norms[c];
     }
     let rmse = |a: &[f64]| joint_rmse(&w, &y, a, joints.len(), used.len());
+    let residuals = residual_series(&w, &y, [&a_nom, &a_id], &data.t, &used, joints.len());
     Ok(Identified {
         joints: joints
             .iter()
@@ -627,6 +632,7 @@ pub fn identify<M: RobotModel + ?Sized>(
         rank,
         rank_tolerance: RANK_TOLERANCE,
         condition: cond,
+        residuals,
     })
 }
 
@@ -803,6 +809,7 @@ pub fn validate<M: RobotModel + ?Sized, N: RobotModel + ?Sized>(
     let a_nom = model.param_values(ParamSet::Base).to_vec();
     let a_id = identified.param_values(ParamSet::Base).to_vec();
     let rows = w.nrows();
+    let residuals = residual_series(&w, &y, [&a_nom, &a_id], &data.t, &used, joints.len());
     Ok(Identified {
         joints: joints
             .iter()
@@ -827,7 +834,54 @@ pub fn validate<M: RobotModel + ?Sized, N: RobotModel + ?Sized>(
         rank: d.p_base,
         rank_tolerance: RANK_TOLERANCE,
         condition: f64::NAN,
+        residuals,
     })
+}
+
+/// Per joint, the residual `y - W a` over time for the two parameter vectors.
+fn residual_series(
+    w: &DMatrix<f64>,
+    y: &DVector<f64>,
+    a: [&[f64]; 2],
+    t: &[f64],
+    used: &[usize],
+    joints: usize,
+) -> Vec<[Vec<(f64, f64)>; 2]> {
+    let pred = a.map(|a| w * DVector::from_column_slice(a));
+    (0..joints)
+        .map(|j| {
+            pred.each_ref().map(|p| {
+                used.iter()
+                    .enumerate()
+                    .map(|(r, &k)| (t[k], y[r * joints + j] - p[r * joints + j]))
+                    .collect()
+            })
+        })
+        .collect()
+}
+
+/// The residual figure: one panel per joint, the description's and the fit's residuals.
+pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
+    use mm_runtime::plot::{Figure, Panel, Series};
+    let panels = r
+        .joints
+        .iter()
+        .zip(&r.residuals)
+        .enumerate()
+        .map(|(j, (name, [nom, id]))| {
+            Panel::new(
+                format!(
+                    "{name}: RMSE {:.3e} (description), {:.3e} (identified)",
+                    r.rmse_nominal[j], r.rmse_identified[j]
+                ),
+                "t [s]",
+                "measured - predicted [N m or N]",
+            )
+            .with(Series::new("description", nom, 3))
+            .with(Series::new("identified", id, 0))
+        })
+        .collect();
+    Figure::column(panels).save(path)
 }
 
 /// Per-joint RMSE of `W a` against `y` (rows interleaved by joint).
@@ -891,6 +945,7 @@ pub fn run(req: &Request<'_>) -> Result<Identified, String> {
         let text = serde_json::to_string_pretty(&desc).map_err(|e| e.to_string())?;
         std::fs::write(out, text + "\n")
             .map_err(|e| format!("{}: cannot write file: {e}", out.display()))?;
+        residual_figure(&r, &out.with_extension("residuals.png"))?;
     }
     Ok(r)
 }

@@ -468,6 +468,7 @@ fn mm_identify_writes_and_validates_an_identified_description() {
         String::from_utf8_lossy(&res.stderr)
     );
     let fit: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
+    assert!(dir.join("id.residuals.png").is_file(), "no residual figure");
     let model = mm_codegen::load_model(&out).unwrap();
     let base = model.base_param_values();
     for (i, v) in fit["base_identified"]
