@@ -29,6 +29,13 @@
 //! **Methods.** `ols`: least squares on the identifiable base parameters. `wls`: each joint's
 //! rows weighted by the inverse of that joint's residual standard deviation from a first OLS
 //! fit. Standard deviations come from the residual covariance, `sigma^2 (W^T W)^-1`.
+//! `consistent`: the standard parameters with every body physical ([`crate::consistent`]); the
+//! deviations reported are the unconstrained fit's.
+//!
+//! **Output.** The identified description (`-o`, [`identified_description`]) is the description
+//! with `inertials` overrides; its standard parameters are the consistent fit's, or for least
+//! squares the description's moved by the least change that gives the identified base
+//! parameters ([`standard_estimate`]). A body that is not physical is refused.
 
 use mm_codegen::base_params::pivoted_qr;
 use mm_runtime::{ParamSet, RobotModel};
@@ -410,6 +417,9 @@ pub enum Method {
     Ols,
     /// Least squares with each joint's rows weighted by its inverse residual deviation.
     Wls,
+    /// Physically consistent least squares: every body's pseudo-inertia positive
+    /// semidefinite ([`crate::consistent`]).
+    Consistent,
     /// No fit: an identified description checked against new data (`--validate`).
     Validate,
 }
@@ -453,6 +463,13 @@ pub struct Identified {
     /// every sample that gave a row (for the residual figure).
     #[serde(skip)]
     pub residuals: Vec<[Vec<(f64, f64)>; 2]>,
+    /// The consistent method's standard parameters (10 per body) and the smallest eigenvalue of
+    /// their pseudo-inertias.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub standard_identified: Option<Vec<f64>>,
+    /// The smallest pseudo-inertia eigenvalue of the consistent fit's bodies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_pseudo_inertia_eigenvalue: Option<f64>,
 }
 
 /// The stacked regressor W (rows: the used samples times the joints with torques; columns:
@@ -606,6 +623,17 @@ pub fn identify<M: RobotModel + ?Sized>(
         a_id[c] = x[j] / norms[c];
         std[c] = cov[(j, j)].max(0.0).sqrt() / norms[c];
     }
+    let mut consistent = None;
+    if method == Method::Consistent {
+        let k = DMatrix::from_row_slice(pb, d.p, model.base_map());
+        let wk = &w * &k;
+        let h = wk.transpose() * &wk;
+        let g = wk.transpose() * &y;
+        let c = crate::consistent::fit(&h, &g, model.param_values(ParamSet::Standard))?;
+        let base = &k * DVector::from_column_slice(&c.standard);
+        a_id = base.iter().copied().collect();
+        consistent = Some(c);
+    }
     let rmse = |a: &[f64]| joint_rmse(&w, &y, a, joints.len(), used.len());
     let residuals = residual_series(&w, &y, [&a_nom, &a_id], &data.t, &used, joints.len());
     Ok(Identified {
@@ -633,6 +661,8 @@ pub fn identify<M: RobotModel + ?Sized>(
         rank_tolerance: RANK_TOLERANCE,
         condition: cond,
         residuals,
+        min_pseudo_inertia_eigenvalue: consistent.as_ref().map(|c| c.min_eigenvalue),
+        standard_identified: consistent.map(|c| c.standard),
     })
 }
 
@@ -710,6 +740,13 @@ pub fn standard_estimate<M: RobotModel + ?Sized>(
 /// mass centre, inertia about it); an error names the body if they are not physical.
 fn inertial_json(body: &str, p: &[f64]) -> Result<serde_json::Value, String> {
     let m = p[0];
+    let low = crate::consistent::min_eigenvalue(p);
+    let scale = crate::consistent::pseudo_inertia(p).amax();
+    if low < -1e-9 * scale {
+        return Err(format!(
+            "body '{body}': the identified parameters are not those of a physical body (its pseudo-inertia has the eigenvalue {low:.3e} < 0); use --method consistent"
+        ));
+    }
     if !(m > 0.0 && m.is_finite()) {
         return Err(format!(
             "body '{body}': the identified mass is {m}, not positive: the least-squares estimate is not physical (more exciting data, or a physically consistent method, is needed)"
@@ -835,6 +872,8 @@ pub fn validate<M: RobotModel + ?Sized, N: RobotModel + ?Sized>(
         rank_tolerance: RANK_TOLERANCE,
         condition: f64::NAN,
         residuals,
+        standard_identified: None,
+        min_pseudo_inertia_eigenvalue: None,
     })
 }
 
@@ -940,7 +979,10 @@ pub fn run(req: &Request<'_>) -> Result<Identified, String> {
     }
     let r = identify(m, data, req.method, req.cutoff, req.data)?;
     if let Some(out) = req.output {
-        let a = standard_estimate(m, &r.base_identified)?;
+        let a = match &r.standard_identified {
+            Some(a) => a.clone(),
+            None => standard_estimate(m, &r.base_identified)?,
+        };
         let desc = identified_description(req.robot, &model.mechanism, &a)?;
         let text = serde_json::to_string_pretty(&desc).map_err(|e| e.to_string())?;
         std::fs::write(out, text + "\n")

@@ -6,6 +6,7 @@
 
 pub mod animate;
 pub mod compiled;
+pub mod consistent;
 pub mod evaluated;
 pub mod identify;
 pub mod scenario;

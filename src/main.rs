@@ -41,6 +41,8 @@ enum MethodArg {
     Ols,
     /// Weighted least squares (per joint, by the residual deviation of a first OLS fit).
     Wls,
+    /// Physically consistent: every body's pseudo-inertia positive semidefinite.
+    Consistent,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -175,7 +177,8 @@ enum Command {
         /// The measured data (CSV).
         #[arg(long)]
         data: PathBuf,
-        /// ols: ordinary least squares; wls: each joint weighted by its residual deviation.
+        /// ols: ordinary least squares; wls: each joint weighted by its residual deviation;
+        /// consistent: every body physical (positive semidefinite pseudo-inertia).
         #[arg(long, value_enum, default_value = "ols")]
         method: MethodArg,
         /// Low-pass cut-off (Hz) of the derivatives computed from positions (default: 10 Hz or
@@ -358,6 +361,7 @@ fn run(cli: Cli) -> Result<String, String> {
             let method = match method {
                 MethodArg::Ols => mm_tool::identify::Method::Ols,
                 MethodArg::Wls => mm_tool::identify::Method::Wls,
+                MethodArg::Consistent => mm_tool::identify::Method::Consistent,
             };
             let opts = mm_tool::identify::Request {
                 robot: &robot,

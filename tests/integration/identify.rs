@@ -57,6 +57,25 @@ impl Normal {
 /// The data as CSV: `samples` at `rate` Hz, torques from the description's parameters plus
 /// Gaussian noise of `noise` N m; with `derivatives`, the qd and qdd columns too.
 fn rtr_csv(samples: usize, rate: f64, noise: f64, derivatives: bool, seed: u64) -> String {
+    rtr_csv_of(
+        Rtr20.param_values(ParamSet::Base),
+        samples,
+        rate,
+        noise,
+        derivatives,
+        seed,
+    )
+}
+
+/// [`rtr_csv`] with the torques of the base parameters `a`.
+fn rtr_csv_of(
+    a: &[f64],
+    samples: usize,
+    rate: f64,
+    noise: f64,
+    derivatives: bool,
+    seed: u64,
+) -> String {
     let d = Rtr20.dims();
     let names = Rtr20.z_names();
     let mut head = vec!["t".to_string()];
@@ -69,7 +88,6 @@ fn rtr_csv(samples: usize, rate: f64, noise: f64, derivatives: bool, seed: u64) 
         head.push(format!("tau:{n}"));
     }
     let mut out = head.join(",") + "\n";
-    let a = Rtr20.param_values(ParamSet::Base);
     let mut rng = Normal(seed);
     let (mut yk, mut b) = (vec![0.0; d.nz * d.p_base], vec![0.0; d.nz * d.nz]);
     for k in 0..samples {
@@ -404,6 +422,23 @@ fn tiago_arm_and_torso_identified_with_the_base_parked() {
             r.base_names[i]
         );
     }
+    // The consistent method on the same data: physical bodies, the excited parameters kept.
+    let start = std::time::Instant::now();
+    let data = parse_csv(&csv, path, &Tiago).unwrap();
+    let c = identify(&Tiago, data, Method::Consistent, None, path).unwrap();
+    eprintln!(
+        "TIAGo consistent fit in {:.2} s, smallest pseudo-inertia eigenvalue {:.3e}",
+        start.elapsed().as_secs_f64(),
+        c.min_pseudo_inertia_eigenvalue.unwrap()
+    );
+    assert!(c.min_pseudo_inertia_eigenvalue.unwrap() >= 0.0);
+    for (i, (x, y)) in c.base_identified.iter().zip(&c.base_nominal).enumerate() {
+        assert!(
+            (x - y).abs() <= 1e-5 * y.abs().max(1e-2),
+            "{}: consistent {x}, true {y}",
+            c.base_names[i]
+        );
+    }
     // The head's and the platform's parameters are not excited.
     for (i, name) in r.base_names.iter().enumerate() {
         if name.starts_with("head") || name.starts_with("base") {
@@ -505,4 +540,92 @@ fn mm_identify_writes_and_validates_an_identified_description() {
         let e = e.as_f64().unwrap();
         assert!((0.25..0.4).contains(&e), "RMSE {e}");
     }
+}
+
+/// The consistent method on data of the description's parameters gives them back, every body
+/// physical.
+#[test]
+fn the_consistent_method_recovers_physical_parameters() {
+    let r = fit(&rtr_csv(2000, 200.0, 0.0, true, 1), Method::Consistent);
+    let low = r.min_pseudo_inertia_eigenvalue.unwrap();
+    assert!(low >= 0.0, "a body's pseudo-inertia eigenvalue {low}");
+    for i in 0..Rtr20::P_BASE {
+        let (a, b) = (r.base_identified[i], r.base_nominal[i]);
+        assert!(
+            (a - b).abs() <= 1e-6 * b.abs().max(1e-2),
+            "{}: consistent {a}, true {b}",
+            r.base_names[i]
+        );
+    }
+}
+
+/// Torques of a physically impossible link 3 (a negative inertia about its x axis): least
+/// squares fits them exactly, and its description is refused as not physical (the least-change
+/// standard estimate spreads the impossible inertia over the arm's bodies); the consistent
+/// method returns physical bodies, at the price of a larger residual.
+#[test]
+fn where_least_squares_gives_an_impossible_body_the_consistent_method_does_not() {
+    let d = Rtr20.dims();
+    let names = Rtr20.param_names(ParamSet::Standard);
+    let mut a = Rtr20.param_values(ParamSet::Standard).to_vec();
+    let ixx = names.iter().position(|n| *n == "link3.Ixx").unwrap();
+    a[ixx] = -0.5;
+    let k = DMatrix::from_row_slice(d.p_base, d.p, Rtr20.base_map());
+    let base = &k * DVector::from_vec(a);
+    let csv = rtr_csv_of(base.as_slice(), 2000, 200.0, 0.0, true, 1);
+    let dir = scratch("identify_consistent");
+    let file = dir.join("impossible.csv");
+    std::fs::write(&file, &csv).unwrap();
+    let (f, out) = (file.to_str().unwrap(), dir.join("id.json"));
+    let o = out.to_str().unwrap();
+    let res = mm(&["identify", "robots/rtr_2_0.urdf", "--data", f, "-o", o]);
+    assert_eq!(res.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(
+        err.contains("the identified parameters are not those of a physical body")
+            && err.contains("use --method consistent"),
+        "{err}"
+    );
+    let ols = fit(&csv, Method::Ols);
+    assert!(ols.rmse_identified.iter().all(|e| *e < 1e-8));
+    let res = mm(&[
+        "identify",
+        "robots/rtr_2_0.urdf",
+        "--data",
+        f,
+        "--method",
+        "consistent",
+        "-o",
+        o,
+        "--json",
+    ]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
+    assert!(j["min_pseudo_inertia_eigenvalue"].as_f64().unwrap() >= 0.0);
+    let standard: Vec<f64> = j["standard_identified"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    for b in 0..d.p / 10 {
+        let low = mm_tool::consistent::min_eigenvalue(&standard[10 * b..10 * b + 10]);
+        assert!(low >= 0.0, "body {b}: pseudo-inertia eigenvalue {low}");
+    }
+    let rmse: f64 = j["rmse_identified"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(
+        rmse > 1e-6,
+        "the impossible torques were fitted exactly ({rmse})"
+    );
+    // The description it wrote loads: a physical robot.
+    mm_codegen::load_model(&out).unwrap();
 }

@@ -1,0 +1,221 @@
+//! Physically consistent identification (`mm identify --method consistent`): the standard
+//! parameters that fit the data best while every body's pseudo-inertia is positive definite
+//! (Wensing, Kim and Slotine 2017).
+//!
+//! A body's standard parameters `[m, h = m c, I about its frame origin]` are those of a physical
+//! mass distribution exactly when its pseudo-inertia
+//!
+//! ```text
+//! J = [ Sigma  h ]      Sigma = tr(I)/2 E - I,
+//!     [ h^T    m ]
+//! ```
+//!
+//! is positive semidefinite. The fit parameterizes J by its log-Cholesky factor (Rucker and
+//! Wensing 2022): `J = U U^T` with U upper triangular, its diagonal `exp(d_i)` and its six
+//! off-diagonal entries free, so that every value of the ten numbers is a physical body and every
+//! physical body with J positive definite has one. It minimizes
+//!
+//! ```text
+//! f(theta) = |W K a(theta) - y|^2 + rho |a(theta) - a_nom|^2
+//! ```
+//!
+//! (W the stacked base regressor, K the standard-to-base map, `rho = RHO` times the mean
+//! diagonal of `K^T W^T W K`: a small pull towards the description's values that fixes the
+//! directions the data does not see) by Levenberg-Marquardt from the description's parameters,
+//! with the Jacobian of `a(theta)` by central differences, body by body. Pure Rust, no solver
+//! binary.
+
+use nalgebra::{DMatrix, DVector, Matrix4, SymmetricEigen};
+
+/// The weight of the pull towards the description's values, relative to the data's.
+pub const RHO: f64 = 1e-9;
+
+/// Largest number of Levenberg-Marquardt iterations.
+pub const MAX_ITERATIONS: usize = 500;
+
+/// A body's pseudo-inertia from its standard parameters.
+pub fn pseudo_inertia(p: &[f64]) -> Matrix4<f64> {
+    let (m, h) = (p[0], [p[1], p[2], p[3]]);
+    let i = nalgebra::Matrix3::new(p[4], p[5], p[7], p[5], p[6], p[8], p[7], p[8], p[9]);
+    let sigma = nalgebra::Matrix3::identity() * (0.5 * i.trace()) - i;
+    let mut j = Matrix4::zeros();
+    j.fixed_view_mut::<3, 3>(0, 0).copy_from(&sigma);
+    for k in 0..3 {
+        j[(k, 3)] = h[k];
+        j[(3, k)] = h[k];
+    }
+    j[(3, 3)] = m;
+    j
+}
+
+/// The smallest eigenvalue of a body's pseudo-inertia (>= 0: physically consistent).
+pub fn min_eigenvalue(p: &[f64]) -> f64 {
+    SymmetricEigen::new(pseudo_inertia(p)).eigenvalues.min()
+}
+
+/// The standard parameters of a pseudo-inertia.
+fn params_of(j: &Matrix4<f64>) -> [f64; 10] {
+    let sigma = j.fixed_view::<3, 3>(0, 0);
+    let i = nalgebra::Matrix3::identity() * sigma.trace() - sigma;
+    [
+        j[(3, 3)],
+        j[(0, 3)],
+        j[(1, 3)],
+        j[(2, 3)],
+        i[(0, 0)],
+        i[(0, 1)],
+        i[(1, 1)],
+        i[(0, 2)],
+        i[(1, 2)],
+        i[(2, 2)],
+    ]
+}
+
+/// `U` from the ten log-Cholesky numbers: diagonal `exp(theta[0..4])`, then the entries
+/// (0,1), (0,2), (0,3), (1,2), (1,3), (2,3).
+fn factor(theta: &[f64]) -> Matrix4<f64> {
+    let mut u = Matrix4::zeros();
+    for k in 0..4 {
+        u[(k, k)] = theta[k].exp();
+    }
+    let upper = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    for (n, &(r, c)) in upper.iter().enumerate() {
+        u[(r, c)] = theta[4 + n];
+    }
+    u
+}
+
+/// A body's standard parameters from its ten log-Cholesky numbers.
+fn body_params(theta: &[f64]) -> [f64; 10] {
+    let u = factor(theta);
+    params_of(&(u * u.transpose()))
+}
+
+/// The log-Cholesky numbers of a body's standard parameters; a pseudo-inertia that is not
+/// positive definite is first moved by the least multiple of the identity that makes its
+/// smallest eigenvalue `1e-9` of its largest.
+fn log_cholesky(p: &[f64]) -> [f64; 10] {
+    let mut j = pseudo_inertia(p);
+    let eig = SymmetricEigen::new(j);
+    let floor = 1e-9 * eig.eigenvalues.amax().max(1e-12);
+    let low = eig.eigenvalues.min();
+    if low < floor {
+        j += Matrix4::identity() * (floor - low);
+    }
+    // J = U U^T with U upper triangular: the Cholesky factor of the reversed matrix, reversed.
+    let rev = |m: &Matrix4<f64>| Matrix4::from_fn(|r, c| m[(3 - r, 3 - c)]);
+    let l = rev(&j)
+        .cholesky()
+        .map(|c| c.l())
+        .unwrap_or_else(Matrix4::identity);
+    let u = rev(&l);
+    let mut theta = [0.0; 10];
+    for k in 0..4 {
+        theta[k] = u[(k, k)].max(1e-300).ln();
+    }
+    let upper = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    for (n, &(r, c)) in upper.iter().enumerate() {
+        theta[4 + n] = u[(r, c)];
+    }
+    theta
+}
+
+/// The consistent fit.
+#[derive(Clone, Debug)]
+pub struct ConsistentFit {
+    /// The standard parameters, every body consistent.
+    pub standard: Vec<f64>,
+    /// Levenberg-Marquardt iterations taken.
+    pub iterations: usize,
+    /// The smallest pseudo-inertia eigenvalue over the bodies.
+    pub min_eigenvalue: f64,
+}
+
+/// Fits `a` (10 per body) to `|W K a - y|^2` (given as `h = K^T W^T W K`, `g = K^T W^T y`)
+/// with every body consistent, from `a_nom`.
+pub fn fit(h: &DMatrix<f64>, g: &DVector<f64>, a_nom: &[f64]) -> Result<ConsistentFit, String> {
+    let p = a_nom.len();
+    if !p.is_multiple_of(10) || h.nrows() != p || g.len() != p {
+        return Err(format!(
+            "consistent fit: {p} standard parameters, not 10 per body"
+        ));
+    }
+    let bodies = p / 10;
+    let rho = RHO * (0..p).map(|i| h[(i, i)]).sum::<f64>() / p as f64;
+    let nom = DVector::from_column_slice(a_nom);
+    let params = |theta: &[f64]| -> DVector<f64> {
+        DVector::from_iterator(
+            p,
+            (0..bodies).flat_map(|b| body_params(&theta[10 * b..10 * b + 10])),
+        )
+    };
+    let cost = |a: &DVector<f64>| -> f64 {
+        let d = a - &nom;
+        (a.transpose() * h * a)[0] - 2.0 * g.dot(a) + rho * d.norm_squared()
+    };
+    let mut theta: Vec<f64> = (0..bodies)
+        .flat_map(|b| log_cholesky(&a_nom[10 * b..10 * b + 10]))
+        .collect();
+    let mut a = params(&theta);
+    let mut f = cost(&a);
+    let mut mu = 1e-3;
+    let mut iterations = 0;
+    for it in 0..MAX_ITERATIONS {
+        iterations = it + 1;
+        // Jacobian of a(theta): block diagonal, 10 x 10 per body, by central differences.
+        let mut jac = DMatrix::<f64>::zeros(p, p);
+        for b in 0..bodies {
+            for k in 0..10 {
+                let col = 10 * b + k;
+                let step = 1e-6 * theta[col].abs().max(1e-3);
+                let mut t = theta[10 * b..10 * b + 10].to_vec();
+                t[k] += step;
+                let plus = body_params(&t);
+                t[k] -= 2.0 * step;
+                let minus = body_params(&t);
+                for r in 0..10 {
+                    jac[(10 * b + r, col)] = (plus[r] - minus[r]) / (2.0 * step);
+                }
+            }
+        }
+        let resid = h * &a - g + (&a - &nom) * rho;
+        let grad = jac.transpose() * &resid;
+        let hess = jac.transpose() * (h + DMatrix::identity(p, p) * rho) * &jac;
+        let mut improved = false;
+        for _ in 0..30 {
+            let mut lhs = hess.clone();
+            for i in 0..p {
+                lhs[(i, i)] += mu * hess[(i, i)].max(1e-300);
+            }
+            let Some(delta) = lhs.lu().solve(&(-&grad)) else {
+                mu *= 10.0;
+                continue;
+            };
+            let trial: Vec<f64> = theta.iter().zip(delta.iter()).map(|(t, d)| t + d).collect();
+            let at = params(&trial);
+            let ft = cost(&at);
+            if ft.is_finite() && ft <= f {
+                let gain = (f - ft) / f.abs().max(1e-300);
+                theta = trial;
+                a = at;
+                f = ft;
+                mu = (mu / 3.0).max(1e-12);
+                improved = gain > 1e-15;
+                break;
+            }
+            mu *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    let standard: Vec<f64> = a.iter().copied().collect();
+    let min_eigenvalue = (0..bodies)
+        .map(|b| min_eigenvalue(&standard[10 * b..10 * b + 10]))
+        .fold(f64::INFINITY, f64::min);
+    Ok(ConsistentFit {
+        standard,
+        iterations,
+        min_eigenvalue,
+    })
+}
