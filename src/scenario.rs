@@ -46,6 +46,13 @@
 //! # control_rate = 1000.0               # command held; "continuous" co-integrates controller
 //! #                                     # and plant (the paper's study)
 //! # limits = true                       # torque saturation, position and velocity faults
+//!
+//! # [measured]                          # also write <output>/<run>.measured.csv: the data
+//! # q_std = 1e-3                        # format of `mm identify` (t, q:, qd:, qdd:, tau:) at
+//! # qd_std = 1e-2                       # the log interval, with Gaussian noise of these
+//! # tau_std = 0.5                       # deviations (default 0); accelerations = false leaves
+//! # accelerations = true                # out the qdd: columns (the exact plant accelerations)
+//! # seed = 1
 //! ```
 
 use mm_codegen::error::one_line;
@@ -94,6 +101,42 @@ pub struct Scenario {
     /// Monte Carlo settings of `mm sweep` (see [`crate::sweep`]).
     #[serde(default)]
     pub sweep: Option<crate::sweep::SweepSpec>,
+    /// Synthetic measured data written beside each run's log.
+    #[serde(default)]
+    pub measured: Option<MeasuredSpec>,
+}
+
+/// The `[measured]` table: each run's samples as measured data (`mm identify`'s format), with
+/// noise.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MeasuredSpec {
+    /// Standard deviation of the noise on q (m or rad).
+    #[serde(default)]
+    pub q_std: f64,
+    /// On the rates z.
+    #[serde(default)]
+    pub qd_std: f64,
+    /// On the accelerations.
+    #[serde(default)]
+    pub qdd_std: f64,
+    /// On the torques (N m or N).
+    #[serde(default)]
+    pub tau_std: f64,
+    /// Whether to write the `qdd:` columns.
+    #[serde(default = "yes")]
+    pub accelerations: bool,
+    /// The noise generator's seed.
+    #[serde(default = "one_seed")]
+    pub seed: u64,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn one_seed() -> u64 {
+    1
 }
 
 /// One `[[runs]]` table: a named run of an algorithm with settings of its own.
@@ -328,6 +371,8 @@ pub struct Prepared {
     pub arm: AnyArm,
     /// The `[sweep]` table, if any.
     pub sweep: Option<crate::sweep::SweepSpec>,
+    /// The `[measured]` table, if any.
+    pub measured: Option<MeasuredSpec>,
 }
 
 /// The range a numeric scenario key must lie in.
@@ -418,6 +463,12 @@ fn validate(s: &Scenario) -> Result<(), String> {
     check("kinematic.gamma", k.gamma, NonNegative)?;
     check("kinematic.t0", k.t0, Finite)?;
     check("kinematic.delta", k.delta, Positive)?;
+    if let Some(m) = &s.measured {
+        check("measured.q_std", m.q_std, NonNegative)?;
+        check("measured.qd_std", m.qd_std, NonNegative)?;
+        check("measured.qdd_std", m.qdd_std, NonNegative)?;
+        check("measured.tau_std", m.tau_std, NonNegative)?;
+    }
     let d = &s.dynamic;
     check("dynamic.lambda", d.lambda, Positive)?;
     check("dynamic.k0_wheels", d.k0_wheels, Positive)?;
@@ -658,5 +709,6 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         trajectory,
         arm,
         sweep: s.sweep,
+        measured: s.measured,
     })
 }

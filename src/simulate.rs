@@ -3,9 +3,10 @@
 
 use crate::compiled::{is_rtr_2_0, Rtr20};
 use crate::evaluated::EvaluatedModel;
-use crate::scenario::Prepared;
+use crate::scenario::{MeasuredSpec, Prepared};
 use mm_runtime::sim::{Checkpoint, RunControl, RunLog};
 use mm_runtime::study::{record_description, run_study_with, StudySummary};
+use mm_runtime::RobotModel;
 use std::path::Path;
 
 /// What a scenario's runs produced (also written to its output directory).
@@ -32,21 +33,99 @@ pub fn run(
     let bytes = std::fs::read(&prep.robot)
         .map_err(|e| format!("{}: cannot read file: {e}", prep.robot.display()))?;
     let compiled = is_rtr_2_0(&bytes);
-    let (traj, arm, study, out) = (&prep.trajectory, &prep.arm, &prep.study, &prep.output);
-    let result = if compiled {
-        run_study_with(&Rtr20, traj, arm, study, out, control, progress)
+    let (summary, logs) = if compiled {
+        run_on(&Rtr20, prep, origin, control, progress)?
     } else {
         let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
-        let evaluated = EvaluatedModel::new(&model);
-        run_study_with(&evaluated, traj, arm, study, out, control, progress)
+        run_on(
+            &EvaluatedModel::new(&model),
+            prep,
+            origin,
+            control,
+            progress,
+        )?
     };
-    let (summary, logs) = result.map_err(|e| format!("{origin}: {e}"))?;
-    record_description(out, &prep.robot)?;
+    record_description(&prep.output, &prep.robot)?;
     Ok(Outcome {
         summary,
         logs,
         compiled,
     })
+}
+
+/// The runs of a scenario on `model`, and their measured data if the scenario asks for it.
+fn run_on<M: RobotModel>(
+    model: &M,
+    prep: &Prepared,
+    origin: &str,
+    control: &RunControl,
+    progress: &mut dyn FnMut(usize, f64),
+) -> Result<(StudySummary, Vec<RunLog>), String> {
+    let (traj, arm, study, out) = (&prep.trajectory, &prep.arm, &prep.study, &prep.output);
+    let (summary, logs) = run_study_with(model, traj, arm, study, out, control, progress)
+        .map_err(|e| format!("{origin}: {e}"))?;
+    if let Some(spec) = &prep.measured {
+        for log in &logs {
+            let path = out.join(format!("{}.measured.csv", log.name));
+            std::fs::write(&path, measured_csv(model, log, spec)?)
+                .map_err(|e| format!("{}: cannot write file: {e}", path.display()))?;
+        }
+    }
+    Ok((summary, logs))
+}
+
+/// A run's logged samples in `mm identify`'s data format: t, q: (every coordinate), qd:, qdd:
+/// (the plant's acceleration at the sample, from the description's parameters and the logged
+/// command) and tau: (the command), each with Gaussian noise of the spec's deviation.
+pub fn measured_csv<M: RobotModel>(
+    model: &M,
+    log: &RunLog,
+    spec: &MeasuredSpec,
+) -> Result<String, String> {
+    let (qn, zn) = (model.q_names(), model.z_names());
+    let mut head = vec!["t".to_string()];
+    head.extend(qn.iter().map(|n| format!("q:{n}")));
+    head.extend(zn.iter().map(|n| format!("qd:{n}")));
+    if spec.accelerations {
+        head.extend(zn.iter().map(|n| format!("qdd:{n}")));
+    }
+    head.extend(zn.iter().map(|n| format!("tau:{n}")));
+    let mut out = head.join(",") + "\n";
+    let mut rng = mm_runtime::sim::Gaussian::new(spec.seed);
+    let a = model.param_values(mm_runtime::ParamSet::Standard);
+    let mut zdot = vec![0.0; zn.len()];
+    let mut row: Vec<String> = Vec::new();
+    for s in &log.samples {
+        if s.z.len() != zn.len() {
+            return Err(format!(
+                "run {}: a velocity-command run logs no measured rates to write",
+                log.name
+            ));
+        }
+        row.clear();
+        row.push(format!("{:.17e}", s.t));
+        let mut push = |v: f64, std: f64, row: &mut Vec<String>| {
+            row.push(format!("{:.17e}", v + std * rng.gaussian()));
+        };
+        for &v in &s.q {
+            push(v, spec.q_std, &mut row);
+        }
+        for &v in &s.z {
+            push(v, spec.qd_std, &mut row);
+        }
+        if spec.accelerations {
+            model.plant_terms(&s.q, &s.z, a, &s.u, &mut zdot);
+            for &v in &zdot {
+                push(v, spec.qdd_std, &mut row);
+            }
+        }
+        for &v in &s.u {
+            push(v, spec.tau_std, &mut row);
+        }
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    Ok(out)
 }
 
 /// The [`RunControl`] of `mm simulate --stop-at T` and `--resume FILE`: the time checked

@@ -168,14 +168,17 @@ pub struct RunLog {
     pub checkpoint: Option<Checkpoint>,
 }
 
-/// A small deterministic Gaussian generator (SplitMix64 + Box-Muller).
-struct Gaussian(u64);
+/// A small deterministic Gaussian generator (SplitMix64 + Box-Muller): the measurement noise
+/// of the simulator and of synthetic measured data.
+pub struct Gaussian(u64);
 
 impl Gaussian {
-    fn new(seed: u64) -> Self {
+    /// The generator of a seed.
+    pub fn new(seed: u64) -> Self {
         Gaussian(seed ^ 0x9E37_79B9_7F4A_7C15)
     }
-    fn uniform(&mut self) -> f64 {
+    /// A uniform number in (0, 1).
+    pub fn uniform(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -183,7 +186,8 @@ impl Gaussian {
         z ^= z >> 31;
         ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     }
-    fn gaussian(&mut self) -> f64 {
+    /// A standard normal number.
+    pub fn gaussian(&mut self) -> f64 {
         let (u1, u2) = (self.uniform(), self.uniform());
         (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
     }

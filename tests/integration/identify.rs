@@ -629,3 +629,105 @@ fn where_least_squares_gives_an_impossible_body_the_consistent_method_does_not()
     // The description it wrote loads: a physical robot.
     mm_codegen::load_model(&out).unwrap();
 }
+
+/// A scenario of rtr_2_0 with the platform on its circle and the arm on sines, sampled at
+/// 1 kHz, that writes its measured data (`[measured]`).
+fn measured_scenario(dir: &Path, measured: &str) -> std::path::PathBuf {
+    let robot = crate::support::root().join("robots/rtr_2_0.urdf");
+    let text = format!(
+        r#"robot = {robot:?}
+output = {out:?}
+
+[[runs]]
+name = "adaptive"
+algorithm = "adaptive"
+
+[trajectory]
+kind = "circle"
+radius = 10.0
+rate = 1.0
+
+[arm]
+kind = "sine"
+centre = [1.5707963267948966, 0.8, 1.5707963267948966]
+amplitude = [0.8, 0.3, 0.9]
+rate = [0.9, 1.3, 1.7]
+
+[initial]
+root_pose = [-0.8, -10.4, -0.3]
+arm = [1.0707963267948966, 0.7, 2.0707963267948966]
+eta = [5.5, 4.5]
+
+[dynamic]
+lambda = 2.0
+k0_wheels = 300.0
+k0_arm = 20.0
+gamma = 1.0
+params = "base"
+guess_factor = 0.6
+
+[simulation]
+timing = "sampled"
+control_rate = 1000.0
+t_end = 20.0
+integrator = "rk4"
+dt = 1e-3
+log_interval = 0.01
+
+[measured]
+{measured}
+"#,
+        robot = robot.display().to_string(),
+        out = dir.join("out").display().to_string()
+    );
+    let p = dir.join("measured.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Data that `mm simulate` produces from the description's parameters (the adaptive law
+/// tracking the circle with the arm on sines): without noise `mm identify` recovers every base
+/// parameter the motion excites to 1e-8; with noise on the torques the truth lies within 3
+/// standard deviations for at least 95 % of them.
+#[test]
+fn simulated_measurements_identify_the_parameters() {
+    for (noise, seed) in [("", 1), ("tau_std = 0.5\nseed = 4", 4)] {
+        let dir = scratch(&format!("identify_simulated_{seed}"));
+        let scenario = measured_scenario(&dir, noise);
+        let res = mm(&["simulate", "--quiet", scenario.to_str().unwrap()]);
+        assert!(
+            res.status.success(),
+            "{}",
+            String::from_utf8_lossy(&res.stderr)
+        );
+        let data = dir.join("out/adaptive.measured.csv");
+        let text = std::fs::read_to_string(&data).unwrap();
+        assert!(text.starts_with("t,q:x,q:y,q:theta,"), "{}", &text[..80]);
+        let parsed = parse_csv(&text, &data, &Rtr20).unwrap();
+        let r = identify(&Rtr20, parsed, Method::Ols, None, &data).unwrap();
+        assert!(r.rank >= 20, "rank {} of {}", r.rank, Rtr20::P_BASE);
+        let ids: Vec<usize> = (0..Rtr20::P_BASE).filter(|&i| r.identifiable[i]).collect();
+        if noise.is_empty() {
+            for &i in &ids {
+                let (a, b) = (r.base_identified[i], r.base_nominal[i]);
+                assert!(
+                    (a - b).abs() <= 1e-8 * b.abs().max(1e-2),
+                    "{}: identified {a}, true {b}",
+                    r.base_names[i]
+                );
+            }
+        } else {
+            let inside = ids
+                .iter()
+                .filter(|&&i| {
+                    (r.base_identified[i] - r.base_nominal[i]).abs() <= 3.0 * r.base_std[i]
+                })
+                .count();
+            assert!(
+                inside as f64 >= 0.95 * ids.len() as f64,
+                "{inside} of {} within 3 sigma",
+                ids.len()
+            );
+        }
+    }
+}
