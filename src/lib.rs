@@ -8,6 +8,7 @@ pub mod animate;
 pub mod compiled;
 pub mod consistent;
 pub mod evaluated;
+pub mod excite;
 pub mod identify;
 pub mod scenario;
 pub mod simulate;

@@ -196,6 +196,37 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Design an exciting periodic motion for identification: a Fourier series per joint that
+    /// minimizes the condition number of the base regressor within the joints' limits; writes
+    /// t, q:, qd:, qdd: over one period (see mm_tool::excite).
+    Excite {
+        /// Robot description (.urdf or .json).
+        robot: PathBuf,
+        /// The joints to move, comma-separated.
+        #[arg(long, value_delimiter = ',', required = true)]
+        joints: Vec<String>,
+        /// The period, s.
+        #[arg(long)]
+        period: f64,
+        /// The output CSV.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Harmonics per joint.
+        #[arg(long, default_value_t = 5)]
+        harmonics: usize,
+        /// Samples per second of the output.
+        #[arg(long, default_value_t = 100.0)]
+        rate: f64,
+        /// Acceleration limit of every joint (rad/s^2 or m/s^2).
+        #[arg(long, default_value_t = 10.0)]
+        accel_limit: f64,
+        /// Candidates the search evaluates.
+        #[arg(long, default_value_t = 300)]
+        evaluations: usize,
+        /// Seed of the random start.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
     /// Evaluate G, Q*, C*, D*, B*, C_k and Y_k at the states of a JSON file.
     Eval {
         /// Robot description (.urdf or .json).
@@ -377,6 +408,54 @@ fn run(cli: Cli) -> Result<String, String> {
             } else {
                 Ok(mm_tool::identify::to_text(&r))
             }
+        }
+        Command::Excite {
+            robot,
+            joints,
+            period,
+            output,
+            harmonics,
+            rate,
+            accel_limit,
+            evaluations,
+            seed,
+        } => {
+            if !(rate.is_finite() && rate > 0.0) {
+                return Err(format!("--rate {rate}: must be a number > 0 (Hz)"));
+            }
+            let model = mm_codegen::load_model(&robot).map_err(|e| e.to_string())?;
+            let m = mm_tool::evaluated::EvaluatedModel::new(&model);
+            let z_names = mm_runtime::RobotModel::z_names(&m);
+            let joints = joints
+                .iter()
+                .map(|j| {
+                    z_names.iter().position(|n| n == j).ok_or_else(|| {
+                        format!(
+                            "--joints: no joint '{j}' in the model ({})",
+                            z_names.join(", ")
+                        )
+                    })
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let spec = mm_tool::excite::ExciteSpec {
+                joints,
+                period,
+                harmonics,
+                accel_limit,
+                evaluations,
+                seed,
+            };
+            let e = mm_tool::excite::design(&m, &spec)?;
+            std::fs::write(&output, e.to_csv(&m, rate))
+                .map_err(|err| format!("{}: cannot write file: {err}", output.display()))?;
+            Ok(format!(
+                "condition number {:.4e} over the {} base parameters these joints excite (random start {:.4e}); one period of {} s written to {}",
+                e.condition,
+                e.excitable,
+                e.initial_condition,
+                period,
+                output.display()
+            ))
         }
         Command::Eval {
             robot,

@@ -731,3 +731,117 @@ fn simulated_measurements_identify_the_parameters() {
         }
     }
 }
+
+/// `mm excite` designs a motion within the joints' limits that conditions the regressor better
+/// than its random start, repeatably; torques of the motion identify every base parameter it
+/// excites.
+#[test]
+fn mm_excite_designs_an_exciting_motion_within_the_limits() {
+    let dir = scratch("excite");
+    let out = dir.join("traj.csv");
+    let o = out.to_str().unwrap();
+    let args = [
+        "excite",
+        "robots/rtr_2_0.urdf",
+        "--joints",
+        "theta1,theta2,theta3",
+        "--period",
+        "10",
+        "-o",
+        o,
+    ];
+    let res = mm(&args);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let text = String::from_utf8_lossy(&res.stdout).to_string();
+    let number = |after: &str| -> f64 {
+        let i = text.find(after).unwrap() + after.len();
+        text[i..].split([' ', ')']).next().unwrap().parse().unwrap()
+    };
+    let (cond, start) = (number("condition number "), number("random start "));
+    assert!(cond < start, "{text}");
+    let csv = std::fs::read_to_string(&out).unwrap();
+    // Repeatable for a seed.
+    assert!(mm(&args).status.success());
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), csv);
+    // Within 90 % of the URDF's position and velocity limits: theta2 in [0, 1.5] m, at most
+    // 1 m/s; theta1 and theta3 within +-pi, at most 3 rad/s.
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 1001);
+    for r in &rows {
+        assert!(r[4] >= 0.0 && r[4] <= 1.5, "theta2 = {}", r[4]);
+        assert!(r[5].abs() <= 0.9 + 1e-9, "theta2 rate {}", r[5]);
+        for (q, v) in [(r[1], r[2]), (r[7], r[8])] {
+            // The URDF's limit (written to 6 digits of pi).
+            let limit = Rtr20.position_limits()[5][1];
+            assert!(q.abs() <= 0.9 * limit + 1e-9 && v.abs() <= 2.7 + 1e-9);
+        }
+        for a in [r[3], r[6], r[9]] {
+            assert!(a.abs() <= 9.0 + 1e-6, "acceleration {a}");
+        }
+    }
+    // Torques of the designed motion (base parked) identify what it excites, exactly.
+    let d = Rtr20.dims();
+    let a = Rtr20.param_values(ParamSet::Base);
+    let mut data = String::from(
+        "t,q:theta1,qd:theta1,qdd:theta1,q:theta2,qd:theta2,qdd:theta2,q:theta3,qd:theta3,qdd:theta3,tau:theta1,tau:theta2,tau:theta3\n",
+    );
+    let mut yk = vec![0.0; d.nz * d.p_base];
+    for r in &rows[..rows.len() - 1] {
+        let mut q = vec![0.0; d.n];
+        let (mut z, mut zdot) = (vec![0.0; d.nz], vec![0.0; d.nz]);
+        for j in 0..3 {
+            (q[5 + j], z[2 + j], zdot[2 + j]) = (r[1 + 3 * j], r[2 + 3 * j], r[3 + 3 * j]);
+        }
+        Rtr20.y_k(ParamSet::Base, &zdot, &z, &[0.0; 5], &z, &q, &mut yk);
+        let tau: Vec<f64> = (2..5)
+            .map(|i| (0..d.p_base).map(|c| yk[i * d.p_base + c] * a[c]).sum())
+            .collect();
+        let fields: Vec<String> = r.iter().chain(&tau).map(|v| format!("{v:.17e}")).collect();
+        data.push_str(&(fields.join(",") + "\n"));
+    }
+    let parsed = parse_csv(&data, Path::new("excited.csv"), &Rtr20).unwrap();
+    let r = identify(&Rtr20, parsed, Method::Ols, None, Path::new("excited.csv")).unwrap();
+    assert_eq!(r.rank, 9, "{:?}", r.identifiable);
+    for i in (0..d.p_base).filter(|&i| r.identifiable[i]) {
+        let (x, y) = (r.base_identified[i], r.base_nominal[i]);
+        assert!(
+            (x - y).abs() <= 1e-8 * y.abs().max(1e-2),
+            "{}: {x} vs {y}",
+            r.base_names[i]
+        );
+    }
+    // Bad requests.
+    let res = mm(&[
+        "excite",
+        "robots/rtr_2_0.urdf",
+        "--joints",
+        "elbow",
+        "--period",
+        "10",
+        "-o",
+        o,
+    ]);
+    assert_eq!(res.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&res.stderr).contains("--joints: no joint 'elbow' in the model")
+    );
+    let res = mm(&[
+        "excite",
+        "robots/rtr_2_0.urdf",
+        "--joints",
+        "theta1",
+        "--period",
+        "-1",
+        "-o",
+        o,
+    ]);
+    assert_eq!(res.status.code(), Some(2));
+}
