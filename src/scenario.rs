@@ -11,7 +11,7 @@
 //! radius = 10.0
 //! rate = 1.0
 //!
-//! [arm]                                  # constant | sine
+//! [arm]                                  # constant | sine | table (file, position)
 //! kind = "constant"
 //! position = [1.5707963267948966, 1.0, 1.5707963267948966]
 //!
@@ -211,6 +211,15 @@ pub enum ArmSpec {
         /// Rates.
         rate: Vec<f64>,
     },
+    /// A motion played back from a CSV of `t`, `q:<joint>` and `qd:<joint>` columns (what
+    /// `mm excite` writes; other columns are ignored), relative to the scenario file, repeated
+    /// with its span as the period; joints without columns hold `position`.
+    Table {
+        /// The CSV file.
+        file: PathBuf,
+        /// Positions of the joints the file does not move (one per arm joint).
+        position: Vec<f64>,
+    },
 }
 
 /// The initial state.
@@ -329,6 +338,8 @@ pub enum AnyArm {
     Constant(ConstantArm<Vec<f64>>),
     /// Sine.
     Sine(SineArm<Vec<f64>>),
+    /// Played back from a table.
+    Table(mm_runtime::trajectory::TableArm),
 }
 
 impl PlatformTrajectory for AnyTrajectory {
@@ -347,12 +358,14 @@ impl ArmTrajectory for AnyArm {
         match self {
             AnyArm::Constant(c) => c.len(),
             AnyArm::Sine(s) => s.len(),
+            AnyArm::Table(s) => s.len(),
         }
     }
     fn position<D: Real>(&self, joint: usize, t: D) -> D {
         match self {
             AnyArm::Constant(c) => c.position(joint, t),
             AnyArm::Sine(s) => s.position(joint, t),
+            AnyArm::Table(s) => s.position(joint, t),
         }
     }
 }
@@ -373,6 +386,69 @@ pub struct Prepared {
     pub sweep: Option<crate::sweep::SweepSpec>,
     /// The `[measured]` table, if any.
     pub measured: Option<MeasuredSpec>,
+}
+
+/// A played-back arm motion from a CSV with `t`, `q:<joint>` and `qd:<joint>` columns for some
+/// of the arm joints `names`.
+fn read_table(
+    path: &Path,
+    names: &[String],
+    hold: Vec<f64>,
+) -> Result<mm_runtime::trajectory::TableArm, String> {
+    let p = path.display();
+    if hold.len() != names.len() {
+        return Err(format!(
+            "arm.position has {} entries, the robot {} arm joints",
+            hold.len(),
+            names.len()
+        ));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{p}: cannot read file: {e}"))?;
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let head: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| format!("{p}: the file is empty"))?
+        .split(',')
+        .map(str::trim)
+        .collect();
+    let col = |name: &str| head.iter().position(|h| *h == name);
+    let t_col = col("t").ok_or_else(|| format!("{p}: line 1: no column `t`"))?;
+    let cols: Vec<Option<(usize, usize)>> = names
+        .iter()
+        .map(
+            |n| match (col(&format!("q:{n}")), col(&format!("qd:{n}"))) {
+                (Some(a), Some(b)) => Ok(Some((a, b))),
+                (None, None) => Ok(None),
+                _ => Err(format!(
+                    "{p}: line 1: joint {n} needs both q:{n} and qd:{n}"
+                )),
+            },
+        )
+        .collect::<Result<_, _>>()?;
+    let mut t = Vec::new();
+    let mut data: Vec<Option<(Vec<f64>, Vec<f64>)>> = cols
+        .iter()
+        .map(|c| c.map(|_| (Vec::new(), Vec::new())))
+        .collect();
+    for (k, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        let num = |c: usize| -> Result<f64, String> {
+            f.get(c)
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    format!("{p}: line {}, column {}: not a finite number", k + 2, c + 1)
+                })
+        };
+        t.push(num(t_col)?);
+        for (c, d) in cols.iter().zip(data.iter_mut()) {
+            if let (Some((a, b)), Some((q, qd))) = (c, d) {
+                q.push(num(*a)?);
+                qd.push(num(*b)?);
+            }
+        }
+    }
+    mm_runtime::trajectory::TableArm::new(t, data, hold).map_err(|e| format!("{p}: {e}"))
 }
 
 /// The range a numeric scenario key must lie in.
@@ -452,6 +528,7 @@ fn validate(s: &Scenario) -> Result<(), String> {
             check_all("arm.amplitude", amplitude, Finite)?;
             check_all("arm.rate", rate, Finite)?;
         }
+        ArmSpec::Table { position, .. } => check_all("arm.position", position, Finite)?,
     }
     check_all("initial.root_pose", &s.initial.root_pose, Finite)?;
     check_all("initial.arm", &s.initial.arm, Finite)?;
@@ -697,6 +774,12 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
                 amplitude,
                 rate,
             })
+        }
+        ArmSpec::Table { file, position } => {
+            let robot = dir.join(&s.robot);
+            let mech = mm_codegen::load_mechanism(&robot).map_err(|e| e.to_string())?;
+            let names: Vec<String> = mech.z_names()[2..].to_vec();
+            AnyArm::Table(read_table(&dir.join(&file), &names, position).map_err(here)?)
         }
     };
     Ok(Prepared {

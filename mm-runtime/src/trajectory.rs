@@ -391,6 +391,77 @@ impl<S: AsRef<[f64]> + Send + Sync> ArmTrajectory for SineArm<S> {
     }
 }
 
+/// An arm motion played back from samples of positions and velocities (a designed excitation,
+/// a logged motion): cubic Hermite interpolation between samples, so positions and velocities
+/// are continuous and the accelerations piecewise linear; repeated with the table's span as
+/// its period (the first and last samples should then be the same state). Joints without a
+/// column hold a constant position.
+#[cfg(feature = "std")]
+#[derive(Clone, Debug)]
+pub struct TableArm {
+    t: Vec<f64>,
+    /// Per joint: `Some((q, qd))` samples, or `None` with `hold[joint]`.
+    columns: Vec<Option<(Vec<f64>, Vec<f64>)>>,
+    hold: Vec<f64>,
+}
+
+#[cfg(feature = "std")]
+impl TableArm {
+    /// A table of times `t` (at least two, strictly increasing) and, per joint, its samples
+    /// or a constant position.
+    pub fn new(
+        t: Vec<f64>,
+        columns: Vec<Option<(Vec<f64>, Vec<f64>)>>,
+        hold: Vec<f64>,
+    ) -> Result<Self, String> {
+        if t.len() < 2 || t.iter().any(|x| !x.is_finite()) || t.windows(2).any(|w| w[1] <= w[0]) {
+            return Err("a played-back motion needs at least two finite, increasing times".into());
+        }
+        if hold.len() != columns.len() {
+            return Err("a played-back motion needs one column or held position per joint".into());
+        }
+        for (q, qd) in columns.iter().flatten() {
+            if q.len() != t.len() || qd.len() != t.len() {
+                return Err("a played-back column has another length than its times".into());
+            }
+            if q.iter().chain(qd).any(|x| !x.is_finite()) {
+                return Err("a played-back motion must be finite".into());
+            }
+        }
+        Ok(TableArm { t, columns, hold })
+    }
+}
+
+#[cfg(feature = "std")]
+impl ArmTrajectory for TableArm {
+    fn len(&self) -> usize {
+        self.columns.len()
+    }
+    fn position<D: Real>(&self, joint: usize, t: D) -> D {
+        let Some((q, qd)) = &self.columns[joint] else {
+            return D::from(self.hold[joint]);
+        };
+        let (t0, t1) = (self.t[0], self.t[self.t.len() - 1]);
+        let span = t1 - t0;
+        // Into one period (a constant shift: the derivatives are unchanged).
+        let shift = libm::floor((t.re() - t0) / span) * span;
+        let local = t - shift;
+        let lr = local.re();
+        let i = match self.t.partition_point(|&x| x <= lr) {
+            0 => 0,
+            k => (k - 1).min(self.t.len() - 2),
+        };
+        let h = self.t[i + 1] - self.t[i];
+        let s = (local - self.t[i]) / h;
+        let (s2, s3) = (s * s, s * s * s);
+        let h00 = s3 * 2.0 - s2 * 3.0 + 1.0;
+        let h10 = s3 - s2 * 2.0 + s;
+        let h01 = s2 * 3.0 - s3 * 2.0;
+        let h11 = s3 - s2;
+        h00 * q[i] + h10 * (h * qd[i]) + h01 * q[i + 1] + h11 * (h * qd[i + 1])
+    }
+}
+
 /// The paper's desired arm posture (pi/2, 1, pi/2).
 pub fn paper_arm() -> ConstantArm<[f64; 3]> {
     ConstantArm([PI / 2.0, 1.0, PI / 2.0])

@@ -633,6 +633,12 @@ fn where_least_squares_gives_an_impossible_body_the_consistent_method_does_not()
 /// A scenario of rtr_2_0 with the platform on its circle and the arm on sines, sampled at
 /// 1 kHz, that writes its measured data (`[measured]`).
 fn measured_scenario(dir: &Path, measured: &str) -> std::path::PathBuf {
+    let arm = "kind = \"sine\"\ncentre = [1.5707963267948966, 0.8, 1.5707963267948966]\namplitude = [0.8, 0.3, 0.9]\nrate = [0.9, 1.3, 1.7]";
+    scenario_with_arm(dir, measured, arm)
+}
+
+/// [`measured_scenario`] with another `[arm]` table.
+fn scenario_with_arm(dir: &Path, measured: &str, arm: &str) -> std::path::PathBuf {
     let robot = crate::support::root().join("robots/rtr_2_0.urdf");
     let text = format!(
         r#"robot = {robot:?}
@@ -648,10 +654,7 @@ radius = 10.0
 rate = 1.0
 
 [arm]
-kind = "sine"
-centre = [1.5707963267948966, 0.8, 1.5707963267948966]
-amplitude = [0.8, 0.3, 0.9]
-rate = [0.9, 1.3, 1.7]
+{arm}
 
 [initial]
 root_pose = [-0.8, -10.4, -0.3]
@@ -844,4 +847,60 @@ fn mm_excite_designs_an_exciting_motion_within_the_limits() {
         o,
     ]);
     assert_eq!(res.status.code(), Some(2));
+}
+
+/// The designed excitation played back in `mm simulate` (arm `kind = "table"`) while the
+/// platform follows its circle: the measured data identify the parameters it excites exactly.
+#[test]
+fn a_designed_excitation_plays_back_in_the_simulator() {
+    let dir = scratch("excite_playback");
+    let traj = dir.join("traj.csv");
+    let res = mm(&[
+        "excite",
+        "robots/rtr_2_0.urdf",
+        "--joints",
+        "theta1,theta2,theta3",
+        "--period",
+        "10",
+        "-o",
+        traj.to_str().unwrap(),
+    ]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let arm = format!(
+        "kind = \"table\"\nfile = {:?}\nposition = [0.0, 0.75, 0.0]",
+        traj.display().to_string()
+    );
+    let scenario = scenario_with_arm(&dir, "", &arm);
+    let res = mm(&["simulate", "--quiet", scenario.to_str().unwrap()]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let data = dir.join("out/adaptive.measured.csv");
+    let text = std::fs::read_to_string(&data).unwrap();
+    let parsed = parse_csv(&text, &data, &Rtr20).unwrap();
+    let r = identify(&Rtr20, parsed, Method::Ols, None, &data).unwrap();
+    assert!(r.rank >= 20, "rank {}", r.rank);
+    for i in (0..Rtr20::P_BASE).filter(|&i| r.identifiable[i]) {
+        let (a, b) = (r.base_identified[i], r.base_nominal[i]);
+        assert!(
+            (a - b).abs() <= 1e-8 * b.abs().max(1e-2),
+            "{}: identified {a}, true {b}",
+            r.base_names[i]
+        );
+    }
+    // The arm followed the played-back motion: its largest error over the last 10 % of the
+    // run is small.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
+            .unwrap();
+    let arm = &summary["algorithms"]["adaptive"]["max_abs_error_last_10pct"]["arm"];
+    for e in arm.as_array().unwrap() {
+        assert!(e.as_f64().unwrap() < 0.05, "arm errors {arm}");
+    }
 }
