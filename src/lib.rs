@@ -10,6 +10,7 @@ pub mod consistent;
 pub mod evaluated;
 pub mod excite;
 pub mod identify;
+pub mod initial_estimate;
 pub mod scenario;
 pub mod simulate;
 pub mod sweep;

@@ -723,6 +723,8 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         gamma: s.dynamic.gamma,
         params,
         guess_factor: s.dynamic.guess_factor,
+        a_true: None,
+        a_hat0: None,
         sim: SimOptions {
             t_end: sim.t_end,
             integrator,

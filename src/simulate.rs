@@ -67,7 +67,11 @@ fn run_on<M: RobotModel>(
     if let Some(spec) = &prep.measured {
         for log in &logs {
             let path = out.join(format!("{}.measured.csv", log.name));
-            std::fs::write(&path, measured_csv(model, log, spec)?)
+            let a = match &study.a_true {
+                Some(a) => a.as_slice(),
+                None => model.param_values(mm_runtime::ParamSet::Standard),
+            };
+            std::fs::write(&path, measured_csv(model, log, spec, a)?)
                 .map_err(|e| format!("{}: cannot write file: {e}", path.display()))?;
         }
     }
@@ -75,12 +79,13 @@ fn run_on<M: RobotModel>(
 }
 
 /// A run's logged samples in `mm identify`'s data format: t, q: (every coordinate), qd:, qdd:
-/// (the plant's acceleration at the sample, from the description's parameters and the logged
-/// command) and tau: (the command), each with Gaussian noise of the spec's deviation.
+/// (the plant's acceleration at the sample, from the plant's standard parameters `a` and the
+/// logged command) and tau: (the command), each with Gaussian noise of the spec's deviation.
 pub fn measured_csv<M: RobotModel>(
     model: &M,
     log: &RunLog,
     spec: &MeasuredSpec,
+    a: &[f64],
 ) -> Result<String, String> {
     let (qn, zn) = (model.q_names(), model.z_names());
     let mut head = vec!["t".to_string()];
@@ -92,7 +97,6 @@ pub fn measured_csv<M: RobotModel>(
     head.extend(zn.iter().map(|n| format!("tau:{n}")));
     let mut out = head.join(",") + "\n";
     let mut rng = mm_runtime::sim::Gaussian::new(spec.seed);
-    let a = model.param_values(mm_runtime::ParamSet::Standard);
     let mut zdot = vec![0.0; zn.len()];
     let mut row: Vec<String> = Vec::new();
     for s in &log.samples {

@@ -87,7 +87,23 @@ impl<'a, M: RobotModel> Plant<'a, M> {
     /// The model with the description's parameters, no disturbance and no noise;
     /// `set` is the controller's parameter set.
     pub fn nominal(model: &'a M, set: ParamSet) -> Self {
-        let a_true = model.param_values(ParamSet::Standard).to_vec();
+        let a = model.param_values(ParamSet::Standard).to_vec();
+        Plant::from_standard(model, set, a)
+    }
+
+    /// The model with the standard parameters `a_true` (finite, one per standard parameter).
+    pub fn with_params(model: &'a M, set: ParamSet, a_true: Vec<f64>) -> Result<Self, String> {
+        let p = model.dims().p;
+        if a_true.len() != p || a_true.iter().any(|v| !v.is_finite()) {
+            return Err(format!(
+                "the plant's parameters: {} values (finite ones needed), the model has {p}",
+                a_true.len()
+            ));
+        }
+        Ok(Plant::from_standard(model, set, a_true))
+    }
+
+    fn from_standard(model: &'a M, set: ParamSet, a_true: Vec<f64>) -> Self {
         let d = model.dims();
         let a_true_set = match set {
             ParamSet::Standard => a_true.clone(),

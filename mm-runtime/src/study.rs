@@ -42,8 +42,16 @@ pub struct CircleStudy {
     pub gamma: f64,
     /// The parameter set of the adaptive law.
     pub params: ParamSet,
-    /// The controller's initial estimate is `guess_factor` times the true parameter vector.
+    /// The controller's initial estimate is `guess_factor` times the true parameter vector
+    /// (unless `a_hat0` gives it).
     pub guess_factor: f64,
+    /// The simulated robot's standard parameters, when they differ from the description's
+    /// (the controller's model is the description; its regressor depends on the kinematics
+    /// alone, which the two share).
+    pub a_true: Option<Vec<f64>>,
+    /// The controller's initial estimate a_hat(0), in `params`, instead of `guess_factor`
+    /// times the truth.
+    pub a_hat0: Option<Vec<f64>>,
     /// Run options.
     pub sim: SimOptions,
     /// Opt-in robust modifications of the adaptive law (off in the paper's study).
@@ -154,6 +162,8 @@ impl CircleStudy {
             gamma: 1.0,
             params: ParamSet::Base,
             guess_factor: 0.6,
+            a_true: None,
+            a_hat0: None,
             sim: SimOptions {
                 t_end: 200.0,
                 integrator: Integrator::DormandPrince {
@@ -237,7 +247,10 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         gamma: vec![study.gamma; p],
         params: study.params,
     };
-    let mut plant = Plant::nominal(model, study.params);
+    let mut plant = match &study.a_true {
+        None => Plant::nominal(model, study.params),
+        Some(a) => Plant::with_params(model, study.params, a.clone())?,
+    };
     plant.noise = study.noise.clone();
     if !study.disturbance.is_empty() {
         if study.disturbance.len() != d.nz {
@@ -255,11 +268,20 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
                 .collect()
         }));
     }
-    let a_hat0: Vec<f64> = plant
-        .a_true_set
-        .iter()
-        .map(|a| a * study.guess_factor)
-        .collect();
+    let a_hat0: Vec<f64> = match &study.a_hat0 {
+        Some(a) if a.len() == p => a.clone(),
+        Some(a) => {
+            return Err(format!(
+                "a_hat(0) has {} entries, the parameter set {p}",
+                a.len()
+            ))
+        }
+        None => plant
+            .a_true_set
+            .iter()
+            .map(|a| a * study.guess_factor)
+            .collect(),
+    };
     let mut q0 = vec![0.0; d.n];
     q0[..3].copy_from_slice(&study.root_pose0);
     if study.arm0.len() != d.nz - 2 {

@@ -219,3 +219,16 @@ fn readme_control_loop_block_matches_docs_json() {
     );
     check_block("control-loop", &fresh);
 }
+
+/// The README's initial-estimate table is what `cargo run --example initial_estimate` prints
+/// (the adaptive law from the description's values, 0.6 a and identified values on a loaded
+/// rtr_2_0), and the identified estimate is the best start.
+#[test]
+fn readme_initial_estimate_table_matches_the_comparison() {
+    let runs = mm_tool::initial_estimate::compare(&Rtr20).unwrap();
+    let (desc, guess, id) = (&runs[0], &runs[1], &runs[2]);
+    assert!(id.relative_error < 0.1 * desc.relative_error, "{runs:?}");
+    assert!(id.settle.unwrap() < guess.settle.unwrap(), "{runs:?}");
+    assert!(id.peak_wheels < guess.peak_wheels, "{runs:?}");
+    check_block("initial-estimate", &mm_tool::initial_estimate::table(&runs));
+}
