@@ -515,6 +515,45 @@ fn stack<M: RobotModel + ?Sized>(
     Ok((w, y))
 }
 
+/// The equations of the data: the derivatives filled in, the joints with torques, the samples
+/// that give rows, and the stacked regressor with its right-hand side.
+struct Equations {
+    fc: Option<f64>,
+    joints: Vec<usize>,
+    used: Vec<usize>,
+    w: DMatrix<f64>,
+    y: DVector<f64>,
+}
+
+fn equations<M: RobotModel + ?Sized>(
+    model: &M,
+    data: &mut Data,
+    cutoff: Option<f64>,
+    origin: &Path,
+) -> Result<Equations, String> {
+    let d = model.dims();
+    // The q index of each entry of z: the wheel angles then the joints.
+    let zq: Vec<usize> = (0..d.nz).map(|i| d.n - d.nz + i).collect();
+    let (fc, edge) = derive(data, cutoff, &zq);
+    let joints: Vec<usize> = (0..d.nz).filter(|&i| data.given[3][i]).collect();
+    let m = data.t.len();
+    if m <= 2 * edge {
+        return Err(format!(
+            "{}: {m} samples, all within the filter's {edge}-sample settling at the ends",
+            origin.display()
+        ));
+    }
+    let used: Vec<usize> = (edge..m - edge).collect();
+    let (w, y) = stack(model, data, &joints, &used, origin)?;
+    Ok(Equations {
+        fc,
+        joints,
+        used,
+        w,
+        y,
+    })
+}
+
 /// Fits the base parameters of `model` to `data`.
 pub fn identify<M: RobotModel + ?Sized>(
     model: &M,
@@ -524,7 +563,7 @@ pub fn identify<M: RobotModel + ?Sized>(
     origin: &Path,
 ) -> Result<Identified, String> {
     let d = model.dims();
-    let (n, nz, pb) = (d.n, d.nz, d.p_base);
+    let pb = d.p_base;
     if let Some(c) = cutoff {
         let nyquist = 0.5 / (data.t[1] - data.t[0]);
         if !(c.is_finite() && c > 0.0 && c < nyquist) {
@@ -533,20 +572,15 @@ pub fn identify<M: RobotModel + ?Sized>(
             ));
         }
     }
-    // The q index of each entry of z: the wheel angles then the joints.
-    let zq: Vec<usize> = (0..nz).map(|i| n - nz + i).collect();
-    let (fc, edge) = derive(&mut data, cutoff, &zq);
-    let joints: Vec<usize> = (0..nz).filter(|&i| data.given[3][i]).collect();
+    let Equations {
+        fc,
+        joints,
+        used,
+        w,
+        y,
+    } = equations(model, &mut data, cutoff, origin)?;
     let m = data.t.len();
-    if m <= 2 * edge {
-        return Err(format!(
-            "{}: {m} samples, all within the filter's {edge}-sample settling at the ends",
-            origin.display()
-        ));
-    }
-    let used: Vec<usize> = (edge..m - edge).collect();
     let rows = used.len() * joints.len();
-    let (w, y) = stack(model, &data, &joints, &used, origin)?;
     let a_nom = model.param_values(ParamSet::Base).to_vec();
     // Identifiable columns: rank-revealing pivoted QR of the column-scaled regressor.
     let norms: Vec<f64> = (0..pb).map(|c| w.column(c).norm()).collect();
@@ -831,18 +865,14 @@ pub fn validate<M: RobotModel + ?Sized, N: RobotModel + ?Sized>(
             d.p_base
         ));
     }
-    let zq: Vec<usize> = (0..d.nz).map(|i| d.n - d.nz + i).collect();
-    let (fc, edge) = derive(&mut data, cutoff, &zq);
-    let joints: Vec<usize> = (0..d.nz).filter(|&i| data.given[3][i]).collect();
+    let Equations {
+        fc,
+        joints,
+        used,
+        w,
+        y,
+    } = equations(model, &mut data, cutoff, origin)?;
     let m = data.t.len();
-    if m <= 2 * edge {
-        return Err(format!(
-            "{}: {m} samples, all within the filter's {edge}-sample settling at the ends",
-            origin.display()
-        ));
-    }
-    let used: Vec<usize> = (edge..m - edge).collect();
-    let (w, y) = stack(model, &data, &joints, &used, origin)?;
     let a_nom = model.param_values(ParamSet::Base).to_vec();
     let a_id = identified.param_values(ParamSet::Base).to_vec();
     let rows = w.nrows();

@@ -36,24 +36,6 @@ fn motion(i: usize, t: f64) -> (f64, f64, f64) {
     )
 }
 
-/// A deterministic standard normal sequence (SplitMix64 and Box-Muller).
-struct Normal(u64);
-
-impl Normal {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn next(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-}
-
 /// The data as CSV: `samples` at `rate` Hz, torques from the description's parameters plus
 /// Gaussian noise of `noise` N m; with `derivatives`, the qd and qdd columns too.
 fn rtr_csv(samples: usize, rate: f64, noise: f64, derivatives: bool, seed: u64) -> String {
@@ -88,7 +70,7 @@ fn rtr_csv_of(
         head.push(format!("tau:{n}"));
     }
     let mut out = head.join(",") + "\n";
-    let mut rng = Normal(seed);
+    let mut rng = mm_runtime::sim::Gaussian::new(seed);
     let (mut yk, mut b) = (vec![0.0; d.nz * d.p_base], vec![0.0; d.nz * d.nz]);
     for k in 0..samples {
         let t = k as f64 / rate;
@@ -113,7 +95,7 @@ fn rtr_csv_of(
                 row.push(format!("{:.17e}", z[i]));
                 row.push(format!("{:.17e}", zdot[i]));
             }
-            row.push(format!("{:.17e}", u[i] + noise * rng.next()));
+            row.push(format!("{:.17e}", u[i] + noise * rng.gaussian()));
         }
         out.push_str(&row.join(","));
         out.push('\n');
