@@ -357,24 +357,11 @@ where
     fn report(&self) -> Report<'_> {
         let (d, p) = (self.dims, self.p);
         let ws = self.ws.as_ref();
-        // The same layout as `parts`, read-only.
-        let (nz, np, n) = (d.nz, d.nz - 2, d.n);
-        let mut o = 0;
-        let mut next = |len: usize| {
-            let s = &ws[o..o + len];
-            o += len;
-            s
-        };
-        let k = next(nz);
-        let a_hat = next(p);
-        let k_dot = next(nz);
-        let a_hat_dot = next(p);
-        let _gbar = next(n * nz);
-        let _qdot = next(n);
-        let z_d = next(nz);
-        let z_d_dot = next(nz);
-        let e_z = next(nz);
-        let arm_error = next(np);
+        // The layout of `parts`, read-only: K, a_hat, their rates, then the layer's slices.
+        let nz = d.nz;
+        let (k, a_hat) = (&ws[..nz], &ws[nz..nz + p]);
+        let (k_dot, a_hat_dot) = (&ws[nz + p..2 * nz + p], &ws[2 * nz + p..2 * nz + 2 * p]);
+        let (z_d, z_d_dot, e_z, arm_error) = RefParts::view(&ws[2 * nz + 2 * p..], d);
         Report {
             pose: self.plat.pose,
             desired: self.plat.desired,

@@ -134,18 +134,6 @@ pub(crate) fn restore_time(t_last: &mut Option<f64>, s: &ControllerState<'_>) ->
     Ok(())
 }
 
-/// A view of the reference slices in a workspace laid out as `RefParts` from offset 0.
-pub(crate) fn reference_view(ws: &[f64], d: Dims) -> (&[f64], &[f64], &[f64], &[f64]) {
-    let (n, nz) = (d.n, d.nz);
-    let o = n * nz + n;
-    (
-        &ws[o..o + nz],
-        &ws[o + nz..o + 2 * nz],
-        &ws[o + 2 * nz..o + 3 * nz],
-        &ws[o + 3 * nz..o + 3 * nz + nz - 2],
-    )
-}
-
 impl<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory, S> Controller
     for ComputedTorque<'_, M, T, A, S>
 where
@@ -203,7 +191,7 @@ where
     }
 
     fn report(&self) -> Report<'_> {
-        let (z_d, z_d_dot, e_z, arm_error) = reference_view(self.ws.as_ref(), self.dims);
+        let (z_d, z_d_dot, e_z, arm_error) = RefParts::view(self.ws.as_ref(), self.dims);
         Report {
             pose: self.plat.pose,
             desired: self.plat.desired,

@@ -78,6 +78,19 @@ impl<'a> RefParts<'a> {
         }
     }
 
+    /// Read-only (z_d, dz_d/dt, e_z, e) of slices carved as [`RefParts::carve`] from the start of
+    /// `ws`.
+    pub(crate) fn view(ws: &[f64], d: crate::Dims) -> (&[f64], &[f64], &[f64], &[f64]) {
+        let (n, nz) = (d.n, d.nz);
+        let o = n * nz + n;
+        (
+            &ws[o..o + nz],
+            &ws[o + nz..o + 2 * nz],
+            &ws[o + 2 * nz..o + 3 * nz],
+            &ws[o + 3 * nz..o + 3 * nz + nz - 2],
+        )
+    }
+
     /// Their total length.
     pub(crate) const fn len(d: crate::Dims) -> usize {
         d.n * d.nz + d.n + 3 * d.nz + 4 * (d.nz - 2)

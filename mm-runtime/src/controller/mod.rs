@@ -266,13 +266,17 @@ pub trait Controller {
 pub fn hash_floats(h: u64, v: &[f64]) -> u64 {
     let mut h = h;
     for x in v {
-        for b in x.to_bits().to_le_bytes().iter().chain(&[0xff]) {
-            h ^= u64::from(*b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
+        h = hash_bytes(hash_bytes(h, &x.to_bits().to_le_bytes()), &[0xff]);
     }
-    h ^= 0xfe;
-    h.wrapping_mul(0x0000_0100_0000_01b3)
+    hash_bytes(h, &[0xfe])
+}
+
+/// FNV-1a over bytes, continuing from `h` (the one hash of controllers, snapshots and
+/// checkpoints).
+pub(crate) fn hash_bytes(h: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(h, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 /// The FNV-1a offset basis (the start of [`hash_floats`]).

@@ -74,18 +74,15 @@ fn set_name(set: ParamSet) -> &'static str {
     }
 }
 
-/// FNV-1a, fed field by field (each field ends with a separator byte).
+/// [`super::hash_bytes`] fed field by field (each field ends with a separator byte).
 struct Fnv(u64);
 
 impl Fnv {
     fn new() -> Fnv {
-        Fnv(0xcbf2_9ce4_8422_2325)
+        Fnv(super::HASH_START)
     }
     fn eat(&mut self, bytes: &[u8]) {
-        for b in bytes.iter().chain(&[0xff]) {
-            self.0 ^= u64::from(*b);
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
+        self.0 = super::hash_bytes(super::hash_bytes(self.0, bytes), &[0xff]);
     }
     fn floats(&mut self, v: &[f64]) {
         for x in v {

@@ -3,7 +3,7 @@
 //! robots whose wheels and joints take velocity commands (the paper's baseline c, where the
 //! platform follows eta_r exactly).
 
-use super::computed_torque::{advance_time, reference_view, restore_time};
+use super::computed_torque::{advance_time, restore_time};
 use super::layer::{KinematicLayer, PlatformRef, RefParts};
 use super::limits::Limits;
 use super::workspace::Carver;
@@ -128,7 +128,7 @@ where
     }
 
     fn report(&self) -> Report<'_> {
-        let (z_d, z_d_dot, e_z, arm_error) = reference_view(self.ws.as_ref(), self.dims);
+        let (z_d, z_d_dot, e_z, arm_error) = RefParts::view(self.ws.as_ref(), self.dims);
         Report {
             pose: self.plat.pose,
             desired: self.plat.desired,
