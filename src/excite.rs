@@ -18,8 +18,6 @@
 //! `DEFAULT_VELOCITY`) and the acceleration limit asked for. The search is a (1+1) evolution
 //! strategy with the one-fifth success rule, from a seeded random start: pure Rust, repeatable.
 
-use crate::identify::RANK_TOLERANCE;
-use mm_codegen::base_params::pivoted_qr;
 use mm_runtime::{ParamSet, RobotModel};
 use nalgebra::DMatrix;
 
@@ -236,21 +234,7 @@ pub fn design<M: RobotModel + ?Sized>(model: &M, spec: &ExciteSpec) -> Result<Ex
     feasible(&mut x, &lim, spec.accel_limit, w, spec.period);
     // The base parameters these joints can excite: the rank of the random start's regressor.
     let m0 = regressor(model, &x, &lim, spec, w);
-    let mut scaled = m0.clone();
-    for mut c in scaled.column_iter_mut() {
-        let n = c.norm();
-        if n > 0.0 {
-            c /= n;
-        }
-    }
-    let (perm, diag) = pivoted_qr(scaled);
-    let top = diag.first().copied().unwrap_or(0.0);
-    let rank = diag
-        .iter()
-        .take_while(|&&v| top > 0.0 && v > RANK_TOLERANCE * top)
-        .count();
-    let mut cols: Vec<usize> = perm[..rank].to_vec();
-    cols.sort_unstable();
+    let cols = crate::identify::excited_columns(&m0);
     if cols.is_empty() {
         return Err("the chosen joints excite no base parameter".into());
     }

@@ -515,6 +515,27 @@ fn stack<M: RobotModel + ?Sized>(
     Ok((w, y))
 }
 
+/// The columns of `w` that the data excite, ascending: the rank-revealing pivoted QR of `w` with
+/// its columns scaled to unit norm keeps the pivots above [`RANK_TOLERANCE`] times the largest.
+pub fn excited_columns(w: &DMatrix<f64>) -> Vec<usize> {
+    let mut scaled = w.clone();
+    for mut c in scaled.column_iter_mut() {
+        let n = c.norm();
+        if n > 0.0 {
+            c /= n;
+        }
+    }
+    let (perm, diag) = pivoted_qr(scaled);
+    let top = diag.first().copied().unwrap_or(0.0);
+    let rank = diag
+        .iter()
+        .take_while(|&&v| top > 0.0 && v > RANK_TOLERANCE * top)
+        .count();
+    let mut cols = perm[..rank].to_vec();
+    cols.sort_unstable();
+    cols
+}
+
 /// The equations of the data: the derivatives filled in, the joints with torques, the samples
 /// that give rows, and the stacked regressor with its right-hand side.
 struct Equations {
@@ -582,25 +603,13 @@ pub fn identify<M: RobotModel + ?Sized>(
     let m = data.t.len();
     let rows = used.len() * joints.len();
     let a_nom = model.param_values(ParamSet::Base).to_vec();
-    // Identifiable columns: rank-revealing pivoted QR of the column-scaled regressor.
     let norms: Vec<f64> = (0..pb).map(|c| w.column(c).norm()).collect();
-    let mut scaled = w.clone();
-    for (c, &nc) in norms.iter().enumerate() {
-        if nc > 0.0 {
-            scaled.column_mut(c).scale_mut(1.0 / nc);
-        }
-    }
-    let (perm, diag) = pivoted_qr(scaled);
-    let top = diag.first().copied().unwrap_or(0.0);
-    let rank = diag
-        .iter()
-        .take_while(|&&v| v > RANK_TOLERANCE * top && top > 0.0)
-        .count();
+    let id = excited_columns(&w);
+    let rank = id.len();
     let mut identifiable = vec![false; pb];
-    for &c in &perm[..rank] {
+    for &c in &id {
         identifiable[c] = true;
     }
-    let id: Vec<usize> = (0..pb).filter(|&c| identifiable[c]).collect();
     if rows <= id.len() {
         return Err(format!(
             "{}: {rows} equations for {} identifiable parameters: too few samples (no residual to estimate the deviations from)",

@@ -2,7 +2,7 @@
 //! simulation converging to the continuous one as the period shrinks, torque saturation with
 //! anti-windup, limit faults, and a run stopped, snapshotted and resumed in another process.
 
-use crate::support::{adaptive, allocations, mm, scratch, Rtr20, Tiago};
+use crate::support::{adaptive, allocations, mm, rtr_scenario, scratch, Rtr20, Tiago};
 use mm_runtime::control::{Algorithm, DynamicGains, Robust};
 use mm_runtime::controller::{
     AntiWindup, Controller, ControllerSpec, Fault, Limits, Measurement, Snapshot,
@@ -503,53 +503,6 @@ fn mismatched_and_corrupt_snapshots_are_refused() {
     assert_eq!(snap.mode, "adapting");
 }
 
-/// Writes a one-run sampled-data scenario of the adaptive law on rtr_2_0.
-fn restart_scenario(dir: &std::path::Path, robot: &str) -> std::path::PathBuf {
-    let text = format!(
-        r#"robot = {robot:?}
-output = {out:?}
-
-[[runs]]
-name = "adaptive"
-algorithm = "adaptive"
-
-[trajectory]
-kind = "circle"
-radius = 10.0
-rate = 1.0
-
-[arm]
-kind = "constant"
-position = [1.5707963267948966, 1.0, 1.5707963267948966]
-
-[initial]
-root_pose = [-0.8, -10.4, -0.3]
-arm = [1.0707963267948966, 0.7, 2.0707963267948966]
-eta = [5.5, 4.5]
-
-[dynamic]
-lambda = 2.0
-k0_wheels = 300.0
-k0_arm = 20.0
-gamma = 1.0
-params = "base"
-guess_factor = 0.6
-
-[simulation]
-timing = "sampled"
-control_rate = 1000.0
-t_end = 40.0
-integrator = "rk4"
-dt = 1e-3
-log_interval = 0.1
-"#,
-        out = dir.join("out").display().to_string()
-    );
-    let p = dir.join("restart.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 fn csv_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
     std::fs::read_to_string(path)
         .unwrap()
@@ -573,8 +526,8 @@ fn ok(out: &std::process::Output) -> String {
 #[test]
 fn a_run_resumed_in_another_process_continues_identically() {
     let dir = scratch("controller_restart");
-    let robot = crate::support::root().join("robots/rtr_2_0.urdf");
-    let scenario = restart_scenario(&dir, &robot.display().to_string());
+    let arm = "kind = \"constant\"\nposition = [1.5707963267948966, 1.0, 1.5707963267948966]";
+    let scenario = rtr_scenario(&dir, arm, 40.0, 0.1, "");
     let s = scenario.to_str().unwrap();
     let csv = dir.join("out/adaptive.csv");
     ok(&mm(&["simulate", "--quiet", s]));

@@ -5,7 +5,7 @@
 //! least 95 % of them; from positions alone (filtered derivatives) the torques still fit; bad
 //! data is refused with the file, line and column.
 
-use crate::support::{mm, scratch, Rtr20};
+use crate::support::{mm, rtr_scenario, scratch, Rtr20};
 use mm_runtime::{ParamSet, RobotModel};
 use mm_tool::identify::{identify, parse_csv, Method};
 use nalgebra::{DMatrix, DVector};
@@ -621,53 +621,7 @@ fn measured_scenario(dir: &Path, measured: &str) -> std::path::PathBuf {
 
 /// [`measured_scenario`] with another `[arm]` table.
 fn scenario_with_arm(dir: &Path, measured: &str, arm: &str) -> std::path::PathBuf {
-    let robot = crate::support::root().join("robots/rtr_2_0.urdf");
-    let text = format!(
-        r#"robot = {robot:?}
-output = {out:?}
-
-[[runs]]
-name = "adaptive"
-algorithm = "adaptive"
-
-[trajectory]
-kind = "circle"
-radius = 10.0
-rate = 1.0
-
-[arm]
-{arm}
-
-[initial]
-root_pose = [-0.8, -10.4, -0.3]
-arm = [1.0707963267948966, 0.7, 2.0707963267948966]
-eta = [5.5, 4.5]
-
-[dynamic]
-lambda = 2.0
-k0_wheels = 300.0
-k0_arm = 20.0
-gamma = 1.0
-params = "base"
-guess_factor = 0.6
-
-[simulation]
-timing = "sampled"
-control_rate = 1000.0
-t_end = 20.0
-integrator = "rk4"
-dt = 1e-3
-log_interval = 0.01
-
-[measured]
-{measured}
-"#,
-        robot = robot.display().to_string(),
-        out = dir.join("out").display().to_string()
-    );
-    let p = dir.join("measured.toml");
-    std::fs::write(&p, text).unwrap();
-    p
+    rtr_scenario(dir, arm, 20.0, 0.01, &format!("[measured]\n{measured}\n"))
 }
 
 /// Data that `mm simulate` produces from the description's parameters (the adaptive law

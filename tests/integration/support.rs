@@ -116,3 +116,55 @@ pub fn peak_heap_growth<R>(f: impl FnOnce() -> R) -> (R, isize) {
     let r = f();
     (r, PEAK.with(|p| p.get()) - start)
 }
+
+/// A one-run scenario file `dir/scenario.toml` of the adaptive law on rtr_2_0 (the paper's
+/// circle, gains and initial state; sampled at 1 kHz, RK4 at 1 ms, outputs in `dir/out`): `arm`
+/// is the body of its `[arm]` table, `extra` tables are appended.
+pub fn rtr_scenario(dir: &Path, arm: &str, t_end: f64, log_interval: f64, extra: &str) -> PathBuf {
+    let robot = root().join("robots/rtr_2_0.urdf");
+    let text = format!(
+        r#"robot = {robot:?}
+output = {out:?}
+
+[[runs]]
+name = "adaptive"
+algorithm = "adaptive"
+
+[trajectory]
+kind = "circle"
+radius = 10.0
+rate = 1.0
+
+[arm]
+{arm}
+
+[initial]
+root_pose = [-0.8, -10.4, -0.3]
+arm = [1.0707963267948966, 0.7, 2.0707963267948966]
+eta = [5.5, 4.5]
+
+[dynamic]
+lambda = 2.0
+k0_wheels = 300.0
+k0_arm = 20.0
+gamma = 1.0
+params = "base"
+guess_factor = 0.6
+
+[simulation]
+timing = "sampled"
+control_rate = 1000.0
+t_end = {t_end:?}
+integrator = "rk4"
+dt = 1e-3
+log_interval = {log_interval:?}
+
+{extra}
+"#,
+        robot = robot.display().to_string(),
+        out = dir.join("out").display().to_string()
+    );
+    let p = dir.join("scenario.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
