@@ -8,7 +8,18 @@
 use mm_codegen::eval::Tape;
 use mm_codegen::model::FormTapes;
 use mm_codegen::Model;
-use mm_runtime::{Dims, ParamSet, PlatformGeometry, RobotModel};
+use mm_codegen::actuation::Term;
+use mm_runtime::{ActuatorParam, ActuatorTerm, Dims, ParamSet, PlatformGeometry, RobotModel};
+
+/// The runtime's name of a generator's friction term.
+pub fn actuator_term(t: Term) -> ActuatorTerm {
+    match t {
+        Term::Viscous => ActuatorTerm::Viscous,
+        Term::Coulomb => ActuatorTerm::Coulomb,
+        Term::Offset => ActuatorTerm::Offset,
+        Term::Armature => ActuatorTerm::Armature,
+    }
+}
 
 fn leak(names: &[String]) -> Vec<&'static str> {
     names
@@ -34,15 +45,18 @@ pub struct EvaluatedModel {
     effort_limits: Vec<f64>,
     velocity_limits: Vec<f64>,
     position_limits: Vec<[f64; 2]>,
+    actuator_params: Vec<ActuatorParam>,
     tapes: FormTapes,
-    // Gbar, Q*, C*, D*, B*, C_k and Y_k (standard parameters) in one tape.
+    // Gbar, Q*, C*, D*, F*, B*, C_k and Y_k (standard parameters) in one tape.
     all: Tape,
     // Y_k a, Y_k^T e_z (standard parameters) and B* in one tape.
     control: Tape,
 }
 
 /// The quantities of [`EvaluatedModel::eval_all`], in its output order.
-pub const ALL_QUANTITIES: [&str; 7] = ["G", "Q_star", "C_star", "D_star", "B_star", "C_k", "Y_k"];
+pub const ALL_QUANTITIES: [&str; 8] = [
+    "G", "Q_star", "C_star", "D_star", "F_star", "B_star", "C_k", "Y_k",
+];
 
 impl EvaluatedModel {
     /// Compiles the tapes of a generated model.
@@ -75,6 +89,14 @@ impl EvaluatedModel {
             effort_limits: m.effort_limits(),
             velocity_limits: m.velocity_limits(),
             position_limits: m.position_limits(),
+            actuator_params: m
+                .actuator_params()
+                .iter()
+                .map(|a| ActuatorParam {
+                    z: a.z,
+                    term: actuator_term(a.term),
+                })
+                .collect(),
             platform: PlatformGeometry {
                 radius: pl.radius,
                 track: pl.track,
@@ -105,8 +127,9 @@ impl EvaluatedModel {
     }
 
     /// Every quantity of [`ALL_QUANTITIES`] at one state in one evaluation, concatenated
-    /// row-major into `out`: Gbar (N x NZ), Q*, C*, D*, B*, C_k, and Y_k (NZ x P) in `set`
-    /// (with e_z), for standard parameters `a`. `out` needs `N NZ + 4 NZ^2 + NZ + NZ P` entries.
+    /// row-major into `out`: Gbar (N x NZ), Q*, C*, D*, F*, B*, C_k, and Y_k (NZ x P) in `set`
+    /// (with e_z), for standard parameters `a`. `out` needs `N NZ + 3 NZ^2 + 2 NZ + NZ P`
+    /// entries.
     #[allow(clippy::too_many_arguments)]
     pub fn eval_all(
         &self,
@@ -212,6 +235,9 @@ impl RobotModel for EvaluatedModel {
     fn position_limits(&self) -> &[[f64; 2]] {
         &self.position_limits
     }
+    fn actuator_params(&self) -> &[ActuatorParam] {
+        &self.actuator_params
+    }
     fn base_map(&self) -> &[f64] {
         &self.base_map
     }
@@ -232,6 +258,10 @@ impl RobotModel for EvaluatedModel {
     fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
         let l = self.tapes.layout();
         self.eval("D_star", &[(0, q), (l.a(), a)], out);
+    }
+    fn f_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
+        let l = self.tapes.layout();
+        self.eval("F_star", &[(0, q), (l.z(), z), (l.a(), a)], out);
     }
     fn b_star(&self, q: &[f64], out: &mut [f64]) {
         self.eval("B_star", &[(0, q)], out);

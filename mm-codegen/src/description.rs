@@ -1,6 +1,7 @@
 //! The robot description: links, joints and the platform options, as read from a URDF or from
 //! the project's JSON format, before any validation.
 
+use crate::actuation::{ActuationOptions, JointActuation};
 use std::path::PathBuf;
 
 /// A rigid transform given as a translation and roll-pitch-yaw angles (URDF convention:
@@ -118,6 +119,9 @@ pub struct Joint {
     pub velocity: Option<f64>,
     /// Mimic relation, if any.
     pub mimic: Option<Mimic>,
+    /// Friction and actuator values (URDF `<dynamics damping friction>`, and the JSON
+    /// format's offset and armature); zero when not given.
+    pub dynamics: JointActuation,
 }
 
 /// Options of the project's JSON format that steer the platform detection.
@@ -131,6 +135,8 @@ pub struct Options {
     pub lock: Vec<(String, f64)>,
     /// Continuous joints on the platform that are manipulator joints, not casters.
     pub actuated: Vec<String>,
+    /// Which friction and actuator terms the model has (none by default).
+    pub actuation: ActuationOptions,
 }
 
 /// A whole robot description.

@@ -13,7 +13,9 @@
 //!   `B* = Gbar^T B`.
 //! - Property 2: `C_k = (dQ*/dt - C* - C*^T) / 2` (docs/paper-corrections.md section 4:
 //!   identically zero for this factorization; the generator checks it and says so).
-//! - The regressor: `Y_k(zd_dot, zd, e_z, z, q) a = Q* zd_dot + C* zd + D* - C_k e_z`.
+//! - Friction and actuator terms (when enabled, [`crate::actuation`]): the armature on Q*, and
+//!   the reduced friction F*(z) on the left-hand side of model (6).
+//! - The regressor: `Y_k(zd_dot, zd, e_z, z, q) a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z`.
 
 use crate::expr::{Graph, Id};
 use crate::kinematics::{cross, dot, gbar, kinematics};
@@ -35,7 +37,7 @@ pub struct Layout {
     pub n_q: usize,
     /// Size m + p of z.
     pub n_z: usize,
-    /// Number of standard parameters P.
+    /// Number of standard parameters P: 10 per body, then the actuator parameters.
     pub n_p: usize,
 }
 
@@ -111,6 +113,12 @@ pub struct Symbolic {
     pub q_star_dot: Vec<Lin>,
     /// C_k = (dQ*/dt - C* - C*^T)/2 as derived, before the zero check.
     pub c_k: Vec<Lin>,
+    /// The armature's part of Q* (included in `q_star`), (m+p) x (m+p).
+    pub armature: Vec<Lin>,
+    /// F*(z): the reduced friction and offset forces at the rates z, m+p.
+    pub friction: Vec<Lin>,
+    /// F*(zd) at the reference rates (the regressor's), m+p.
+    pub friction_ref: Vec<Lin>,
 }
 
 /// `out = A^T X A` with `A` numeric-symbolic (rows x cols, row-major), `X` rows x rows.
@@ -161,10 +169,11 @@ fn transpose_mul(
 pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
     let n = mech.n();
     let nz = n - 3;
+    let actuators = mech.actuator_params();
     let layout = Layout {
         n_q: n,
         n_z: nz,
-        n_p: 10 * mech.bodies.len(),
+        n_p: 10 * mech.bodies.len() + actuators.len(),
     };
     let kin = kinematics(g, mech);
     let gb = gbar(g, mech);
@@ -305,8 +314,34 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
         })
         .collect();
 
-    // Reduction.
-    let q_star = congruence(g, &gb, n, nz, &mass);
+    // B selects the actuated coordinates: wheels and manipulator joints (rows 3..N).
+    let b_star: Vec<Id> = (0..nz * nz)
+        .map(|rc| {
+            let (r, c) = (rc / nz, rc % nz);
+            gb[(3 + c) * nz + r]
+        })
+        .collect();
+    let act = crate::actuation::forms(
+        g,
+        &b_star,
+        &actuators,
+        10 * mech.bodies.len(),
+        mech.actuation.coulomb_velocity,
+        layout.z(),
+        layout.zd(),
+    );
+
+    // Reduction, with the armature on Q*.
+    let q_star: Vec<Lin> = congruence(g, &gb, n, nz, &mass)
+        .iter()
+        .zip(&act.armature)
+        .map(|(q, arm)| {
+            let mut acc = LinAcc::default();
+            acc.add_lin(q, None, 1.0, g);
+            acc.add_lin(arm, None, 1.0, g);
+            acc.finish(g)
+        })
+        .collect();
     // C Gbar + Q dGbar/dt (N x nz), then Gbar^T (...).
     let mut inner = Vec::with_capacity(n * nz);
     for i in 0..n {
@@ -327,13 +362,6 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
     }
     let c_star = transpose_mul(g, &gb, n, nz, &inner, nz);
     let d_star = transpose_mul(g, &gb, n, nz, &gravity, 1);
-    // B selects the actuated coordinates: wheels and manipulator joints (rows 3..N).
-    let b_star: Vec<Id> = (0..nz * nz)
-        .map(|rc| {
-            let (r, c) = (rc / nz, rc % nz);
-            gb[(3 + c) * nz + r]
-        })
-        .collect();
 
     // dQ*/dt and C_k.
     let mut q_star_dot = Vec::with_capacity(nz * nz);
@@ -370,11 +398,15 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
         b_star,
         q_star_dot,
         c_k,
+        armature: act.armature,
+        friction: act.friction,
+        friction_ref: act.friction_ref,
     }
 }
 
 /// The regressor Y_k ((m+p) x P, row-major):
-/// `Y_k a = Q* zd_dot + C* zd + D* - C_k e_z`; `c_k` is `None` when C_k is identically zero.
+/// `Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z`; `c_k` is `None` when C_k is identically
+/// zero.
 pub fn regressor(g: &mut Graph, s: &Symbolic, c_k: Option<&[Lin]>, n_params: usize) -> Vec<Id> {
     let nz = s.layout.n_z;
     let mut y = vec![g.num(0.0); nz * n_params];
@@ -391,6 +423,7 @@ pub fn regressor(g: &mut Graph, s: &Symbolic, c_k: Option<&[Lin]>, n_params: usi
             }
         }
         acc.add_lin(&s.d_star[r], None, 1.0, g);
+        acc.add_lin(&s.friction_ref[r], None, 1.0, g);
         for (p, e) in acc.finish(g).0 {
             y[r * n_params + p as usize] = e;
         }

@@ -14,6 +14,7 @@ enum Op {
     Sin(usize),
     Cos(usize),
     Pow(usize, i32),
+    Coulomb(usize, f64),
     Mul(Box<[usize]>),
     Add(f64, Box<[(usize, f64)]>),
 }
@@ -45,6 +46,7 @@ impl Tape {
                 Node::Sin(a) => Op::Sin(slot[a.index()]),
                 Node::Cos(a) => Op::Cos(slot[a.index()]),
                 Node::Pow(a, e) => Op::Pow(slot[a.index()], *e),
+                Node::Coulomb(a, v_s) => Op::Coulomb(slot[a.index()], f64::from_bits(*v_s)),
                 Node::Mul(fs) => Op::Mul(fs.iter().map(|f| slot[f.index()]).collect()),
                 Node::Add(c, ts) => Op::Add(
                     f64::from_bits(*c),
@@ -89,6 +91,14 @@ impl Tape {
                 Op::Sin(a) => v[*a].clone().sin(),
                 Op::Cos(a) => v[*a].clone().cos(),
                 Op::Pow(a, e) => v[*a].clone().powi(*e),
+                Op::Coulomb(a, v_s) => {
+                    let x = v[*a].clone();
+                    if *v_s > 0.0 {
+                        (x / *v_s).tanh()
+                    } else {
+                        T::from(crate::expr::coulomb_value(x.re(), 0.0))
+                    }
+                }
                 Op::Mul(fs) => {
                     let mut p = v[fs[0]].clone();
                     for &f in &fs[1..] {

@@ -47,6 +47,9 @@ pub enum Node {
     Cos(Id),
     /// `base^exp` with an integer exponent other than 0 and 1.
     Pow(Id, i32),
+    /// The Coulomb friction shape of a velocity: `sign(v)` (0 at 0) when the smoothing
+    /// velocity v_s (stored as bits) is 0, `tanh(v / v_s)` otherwise.
+    Coulomb(Id, u64),
     /// A product of at least two factors (sorted, no constants, no nested products).
     Mul(Box<[Id]>),
     /// `constant + sum coef_i * term_i`, terms sorted by id, no constant or sum terms.
@@ -60,7 +63,7 @@ pub struct OpCount {
     pub adds: usize,
     /// Multiplications (a division counts as one).
     pub muls: usize,
-    /// Calls to `sin` and `cos`.
+    /// Calls to `sin`, `cos` and the Coulomb friction shape.
     pub trig: usize,
 }
 
@@ -92,6 +95,20 @@ fn bits(x: f64) -> u64 {
 
 fn val(b: u64) -> f64 {
     f64::from_bits(b)
+}
+
+/// The value of [`Node::Coulomb`]: `sign(v)` (0 at 0) for `v_s = 0`, `tanh(v / v_s)`
+/// otherwise. The emitted code calls the runtime's `math::coulomb`, the same function.
+pub fn coulomb_value(v: f64, v_s: f64) -> f64 {
+    if v_s > 0.0 {
+        (v / v_s).tanh()
+    } else if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
 }
 
 /// The arena of interned expression nodes.
@@ -142,7 +159,9 @@ impl Graph {
                     0
                 }
             }
-            Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => self.deps[a.index()],
+            Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) | Node::Coulomb(a, _) => {
+                self.deps[a.index()]
+            }
             Node::Mul(fs) => fs.iter().fold(0, |m, f| m | self.deps[f.index()]),
             Node::Add(_, ts) => ts.iter().fold(0, |m, (t, _)| m | self.deps[t.index()]),
         };
@@ -346,6 +365,15 @@ impl Graph {
         }
     }
 
+    /// The Coulomb friction shape of `v` with smoothing velocity `v_s >= 0`: `sign(v)` (0 at 0)
+    /// for `v_s = 0`, `tanh(v / v_s)` otherwise ([`coulomb_value`]).
+    pub fn coulomb(&mut self, v: Id, v_s: f64) -> Id {
+        match self.as_num(v) {
+            Some(x) => self.num(coulomb_value(x, v_s)),
+            None => self.intern(Node::Coulomb(v, bits(v_s))),
+        }
+    }
+
     /// The derivative of `id` with respect to the symbol `s` (memoized).
     pub fn diff(&mut self, id: Id, s: u32) -> Id {
         assert!(
@@ -371,6 +399,20 @@ impl Graph {
                 let sn = self.sin(a);
                 let p = self.mul(sn, da);
                 self.neg(p)
+            }
+            Node::Coulomb(a, v_s) => {
+                // d sign/dv = 0 away from 0; d tanh(v/v_s)/dv = (1 - tanh^2) / v_s.
+                let v_s = val(v_s);
+                if v_s == 0.0 {
+                    self.num(0.0)
+                } else {
+                    let da = self.diff(a, s);
+                    let c = self.intern(Node::Coulomb(a, bits(v_s)));
+                    let c2 = self.mul(c, c);
+                    let one_minus = self.linear(1.0, [(c2, -1.0)]);
+                    let t = self.mul(one_minus, da);
+                    self.scale(1.0 / v_s, t)
+                }
             }
             Node::Pow(b, e) => {
                 let db = self.diff(b, s);
@@ -422,7 +464,9 @@ impl Graph {
             }
             match self.node(id) {
                 Node::Num(_) | Node::Sym(_) => {}
-                Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => stack.push(*a),
+                Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) | Node::Coulomb(a, _) => {
+                    stack.push(*a)
+                }
                 Node::Mul(fs) => stack.extend(fs.iter().copied()),
                 Node::Add(_, ts) => stack.extend(ts.iter().map(|&(t, _)| t)),
             }
@@ -438,7 +482,7 @@ impl Graph {
     pub fn node_ops(&self, id: Id) -> OpCount {
         match self.node(id) {
             Node::Num(_) | Node::Sym(_) => OpCount::default(),
-            Node::Sin(_) | Node::Cos(_) => OpCount {
+            Node::Sin(_) | Node::Cos(_) | Node::Coulomb(..) => OpCount {
                 trig: 1,
                 ..Default::default()
             },

@@ -51,10 +51,24 @@
 //! joints on the platform that belong to the manipulator rather than to a caster; `inertials`
 //! replaces the inertial of named links of a referenced URDF; `effort` and `velocity` map joint
 //! names to actuator limits that replace the URDF's `<limit effort velocity>`.
+//!
+//! Friction and actuator terms (off unless listed, see [`crate::actuation`]): `joints[].dynamics`
+//! has `damping` (viscous f_v), `friction` (Coulomb f_c), `offset` (f_o) and `armature` (I_a),
+//! as URDF's `<dynamics damping friction>` has the first two; the top-level `actuators` block
+//! has `terms` (any of `viscous`, `coulomb`, `offset`, `armature`: the parameter columns the
+//! model gets), `coulomb_velocity` (v_s: 0 for sign(v), positive for tanh(v / v_s)) and
+//! `joints`, a map from joint names to the same four fields, replacing the description's values:
+//!
+//! ```json
+//! { "urdf": "rtr_2_0.urdf",
+//!   "actuators": { "terms": ["viscous", "coulomb", "armature"], "coulomb_velocity": 0.01,
+//!                  "joints": { "theta1": { "damping": 0.5, "friction": 1.2, "armature": 0.02 } } } }
+//! ```
 
 use crate::description::{
     Cylinder, Description, Inertial, Joint, JointKind, Link, Mimic, Options, Pose,
 };
+use crate::actuation::{ActuationOptions, JointActuation, Term, Terms};
 use crate::error::{Error, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -81,6 +95,46 @@ struct JsonDescription {
     effort: BTreeMap<String, f64>,
     #[serde(default)]
     velocity: BTreeMap<String, f64>,
+    #[serde(default)]
+    actuators: Option<JsonActuators>,
+}
+
+/// The `actuators` block: which friction and actuator terms the model has, the Coulomb
+/// smoothing, and per-joint values that replace the description's.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct JsonActuators {
+    #[serde(default)]
+    terms: Vec<String>,
+    #[serde(default)]
+    coulomb_velocity: f64,
+    #[serde(default)]
+    joints: BTreeMap<String, JsonDynamics>,
+}
+
+/// Friction and actuator values of a joint; absent fields keep the description's value.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct JsonDynamics {
+    damping: Option<f64>,
+    friction: Option<f64>,
+    offset: Option<f64>,
+    armature: Option<f64>,
+}
+
+impl JsonDynamics {
+    fn apply(&self, to: &mut JointActuation) {
+        for (t, v) in [
+            (Term::Viscous, self.damping),
+            (Term::Coulomb, self.friction),
+            (Term::Offset, self.offset),
+            (Term::Armature, self.armature),
+        ] {
+            if let Some(v) = v {
+                to.set(t, v);
+            }
+        }
+    }
 }
 
 #[derive(Deserialize, Default)]
@@ -155,6 +209,8 @@ struct JsonJoint {
     effort: Option<f64>,
     velocity: Option<f64>,
     mimic: Option<JsonMimic>,
+    #[serde(default)]
+    dynamics: JsonDynamics,
 }
 
 #[derive(Deserialize)]
@@ -279,6 +335,11 @@ pub fn parse_json(
                     multiplier: m.multiplier,
                     offset: m.offset,
                 }),
+                dynamics: {
+                    let mut d = JointActuation::default();
+                    j.dynamics.apply(&mut d);
+                    d
+                },
             });
         }
         Description {
@@ -329,13 +390,47 @@ pub fn parse_json(
             }
         }
     }
+    let actuation = match &d.actuators {
+        None => ActuationOptions::default(),
+        Some(a) => apply_actuators(&mut desc, a, path)?,
+    };
     desc.options = Options {
         drive_wheels: d.platform.drive_wheels,
         wheel_radius: d.platform.wheel_radius,
         lock: d.lock.into_iter().collect(),
         actuated: d.actuated,
+        actuation,
     };
     // Errors about the model name the JSON file, which is what the user pointed us at.
     desc.source = path.to_path_buf();
     Ok(desc)
+}
+
+/// Applies the `actuators` block: per-joint values onto the joints, and the options.
+fn apply_actuators(
+    desc: &mut Description,
+    a: &JsonActuators,
+    path: &Path,
+) -> Result<ActuationOptions> {
+    let mut terms = Terms::NONE;
+    for t in &a.terms {
+        let term: Term = t
+            .parse()
+            .map_err(|e: String| Error::invalid(path, "field 'actuators.terms'", e))?;
+        terms = terms.with(term);
+    }
+    for (joint, dynamics) in &a.joints {
+        let Some(j) = desc.joints.iter_mut().find(|j| &j.name == joint) else {
+            return Err(Error::invalid(
+                path,
+                format!("actuators.joints '{joint}'"),
+                "no joint of that name in the description",
+            ));
+        };
+        dynamics.apply(&mut j.dynamics);
+    }
+    Ok(ActuationOptions {
+        terms,
+        coulomb_velocity: a.coulomb_velocity,
+    })
 }

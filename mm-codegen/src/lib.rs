@@ -22,6 +22,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod actuation;
 pub mod base_params;
 pub mod description;
 pub mod dynamics;

@@ -5,6 +5,7 @@
 //! first, the manipulator joints in depth-first order of the description); (x, y, theta) is the
 //! planar pose of the root link's frame.
 
+use crate::actuation::{actuator_params, ActuationOptions, ActuatorParam, JointActuation, Term};
 use crate::description::{pattern_matches, Description, Inertial, JointKind, Pose};
 use crate::error::{Error, Result};
 use nalgebra::{Matrix3, Vector3};
@@ -126,6 +127,8 @@ pub struct BodyJoint {
     pub effort: Option<f64>,
     /// The largest |velocity|, if the description gives it.
     pub velocity: Option<f64>,
+    /// Friction and actuator values (used for the terms the mechanism enables).
+    pub actuation: JointActuation,
 }
 
 /// One rigid body after merging fixed and locked joints.
@@ -208,6 +211,8 @@ pub struct Mechanism {
     pub platform: Platform,
     /// Locked joints.
     pub locked: Vec<LockedJoint>,
+    /// The friction and actuator terms of the actuated joints.
+    pub actuation: ActuationOptions,
     /// Problems that do not invalidate the model (such as a part with an invalid inertia
     /// merged into a valid body).
     pub warnings: Vec<String>,
@@ -228,6 +233,20 @@ impl Mechanism {
     /// gives none.
     pub fn effort_limits(&self) -> Vec<f64> {
         self.z_limit(|j| j.effort)
+    }
+
+    /// The actuator parameters (friction and armature), in the order they follow the inertial
+    /// parameters: joint by joint in z order, each joint's enabled terms in order.
+    pub fn actuator_params(&self) -> Vec<ActuatorParam> {
+        actuator_params(self.n() - 3, self.actuation.terms)
+    }
+
+    /// The description's value of an actuator parameter.
+    pub fn actuator_value(&self, p: ActuatorParam) -> f64 {
+        self.bodies[1 + p.z]
+            .joint
+            .as_ref()
+            .map_or(0.0, |j| j.actuation.value(p.term))
     }
 
     /// The velocity limit per entry of z, infinite where the description gives none.
@@ -460,6 +479,14 @@ fn mimic_value(
 /// Builds the mechanism of a description, validating it on the way.
 pub fn build(desc: &Description) -> Result<Mechanism> {
     let path = desc.source.as_path();
+    let v_s = desc.options.actuation.coulomb_velocity;
+    if !v_s.is_finite() || v_s < 0.0 {
+        return Err(Error::invalid(
+            path,
+            "actuators.coulomb_velocity",
+            format!("{v_s}: must be a finite number >= 0 (0 for sign(v))"),
+        ));
+    }
 
     // Links: unique names, finite numbers, valid mass properties.
     let mut link_index: HashMap<&str, usize> = HashMap::new();
@@ -581,6 +608,17 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                     path,
                     el,
                     format!("invalid limits [{lo}, {hi}]"),
+                ));
+            }
+        }
+        for t in Term::ALL {
+            let v = j.dynamics.value(t);
+            if !v.is_finite() || (t.non_negative() && v < 0.0) {
+                let bound = if t.non_negative() { " >= 0" } else { "" };
+                return Err(Error::invalid(
+                    path,
+                    el.clone(),
+                    format!("{} = {v}: must be a finite number{bound}", t.field()),
                 ));
             }
         }
@@ -1157,6 +1195,7 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
                     limits: j.limits,
                     effort: j.effort,
                     velocity: j.velocity,
+                    actuation: j.dynamics,
                 }),
                 links: vec![j.child.clone()],
                 params: [0.0; 10],
@@ -1309,6 +1348,7 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
         coords,
         platform,
         locked,
+        actuation: desc.options.actuation,
         warnings,
     })
 }

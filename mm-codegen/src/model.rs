@@ -82,7 +82,8 @@ pub struct Model {
     pub c_k_expr: Vec<Id>,
     /// Y_k in the standard parameters ((m+p) x P, row-major).
     pub y_k: Vec<Id>,
-    /// Names of the standard parameters (`body.m`, `body.mx`, ..., `body.Izz`).
+    /// Names of the standard parameters (`body.m`, `body.mx`, ..., `body.Izz`, then the
+    /// actuator parameters `joint.fv`, `joint.fc`, `joint.fo`, `joint.Ia`).
     pub param_names: Vec<String>,
     /// The description's values of the standard parameters.
     pub param_values: Vec<f64>,
@@ -140,6 +141,8 @@ pub struct Evaluation<T> {
     pub c_star: Vec<T>,
     /// D*, m+p.
     pub d_star: Vec<T>,
+    /// F*(z): the reduced friction and offset forces, m+p.
+    pub f_star: Vec<T>,
     /// B*, (m+p) x (m+p).
     pub b_star: Vec<T>,
     /// C_k, (m+p) x (m+p).
@@ -154,7 +157,7 @@ pub struct Evaluator {
     layout: Layout,
     // Output ranges of each quantity in the tape's outputs, with the parameter of each output.
     gbar: Vec<usize>,
-    lin: [Vec<Vec<(u32, usize)>>; 4],
+    lin: [Vec<Vec<(u32, usize)>>; 5],
     b_star: Vec<usize>,
     y_k: Vec<usize>,
     y_cols: usize,
@@ -184,6 +187,7 @@ impl Evaluator {
             c_star: lin(1),
             d_star: lin(2),
             c_k: lin(3),
+            f_star: lin(4),
             b_star: pick(&self.b_star),
             y_k: pick(&self.y_k),
         }
@@ -307,6 +311,11 @@ impl Model {
                 param_names.push(format!("{}.{}", b.name, s));
                 param_values.push(v);
             }
+        }
+        let z_names = mechanism.z_names();
+        for ap in mechanism.actuator_params() {
+            param_names.push(format!("{}.{}", z_names[ap.z], ap.term.suffix()));
+            param_values.push(mechanism.actuator_value(ap));
         }
         let n_params = param_names.len();
 
@@ -462,12 +471,13 @@ impl Model {
             .iter()
             .map(|&id| push(id, &mut roots))
             .collect();
-        let mut lin: [Vec<Vec<(u32, usize)>>; 4] = Default::default();
+        let mut lin: [Vec<Vec<(u32, usize)>>; 5] = Default::default();
         for (k, q) in [
             &self.sym.q_star,
             &self.sym.c_star,
             &self.sym.d_star,
             &self.c_k,
+            &self.sym.friction,
         ]
         .into_iter()
         .enumerate()
@@ -514,7 +524,7 @@ impl Model {
     }
 
     /// Operation counts of the fused functions (shared subexpressions counted once in each):
-    /// `control_terms` (Y_k a, Y_k^T e_z, B*) and `step_terms` (Gbar, Q*, C*, D*, B*, Y_k), for
+    /// `control_terms` (Y_k a, Y_k^T e_z, B*) and `step_terms` (Gbar, Q*, C*, D*, F*, B*, Y_k), for
     /// the closed forms, the recursive ones (when they apply) and the emitted ones.
     pub fn fused_op_counts(&self) -> Vec<FusedOps> {
         let g = &self.graph;
@@ -536,6 +546,7 @@ impl Model {
                 .chain(&f.q_star)
                 .chain(&f.c_star)
                 .chain(&f.d_star)
+                .chain(&f.f_star)
                 .chain(&self.sym.b_star)
                 .chain(&f.y_k)
                 .copied()

@@ -49,18 +49,22 @@ pub struct Forms {
     pub c_star: Vec<Id>,
     /// D*(q, a), NZ.
     pub d_star: Vec<Id>,
+    /// F*(z, a): the reduced friction and offset forces, NZ.
+    pub f_star: Vec<Id>,
     /// Y_k(zd_dot, zd, e_z, z, q), NZ x P (standard parameters).
     pub y_k: Vec<Id>,
-    /// Y_k a = Q* zd_dot + C* zd + D* - C_k e_z, NZ.
+    /// Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z, NZ.
     pub y_a: Vec<Id>,
     /// Y_k^T e_z, P.
     pub y_t_e: Vec<Id>,
-    /// The forward dynamics zdot = Q*^-1 (B* u - C* z - D*), NZ.
+    /// The forward dynamics zdot = Q*^-1 (B* u - C* z - D* - F*(z)), NZ.
     pub zdot: Vec<Id>,
 }
 
 /// The quantities of [`Forms`], by name, in order.
-pub const QUANTITIES: [&str; 7] = ["Q_star", "C_star", "D_star", "Y_k", "Y_a", "Y_t_e", "zdot"];
+pub const QUANTITIES: [&str; 8] = [
+    "Q_star", "C_star", "D_star", "F_star", "Y_k", "Y_a", "Y_t_e", "zdot",
+];
 
 impl Forms {
     /// The expressions of a quantity of [`QUANTITIES`].
@@ -69,6 +73,7 @@ impl Forms {
             "Q_star" => &self.q_star,
             "C_star" => &self.c_star,
             "D_star" => &self.d_star,
+            "F_star" => &self.f_star,
             "Y_k" => &self.y_k,
             "Y_a" => &self.y_a,
             "Y_t_e" => &self.y_t_e,
@@ -82,6 +87,7 @@ impl Forms {
             "Q_star" => &mut self.q_star,
             "C_star" => &mut self.c_star,
             "D_star" => &mut self.d_star,
+            "F_star" => &mut self.f_star,
             "Y_k" => &mut self.y_k,
             "Y_a" => &mut self.y_a,
             "Y_t_e" => &mut self.y_t_e,
@@ -153,6 +159,7 @@ pub fn closed_forms(g: &mut Graph, s: &Symbolic, y_k: &[Id]) -> Forms {
     let q_star: Vec<Id> = s.q_star.iter().map(|x| lin_expr(g, x, l)).collect();
     let c_star: Vec<Id> = s.c_star.iter().map(|x| lin_expr(g, x, l)).collect();
     let d_star: Vec<Id> = s.d_star.iter().map(|x| lin_expr(g, x, l)).collect();
+    let f_star: Vec<Id> = s.friction.iter().map(|x| lin_expr(g, x, l)).collect();
     let a = syms(g, l.a(), p);
     let e = syms(g, l.e_z(), nz);
     let z = syms(g, l.z(), nz);
@@ -170,16 +177,15 @@ pub fn closed_forms(g: &mut Graph, s: &Symbolic, y_k: &[Id]) -> Forms {
         .collect();
     let bu = b_times_u(g, &s.b_star, l);
     let rhs = minus_mat_vec(g, &bu, &c_star, &z);
-    let rhs: Vec<Id> = rhs
-        .iter()
-        .zip(&d_star)
-        .map(|(&r, &d)| g.sub(r, d))
+    let rhs: Vec<Id> = (0..nz)
+        .map(|r| g.linear(0.0, [(rhs[r], 1.0), (d_star[r], -1.0), (f_star[r], -1.0)]))
         .collect();
     let zdot = recursive::ldlt_solve(g, &q_star, &rhs);
     Forms {
         q_star,
         c_star,
         d_star,
+        f_star,
         y_k: y_k.to_vec(),
         y_a,
         y_t_e,
@@ -199,7 +205,26 @@ pub fn recursive_forms(g: &mut Graph, mech: &Mechanism, s: &Symbolic) -> Forms {
     let zdd = syms(g, l.zd_dot(), nz);
     let e = syms(g, l.e_z(), nz);
     let zero = vec![g.num(0.0); nz];
-    let q_star = recursive::mass_matrix(g, &tree, &xf, &inertia);
+    let q_star: Vec<Id> = recursive::mass_matrix(g, &tree, &xf, &inertia)
+        .into_iter()
+        .zip(&s.armature)
+        .map(|(q, arm)| {
+            let arm = lin_expr(g, arm, l);
+            g.add(q, arm)
+        })
+        .collect();
+    // The actuator terms of the regressor, `armature zd_dot + F*(zd)`, parameter-linear.
+    let act_ref: Vec<Lin> = (0..nz)
+        .map(|r| {
+            let mut acc = crate::linear::LinAcc::default();
+            for c in 0..nz {
+                acc.add_lin(&s.armature[r * nz + c], Some(zdd[c]), 1.0, g);
+            }
+            acc.add_lin(&s.friction_ref[r], None, 1.0, g);
+            acc.finish(g)
+        })
+        .collect();
+    let f_star: Vec<Id> = s.friction.iter().map(|x| lin_expr(g, x, l)).collect();
     let mut c_cols = Vec::with_capacity(nz);
     for col in 0..nz {
         let unit: Vec<Id> = (0..nz)
@@ -211,17 +236,42 @@ pub fn recursive_forms(g: &mut Graph, mech: &Mechanism, s: &Symbolic) -> Forms {
     }
     let c_star = (0..nz * nz).map(|k| c_cols[k % nz][k / nz]).collect();
     let d_star = recursive::rnea(g, &tree, &xf, &zero, &zero, &zero, true, &inertia);
-    let y_k = recursive::regressor(g, &tree, &xf, &z, &zd, &zdd);
-    let y_a = recursive::rnea(g, &tree, &xf, &z, &zd, &zdd, true, &inertia);
-    let y_t_e = recursive::regressor_transpose_times(g, &tree, &xf, &z, &zd, &zdd, &e);
+    // The inertial columns by recursion, the actuator columns from act_ref.
+    let inertial = 10 * tree.bodies.len();
+    let y_inertial = recursive::regressor(g, &tree, &xf, &z, &zd, &zdd);
+    let mut y_k = Vec::with_capacity(nz * l.n_p);
+    for (r, act) in act_ref.iter().enumerate() {
+        y_k.extend_from_slice(&y_inertial[r * inertial..(r + 1) * inertial]);
+        for j in inertial..l.n_p {
+            y_k.push(act.coef(j as u32).unwrap_or_else(|| g.num(0.0)));
+        }
+    }
+    let y_a: Vec<Id> = recursive::rnea(g, &tree, &xf, &z, &zd, &zdd, true, &inertia)
+        .into_iter()
+        .zip(&act_ref)
+        .map(|(y, act)| {
+            let act = lin_expr(g, act, l);
+            g.add(y, act)
+        })
+        .collect();
+    let mut y_t_e = recursive::regressor_transpose_times(g, &tree, &xf, &z, &zd, &zdd, &e);
+    for j in inertial..l.n_p {
+        let terms: Vec<Id> = (0..nz)
+            .filter_map(|r| act_ref[r].coef(j as u32).map(|c| g.mul(c, e[r])))
+            .collect();
+        y_t_e.push(g.sum(terms));
+    }
     let h = recursive::rnea(g, &tree, &xf, &z, &z, &zero, true, &inertia);
     let bu = b_times_u(g, &s.b_star, l);
-    let rhs: Vec<Id> = bu.iter().zip(&h).map(|(&b, &h)| g.sub(b, h)).collect();
+    let rhs: Vec<Id> = (0..nz)
+        .map(|r| g.linear(0.0, [(bu[r], 1.0), (h[r], -1.0), (f_star[r], -1.0)]))
+        .collect();
     let zdot = recursive::ldlt_solve(g, &q_star, &rhs);
     Forms {
         q_star,
         c_star,
         d_star,
+        f_star,
         y_k,
         y_a,
         y_t_e,

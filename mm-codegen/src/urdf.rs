@@ -7,6 +7,7 @@
 //! where numbers belong (reporting the link or joint and the line). What passes those checks and
 //! still fails in `urdf-rs` is reported with its own message, on one line.
 
+use crate::actuation::JointActuation;
 use crate::description::{Cylinder, Description, Inertial, Joint, JointKind, Link, Mimic, Pose};
 use crate::error::{Error, Result};
 use std::path::Path;
@@ -89,6 +90,15 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<Description> {
                     multiplier: m.multiplier.unwrap_or(1.0),
                     offset: m.offset.unwrap_or(0.0),
                 }),
+                dynamics: j
+                    .dynamics
+                    .as_ref()
+                    .map(|d| JointActuation {
+                        damping: d.damping,
+                        friction: d.friction,
+                        ..Default::default()
+                    })
+                    .unwrap_or_default(),
             }
         })
         .collect();

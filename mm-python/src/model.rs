@@ -237,7 +237,7 @@ impl NativeModel {
         self.inspect_json.clone()
     }
 
-    /// Gbar, Q*, C*, D*, B*, C_k and Y_k (with e_z = z - zd, Y_k in `params`) at each state.
+    /// Gbar, Q*, C*, D*, F*, B*, C_k and Y_k (with e_z = z - zd, Y_k in `params`) at each state.
     #[pyo3(signature = (q, z, zd, zd_dot, params=None))]
     fn eval<'py>(
         &self,
@@ -267,6 +267,7 @@ impl NativeModel {
             ("Q_star", vec![nz, nz]),
             ("C_star", vec![nz, nz]),
             ("D_star", vec![nz]),
+            ("F_star", vec![nz]),
             ("B_star", vec![nz, nz]),
             ("C_k", vec![nz, nz]),
             ("Y_k", vec![nz, p]),
@@ -288,6 +289,8 @@ impl NativeModel {
             robot.c_star(qi, zi, a, cs);
             let (ds, out) = out.split_at_mut(nz);
             robot.d_star(qi, a, ds);
+            let (fs, out) = out.split_at_mut(nz);
+            robot.f_star(qi, zi, a, fs);
             let (bs, out) = out.split_at_mut(nz * nz);
             robot.b_star(qi, bs);
             let (ck, yk) = out.split_at_mut(nz * nz);

@@ -37,6 +37,9 @@ pub mod sim;
 #[cfg(feature = "std")]
 pub mod study;
 
-pub use model::{fixed, ControlTerms, Dims, ParamSet, PlatformGeometry, RobotModel, StepTerms};
+pub use model::{
+    fixed, ActuatorParam, ActuatorTerm, ControlTerms, Dims, ParamSet, PlatformGeometry, RobotModel,
+    StepTerms,
+};
 pub use nalgebra;
 pub use real::Real;

@@ -33,3 +33,18 @@ pub fn powi(x: f64, n: u32) -> f64 {
     }
     r
 }
+
+/// The Coulomb friction shape of a velocity v: `sign(v)` (0 at v = 0) for a smoothing velocity
+/// `v_s = 0`, `tanh(v / v_s)` for `v_s > 0`.
+#[inline(always)]
+pub fn coulomb(v: f64, v_s: f64) -> f64 {
+    if v_s > 0.0 {
+        libm::tanh(v / v_s)
+    } else if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}

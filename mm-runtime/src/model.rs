@@ -54,9 +54,38 @@ pub struct PlatformGeometry {
     pub axle_midpoint: [f64; 3],
 }
 
+/// One friction or actuator term of an actuated joint (the parameter's meaning).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ActuatorTerm {
+    /// Viscous friction f_v: `f_v v` (N m s/rad or N s/m).
+    Viscous,
+    /// Coulomb friction f_c: `f_c sign(v)`, or `f_c tanh(v / v_s)` (N m or N).
+    Coulomb,
+    /// A constant offset f_o (N m or N).
+    Offset,
+    /// Reflected rotor inertia I_a: `I_a qdd` on the joint (kg m^2 or kg).
+    Armature,
+}
+
+impl ActuatorTerm {
+    /// Whether a physical value is non-negative (every term but the offset).
+    pub fn non_negative(self) -> bool {
+        self != ActuatorTerm::Offset
+    }
+}
+
+/// One friction or actuator parameter: the actuated joint (its entry of z) and the term.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ActuatorParam {
+    /// Index of the joint in z.
+    pub z: usize,
+    /// The term.
+    pub term: ActuatorTerm,
+}
+
 /// Every model term of one adaptive control step, as the emitted `step_terms` functions compute
 /// them in one evaluation that shares trigonometry and subexpressions across the quantities:
-/// Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), B*(q) and the regressor
+/// Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), F*(q, z, a), B*(q) and the regressor
 /// Y_k(zd_dot, zd, e_z, z, q) (`PY` columns: the standard or the base parameters).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepTerms<const N: usize, const NZ: usize, const PY: usize> {
@@ -68,9 +97,11 @@ pub struct StepTerms<const N: usize, const NZ: usize, const PY: usize> {
     pub c_star: SMatrix<f64, NZ, NZ>,
     /// D*(q, a): the reduced gravity vector.
     pub d_star: SVector<f64, NZ>,
+    /// F*(q, z, a): the reduced friction and offset forces (zero without friction terms).
+    pub f_star: SVector<f64, NZ>,
     /// B*(q): the reduced input matrix.
     pub b_star: SMatrix<f64, NZ, NZ>,
-    /// Y_k(zd_dot, zd, e_z, z, q): Y_k a = Q* zd_dot + C* zd + D* - C_k e_z.
+    /// Y_k(zd_dot, zd, e_z, z, q): Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z.
     pub y_k: SMatrix<f64, NZ, PY>,
 }
 
@@ -81,6 +112,7 @@ impl<const N: usize, const NZ: usize, const PY: usize> Default for StepTerms<N, 
             q_star: SMatrix::zeros(),
             c_star: SMatrix::zeros(),
             d_star: SVector::zeros(),
+            f_star: SVector::zeros(),
             b_star: SMatrix::zeros(),
             y_k: SMatrix::zeros(),
         }
@@ -126,9 +158,12 @@ impl<const NZ: usize, const P: usize> ControlTerms<NZ, P> {
 }
 
 /// A mobile manipulator's reduced dynamics, model (6)-(7) of the paper:
-/// `Q*(q) zdot + C*(q, z) z + D*(q) = B*(q) u`, `qdot = Gbar(q) z`.
+/// `Q*(q) zdot + C*(q, z) z + D*(q) + F*(q, z) = B*(q) u`, `qdot = Gbar(q) z`, where F* holds
+/// the friction and offset forces of the actuated joints when the model has those terms (and is
+/// zero otherwise).
 ///
-/// All matrices are row-major. `a` is a standard parameter vector.
+/// All matrices are row-major. `a` is a standard parameter vector: 10 inertial parameters per
+/// body, then the friction and actuator parameters ([`RobotModel::actuator_params`]).
 pub trait RobotModel {
     /// The robot's name.
     fn name(&self) -> &str;
@@ -157,12 +192,14 @@ pub trait RobotModel {
     fn c_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]);
     /// D*(q, a), m+p.
     fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]);
+    /// F*(q, z, a), m+p: the reduced friction and offset forces.
+    fn f_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]);
     /// B*(q), (m+p) x (m+p).
     fn b_star(&self, q: &[f64], out: &mut [f64]);
     /// C_k(q, z, a), (m+p) x (m+p): dQ*/dt = (C* + C_k) + (C* + C_k)^T.
     fn c_k(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]);
     /// Y_k(zd_dot, zd, e_z, z, q), (m+p) x P in the given parameter set:
-    /// `Y_k a = Q* zd_dot + C* zd + D* - C_k e_z`.
+    /// `Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z`.
     #[allow(clippy::too_many_arguments)]
     fn y_k(
         &self,
@@ -191,7 +228,7 @@ pub trait RobotModel {
         y_t_e: &mut [f64],
         b_star: &mut [f64],
     );
-    /// The reduced forward dynamics `zdot = Q*^-1 (B* u - C* z - D*)` for standard parameters
+    /// The reduced forward dynamics `zdot = Q*^-1 (B* u - C* z - D* - F*)` for standard parameters
     /// `a` and torques `u` (NZ).
     fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]);
     /// The largest |u_i| per entry of z (N m or N), from the description's effort limits;
@@ -207,6 +244,11 @@ pub trait RobotModel {
     /// `[lower, upper]` per entry of q, from the description's joint limits; infinite for the
     /// platform pose, the wheels and unlimited joints. Empty: no limits known.
     fn position_limits(&self) -> &[[f64; 2]] {
+        &[]
+    }
+    /// The friction and actuator parameters, the last entries of the standard parameters, in
+    /// order. Empty: the model has none (the default).
+    fn actuator_params(&self) -> &[ActuatorParam] {
         &[]
     }
 }

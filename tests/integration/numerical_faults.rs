@@ -116,6 +116,9 @@ impl RobotModel for BadInput {
     fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
         Rtr20.d_star(q, a, out)
     }
+    fn f_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
+        Rtr20.f_star(q, z, a, out)
+    }
     fn b_star(&self, q: &[f64], out: &mut [f64]) {
         Rtr20.b_star(q, out);
         for v in &mut out[..5] {

@@ -64,6 +64,9 @@ impl<'a> FnEmitter<'a> {
                 };
                 format!("{f}({})", self.atom(*a))
             }
+            Node::Coulomb(v, v_s) => {
+                format!("coulomb({}, {})", self.atom(*v), lit(f64::from_bits(*v_s)))
+            }
             Node::Pow(b, e) => {
                 let b = self.atom(*b);
                 let n = e.unsigned_abs() as usize;
@@ -180,7 +183,9 @@ impl<'a> FnEmitter<'a> {
                     Unit::Pair(a, _, _) => vec![*a],
                     Unit::One(id) => match self.g.node(*id) {
                         Node::Num(_) | Node::Sym(_) => vec![],
-                        Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) => vec![*a],
+                        Node::Sin(a) | Node::Cos(a) | Node::Pow(a, _) | Node::Coulomb(a, _) => {
+                            vec![*a]
+                        }
                         Node::Mul(fs) => fs.to_vec(),
                         Node::Add(_, ts) => ts.iter().map(|&(t, _)| t).collect(),
                     },
@@ -262,7 +267,7 @@ impl<'a> FnEmitter<'a> {
 
 /// Whether emitted statements call the math shims.
 pub(crate) fn uses_math(code: &str) -> bool {
-    ["sin(", "cos(", "sin_cos(", "powi("]
+    ["sin(", "cos(", "sin_cos(", "powi(", "coulomb("]
         .iter()
         .any(|f| code.contains(f))
 }

@@ -164,10 +164,11 @@ fn specs(model: &Model, gr: &Groups) -> Vec<Spec> {
         spec("q_star", "Q*(q, a) = Gbar^T Q Gbar: the reduced inertia matrix of model (6).", &["q", "a"], nz, nz, &f.q_star),
         spec("c_star", "C*(q, z, a) = Gbar^T (C Gbar + Q dGbar/dt): the reduced Coriolis matrix of model (6), C from Christoffel symbols (with the Q21 dG/dt term of the lower-left block).", &["q", "z", "a"], nz, nz, &f.c_star),
         spec("d_star", "D*(q, a) = Gbar^T D: the reduced gravity vector of model (6).", &["q", "a"], nz, 1, &f.d_star),
+        spec("f_star", "F*(q, z, a) = B* (f_v v + f_c s(v) + f_o), v = B*^T z: the reduced friction and offset forces of the actuated joints (zero without friction terms); model (6) reads Q* zdot + C* z + D* + F* = B* u.", &["q", "z", "a"], nz, 1, &f.f_star),
         spec("b_star", "B*(q) = Gbar^T B: the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r).", &["q"], nz, nz, &model.sym.b_star),
         spec("c_k", "C_k(q, z, a): the Property 2 correction, dQ*/dt = (C* + C_k) + (C* + C_k)^T.", &["q", "z", "a"], nz, nz, c_k),
-        spec("y_k", "Y_k(zd_dot, zd, e_z, z, q) in the standard parameters: Y_k a = Q* zd_dot + C* zd + D* - C_k e_z (paper section 2.2).", &["zd_dot", "zd", "e_z", "z", "q"], nz, p, &f.y_k),
-        spec("plant_terms", "The reduced forward dynamics of the plant, zdot = Q*(q, a)^-1 (B*(q) u - C*(q, z, a) z - D*(q, a)) (model (6)), the solve by an unrolled LDL^T factorization of Q*. A Q* that is not positive definite (a physically impossible a) gives non-finite values.", &["q", "z", "a", "u"], nz, 1, &f.zdot),
+        spec("y_k", "Y_k(zd_dot, zd, e_z, z, q) in the standard parameters: Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z (paper section 2.2, with the friction terms at the reference rates).", &["zd_dot", "zd", "e_z", "z", "q"], nz, p, &f.y_k),
+        spec("plant_terms", "The reduced forward dynamics of the plant, zdot = Q*(q, a)^-1 (B*(q) u - C*(q, z, a) z - D*(q, a) - F*(q, z, a)) (model (6)), the solve by an unrolled LDL^T factorization of Q*. A Q* that is not positive definite (a physically impossible a) gives non-finite values.", &["q", "z", "a", "u"], nz, 1, &f.zdot),
     ]
 }
 
@@ -366,6 +367,7 @@ fn emit_base_variants(out: &mut String, model: &Model, rt: &str) {
         out.q_star = full.q_star;
         out.c_star = full.c_star;
         out.d_star = full.d_star;
+        out.f_star = full.f_star;
         out.b_star = full.b_star;
         for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {{
             out.y_k.set_column(j, &full.y_k.column(c));
@@ -439,7 +441,7 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
     };
     let step = Fused {
         name: "step_terms",
-        doc: "Every model term of one adaptive control step in one evaluation, the regressor in the standard parameters: Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), B*(q) and Y_k(zd_dot, zd, e_z, z, q) (model (6)-(7), section 2.2). Equal to the separate functions; faster, because trigonometry and subexpressions shared by the quantities are computed once.",
+        doc: "Every model term of one adaptive control step in one evaluation, the regressor in the standard parameters: Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), F*(q, z, a), B*(q) and Y_k(zd_dot, zd, e_z, z, q) (model (6)-(7), section 2.2). Equal to the separate functions; faster, because trigonometry and subexpressions shared by the quantities are computed once.",
         inputs: gr.pick(&["q", "z", "zd", "zd_dot", "e_z", "a"]),
         ty: format!("{rt}::StepTerms<{n}, {nz}, {p}>"),
         parts: vec![
@@ -447,6 +449,7 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
             ("q_star", by("q_star")),
             ("c_star", by("c_star")),
             ("d_star", by("d_star")),
+            ("f_star", by("f_star")),
             ("b_star", by("b_star")),
             ("y_k", by("y_k")),
         ],
@@ -454,7 +457,7 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
     emit_fused(&mut out, &mut helpers, model, &step, opts);
     let control = Fused {
         name: "control_terms",
-        doc: "The product forms of one adaptive control step (Theorem 1), without forming a matrix of NZ x P: y_a = Y_k(zd_dot, zd, e_z, z, q) a_hat = Q* zd_dot + C* zd + D* - C_k e_z, y_t_e = Y_k^T e_z (the adaptation law (13) is -Gamma^-1 y_t_e) in the standard parameters, and B*(q).",
+        doc: "The product forms of one adaptive control step (Theorem 1), without forming a matrix of NZ x P: y_a = Y_k(zd_dot, zd, e_z, z, q) a_hat = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z, y_t_e = Y_k^T e_z (the adaptation law (13) is -Gamma^-1 y_t_e) in the standard parameters, and B*(q).",
         inputs: gr.pick(&["q", "z", "zd", "zd_dot", "e_z", "a"]),
         ty: format!("{rt}::ControlTerms<{nz}, {p}>"),
         parts: vec![("y_a", &y_a), ("y_t_e", &y_t_e), ("b_star", by("b_star"))],

@@ -21,6 +21,7 @@ impl {rt}::RobotModel for {ty} {{
     fn effort_limits(&self) -> &[f64] {{ &Self::EFFORT_LIMITS }}
     fn velocity_limits(&self) -> &[f64] {{ &Self::VELOCITY_LIMITS }}
     fn position_limits(&self) -> &[[f64; 2]] {{ &Self::POSITION_LIMITS }}
+    fn actuator_params(&self) -> &[{rt}::ActuatorParam] {{ &Self::ACTUATOR_PARAMS }}
     fn platform(&self) -> {rt}::PlatformGeometry {{
         {rt}::PlatformGeometry {{ radius: Self::WHEEL_RADIUS, track: Self::TRACK, velocity_map: Self::VELOCITY_MAP, axle_midpoint: Self::AXLE_MIDPOINT }}
     }}
@@ -42,6 +43,11 @@ impl {rt}::RobotModel for {ty} {{
     fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {{
         let mut o = [0.0_f64; {nz}];
         Self::d_star_into({rt}::fixed(q), {rt}::fixed(a), &mut o);
+        out[..{nz}].copy_from_slice(&o);
+    }}
+    fn f_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {{
+        let mut o = [0.0_f64; {nz}];
+        Self::f_star_into({rt}::fixed(q), {rt}::fixed(z), {rt}::fixed(a), &mut o);
         out[..{nz}].copy_from_slice(&o);
     }}
     fn b_star(&self, q: &[f64], out: &mut [f64]) {{
