@@ -43,7 +43,13 @@ ROBOTS = [
     ("tiago_no_hand", "robots/tiago_no_hand.urdf", None, ["wheel_right_joint", "wheel_left_joint"]),
     ("tiago_dual", "robots/tiago_dual.urdf", "robots/tiago_dual.json",
      ["wheel_right_joint", "wheel_left_joint"]),
+    # TIAGo with friction and actuator terms: damping and friction from the URDF's <dynamics>
+    # (as Pinocchio parses them), offsets and armatures from the JSON's "actuators" block.
+    ("tiago_friction", "robots/tiago_no_hand.urdf", "robots/tiago_friction.json",
+     ["wheel_right_joint", "wheel_left_joint"]),
 ]
+# Friction and actuator terms, in the project's parameter order, with their parameter suffixes.
+ACTUATOR_TERMS = [("viscous", "fv"), ("coulomb", "fc"), ("offset", "fo"), ("armature", "Ia")]
 
 # Tolerances of the asserted self-checks (relative: max|a-b| / max(1, max|b|)).
 TOL_ROUNDOFF = 1e-11       # identities that hold to round-off
@@ -282,10 +288,12 @@ class Robot:
                 self.param_names.append("%s.%s" % (link, s))
             values.extend(model.inertias[jid].toDynamicParameters().tolist())
         self.param_values = np.array(values)
+        self.P_inertial = len(values)
         urdf_mass = sum(float(l.find("inertial/mass").get("value"))
                         for l in self.urdf.links.values() if l.find("inertial") is not None)
         assert abs(sum(values[0::10]) - urdf_mass) < 1e-9 * urdf_mass, "total mass mismatch"
         self.total_mass = urdf_mass
+        self.setup_actuators(overrides.get("actuators"))
         self.P = len(self.param_names)
         assert len(set(self.param_names)) == self.P
 
@@ -294,6 +302,59 @@ class Robot:
         # Jacobians at theta = 0 by the general routine G_numeric; the theta dependence of G
         # is the planar rotation of the (x, y) rows (checked below by finite differences).
         self.K = self.G_numeric(np.zeros(self.N))[:3, :].copy()
+
+    def setup_actuators(self, block):
+        """Friction and actuator parameters of the actuated joints (z order, each joint's enabled
+        terms in ACTUATOR_TERMS order): viscous and Coulomb values from Pinocchio's
+        model.damping / model.friction (its URDF parser's <dynamics>), offsets and armatures
+        from the JSON block (which may also replace the first two). The armature goes into
+        model.armature, which Pinocchio's CRBA adds to the mass matrix."""
+        self.act = []  # (z index, term)
+        if block is None:
+            return
+        terms = [t for t, _ in ACTUATOR_TERMS if t in block.get("terms", [])]
+        assert len(terms) == len(block.get("terms", [])), block.get("terms")
+        assert block.get("coulomb_velocity", 0.0) == 0.0, "only sign(v) is referenced"
+        per_joint = block.get("joints", {})
+        model = self.model
+        for zi, name in enumerate(self.z_names):
+            iv = model.joints[model.getJointId(name)].idx_v
+            given = per_joint.get(name, {})
+            values = {
+                "viscous": given.get("damping", float(model.damping[iv])),
+                "coulomb": given.get("friction", float(model.friction[iv])),
+                "offset": given.get("offset", 0.0),
+                "armature": given.get("armature", 0.0),
+            }
+            model.armature[iv] = values["armature"] if "armature" in terms else 0.0
+            for t, suffix in ACTUATOR_TERMS:
+                if t in terms:
+                    self.act.append((zi, t))
+                    self.param_names.append("%s.%s" % (name, suffix))
+                    self.param_values = np.append(self.param_values, values[t])
+        self.data = model.createData()
+
+    def actuator_columns(self, zd, zd_dot, Gbar, dGbar):
+        """Regressor columns of the actuator parameters (m+p x K): Gbar^T e_i times
+        qdot_i (viscous), sign(qdot_i) (Coulomb), 1 (offset), qdd_i (armature) for the joint's
+        coordinate i, with qdot = Gbar zd and qdd = Gbar zd_dot + dGbar zd."""
+        qdot = Gbar @ zd
+        qdd = Gbar @ zd_dot + dGbar @ zd
+        cols = np.zeros((self.nz, len(self.act)))
+        for k, (zi, t) in enumerate(self.act):
+            i = 3 + zi
+            shape = {"viscous": qdot[i], "coulomb": float(np.sign(qdot[i])), "offset": 1.0,
+                     "armature": qdd[i]}[t]
+            cols[:, k] = Gbar[i, :] * shape
+        return cols
+
+    def friction_forces(self, z, Gbar):
+        """F*(z) = Gbar^T tau_f with tau_f,i = f_v qdot_i + f_c sign(qdot_i) + f_o."""
+        k0 = self.P - len(self.act)
+        zero = np.zeros(self.nz)
+        cols = self.actuator_columns(z, zero, Gbar, np.zeros_like(Gbar))
+        keep = np.array([t != "armature" for _, t in self.act], dtype=bool)
+        return cols[:, keep] @ self.param_values[k0:][keep] if keep.any() else zero
 
     # ---------------- configuration conversion ----------------
     def to_pin(self, q):
@@ -474,8 +535,11 @@ def evaluate(robot, q, z, zd, zd_dot, res):
     worst("Mdot - C - C^T (full)", rel_err(C + C.T, Mdot))
     # Pinocchio's regressor reproduces RNEA
     a_test = np.linspace(-1.0, 1.0, N)
-    worst("Y pi vs RNEA", rel_err(robot.regressor(q, qdot, a_test) @ robot.param_values,
-                                  robot.rnea(q, qdot, a_test)))
+    # (Pinocchio's RNEA adds armature * a, its regressor has the inertial columns only.)
+    arm_v = robot.model.armature[robot.perm]
+    worst("Y pi vs RNEA", rel_err(
+        robot.regressor(q, qdot, a_test) @ robot.param_values[:robot.P_inertial]
+        + arm_v * a_test, robot.rnea(q, qdot, a_test)))
 
     # --- reduced dynamics
     Q = Gbar.T @ M @ Gbar
@@ -491,19 +555,29 @@ def evaluate(robot, q, z, zd, zd_dot, res):
     assert np.linalg.eigvalsh(0.5 * (Q + Q.T))[0] > 0.0, "Q* not positive definite"
     worst("Q* - Q*^T", rel_err(Q, Q.T))
 
-    # --- regressor of the reduced model
+    # --- regressor of the reduced model (inertial columns from Pinocchio's regressor, then the
+    # actuator columns)
     w = Gbar @ zd
     Yk = Gbar.T @ (robot.regressor(q, np.zeros(N), Gbar @ zd_dot + dGbar @ zd)
                    + (robot.regressor(q, qdot + w, np.zeros(N))
                       - robot.regressor(q, qdot - w, np.zeros(N))) / 4.0)
-    direct = Q @ zd_dot + Cs @ zd + Ds
+    Yk = np.hstack([Yk, robot.actuator_columns(zd, zd_dot, Gbar, dGbar)])
+    Fs = robot.friction_forces(z, Gbar)
+    direct = Q @ zd_dot + Cs @ zd + Ds + robot.friction_forces(zd, Gbar)
     worst("Y_k a vs direct", rel_err(Yk @ robot.param_values, direct))
+    # Pinocchio's CRBA adds the armature: M - M(armature = 0) = diag(armature).
+    arm = robot.model.armature.copy()
+    robot.model.armature[:] = 0.0
+    M0 = robot.M(q)
+    robot.model.armature[:] = arm
+    worst("CRBA armature", rel_err(M - M0, np.diag(arm[robot.perm])))
 
     ev = {
         "G": Gbar[:, :].tolist(),  # Gbar = blockdiag(G, I_p), N x (m+p)
         "Q_star": Q.tolist(),
         "C_star": Cs.tolist(),
         "D_star": Ds.tolist(),
+        "F_star": Fs.tolist(),
         "B_star": Bs.tolist(),
         "C_k": Ck.tolist(),
         "Y_k": Yk.tolist(),
@@ -529,6 +603,7 @@ ASSERTED = {
     "B* vs identity": 0.0,
     "Q* - Q*^T": TOL_ROUNDOFF,
     "Y_k a vs direct": 1e-12,
+    "CRBA armature": TOL_ROUNDOFF,
 }
 
 
@@ -566,7 +641,7 @@ def run_robot(spec, out_dir):
           % (robot.N, robot.nz, robot.p, robot.P, robot.r, robot.total_mass, len(states)))
     print("   q_names: %s" % ", ".join(robot.q_names))
     print("   locked:  %s" % (", ".join(robot.locked) or "-"))
-    print("   bodies:  %s" % ", ".join(robot.param_names[i][:-2] for i in range(0, robot.P, 10)))
+    print("   bodies:  %s" % ", ".join(robot.param_names[i][:-2] for i in range(0, robot.P_inertial, 10)))
     print("   K (body-frame [u_x; u_y; theta_dot] per wheel rate): %s"
           % np.array2string(robot.K, precision=6).replace("\n", ""))
     for k, tol in ASSERTED.items():

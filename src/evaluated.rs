@@ -5,10 +5,10 @@
 //! ([`mm_codegen::model::FormTapes`]: the closed or recursive form per quantity): slower than
 //! emitted code, but without a compilation step.
 
+use mm_codegen::actuation::Term;
 use mm_codegen::eval::Tape;
 use mm_codegen::model::FormTapes;
 use mm_codegen::Model;
-use mm_codegen::actuation::Term;
 use mm_runtime::{ActuatorParam, ActuatorTerm, Dims, ParamSet, PlatformGeometry, RobotModel};
 
 /// The runtime's name of a generator's friction term.

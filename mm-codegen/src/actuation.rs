@@ -330,10 +330,22 @@ mod tests {
         assert_eq!(
             p,
             [
-                ActuatorParam { z: 0, term: Term::Viscous },
-                ActuatorParam { z: 0, term: Term::Armature },
-                ActuatorParam { z: 1, term: Term::Viscous },
-                ActuatorParam { z: 1, term: Term::Armature },
+                ActuatorParam {
+                    z: 0,
+                    term: Term::Viscous
+                },
+                ActuatorParam {
+                    z: 0,
+                    term: Term::Armature
+                },
+                ActuatorParam {
+                    z: 1,
+                    term: Term::Viscous
+                },
+                ActuatorParam {
+                    z: 1,
+                    term: Term::Armature
+                },
             ]
         );
     }

@@ -65,10 +65,10 @@
 //!                  "joints": { "theta1": { "damping": 0.5, "friction": 1.2, "armature": 0.02 } } } }
 //! ```
 
+use crate::actuation::{ActuationOptions, JointActuation, Term, Terms};
 use crate::description::{
     Cylinder, Description, Inertial, Joint, JointKind, Link, Mimic, Options, Pose,
 };
-use crate::actuation::{ActuationOptions, JointActuation, Term, Terms};
 use crate::error::{Error, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;

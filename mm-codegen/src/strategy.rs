@@ -366,6 +366,19 @@ mod tests {
     }
 
     #[test]
+    fn recursive_forms_equal_the_closed_forms_with_friction_and_armature() {
+        // Every term on TIAGo (sign Coulomb), and on rtr_2_0 with the tanh smoothing.
+        recursive_equals_closed(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../robots/tiago_friction.json"
+        ));
+        recursive_equals_closed(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../robots/rtr_2_0_friction.json"
+        ));
+    }
+
+    #[test]
     fn recursive_forms_equal_the_closed_forms_tiago() {
         recursive_equals_closed(concat!(
             env!("CARGO_MANIFEST_DIR"),

@@ -1,7 +1,8 @@
 //! The generated model against independent Pinocchio computations.
 //!
 //! The fixtures under tests/fixtures/pinocchio/ are written by scripts/pinocchio_reference.py
-//! (Pinocchio: M by CRBA, Christoffel C, RNEA-checked regressor, G from the wheel geometry). This
+//! (Pinocchio: M by CRBA, Christoffel C, RNEA-checked regressor, G from the wheel geometry, and
+//! for tiago_friction the friction forces and the armature in M). This
 //! test needs no Python: it loads each fixture, evaluates our model at the same states and
 //! compares every quantity, matching coordinates and parameters by name.
 
@@ -101,10 +102,11 @@ fn check(fixture: &str, description: &str) {
         .expect("the recursion applies (C_k = 0)");
     let l = model.layout();
     let tape = |ids: &[mm_codegen::expr::Id]| mm_codegen::eval::Tape::new(&model.graph, ids);
-    let (rq, rc, rd, ry, rya, ryte) = (
+    let (rq, rc, rd, rf, ry, rya, ryte) = (
         tape(&rec.q_star),
         tape(&rec.c_star),
         tape(&rec.d_star),
+        tape(&rec.f_star),
         tape(&rec.y_k),
         tape(&rec.y_a),
         tape(&rec.y_t_e),
@@ -153,6 +155,8 @@ fn check(fixture: &str, description: &str) {
         compare(&mut worst, "C*", &out.c_star, &cs, amax(&cs), s);
         let ds = pv(&ev["D_star"], &zp);
         compare(&mut worst, "D*", &out.d_star, &ds, amax(&ds), s);
+        let fs = pv(&ev["F_star"], &zp);
+        compare(&mut worst, "F*", &out.f_star, &fs, amax(&fs), s);
         let bs = pm(&ev["B_star"], &zp, &zp);
         compare(&mut worst, "B*", &out.b_star, &bs, amax(&bs), s);
         let ck = pm(&ev["C_k"], &zp, &zp);
@@ -175,6 +179,7 @@ fn check(fixture: &str, description: &str) {
         compare(&mut worst, "Q* (recursive)", &run(&rq), &qs, amax(&qs), s);
         compare(&mut worst, "C* (recursive)", &run(&rc), &cs, amax(&cs), s);
         compare(&mut worst, "D* (recursive)", &run(&rd), &ds, amax(&ds), s);
+        compare(&mut worst, "F* (recursive)", &run(&rf), &fs, amax(&fs), s);
         compare(&mut worst, "Y_k (recursive)", &run(&ry), &yk, amax(&yk), s);
         // The product forms against the reference regressor: Y_k a and Y_k^T e_z.
         let p = model.param_values.len();
@@ -231,4 +236,11 @@ fn tiago_no_hand_matches_pinocchio() {
 fn tiago_dual_matches_pinocchio() {
     // The JSON description adds the radius and the locks to the public URDF.
     check("tiago_dual.json", "robots/tiago_dual.json");
+}
+
+#[test]
+fn tiago_with_friction_and_armature_matches_pinocchio() {
+    // Damping and friction from the URDF's <dynamics> (Pinocchio's parser), offsets and
+    // armatures from the JSON's actuators block (Pinocchio's CRBA and RNEA add the armature).
+    check("tiago_friction.json", "robots/tiago_friction.json");
 }
