@@ -22,8 +22,9 @@
 //! (W the stacked base regressor, K the standard-to-base map, `rho = RHO` times the mean
 //! diagonal of `K^T W^T W K`: a small pull towards the description's values that fixes the
 //! directions the data does not see) by Levenberg-Marquardt from the description's parameters,
-//! with the Jacobian of `a(theta)` by central differences, body by body. Pure Rust, no solver
-//! binary.
+//! with the Jacobian of `a(theta)` by central differences, body by body. Friction and actuator
+//! parameters follow the bodies' (see `mm_codegen::actuation`): viscous, Coulomb and armature
+//! values are `exp(t)` (non-negative), offsets are free. Pure Rust, no solver binary.
 
 use nalgebra::{DMatrix, DVector, Matrix4, SymmetricEigen};
 
@@ -131,22 +132,36 @@ pub struct ConsistentFit {
     pub min_eigenvalue: f64,
 }
 
-/// Fits `a` (10 per body) to `|W K a - y|^2` (given as `h = K^T W^T W K`, `g = K^T W^T y`)
-/// with every body consistent, from `a_nom`.
-pub fn fit(h: &DMatrix<f64>, g: &DVector<f64>, a_nom: &[f64]) -> Result<ConsistentFit, String> {
+/// Smallest starting value of a non-negative friction or actuator parameter (its log is the
+/// start of the fit).
+const NON_NEGATIVE_FLOOR: f64 = 1e-8;
+
+/// Fits `a` (10 per body, then one entry per friction or actuator parameter) to
+/// `|W K a - y|^2` (given as `h = K^T W^T W K`, `g = K^T W^T y`) with every body consistent
+/// and the friction and actuator parameters flagged in `non_negative` at least 0, from `a_nom`.
+pub fn fit(
+    h: &DMatrix<f64>,
+    g: &DVector<f64>,
+    a_nom: &[f64],
+    non_negative: &[bool],
+) -> Result<ConsistentFit, String> {
     let p = a_nom.len();
-    if !p.is_multiple_of(10) || h.nrows() != p || g.len() != p {
+    let inertial = p.saturating_sub(non_negative.len());
+    if !inertial.is_multiple_of(10) || h.nrows() != p || g.len() != p {
         return Err(format!(
-            "consistent fit: {p} standard parameters, not 10 per body"
+            "consistent fit: {inertial} inertial parameters, not 10 per body"
         ));
     }
-    let bodies = p / 10;
+    let bodies = inertial / 10;
     let rho = RHO * (0..p).map(|i| h[(i, i)]).sum::<f64>() / p as f64;
     let nom = DVector::from_column_slice(a_nom);
+    let actuator = |k: usize, t: f64| if non_negative[k] { t.exp() } else { t };
     let params = |theta: &[f64]| -> DVector<f64> {
         DVector::from_iterator(
             p,
-            (0..bodies).flat_map(|b| body_params(&theta[10 * b..10 * b + 10])),
+            (0..bodies)
+                .flat_map(|b| body_params(&theta[10 * b..10 * b + 10]))
+                .chain((0..non_negative.len()).map(|k| actuator(k, theta[inertial + k]))),
         )
     };
     let cost = |a: &DVector<f64>| -> f64 {
@@ -155,6 +170,14 @@ pub fn fit(h: &DMatrix<f64>, g: &DVector<f64>, a_nom: &[f64]) -> Result<Consiste
     };
     let mut theta: Vec<f64> = (0..bodies)
         .flat_map(|b| log_cholesky(&a_nom[10 * b..10 * b + 10]))
+        .chain(non_negative.iter().enumerate().map(|(k, &pos)| {
+            let v = a_nom[inertial + k];
+            if pos {
+                v.max(NON_NEGATIVE_FLOOR).ln()
+            } else {
+                v
+            }
+        }))
         .collect();
     let mut a = params(&theta);
     let mut f = cost(&a);
@@ -177,6 +200,10 @@ pub fn fit(h: &DMatrix<f64>, g: &DVector<f64>, a_nom: &[f64]) -> Result<Consiste
                     jac[(10 * b + r, col)] = (plus[r] - minus[r]) / (2.0 * step);
                 }
             }
+        }
+        for k in 0..non_negative.len() {
+            let i = inertial + k;
+            jac[(i, i)] = if non_negative[k] { theta[i].exp() } else { 1.0 };
         }
         let resid = h * &a - g + (&a - &nom) * rho;
         let grad = jac.transpose() * &resid;

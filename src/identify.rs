@@ -672,7 +672,17 @@ pub fn identify<M: RobotModel + ?Sized>(
         let wk = &w * &k;
         let h = wk.transpose() * &wk;
         let g = wk.transpose() * &y;
-        let c = crate::consistent::fit(&h, &g, model.param_values(ParamSet::Standard))?;
+        let non_negative: Vec<bool> = model
+            .actuator_params()
+            .iter()
+            .map(|a| a.term.non_negative())
+            .collect();
+        let c = crate::consistent::fit(
+            &h,
+            &g,
+            model.param_values(ParamSet::Standard),
+            &non_negative,
+        )?;
         let base = &k * DVector::from_column_slice(&c.standard);
         a_id = base.iter().copied().collect();
         consistent = Some(c);
@@ -814,7 +824,8 @@ fn inertial_json(body: &str, p: &[f64]) -> Result<serde_json::Value, String> {
 /// The identified description in the project's JSON format: the description `robot` (a URDF,
 /// referenced by its absolute path, or a JSON description, copied) with `inertials` overrides
 /// that give every body the standard parameters `a` (the body's own link carries the body's
-/// mass properties, the other links merged into it none).
+/// mass properties, the other links merged into it none), and, when the model has friction and
+/// actuator terms, an `actuators` block with those terms and every joint's identified values.
 pub fn identified_description(
     robot: &Path,
     mechanism: &mm_codegen::Mechanism,
@@ -852,7 +863,41 @@ pub fn identified_description(
         }
     }
     out["inertials"] = serde_json::Value::Object(inertials);
+    let actuators = mechanism.actuator_params();
+    if !actuators.is_empty() {
+        out["actuators"] = actuators_json(mechanism, &a[a.len() - actuators.len()..])?;
+    }
     Ok(out)
+}
+
+/// The `actuators` block of an identified description: the enabled terms, the Coulomb
+/// smoothing, and each joint's values `values` (in [`mm_codegen::Mechanism::actuator_params`]
+/// order); an error names a negative friction or armature.
+fn actuators_json(
+    mechanism: &mm_codegen::Mechanism,
+    values: &[f64],
+) -> Result<serde_json::Value, String> {
+    let z_names = mechanism.z_names();
+    let mut joints = serde_json::Map::new();
+    for (ap, &v) in mechanism.actuator_params().iter().zip(values) {
+        let name = &z_names[ap.z];
+        if ap.term.non_negative() && v < 0.0 {
+            return Err(format!(
+                "joint '{name}': the identified {} {} = {v:.6e} is negative, not physical; use --method consistent",
+                ap.term.name(),
+                ap.term.field(),
+            ));
+        }
+        let entry = joints
+            .entry(name.clone())
+            .or_insert_with(|| serde_json::json!({}));
+        entry[ap.term.field()] = serde_json::json!(v);
+    }
+    Ok(serde_json::json!({
+        "terms": mechanism.actuation.terms.names(),
+        "coulomb_velocity": mechanism.actuation.coulomb_velocity,
+        "joints": joints,
+    }))
 }
 
 /// The same table for new data without fitting: the description's base parameters (`model`)
@@ -996,24 +1041,41 @@ pub struct Request<'a> {
     pub output: Option<&'a Path>,
     /// An identified description to check instead of fitting.
     pub validate: Option<&'a Path>,
+    /// Friction and actuator terms to identify, replacing the description's (`None`: the
+    /// description's, none unless it enables some).
+    pub friction: Option<mm_codegen::actuation::Terms>,
 }
 
-/// Runs `mm identify`: the compiled-in model for rtr_2_0, the generator's evaluator otherwise.
+/// Runs `mm identify`: the compiled-in model for rtr_2_0 (without friction terms), the
+/// generator's evaluator otherwise.
 pub fn run(req: &Request<'_>) -> Result<Identified, String> {
-    let model = mm_codegen::load_model(req.robot).map_err(|e| e.to_string())?;
+    let mut desc = mm_codegen::load_description(req.robot).map_err(|e| e.to_string())?;
+    let other = match req.validate {
+        Some(v) => Some(mm_codegen::load_model(v).map_err(|e| e.to_string())?),
+        None => None,
+    };
+    // The terms asked for; when validating, by default those of the identified description.
+    let terms = req
+        .friction
+        .or_else(|| other.as_ref().map(|o| o.mechanism.actuation.terms));
+    if let Some(terms) = terms {
+        desc.options.actuation.terms = terms;
+    }
+    let mech = mm_codegen::mechanism::build(&desc).map_err(|e| e.to_string())?;
+    let model = mm_codegen::Model::build(mech);
     let bytes = std::fs::read(req.robot)
         .map_err(|e| format!("{}: cannot read file: {e}", req.robot.display()))?;
     let evaluated;
-    let m: &dyn RobotModel = if crate::compiled::is_rtr_2_0(&bytes) {
+    let compiled = crate::compiled::is_rtr_2_0(&bytes) && model.mechanism.actuation.terms.is_empty();
+    let m: &dyn RobotModel = if compiled {
         &crate::compiled::Rtr20
     } else {
         evaluated = crate::evaluated::EvaluatedModel::new(&model);
         &evaluated
     };
     let data = read_csv(req.data, m)?;
-    if let Some(v) = req.validate {
-        let other = mm_codegen::load_model(v).map_err(|e| e.to_string())?;
-        let other = crate::evaluated::EvaluatedModel::new(&other);
+    if let Some(other) = &other {
+        let other = crate::evaluated::EvaluatedModel::new(other);
         return validate(m, &other, data, req.cutoff, req.data);
     }
     let r = identify(m, data, req.method, req.cutoff, req.data)?;

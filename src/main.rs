@@ -192,6 +192,11 @@ enum Command {
         /// Check an identified description (from -o) against the data instead of fitting.
         #[arg(long)]
         validate: Option<PathBuf>,
+        /// Friction and actuator terms to identify with the inertial parameters, a
+        /// comma-separated list of viscous, coulomb, offset, armature (default: the
+        /// description's, none unless its `actuators` block lists some).
+        #[arg(long, value_parser = parse_terms)]
+        friction: Option<mm_codegen::actuation::Terms>,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -387,6 +392,7 @@ fn run(cli: Cli) -> Result<String, String> {
             cutoff,
             output,
             validate,
+            friction,
             json,
         } => {
             let method = match method {
@@ -401,6 +407,7 @@ fn run(cli: Cli) -> Result<String, String> {
                 cutoff,
                 output: output.as_deref(),
                 validate: validate.as_deref(),
+                friction,
             };
             let r = mm_tool::identify::run(&opts)?;
             if json {
@@ -620,4 +627,9 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// Parses `--friction viscous,coulomb,...`.
+fn parse_terms(s: &str) -> Result<mm_codegen::actuation::Terms, String> {
+    mm_codegen::actuation::Terms::parse_list(s)
 }

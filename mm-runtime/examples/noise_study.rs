@@ -33,7 +33,11 @@ fn main() {
         study.noise = None;
         study.disturbance.clear();
     }
-    let variants = noise_variants(Rtr20.param_values(ParamSet::Standard), Rtr20::NZ);
+    let variants = noise_variants(
+        Rtr20.param_values(ParamSet::Standard),
+        &Rtr20::ACTUATOR_PARAMS,
+        Rtr20::NZ,
+    );
     let results = match run_noise_study(&Rtr20, &Circle::default(), &paper_arm(), &study, &variants)
     {
         Ok(r) => r,

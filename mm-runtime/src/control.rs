@@ -8,7 +8,7 @@ pub use crate::controller::registry::Algorithm;
 use crate::controller::RobustOptions;
 pub use crate::controller::MAX_B_STAR_CONDITION;
 pub use crate::controller::{MIN_ALPHA, NONHOLONOMIC_TOLERANCE};
-use crate::ParamSet;
+use crate::{ActuatorParam, ParamSet};
 
 /// Gains and initial estimates of the dynamic layer.
 #[derive(Clone, Debug)]
@@ -97,12 +97,22 @@ impl Robust {
 }
 
 /// Physical bounds of the standard parameters for [`Robust::projection`]: masses at least
-/// `min_mass`, diagonal inertias non-negative, every parameter within `spread` times the larger
-/// of |a_i| and the body's mass scale of its description value `a`.
-pub fn physical_bounds(a: &[f64], min_mass: f64, spread: f64) -> (Vec<f64>, Vec<f64>) {
+/// `min_mass`, diagonal inertias non-negative, every inertial parameter within `spread` times
+/// the larger of |a_i| and the body's mass scale of its description value `a`. The last
+/// `actuators.len()` entries of `a` are friction and actuator parameters
+/// ([`crate::RobotModel::actuator_params`]): viscous, Coulomb and armature values are
+/// non-negative, and each lies within `spread |a_i|` of its value (unbounded above, or for an
+/// offset on both sides, when the value is 0: no scale is known).
+pub fn physical_bounds(
+    a: &[f64],
+    actuators: &[ActuatorParam],
+    min_mass: f64,
+    spread: f64,
+) -> (Vec<f64>, Vec<f64>) {
     let mut lo = Vec::with_capacity(a.len());
     let mut hi = Vec::with_capacity(a.len());
-    for chunk in a.chunks(10) {
+    let inertial = a.len().saturating_sub(actuators.len());
+    for chunk in a[..inertial].chunks(10) {
         let scale = chunk.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         for (k, &v) in chunk.iter().enumerate() {
             let r = spread * v.abs().max(scale);
@@ -116,6 +126,19 @@ pub fn physical_bounds(a: &[f64], min_mass: f64, spread: f64) -> (Vec<f64>, Vec<
             lo.push(l);
             hi.push(h.max(l));
         }
+    }
+    for (&v, p) in a[inertial..].iter().zip(actuators) {
+        let r = spread * v.abs();
+        let (mut l, h) = if r > 0.0 {
+            (v - r, v + r)
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        };
+        if p.term.non_negative() {
+            l = l.max(0.0);
+        }
+        lo.push(l);
+        hi.push(h.max(l));
     }
     (lo, hi)
 }

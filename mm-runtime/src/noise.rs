@@ -8,7 +8,7 @@ use crate::plot::{Figure, Panel, Series};
 use crate::sim::{RunLog, SimOptions};
 use crate::study::{run_algorithm, series, CircleStudy};
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
-use crate::{ParamSet, RobotModel};
+use crate::{ActuatorParam, ParamSet, RobotModel};
 use serde::Serialize;
 use std::path::Path;
 
@@ -43,8 +43,8 @@ pub struct NoiseResult {
 /// The variants of the noise study for a model with `nz` velocities: the paper's law and each
 /// robust option. Projection bounds a_hat to [`physical_bounds`]
 /// and each gain to 0.05 above the paper's K_i(0).
-pub fn noise_variants(a_true: &[f64], nz: usize) -> Vec<Variant> {
-    let bounds = physical_bounds(a_true, 1e-3, 1.0);
+pub fn noise_variants(a_true: &[f64], actuators: &[ActuatorParam], nz: usize) -> Vec<Variant> {
+    let bounds = physical_bounds(a_true, actuators, 1e-3, 1.0);
     // The gains may rise by at most 0.05 above the paper's K(0).
     let paper = CircleStudy::paper();
     let gain_bound: Vec<f64> = (0..nz)

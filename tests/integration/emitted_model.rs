@@ -1,7 +1,7 @@
 //! The code `robot_model!` emits equals the generator's evaluator, to 1e-12 relative, at random
 //! states and random parameter vectors, for rtr_2_0 and a public 15-coordinate robot.
 
-use crate::support::{root, Rtr20, Tiago};
+use crate::support::{root, Rtr20, RtrFriction, Tiago};
 use mm_codegen::model::{random_inputs, SplitMix};
 use mm_codegen::{load_model, ParamSet};
 use mm_runtime::RobotModel;
@@ -64,6 +64,8 @@ fn check<M: RobotModel>(model: &M, file: &str) {
         let mut out = vec![0.0; d.nz];
         model.d_star(q, &a, &mut out);
         worst = worst.max(close("D*", &out, &r.d_star));
+        model.f_star(q, z, &a, &mut out);
+        worst = worst.max(close("F*", &out, &r.f_star));
         let mut out = vec![0.0; d.nz * d.p];
         model.y_k(
             mm_runtime::ParamSet::Standard,
@@ -99,7 +101,7 @@ fn check<M: RobotModel>(model: &M, file: &str) {
             worst = worst.max(close("B* (control terms)", &bs, &r.b_star));
         }
 
-        // The plant: Q* zdot = B* u - C* z - D*, at parameters near the description's (so that
+        // The plant: Q* zdot = B* u - C* z - D* - F*, at parameters near the description's (so that
         // Q* is positive definite).
         let ap: Vec<f64> = reference
             .param_values
@@ -115,6 +117,7 @@ fn check<M: RobotModel>(model: &M, file: &str) {
                     .map(|j| rp.b_star[i * d.nz + j] * u[j] - rp.c_star[i * d.nz + j] * z[j])
                     .sum::<f64>()
                     - rp.d_star[i]
+                    - rp.f_star[i]
             })
             .collect();
         let sol = qm
@@ -143,6 +146,11 @@ impl IntoRt for ParamSet {
 #[test]
 fn rtr_2_0_emitted_equals_evaluator() {
     check(&Rtr20, "robots/rtr_2_0.urdf");
+}
+
+#[test]
+fn rtr_2_0_with_friction_and_armature_emitted_equals_evaluator() {
+    check(&RtrFriction, "robots/rtr_2_0_friction.json");
 }
 
 #[test]

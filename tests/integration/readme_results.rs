@@ -96,7 +96,11 @@ fn check_block(name: &str, fresh: &str) {
 #[test]
 fn readme_noise_table_matches_the_noise_study() {
     let study = noisy_study(60.0, 1000.0);
-    let variants = noise_variants(Rtr20.param_values(ParamSet::Standard), Rtr20::NZ);
+    let variants = noise_variants(
+        Rtr20.param_values(ParamSet::Standard),
+        &Rtr20::ACTUATOR_PARAMS,
+        Rtr20::NZ,
+    );
     let results =
         run_noise_study(&Rtr20, &Circle::default(), &paper_arm(), &study, &variants).unwrap();
     check_block("noise", &noise_table(&results));

@@ -11,7 +11,11 @@ use mm_runtime::{ParamSet, RobotModel};
 #[test]
 fn robust_options_bound_what_the_pure_law_lets_grow() {
     let study = noisy_study(20.0, 1000.0);
-    let all = noise_variants(Rtr20.param_values(ParamSet::Standard), Rtr20::NZ);
+    let all = noise_variants(
+        Rtr20.param_values(ParamSet::Standard),
+        &Rtr20::ACTUATOR_PARAMS,
+        Rtr20::NZ,
+    );
     let pick: Vec<_> = all
         .into_iter()
         .filter(|v| {
@@ -50,8 +54,12 @@ fn robust_options_bound_what_the_pure_law_lets_grow() {
         "{proj:?}"
     );
     // ... and keeps the estimates inside their physical box.
-    let (lo, hi) =
-        mm_runtime::control::physical_bounds(Rtr20.param_values(ParamSet::Standard), 1e-3, 1.0);
+    let (lo, hi) = mm_runtime::control::physical_bounds(
+        Rtr20.param_values(ParamSet::Standard),
+        &[],
+        1e-3,
+        1.0,
+    );
     let (_, plog) = results
         .iter()
         .find(|(r, _)| r.name == "projection")

@@ -6,6 +6,8 @@ use std::process::{Command, Output};
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf");
 mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = Tiago);
+// rtr_2_0 with every friction and actuator term (tanh Coulomb, v_s = 0.05).
+mm_macros::robot_model!("robots/rtr_2_0_friction.json", name = RtrFriction);
 
 /// The repository root (the root package's directory).
 pub fn root() -> &'static Path {
