@@ -64,6 +64,10 @@ pub struct Inspection {
     pub platform_velocity_map: [[f64; 2]; 3],
     /// Locked joints.
     pub locked_joints: Vec<LockedJoint>,
+    /// The friction and actuator terms of the actuated joints (empty: none, the default).
+    pub friction_terms: Vec<&'static str>,
+    /// Smoothing velocity v_s of the Coulomb term (0: sign(v)).
+    pub coulomb_velocity: f64,
     /// Warnings about the description.
     pub warnings: Vec<String>,
     /// Bodies after merging.
@@ -109,6 +113,8 @@ pub fn inspect(model: &Model) -> Inspection {
         axle_midpoint: m.platform.axle_midpoint.into(),
         platform_velocity_map: m.platform.velocity_map,
         locked_joints: m.locked.clone(),
+        friction_terms: m.actuation.terms.names(),
+        coulomb_velocity: m.actuation.coulomb_velocity,
         warnings: m.warnings.clone(),
         bodies: m
             .bodies
@@ -207,6 +213,23 @@ impl Inspection {
             for l in &self.locked_joints {
                 let _ = writeln!(s, "  {} at {} ({:?})", l.joint, l.value, l.reason);
             }
+        }
+        if self.friction_terms.is_empty() {
+            let _ = writeln!(
+                s,
+                "friction and actuator terms: none (enable them in a JSON description's actuators block)"
+            );
+        } else {
+            let shape = if self.coulomb_velocity > 0.0 {
+                format!("tanh(v / {})", self.coulomb_velocity)
+            } else {
+                "sign(v)".into()
+            };
+            let _ = writeln!(
+                s,
+                "friction and actuator terms: {} (Coulomb shape {shape}), per actuated joint after the inertial parameters",
+                self.friction_terms.join(", ")
+            );
         }
         for w in &self.warnings {
             let _ = writeln!(s, "warning: {w}");

@@ -98,7 +98,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "json_unknown_field.json",
-        "error: tests/fixtures/errors/json_unknown_field.json: line 4, column 12: unknown field `platfrom`, expected one of `name`, `urdf`, `links`, `joints`, `platform`, `lock`, `actuated`, `inertials`, `effort`, `velocity`",
+        "error: tests/fixtures/errors/json_unknown_field.json: line 4, column 12: unknown field `platfrom`, expected one of `name`, `urdf`, `links`, `joints`, `platform`, `lock`, `actuated`, `inertials`, `effort`, `velocity`, `actuators`",
     ),
     (
         "json_wrong_type.json",
@@ -259,6 +259,26 @@ const CASES: &[(&str, &str)] = &[
     (
         "json_effort_unknown_joint.json",
         "error: tests/fixtures/errors/json_effort_unknown_joint.json: effort 'arm_jont': no joint of that name in the description",
+    ),
+    (
+        "negative_damping.urdf",
+        "error: tests/fixtures/errors/negative_damping.urdf: joint 'arm_joint': damping = -0.5: must be a finite number >= 0",
+    ),
+    (
+        "json_friction_unknown_term.json",
+        "error: tests/fixtures/errors/json_friction_unknown_term.json: field 'actuators.terms': unknown friction term 'stiction' (viscous, coulomb, offset, armature)",
+    ),
+    (
+        "json_friction_unknown_joint.json",
+        "error: tests/fixtures/errors/json_friction_unknown_joint.json: actuators.joints 'arm_jont': no joint of that name in the description",
+    ),
+    (
+        "json_negative_armature.json",
+        "error: tests/fixtures/errors/json_negative_armature.json: joint 'arm_joint': armature = -0.1: must be a finite number >= 0",
+    ),
+    (
+        "json_negative_coulomb_velocity.json",
+        "error: tests/fixtures/errors/json_negative_coulomb_velocity.json: actuators.coulomb_velocity: -0.01: must be a finite number >= 0 (0 for sign(v))",
     ),
     (
         "mimic_missing_leader.urdf",
