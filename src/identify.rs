@@ -1066,7 +1066,8 @@ pub fn run(req: &Request<'_>) -> Result<Identified, String> {
     let bytes = std::fs::read(req.robot)
         .map_err(|e| format!("{}: cannot read file: {e}", req.robot.display()))?;
     let evaluated;
-    let compiled = crate::compiled::is_rtr_2_0(&bytes) && model.mechanism.actuation.terms.is_empty();
+    let compiled =
+        crate::compiled::is_rtr_2_0(&bytes) && model.mechanism.actuation.terms.is_empty();
     let m: &dyn RobotModel = if compiled {
         &crate::compiled::Rtr20
     } else {

@@ -40,6 +40,7 @@ fn motion(i: usize, t: f64) -> (f64, f64, f64) {
 /// Gaussian noise of `noise` N m; with `derivatives`, the qd and qdd columns too.
 fn rtr_csv(samples: usize, rate: f64, noise: f64, derivatives: bool, seed: u64) -> String {
     rtr_csv_of(
+        &Rtr20,
         Rtr20.param_values(ParamSet::Base),
         samples,
         rate,
@@ -49,8 +50,10 @@ fn rtr_csv(samples: usize, rate: f64, noise: f64, derivatives: bool, seed: u64) 
     )
 }
 
-/// [`rtr_csv`] with the torques of the base parameters `a`.
-fn rtr_csv_of(
+/// [`rtr_csv`] for any model of rtr_2_0 (with or without friction terms) with the torques of
+/// its base parameters `a`.
+pub(crate) fn rtr_csv_of<M: RobotModel + ?Sized>(
+    model: &M,
     a: &[f64],
     samples: usize,
     rate: f64,
@@ -58,8 +61,8 @@ fn rtr_csv_of(
     derivatives: bool,
     seed: u64,
 ) -> String {
-    let d = Rtr20.dims();
-    let names = Rtr20.z_names();
+    let d = model.dims();
+    let names = model.z_names();
     let mut head = vec!["t".to_string()];
     for n in names {
         head.push(format!("q:{n}"));
@@ -79,8 +82,8 @@ fn rtr_csv_of(
         for i in 0..d.nz {
             (q[3 + i], z[i], zdot[i]) = motion(i, t);
         }
-        Rtr20.y_k(ParamSet::Base, &zdot, &z, &[0.0; 5], &z, &q, &mut yk);
-        Rtr20.b_star(&q, &mut b);
+        model.y_k(ParamSet::Base, &zdot, &z, &[0.0; 5], &z, &q, &mut yk);
+        model.b_star(&q, &mut b);
         let force: Vec<f64> = (0..d.nz)
             .map(|i| (0..d.p_base).map(|c| yk[i * d.p_base + c] * a[c]).sum())
             .collect();
@@ -554,7 +557,7 @@ fn where_least_squares_gives_an_impossible_body_the_consistent_method_does_not()
     a[ixx] = -0.5;
     let k = DMatrix::from_row_slice(d.p_base, d.p, Rtr20.base_map());
     let base = &k * DVector::from_vec(a);
-    let csv = rtr_csv_of(base.as_slice(), 2000, 200.0, 0.0, true, 1);
+    let csv = rtr_csv_of(&Rtr20, base.as_slice(), 2000, 200.0, 0.0, true, 1);
     let dir = scratch("identify_consistent");
     let file = dir.join("impossible.csv");
     std::fs::write(&file, &csv).unwrap();

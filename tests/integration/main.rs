@@ -8,6 +8,7 @@ mod controller;
 mod emitted_model;
 mod errors;
 mod eval_cli;
+mod friction;
 mod fuzz_regressions;
 mod golden_model;
 mod identify;

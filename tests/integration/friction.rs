@@ -1,0 +1,407 @@
+//! Friction and actuator terms: the model against a hand derivation, identification of the
+//! friction parameters with the inertial ones (`mm identify --friction`), and the adaptive law
+//! adapting them on a plant that has them.
+//!
+//! The hand derivation for rtr_2_0 (B* = I, so the joint rates are z): the armature adds
+//! diag(I_a) to Q*, and F*(z)_j = f_v,j z_j + f_c,j tanh(z_j / v_s) + f_o,j; the plant is
+//! Q* zdot = u - C* z - D* - F*.
+
+use crate::identify::rtr_csv_of;
+use crate::support::{mm, scratch, Rtr20, RtrFriction};
+use mm_runtime::control::Algorithm;
+use mm_runtime::integrate::Integrator;
+use mm_runtime::sim::{RunControl, SimOptions};
+use mm_runtime::study::{run_spec, CircleStudy, RunSpec};
+use mm_runtime::trajectory::{paper_arm, Circle};
+use mm_runtime::{ActuatorTerm, ParamSet, RobotModel};
+use mm_tool::evaluated::EvaluatedModel;
+use mm_tool::identify::{identify, parse_csv, Method};
+use nalgebra::{DMatrix, DVector};
+use std::path::Path;
+
+/// The description's value of each actuator term per entry of z of rtr_2_0_friction.json:
+/// (f_v, f_c, f_o, I_a).
+fn rtr_friction_values() -> Vec<[f64; 4]> {
+    let d = RtrFriction.dims();
+    let a = RtrFriction.param_values(ParamSet::Standard);
+    let first = d.p - RtrFriction.actuator_params().len();
+    let mut v = vec![[0.0; 4]; d.nz];
+    for (k, ap) in RtrFriction.actuator_params().iter().enumerate() {
+        let slot = match ap.term {
+            ActuatorTerm::Viscous => 0,
+            ActuatorTerm::Coulomb => 1,
+            ActuatorTerm::Offset => 2,
+            ActuatorTerm::Armature => 3,
+        };
+        v[ap.z][slot] = a[first + k];
+    }
+    v
+}
+
+#[test]
+fn friction_terms_are_off_by_default_and_named_after_the_joints() {
+    assert!(Rtr20.actuator_params().is_empty());
+    assert_eq!(Rtr20.dims().p, 60);
+    let d = RtrFriction.dims();
+    assert_eq!(d.p, 60 + 4 * 5);
+    assert_eq!(RtrFriction::COULOMB_VELOCITY, 0.05);
+    let names = RtrFriction.param_names(ParamSet::Standard);
+    assert_eq!(
+        &names[60..64],
+        [
+            "wheel_right_joint.fv",
+            "wheel_right_joint.fc",
+            "wheel_right_joint.fo",
+            "wheel_right_joint.Ia"
+        ]
+    );
+    // The values of rtr_2_0_friction.json.
+    let v = rtr_friction_values();
+    assert_eq!(v[0], [2.0, 4.0, 0.5, 0.4]);
+    assert_eq!(v[3], [8.0, 5.0, -2.0, 1.5]);
+    // The inertial parameters are rtr_2_0's.
+    assert_eq!(
+        &RtrFriction.param_values(ParamSet::Standard)[..60],
+        Rtr20.param_values(ParamSet::Standard)
+    );
+}
+
+#[test]
+fn the_model_adds_the_hand_derived_armature_and_friction() {
+    let d = RtrFriction.dims();
+    let a = RtrFriction.param_values(ParamSet::Standard).to_vec();
+    let v = rtr_friction_values();
+    let v_s = RtrFriction::COULOMB_VELOCITY;
+    let mut rng = mm_runtime::sim::Gaussian::new(5);
+    for _ in 0..10 {
+        let q: Vec<f64> = (0..d.n).map(|_| rng.gaussian()).collect();
+        let z: Vec<f64> = (0..d.nz).map(|_| 0.2 * rng.gaussian()).collect();
+        let u: Vec<f64> = (0..d.nz).map(|_| 10.0 * rng.gaussian()).collect();
+        let (mut qf, mut q0) = (vec![0.0; d.nz * d.nz], vec![0.0; d.nz * d.nz]);
+        RtrFriction.q_star(&q, &a, &mut qf);
+        Rtr20.q_star(&q, &a[..60], &mut q0);
+        for r in 0..d.nz {
+            for c in 0..d.nz {
+                let arm = if r == c { v[r][3] } else { 0.0 };
+                let diff = qf[r * d.nz + c] - q0[r * d.nz + c];
+                assert!((diff - arm).abs() < 1e-12, "Q*[{r},{c}]: {diff} vs {arm}");
+            }
+        }
+        let mut f = vec![0.0; d.nz];
+        RtrFriction.f_star(&q, &z, &a, &mut f);
+        let hand: Vec<f64> = (0..d.nz)
+            .map(|j| v[j][0] * z[j] + v[j][1] * (z[j] / v_s).tanh() + v[j][2])
+            .collect();
+        for j in 0..d.nz {
+            assert!(
+                (f[j] - hand[j]).abs() < 1e-12,
+                "F*[{j}]: {} vs {}",
+                f[j],
+                hand[j]
+            );
+        }
+        // The rtr_2_0 model has no friction.
+        Rtr20.f_star(&q, &z, &a[..60], &mut f);
+        assert!(f.iter().all(|x| *x == 0.0));
+        // The plant: Q* zdot = u - C* z - D* - F*.
+        let (mut c, mut g) = (vec![0.0; d.nz * d.nz], vec![0.0; d.nz]);
+        RtrFriction.c_star(&q, &z, &a, &mut c);
+        RtrFriction.d_star(&q, &a, &mut g);
+        let rhs: Vec<f64> = (0..d.nz)
+            .map(|i| u[i] - (0..d.nz).map(|k| c[i * d.nz + k] * z[k]).sum::<f64>() - g[i] - hand[i])
+            .collect();
+        let expect = DMatrix::from_row_slice(d.nz, d.nz, &qf)
+            .lu()
+            .solve(&DVector::from_vec(rhs))
+            .unwrap();
+        let mut zdot = vec![0.0; d.nz];
+        RtrFriction.plant_terms(&q, &z, &a, &u, &mut zdot);
+        for j in 0..d.nz {
+            assert!(
+                (zdot[j] - expect[j]).abs() < 1e-10 * expect[j].abs().max(1.0),
+                "zdot[{j}]"
+            );
+        }
+        // The regressor at zd = z, e_z = 0 gives the inverse dynamics with friction.
+        let zdd: Vec<f64> = (0..d.nz).map(|_| rng.gaussian()).collect();
+        let mut y = vec![0.0; d.nz * d.p];
+        RtrFriction.y_k(ParamSet::Standard, &zdd, &z, &[0.0; 5], &z, &q, &mut y);
+        for i in 0..d.nz {
+            let ya: f64 = (0..d.p).map(|k| y[i * d.p + k] * a[k]).sum();
+            let direct: f64 = (0..d.nz).map(|k| qf[i * d.nz + k] * zdd[k]).sum::<f64>()
+                + (0..d.nz).map(|k| c[i * d.nz + k] * z[k]).sum::<f64>()
+                + g[i]
+                + hand[i];
+            assert!(
+                (ya - direct).abs() < 1e-10 * direct.abs().max(1.0),
+                "Y_k a [{i}]"
+            );
+        }
+    }
+}
+
+/// rtr_2_0 with the friction and armature values of rtr_2_0_friction.json and the Coulomb term
+/// as sign(v) (what `mm identify robots/rtr_2_0.urdf --friction ...` models), evaluated.
+fn rtr_sign_friction() -> EvaluatedModel {
+    let mut desc = mm_codegen::load_description("robots/rtr_2_0_friction.json").unwrap();
+    desc.options.actuation.coulomb_velocity = 0.0;
+    let mech = mm_codegen::mechanism::build(&desc).unwrap();
+    EvaluatedModel::new(&mm_codegen::Model::build(mech))
+}
+
+/// Noise-free data of the robot with friction: the inertial and the friction base parameters
+/// come back to 1e-8, through the library and through `mm identify --friction`, and the
+/// identified description (with its actuators block) reproduces the torques.
+#[test]
+fn friction_and_armature_are_identified_with_the_inertial_parameters() {
+    let truth = rtr_sign_friction();
+    let a = truth.param_values(ParamSet::Base).to_vec();
+    let csv = rtr_csv_of(&truth, &a, 4000, 200.0, 0.0, true, 1);
+    let path = Path::new("friction.csv");
+    let r = identify(
+        &truth,
+        parse_csv(&csv, path, &truth).unwrap(),
+        Method::Ols,
+        None,
+        path,
+    )
+    .unwrap();
+    assert_eq!(r.rank, truth.dims().p_base, "{:?}", r.identifiable);
+    let friction_names: Vec<&String> = r
+        .base_names
+        .iter()
+        .filter(|n| n.ends_with(".fv") || n.ends_with(".fc") || n.ends_with(".fo"))
+        .collect();
+    assert_eq!(friction_names.len(), 15, "{friction_names:?}");
+    for i in 0..r.base_names.len() {
+        let (x, y) = (r.base_identified[i], r.base_nominal[i]);
+        assert!(
+            (x - y).abs() <= 1e-8 * y.abs().max(1e-3),
+            "{}: identified {x}, true {y}",
+            r.base_names[i]
+        );
+    }
+
+    // The CLI on rtr_2_0.urdf with the terms switched on: the description's friction values are
+    // 0, the data's are not.
+    let dir = scratch("identify_friction");
+    let data = dir.join("friction.csv");
+    std::fs::write(&data, &csv).unwrap();
+    let out = dir.join("identified.json");
+    let cli = |extra: &[&str]| {
+        let mut args = vec![
+            "identify",
+            "robots/rtr_2_0.urdf",
+            "--friction",
+            "viscous,coulomb,offset,armature",
+            "--data",
+            data.to_str().unwrap(),
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        mm(&args)
+    };
+    let res = cli(&[]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
+    let names: Vec<&str> = v["base_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert_eq!(names, truth.param_names(ParamSet::Base));
+    for (i, name) in names.iter().enumerate() {
+        let x = v["base_identified"][i].as_f64().unwrap();
+        assert!(
+            (x - a[i]).abs() <= 1e-8 * a[i].abs().max(1e-3),
+            "{name}: identified {x}, true {}",
+            a[i]
+        );
+    }
+    for e in v["rmse_identified"].as_array().unwrap() {
+        assert!(e.as_f64().unwrap() < 1e-8, "{e}");
+    }
+    // A wheel's armature and its link's inertia about the axle are one base parameter: the
+    // least-squares standard estimate nearest the description (armature 0) splits the
+    // difference into an impossible wheel, which -o refuses; the consistent method does not.
+    let res = cli(&["-o", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(
+        !res.status.success() && err.contains("body 'wheel_"),
+        "{err}"
+    );
+    assert!(err.contains("use --method consistent"), "{err}");
+    let res = cli(&["--method", "consistent", "-o", out.to_str().unwrap()]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    // The identified description carries the terms and values, loads, and has the truth's base
+    // parameters (to 1e-4: the consistent fit's small pull towards the description's values,
+    // zero friction here, biases it slightly).
+    let desc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(
+        desc["actuators"]["terms"],
+        serde_json::json!(["viscous", "coulomb", "offset", "armature"])
+    );
+    let theta2 = &desc["actuators"]["joints"]["theta2"];
+    assert!(
+        (theta2["damping"].as_f64().unwrap() - 8.0).abs() < 8e-4,
+        "{theta2}"
+    );
+    assert!(
+        (theta2["friction"].as_f64().unwrap() - 5.0).abs() < 5e-4,
+        "{theta2}"
+    );
+    let identified = mm_codegen::load_model(&out).unwrap();
+    assert_eq!(identified.mechanism.actuation.terms.names().len(), 4);
+    let base = identified.base_param_values();
+    for (i, (x, y)) in base.iter().zip(&a).enumerate() {
+        assert!(
+            (x - y).abs() <= 1e-4 * y.abs().max(1e-2),
+            "{}: {x} vs {y}",
+            names[i]
+        );
+    }
+    // --validate takes the terms from the identified description.
+    let res = mm(&[
+        "identify",
+        "robots/rtr_2_0.urdf",
+        "--validate",
+        out.to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
+    for e in v["rmse_identified"].as_array().unwrap() {
+        assert!(e.as_f64().unwrap() < 1e-3, "{e}");
+    }
+    // An unknown term is refused, naming it.
+    let res = mm(&[
+        "identify",
+        "robots/rtr_2_0.urdf",
+        "--friction",
+        "viscous,stiction",
+        "--data",
+        data.to_str().unwrap(),
+    ]);
+    assert!(!res.status.success());
+    assert!(
+        String::from_utf8_lossy(&res.stderr).contains("unknown friction term 'stiction'"),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+}
+
+/// With noise on the torques, the consistent method keeps friction and armature non-negative
+/// where least squares may not, and the truth lies within 3 deviations for at least 95 % of
+/// the base parameters.
+#[test]
+fn noisy_friction_data_within_three_deviations_and_consistent_values_non_negative() {
+    let truth = rtr_sign_friction();
+    let a = truth.param_values(ParamSet::Base).to_vec();
+    let csv = rtr_csv_of(&truth, &a, 4000, 200.0, 0.5, true, 7);
+    let path = Path::new("friction.csv");
+    let fit = |m| {
+        identify(
+            &truth,
+            parse_csv(&csv, path, &truth).unwrap(),
+            m,
+            None,
+            path,
+        )
+    };
+    let r = fit(Method::Ols).unwrap();
+    let inside = (0..a.len())
+        .filter(|&i| (r.base_identified[i] - a[i]).abs() <= 3.0 * r.base_std[i])
+        .count();
+    assert!(
+        inside as f64 >= 0.95 * a.len() as f64,
+        "{inside} of {}",
+        a.len()
+    );
+    let c = fit(Method::Consistent).unwrap();
+    let std = c.standard_identified.unwrap();
+    let first = std.len() - truth.actuator_params().len();
+    for (k, ap) in truth.actuator_params().iter().enumerate() {
+        if ap.term.non_negative() {
+            assert!(std[first + k] >= 0.0, "{ap:?}: {}", std[first + k]);
+        }
+    }
+    assert!(c.min_pseudo_inertia_eigenvalue.unwrap() >= 0.0);
+    for e in &c.rmse_identified {
+        assert!(*e < 0.6, "{e}");
+    }
+}
+
+/// The adaptive law of Theorem 1 on the plant with friction and armature, its estimates of them
+/// started at 0: the errors converge, the friction estimates move, and the same law with the
+/// estimates frozen at their wrong start (a Gamma of 1e30) keeps a larger error.
+#[test]
+fn the_adaptive_law_adapts_friction_and_armature() {
+    let d = RtrFriction.dims();
+    let a_true = RtrFriction.param_values(ParamSet::Standard).to_vec();
+    let first = d.p - RtrFriction.actuator_params().len();
+    let mut a_start = a_true.clone();
+    for x in &mut a_start[first..] {
+        *x = 0.0;
+    }
+    let k = DMatrix::from_row_slice(d.p_base, d.p, RtrFriction.base_map());
+    let a_hat0: Vec<f64> = (&k * DVector::from_vec(a_start)).iter().copied().collect();
+    let run = |gamma_scale: f64| {
+        let mut study = CircleStudy::paper();
+        study.sim = SimOptions {
+            t_end: 30.0,
+            integrator: Integrator::Rk4 { dt: 1e-3 },
+            control_rate: Some(1000.0),
+            log_interval: 0.01,
+        };
+        study.a_true = Some(a_true.clone());
+        study.a_hat0 = Some(a_hat0.clone());
+        study.gamma *= gamma_scale;
+        run_spec(
+            &RtrFriction,
+            &Circle::default(),
+            &paper_arm(),
+            &study,
+            &RunSpec::of(Algorithm::Adaptive),
+            &RunControl::default(),
+            &mut |_| {},
+        )
+        .unwrap()
+    };
+    let tail_error = |log: &mm_runtime::sim::RunLog| {
+        let n = log.samples.len();
+        log.samples[n - n / 10..]
+            .iter()
+            .flat_map(|s| s.platform_error.iter().chain(&s.arm_error))
+            .fold(0.0f64, |m, e| m.max(e.abs()))
+    };
+    let adaptive = run(1.0);
+    let frozen = run(1e30);
+    let (ea, ef) = (tail_error(&adaptive), tail_error(&frozen));
+    eprintln!("max error over the last 10 %: adaptive {ea:.3e}, frozen at zero friction {ef:.3e}");
+    assert!(ea < 1e-2, "adaptive: {ea}");
+    assert!(ef > 3.0 * ea, "frozen {ef} vs adaptive {ea}");
+    let names = RtrFriction.param_names(ParamSet::Base);
+    let last = adaptive.samples.last().unwrap();
+    let moved = names
+        .iter()
+        .zip(last.a_hat.iter().zip(&a_hat0))
+        .filter(|(n, (x, y))| n.ends_with(".fv") && (*x - *y).abs() > 1e-3)
+        .count();
+    assert!(moved >= 3, "viscous estimates that moved: {moved}");
+}
