@@ -201,9 +201,9 @@ pub fn fit(
                 }
             }
         }
-        for k in 0..non_negative.len() {
+        for (k, &pos) in non_negative.iter().enumerate() {
             let i = inertial + k;
-            jac[(i, i)] = if non_negative[k] { theta[i].exp() } else { 1.0 };
+            jac[(i, i)] = if pos { theta[i].exp() } else { 1.0 };
         }
         let resid = h * &a - g + (&a - &nom) * rho;
         let grad = jac.transpose() * &resid;

@@ -232,7 +232,7 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
-    /// Evaluate G, Q*, C*, D*, B*, C_k and Y_k at the states of a JSON file.
+    /// Evaluate G, Q*, C*, D*, F*, B*, C_k and Y_k at the states of a JSON file.
     Eval {
         /// Robot description (.urdf or .json).
         robot: PathBuf,

@@ -359,6 +359,8 @@ pub struct EvalOut {
     pub C_star: Vec<Vec<f64>>,
     /// D*.
     pub D_star: Vec<f64>,
+    /// F*(z): the friction and offset forces (zero without friction terms).
+    pub F_star: Vec<f64>,
     /// B*.
     pub B_star: Vec<Vec<f64>>,
     /// C_k.
@@ -452,6 +454,7 @@ pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> 
             Q_star: rows(&e.q_star, nz),
             C_star: rows(&e.c_star, nz),
             D_star: e.d_star,
+            F_star: e.f_star,
             B_star: rows(&e.b_star, nz),
             C_k: rows(&e.c_k, nz),
             Y_k: rows(&e.y_k, evaluator.y_cols()),

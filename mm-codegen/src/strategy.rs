@@ -217,8 +217,8 @@ pub fn recursive_forms(g: &mut Graph, mech: &Mechanism, s: &Symbolic) -> Forms {
     let act_ref: Vec<Lin> = (0..nz)
         .map(|r| {
             let mut acc = crate::linear::LinAcc::default();
-            for c in 0..nz {
-                acc.add_lin(&s.armature[r * nz + c], Some(zdd[c]), 1.0, g);
+            for (arm, &zc) in s.armature[r * nz..(r + 1) * nz].iter().zip(&zdd) {
+                acc.add_lin(arm, Some(zc), 1.0, g);
             }
             acc.add_lin(&s.friction_ref[r], None, 1.0, g);
             acc.finish(g)

@@ -10,8 +10,8 @@ import pytest
 import mobile_manipulators as mm
 from conftest import random_states, rel, robot
 
-ROBOTS = ["rtr_2_0.urdf", "rtr_2_0.json", "tiago_no_hand.urdf"]
-KEYS = ["G", "Q_star", "C_star", "D_star", "B_star", "C_k", "Y_k"]
+ROBOTS = ["rtr_2_0.urdf", "rtr_2_0.json", "tiago_no_hand.urdf", "rtr_2_0_friction.json"]
+KEYS = ["G", "Q_star", "C_star", "D_star", "F_star", "B_star", "C_k", "Y_k"]
 
 
 @pytest.fixture(scope="module", params=ROBOTS)
@@ -54,6 +54,7 @@ def test_inspect_is_mm_inspect_json(mm_bin):
 @pytest.mark.parametrize("name,params", [
     ("rtr_2_0.urdf", "standard"), ("rtr_2_0.urdf", "base"),
     ("rtr_2_0.json", "standard"), ("tiago_no_hand.urdf", "base"),
+    ("rtr_2_0_friction.json", "base"),
 ])
 def test_eval_equals_mm_eval(mm_bin, tmp_path, name, params):
     m = mm.load(robot(name))
@@ -90,11 +91,12 @@ def test_batch_equals_single_states(model):
 
 
 def test_regressor_reproduces_the_model(model):
-    """Y_k a = Q* zd_dot + C* zd + D* - C_k (z - zd), in both parameter sets."""
+    """Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k (z - zd), in both parameter sets."""
     q, z, zd, zdd = random_states(model, 8, seed=11)
     e = model.eval(q, z, zd, zdd, params="standard")
+    f_ref = model.eval(q, zd, zd, zdd)["F_star"]  # the friction forces at the reference rates
     rhs = (np.einsum("kij,kj->ki", e["Q_star"], zdd) + np.einsum("kij,kj->ki", e["C_star"], zd)
-           + e["D_star"] - np.einsum("kij,kj->ki", e["C_k"], z - zd))
+           + e["D_star"] + f_ref - np.einsum("kij,kj->ki", e["C_k"], z - zd))
     assert rel(e["Y_k"] @ model.standard_param_values, rhs) < 1e-12
     yb = model.eval(q, z, zd, zdd, params="base")["Y_k"]
     assert rel(yb @ model.base_param_values, rhs) < 1e-12
@@ -124,13 +126,13 @@ def test_control_terms_are_the_products(model, params):
 
 
 def test_plant_terms_solve_the_model(model):
-    """Q* zdot + C* z + D* = B* u."""
+    """Q* zdot + C* z + D* + F* = B* u."""
     q, z, _, _ = random_states(model, 6, seed=9)
     u = np.random.default_rng(2).uniform(-5, 5, z.shape)
     zdot = model.plant_terms(q, z, u)
     e = model.eval(q, z, z, np.zeros_like(z))
     lhs = np.einsum("kij,kj->ki", e["Q_star"], zdot) + np.einsum("kij,kj->ki", e["C_star"], z) \
-        + e["D_star"]
+        + e["D_star"] + e["F_star"]
     assert rel(lhs, np.einsum("kij,kj->ki", e["B_star"], u)) < 1e-10
 
 

@@ -393,7 +393,19 @@ fn the_adaptive_law_adapts_friction_and_armature() {
     let adaptive = run(1.0);
     let frozen = run(1e30);
     let (ea, ef) = (tail_error(&adaptive), tail_error(&frozen));
-    eprintln!("max error over the last 10 %: adaptive {ea:.3e}, frozen at zero friction {ef:.3e}");
+    let peak = |log: &mm_runtime::sim::RunLog| {
+        log.samples
+            .iter()
+            .flat_map(|s| s.u.iter().map(|u| u.abs()))
+            .fold(0.0, f64::max)
+    };
+    let table = format!(
+        "| a_hat | max error, last 10 % [m or rad] | peak \\|u\\| [N m or N] |\n| --- | ---: | ---: |\n| adapted (Gamma = 1) | {ea:.2e} | {:.1} |\n| frozen at zero friction (Gamma = 1e30) | {ef:.2e} | {:.1} |\n",
+        peak(&adaptive),
+        peak(&frozen)
+    );
+    eprintln!("{table}");
+    crate::readme_results::check_block("friction", &table);
     assert!(ea < 1e-2, "adaptive: {ea}");
     assert!(ef > 3.0 * ea, "frozen {ef} vs adaptive {ea}");
     let names = RtrFriction.param_names(ParamSet::Base);

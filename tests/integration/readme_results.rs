@@ -60,7 +60,7 @@ fn half_ulp(tok: &str) -> f64 {
 
 /// Compares the README block `name` with `fresh`, number by number within the printed rounding;
 /// the fresh block is written to `target/readme-check/<name>.md` first.
-fn check_block(name: &str, fresh: &str) {
+pub(crate) fn check_block(name: &str, fresh: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = root.join("target/readme-check");
     std::fs::create_dir_all(&out).unwrap();

@@ -165,9 +165,11 @@ class Model:
         params: Optional[str] = None,
     ) -> Dict[str, np.ndarray]:
         """The model's quantities at each state, with the keys of ``mm eval``'s JSON:
-        ``G`` (Gbar, N x NZ), ``Q_star``, ``C_star``, ``D_star`` (NZ), ``B_star``, ``C_k``
+        ``G`` (Gbar, N x NZ), ``Q_star``, ``C_star``, ``D_star`` (NZ), ``F_star`` (NZ, the
+        friction and offset forces at z; zero without friction terms), ``B_star``, ``C_k``
         and ``Y_k`` (NZ x P, in ``params``, default :attr:`params`), with e_z = z - zd, so
-        that ``Y_k @ a = Q_star @ zd_dot + C_star @ zd + D_star - C_k @ (z - zd)``."""
+        that ``Y_k @ a = Q_star @ zd_dot + C_star @ zd + D_star + F*(zd) - C_k @ (z - zd)``,
+        F*(zd) being ``F_star`` evaluated with z = zd."""
         return self._m.eval(
             _array("q", q), _array("z", z), _array("zd", zd), _array("zd_dot", zd_dot), params
         )
