@@ -325,9 +325,29 @@ fn mm_identify_prints_a_table_and_json() {
 /// platform's) are reported unidentifiable. Prints the time of the fit.
 #[test]
 fn tiago_arm_and_torso_identified_with_the_base_parked() {
-    use crate::support::Tiago;
-    let d = Tiago.dims();
-    let names = Tiago.z_names();
+    tiago_parked(&crate::support::Tiago, "TIAGo");
+}
+
+/// The same with TIAGo's friction and armature (every term, robots/tiago_friction.json, the
+/// generator's evaluator): the friction parameters of the moving joints are identified too.
+#[test]
+fn tiago_with_friction_identified_with_the_base_parked() {
+    let model = mm_codegen::load_model("robots/tiago_friction.json").unwrap();
+    let evaluated = mm_tool::evaluated::EvaluatedModel::new(&model);
+    let r = tiago_parked(&evaluated, "TIAGo with friction");
+    for (i, name) in r.base_names.iter().enumerate() {
+        let moving = name.starts_with("torso_lift_joint.") || name.starts_with("arm_");
+        if moving && (name.ends_with(".fv") || name.ends_with(".fc")) {
+            assert!(r.identifiable[i], "{name} not identified");
+        }
+    }
+}
+
+/// TIAGo data with the base parked (8,000 samples of the torso and arm joints), identified by
+/// OLS and by the consistent method; returns the OLS result.
+fn tiago_parked<M: RobotModel>(model: &M, label: &str) -> mm_tool::identify::Identified {
+    let d = model.dims();
+    let names = model.z_names();
     // torso_lift_joint and arm_1..arm_7: z entries 2 and 5..11 (after the wheels and the head).
     let moving: Vec<usize> = (0..d.nz)
         .filter(|&i| names[i].starts_with("torso") || names[i].starts_with("arm"))
@@ -354,7 +374,7 @@ fn tiago_arm_and_torso_identified_with_the_base_parked() {
         }
     }
     let mut csv = head.join(",") + "\n";
-    let a = Tiago.param_values(ParamSet::Base);
+    let a = model.param_values(ParamSet::Base);
     let (mut yk, mut b) = (vec![0.0; d.nz * d.p_base], vec![0.0; d.nz * d.nz]);
     for k in 0..8000 {
         let t = k as f64 * 2e-3;
@@ -366,8 +386,8 @@ fn tiago_arm_and_torso_identified_with_the_base_parked() {
             z[i] = a1 * w1 * (w1 * t).cos() + 0.5 * a1 * w2 * (w2 * t + 0.3).cos();
             zdot[i] = -a1 * w1 * w1 * (w1 * t).sin() - 0.5 * a1 * w2 * w2 * (w2 * t + 0.3).sin();
         }
-        Tiago.y_k(ParamSet::Base, &zdot, &z, &vec![0.0; d.nz], &z, &q, &mut yk);
-        Tiago.b_star(&q, &mut b);
+        model.y_k(ParamSet::Base, &zdot, &z, &vec![0.0; d.nz], &z, &q, &mut yk);
+        model.b_star(&q, &mut b);
         let force: Vec<f64> = (0..d.nz)
             .map(|i| (0..d.p_base).map(|c| yk[i * d.p_base + c] * a[c]).sum())
             .collect();
@@ -386,10 +406,10 @@ fn tiago_arm_and_torso_identified_with_the_base_parked() {
     }
     let path = Path::new("tiago.csv");
     let start = std::time::Instant::now();
-    let data = parse_csv(&csv, path, &Tiago).unwrap();
-    let r = identify(&Tiago, data, Method::Ols, None, path).unwrap();
+    let data = parse_csv(&csv, path, model).unwrap();
+    let r = identify(model, data, Method::Ols, None, path).unwrap();
     eprintln!(
-        "TIAGo: {} samples x {} joints ({} rows x {} base parameters, rank {}) read and fitted in {:.2} s",
+        "{label}: {} samples x {} joints ({} rows x {} base parameters, rank {}) read and fitted in {:.2} s",
         r.samples,
         r.joints.len(),
         r.rows,
@@ -409,10 +429,10 @@ fn tiago_arm_and_torso_identified_with_the_base_parked() {
     }
     // The consistent method on the same data: physical bodies, the excited parameters kept.
     let start = std::time::Instant::now();
-    let data = parse_csv(&csv, path, &Tiago).unwrap();
-    let c = identify(&Tiago, data, Method::Consistent, None, path).unwrap();
+    let data = parse_csv(&csv, path, model).unwrap();
+    let c = identify(model, data, Method::Consistent, None, path).unwrap();
     eprintln!(
-        "TIAGo consistent fit in {:.2} s, smallest pseudo-inertia eigenvalue {:.3e}",
+        "{label} consistent fit in {:.2} s, smallest pseudo-inertia eigenvalue {:.3e}",
         start.elapsed().as_secs_f64(),
         c.min_pseudo_inertia_eigenvalue.unwrap()
     );
@@ -430,6 +450,7 @@ fn tiago_arm_and_torso_identified_with_the_base_parked() {
             assert!(!r.identifiable[i], "{name} counted as identifiable");
         }
     }
+    r
 }
 
 /// The description's own parameters written as an identified description load back as the
