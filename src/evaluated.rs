@@ -73,6 +73,7 @@ impl EvaluatedModel {
                 nz: layout.n_z,
                 p,
                 p_base: pb,
+                layout: mm_runtime::Layout::differential(m.p()),
             },
             q_names: leak(&m.coords),
             z_names: leak(&m.z_names()),

@@ -176,7 +176,7 @@ fn regressor<M: RobotModel + ?Sized>(
     for k in 0..SAMPLES {
         let t = spec.period * k as f64 / SAMPLES as f64;
         for (j, &i) in spec.joints.iter().enumerate() {
-            (q[d.n - nz + i], z[i], zdot[i]) = motion(&x[j], lim[j].0, w, t);
+            (q[d.layout.q_of_z(i)], z[i], zdot[i]) = motion(&x[j], lim[j].0, w, t);
         }
         model.y_k(ParamSet::Base, &zdot, &z, &zero, &z, &q, &mut yk);
         for (j, &i) in spec.joints.iter().enumerate() {

@@ -554,7 +554,7 @@ fn equations<M: RobotModel + ?Sized>(
 ) -> Result<Equations, String> {
     let d = model.dims();
     // The q index of each entry of z: the wheel angles then the joints.
-    let zq: Vec<usize> = (0..d.nz).map(|i| d.n - d.nz + i).collect();
+    let zq: Vec<usize> = (0..d.nz).map(|i| d.layout.q_of_z(i)).collect();
     let (fc, edge) = derive(data, cutoff, &zq);
     let joints: Vec<usize> = (0..d.nz).filter(|&i| data.given[3][i]).collect();
     let m = data.t.len();

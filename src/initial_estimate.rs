@@ -120,7 +120,13 @@ pub fn identified_estimate<M: RobotModel>(model: &M, a_true: &[f64]) -> Result<V
     Ok(identify(model, data, Method::Ols, None, path)?.base_identified)
 }
 
-fn metrics(name: &'static str, log: &RunLog, a_hat0: &[f64], a_base: &[f64]) -> EstimateRun {
+fn metrics(
+    name: &'static str,
+    layout: mm_runtime::Layout,
+    log: &RunLog,
+    a_hat0: &[f64],
+    a_base: &[f64],
+) -> EstimateRun {
     let err = a_hat0
         .iter()
         .zip(a_base)
@@ -146,13 +152,12 @@ fn metrics(name: &'static str, log: &RunLog, a_hat0: &[f64], a_base: &[f64]) -> 
             .flat_map(|s| s.u[r.clone()].iter().map(|u| u.abs()))
             .fold(0.0, f64::max)
     };
-    let nz = log.samples[0].u.len();
     EstimateRun {
         name,
         relative_error: err,
         settle,
-        peak_wheels: peak(0..2),
-        peak_arm: peak(2..nz),
+        peak_wheels: peak(layout.wheels_z()),
+        peak_arm: peak(layout.arm_z()),
     }
 }
 
@@ -180,7 +185,7 @@ pub fn compare<M: RobotModel>(model: &M) -> Result<Vec<EstimateRun>, String> {
             &RunControl::default(),
             &mut |_| {},
         )?;
-        out.push(metrics(name, &log, &a_hat0, &a_base));
+        out.push(metrics(name, model.dims().layout, &log, &a_hat0, &a_base));
     }
     Ok(out)
 }

@@ -780,7 +780,7 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         ArmSpec::Table { file, position } => {
             let robot = dir.join(&s.robot);
             let mech = mm_codegen::load_mechanism(&robot).map_err(|e| e.to_string())?;
-            let names: Vec<String> = mech.z_names()[2..].to_vec();
+            let names = mech.arm_names();
             AnyArm::Table(read_table(&dir.join(&file), &names, position).map_err(here)?)
         }
     };

@@ -168,7 +168,7 @@ fn transpose_mul(
 /// Derives the symbolic model of a mechanism.
 pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
     let n = mech.n();
-    let nz = n - 3;
+    let nz = mech.nz();
     let actuators = mech.actuator_params();
     let layout = Layout {
         n_q: n,
@@ -314,11 +314,11 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
         })
         .collect();
 
-    // B selects the actuated coordinates: wheels and manipulator joints (rows 3..N).
+    // B selects the actuated coordinates: wheels and manipulator joints (after the pose).
     let b_star: Vec<Id> = (0..nz * nz)
         .map(|rc| {
             let (r, c) = (rc / nz, rc % nz);
-            gb[(3 + c) * nz + r]
+            gb[mech.q_of_z(c) * nz + r]
         })
         .collect();
     let act = crate::actuation::forms(

@@ -106,30 +106,7 @@ fn rotation(g: &mut Graph, axis: &Vector3<f64>, q: Id) -> M3 {
     r
 }
 
-/// The symbolic velocity map Gbar(q) (N x (m+p), row-major) of a mechanism: qdot = Gbar z.
-///
-/// The platform rows rotate the root-frame velocity map of the wheel geometry by theta:
-/// `(xdot, ydot) = Rot(Z, theta) (v_x, v_y)`, `thetadot = omega`; the wheel and manipulator rows
-/// are the identity.
-pub fn gbar(g: &mut Graph, mech: &Mechanism) -> Vec<Id> {
-    let n = mech.n();
-    let nz = n - 3;
-    let th = g.sym(2);
-    let c = g.cos(th);
-    let s = g.sin(th);
-    let mut out = vec![g.num(0.0); n * nz];
-    let s_map = mech.platform.velocity_map;
-    for i in 0..2 {
-        let (vx, vy, w) = (s_map[0][i], s_map[1][i], s_map[2][i]);
-        out[i] = g.linear(0.0, [(c, vx), (s, -vy)]);
-        out[nz + i] = g.linear(0.0, [(s, vx), (c, vy)]);
-        out[2 * nz + i] = g.num(w);
-    }
-    for k in 0..nz {
-        out[(3 + k) * nz + k] = g.num(1.0);
-    }
-    out
-}
+pub use crate::mechanism::gbar;
 
 /// Builds the symbolic kinematics of every body; coordinate k is the graph symbol k.
 pub fn kinematics(g: &mut Graph, mech: &Mechanism) -> Kinematics {

@@ -180,6 +180,7 @@ pub const RTR_2_0_WORKSPACE: usize =
             nz: Rtr20::NZ,
             p: Rtr20::P,
             p_base: Rtr20::P_BASE,
+            layout: mm_runtime::Layout::differential(Rtr20::NZ - 2),
         },
         ParamSet::Base,
     );

@@ -7,7 +7,7 @@ use mm_runtime::noise::{
     noise_table, noise_variants, noisy_study, plot_noise_study, run_noise_study,
 };
 use mm_runtime::trajectory::{paper_arm, Circle};
-use mm_runtime::{ParamSet, RobotModel};
+
 use std::path::PathBuf;
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf");
@@ -33,11 +33,7 @@ fn main() {
         study.noise = None;
         study.disturbance.clear();
     }
-    let variants = noise_variants(
-        Rtr20.param_values(ParamSet::Standard),
-        &Rtr20::ACTUATOR_PARAMS,
-        Rtr20::NZ,
-    );
+    let variants = noise_variants(&Rtr20);
     let results = match run_noise_study(&Rtr20, &Circle::default(), &paper_arm(), &study, &variants)
     {
         Ok(r) => r,

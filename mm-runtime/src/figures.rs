@@ -148,7 +148,8 @@ fn arm_figure<M: RobotModel>(model: &M, ad: &RunLog, path: &Path) -> Result<(), 
     let d = model.dims();
     let units = model.q_units();
     let names = model.q_names();
-    let np = d.nz - 2;
+    let np = d.layout.arm;
+    let first = d.layout.arm_q().start;
     let data: Vec<Vec<(f64, f64)>> = (0..np).map(|i| series(ad, |s| s.arm_error[i])).collect();
     let mut panels: Vec<Panel> = (0..np)
         .map(|i| {
@@ -158,10 +159,10 @@ fn arm_figure<M: RobotModel>(model: &M, ad: &RunLog, path: &Path) -> Result<(), 
                     "Figure 5{}: e_{} of {} (adaptive)",
                     (b'a' + (i % 26) as u8) as char,
                     i + 1,
-                    names[5 + i]
+                    names[first + i]
                 ),
                 "t [s]",
-                &format!("e_{} [{}]", i + 1, units[5 + i]),
+                &format!("e_{} [{}]", i + 1, units[first + i]),
             )
             .with(Series::new("", &data[i], i))
             .x_range(0.0, TRANSIENT_SECONDS.min(end))
@@ -176,7 +177,7 @@ fn arm_figure<M: RobotModel>(model: &M, ad: &RunLog, path: &Path) -> Result<(), 
     .log();
     for (i, pts) in env.iter().enumerate() {
         log = log.with(Series::new(
-            format!("e_{} [{}]", i + 1, units[5 + i]),
+            format!("e_{} [{}]", i + 1, units[first + i]),
             pts,
             i,
         ));

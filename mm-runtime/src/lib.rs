@@ -38,8 +38,8 @@ pub mod sim;
 pub mod study;
 
 pub use model::{
-    fixed, ActuatorParam, ActuatorTerm, ControlTerms, Dims, ParamSet, PlatformGeometry, RobotModel,
-    StepTerms,
+    fixed, ActuatorParam, ActuatorTerm, ControlTerms, Dims, Layout, ParamSet, PlatformGeometry,
+    RobotModel, StepTerms,
 };
 pub use nalgebra;
 pub use real::Real;

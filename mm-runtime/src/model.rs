@@ -18,6 +18,80 @@ pub enum ParamSet {
     Base,
 }
 
+/// Where the platform and the manipulator sit in q and z: q = (pose, wheel angles, arm joints),
+/// z = (eta, qdot_r) = (wheel rates, arm rates). The (2,0) platform has a planar pose
+/// (x, y, theta) and m = 2 drive wheels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Layout {
+    /// Entries of the platform pose at the start of q (3 for a planar pose).
+    pub pose: usize,
+    /// m: the actuated wheels, in q after the pose and at the start of z.
+    pub wheels: usize,
+    /// p: the manipulator joints, at the end of q and of z.
+    pub arm: usize,
+}
+
+impl Layout {
+    /// The (2,0) differential-drive platform with `p` manipulator joints.
+    pub const fn differential(p: usize) -> Layout {
+        Layout {
+            pose: 3,
+            wheels: 2,
+            arm: p,
+        }
+    }
+
+    /// N, the length of q.
+    pub const fn n(&self) -> usize {
+        self.pose + self.wheels + self.arm
+    }
+
+    /// m + p, the length of z.
+    pub const fn nz(&self) -> usize {
+        self.wheels + self.arm
+    }
+
+    /// The platform pose's entries of q.
+    pub const fn pose_q(&self) -> core::ops::Range<usize> {
+        0..self.pose
+    }
+
+    /// The manipulator joints' entries of q.
+    pub const fn arm_q(&self) -> core::ops::Range<usize> {
+        self.pose + self.wheels..self.n()
+    }
+
+    /// The wheels' entries of z (eta).
+    pub const fn wheels_z(&self) -> core::ops::Range<usize> {
+        0..self.wheels
+    }
+
+    /// The manipulator joints' entries of z (qdot_r).
+    pub const fn arm_z(&self) -> core::ops::Range<usize> {
+        self.wheels..self.nz()
+    }
+
+    /// The entry of q that entry `i` of z is the rate of (a wheel or a manipulator joint).
+    pub const fn q_of_z(&self, i: usize) -> usize {
+        self.pose + i
+    }
+
+    /// The manipulator joints of q.
+    pub fn arm<'a>(&self, q: &'a [f64]) -> &'a [f64] {
+        &q[self.arm_q()]
+    }
+
+    /// The wheel rates eta of z.
+    pub fn wheels<'a>(&self, z: &'a [f64]) -> &'a [f64] {
+        &z[self.wheels_z()]
+    }
+
+    /// The manipulator rates qdot_r of z.
+    pub fn arm_rates<'a>(&self, z: &'a [f64]) -> &'a [f64] {
+        &z[self.arm_z()]
+    }
+}
+
 /// The model's dimensions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Dims {
@@ -29,6 +103,8 @@ pub struct Dims {
     pub p: usize,
     /// Number of base parameters.
     pub p_base: usize,
+    /// Where the platform and the manipulator sit in q and z.
+    pub layout: Layout,
 }
 
 impl Dims {

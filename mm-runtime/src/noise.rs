@@ -8,7 +8,7 @@ use crate::plot::{Figure, Panel, Series};
 use crate::sim::{RunLog, SimOptions};
 use crate::study::{run_algorithm, series, CircleStudy};
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
-use crate::{ActuatorParam, ParamSet, RobotModel};
+use crate::{ParamSet, RobotModel};
 use serde::Serialize;
 use std::path::Path;
 
@@ -43,12 +43,20 @@ pub struct NoiseResult {
 /// The variants of the noise study for a model with `nz` velocities: the paper's law and each
 /// robust option. Projection bounds a_hat to [`physical_bounds`]
 /// and each gain to 0.05 above the paper's K_i(0).
-pub fn noise_variants(a_true: &[f64], actuators: &[ActuatorParam], nz: usize) -> Vec<Variant> {
-    let bounds = physical_bounds(a_true, actuators, 1e-3, 1.0);
+pub fn noise_variants<M: RobotModel + ?Sized>(model: &M) -> Vec<Variant> {
+    let a_true = model.param_values(ParamSet::Standard);
+    let bounds = physical_bounds(a_true, model.actuator_params(), 1e-3, 1.0);
     // The gains may rise by at most 0.05 above the paper's K(0).
     let paper = CircleStudy::paper();
-    let gain_bound: Vec<f64> = (0..nz)
-        .map(|i| 0.05 + if i < 2 { paper.k0_wheels } else { paper.k0_arm })
+    let lay = model.dims().layout;
+    let gain_bound: Vec<f64> = (0..lay.nz())
+        .map(|i| {
+            0.05 + if lay.wheels_z().contains(&i) {
+                paper.k0_wheels
+            } else {
+                paper.k0_arm
+            }
+        })
         .collect();
     vec![
         Variant {

@@ -239,10 +239,18 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
             }
             k.clone()
         }
-        _ => (0..d.nz).map(|i| if i < 2 { kw } else { ka }).collect(),
+        _ => (0..d.nz)
+            .map(|i| {
+                if d.layout.wheels_z().contains(&i) {
+                    kw
+                } else {
+                    ka
+                }
+            })
+            .collect(),
     };
     let gains = DynamicGains {
-        lambda: vec![study.lambda; d.nz - 2],
+        lambda: vec![study.lambda; d.layout.arm],
         k0,
         gamma: vec![study.gamma; p],
         params: study.params,
@@ -283,17 +291,18 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
             .collect(),
     };
     let mut q0 = vec![0.0; d.n];
-    q0[..3].copy_from_slice(&study.root_pose0);
-    if study.arm0.len() != d.nz - 2 {
+    let lay = d.layout;
+    q0[lay.pose_q()].copy_from_slice(&study.root_pose0);
+    if study.arm0.len() != lay.arm {
         return Err(format!(
             "the initial arm posture has {} joints, the model {}",
             study.arm0.len(),
-            d.nz - 2
+            lay.arm
         ));
     }
-    q0[5..].copy_from_slice(&study.arm0);
+    q0[lay.arm_q()].copy_from_slice(&study.arm0);
     let mut z0 = vec![0.0; d.nz];
-    z0[..2].copy_from_slice(&study.eta0);
+    z0[lay.wheels_z()].copy_from_slice(&study.eta0);
     let limits = if study.limits {
         Limits::of_model(model)
     } else {

@@ -7420,6 +7420,7 @@ impl ::mm_runtime::RobotModel for Rtr20 {
             nz: 5,
             p: 60,
             p_base: 27,
+            layout: ::mm_runtime::Layout::differential(3),
         }
     }
     fn q_names(&self) -> &[&str] {

@@ -77,7 +77,7 @@ fn evaluations_match_the_pinocchio_fixture_and_base_params_agree() {
     for (ours, theirs) in evals.iter().zip(fx["evaluations"].as_array().unwrap()) {
         assert_eq!(
             keys(ours),
-            ["B_star", "C_k", "C_star", "D_star", "G", "Q_star", "Y_k"]
+            ["B_star", "C_k", "C_star", "D_star", "F_star", "G", "Q_star", "Y_k"]
         );
         for k in ["G", "Q_star", "C_star", "B_star"] {
             let (a, b) = (ours[k].as_array().unwrap(), theirs[k].as_array().unwrap());

@@ -10,7 +10,6 @@ use mm_runtime::noise::{noise_table, noise_variants, noisy_study, run_noise_stud
 use mm_runtime::report::results_block;
 use mm_runtime::study::{run_study, CircleStudy};
 use mm_runtime::trajectory::{paper_arm, Circle};
-use mm_runtime::{ParamSet, RobotModel};
 use std::path::Path;
 
 /// Numbers of a text, in order (a leading '-' belongs to the number).
@@ -96,11 +95,7 @@ pub(crate) fn check_block(name: &str, fresh: &str) {
 #[test]
 fn readme_noise_table_matches_the_noise_study() {
     let study = noisy_study(60.0, 1000.0);
-    let variants = noise_variants(
-        Rtr20.param_values(ParamSet::Standard),
-        &Rtr20::ACTUATOR_PARAMS,
-        Rtr20::NZ,
-    );
+    let variants = noise_variants(&Rtr20);
     let results =
         run_noise_study(&Rtr20, &Circle::default(), &paper_arm(), &study, &variants).unwrap();
     check_block("noise", &noise_table(&results));

@@ -11,11 +11,7 @@ use mm_runtime::{ParamSet, RobotModel};
 #[test]
 fn robust_options_bound_what_the_pure_law_lets_grow() {
     let study = noisy_study(20.0, 1000.0);
-    let all = noise_variants(
-        Rtr20.param_values(ParamSet::Standard),
-        &Rtr20::ACTUATOR_PARAMS,
-        Rtr20::NZ,
-    );
+    let all = noise_variants(&Rtr20);
     let pick: Vec<_> = all
         .into_iter()
         .filter(|v| {

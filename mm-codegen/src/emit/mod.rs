@@ -466,6 +466,14 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
     emit_base_variants(&mut out, model, rt);
     let _ = writeln!(out, "}}\n");
     out.push_str(&helpers);
-    out.push_str(&trait_impl::trait_impl(n, nz, p, pb, &opts.type_name, rt));
+    out.push_str(&trait_impl::trait_impl(
+        n,
+        nz,
+        model.mechanism.p(),
+        p,
+        pb,
+        &opts.type_name,
+        rt,
+    ));
     out
 }

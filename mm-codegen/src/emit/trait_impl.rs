@@ -2,12 +2,22 @@
 //! fixed-size functions.
 
 /// The `impl RobotModel for <type>` block.
-pub(super) fn trait_impl(n: usize, nz: usize, p: usize, pb: usize, ty: &str, rt: &str) -> String {
+/// `arm` is the number p of manipulator joints.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn trait_impl(
+    n: usize,
+    nz: usize,
+    arm: usize,
+    p: usize,
+    pb: usize,
+    ty: &str,
+    rt: &str,
+) -> String {
     format!(
         r#"
 impl {rt}::RobotModel for {ty} {{
     fn name(&self) -> &str {{ Self::NAME }}
-    fn dims(&self) -> {rt}::Dims {{ {rt}::Dims {{ n: {n}, nz: {nz}, p: {p}, p_base: {pb} }} }}
+    fn dims(&self) -> {rt}::Dims {{ {rt}::Dims {{ n: {n}, nz: {nz}, p: {p}, p_base: {pb}, layout: {rt}::Layout::differential({arm}) }} }}
     fn q_names(&self) -> &[&str] {{ &Self::Q_NAMES }}
     fn z_names(&self) -> &[&str] {{ &Self::Z_NAMES }}
     fn q_units(&self) -> &[&str] {{ &Self::Q_UNITS }}

@@ -47,7 +47,7 @@ impl KinematicLayer {
     }
 }
 
-/// The slices the layer reads and writes (lengths: n, nz or np = nz - 2).
+/// The slices the layer reads and writes (lengths: n, nz or np, the layout's arm joints).
 pub(crate) struct RefParts<'a> {
     pub gbar: &'a mut [f64],
     pub qdot: &'a mut [f64],
@@ -63,8 +63,7 @@ pub(crate) struct RefParts<'a> {
 impl<'a> RefParts<'a> {
     /// The layer's slices, carved next from `c`.
     pub(crate) fn carve(c: &mut super::workspace::Carver<'a>, d: crate::Dims) -> Self {
-        let (n, nz) = (d.n, d.nz);
-        let np = nz - 2;
+        let (n, nz, np) = (d.n, d.nz, d.layout.arm);
         RefParts {
             gbar: c.take(n * nz),
             qdot: c.take(n),
@@ -87,13 +86,13 @@ impl<'a> RefParts<'a> {
             &ws[o..o + nz],
             &ws[o + nz..o + 2 * nz],
             &ws[o + 2 * nz..o + 3 * nz],
-            &ws[o + 3 * nz..o + 3 * nz + nz - 2],
+            &ws[o + 3 * nz..o + 3 * nz + d.layout.arm],
         )
     }
 
     /// Their total length.
     pub(crate) const fn len(d: crate::Dims) -> usize {
-        d.n * d.nz + d.n + 3 * d.nz + 4 * (d.nz - 2)
+        d.n * d.nz + d.n + 3 * d.nz + 4 * d.layout.arm
     }
 }
 
@@ -178,29 +177,30 @@ impl KinematicLayer {
         w: &mut RefParts<'_>,
     ) -> Result<PlatformRef, Fault> {
         let (n, nz) = (w.qdot.len(), w.zd.len());
-        let np = nz - 2;
+        let lay = model.dims().layout;
+        let (wheels, arm_z) = (lay.wheels_z(), lay.arm_z());
         model.gbar(q, w.gbar);
         arm_state_into(arm, t, w.qa, w.qad, w.qadd);
-        for i in 0..np {
-            w.e[i] = q[5 + i] - w.qa[i];
-            w.zd[2 + i] = w.qad[i] - lambda[i] * w.e[i];
+        for (i, &qi) in lay.arm(q).iter().enumerate() {
+            w.e[i] = qi - w.qa[i];
+            w.zd[arm_z.start + i] = w.qad[i] - lambda[i] * w.e[i];
         }
         if z.is_none() {
             // e_z holds the trial velocity while it is built.
-            w.e_z[..2].fill(0.0);
-            w.e_z[2..].copy_from_slice(&w.zd[2..]);
+            w.e_z[wheels.clone()].fill(0.0);
+            w.e_z[arm_z.clone()].copy_from_slice(&w.zd[arm_z.clone()]);
             mat_vec(w.gbar, n, nz, w.e_z, w.qdot);
             let (eta, _, _) = self.eta_r(platform, t, q, w.qdot)?;
-            w.e_z[..2].copy_from_slice(&eta);
+            w.e_z[wheels.clone()].copy_from_slice(&eta);
         }
         let zv: &[f64] = z.unwrap_or(w.e_z);
         mat_vec(w.gbar, n, nz, zv, w.qdot);
         let (eta, eta_dot, r) = self.eta_r(platform, t, q, w.qdot)?;
-        w.zd[..2].copy_from_slice(&eta);
-        w.zd_dot[..2].copy_from_slice(&eta_dot);
-        for i in 0..np {
-            let edot = zv[2 + i] - w.qad[i];
-            w.zd_dot[2 + i] = w.qadd[i] - lambda[i] * edot;
+        w.zd[wheels.clone()].copy_from_slice(&eta);
+        w.zd_dot[wheels].copy_from_slice(&eta_dot);
+        for (i, &rate) in lay.arm_rates(zv).iter().enumerate() {
+            let edot = rate - w.qad[i];
+            w.zd_dot[arm_z.start + i] = w.qadd[i] - lambda[i] * edot;
         }
         match z {
             Some(z) => {

@@ -282,7 +282,7 @@ pub(crate) fn hash_bytes(h: u64, bytes: &[u8]) -> u64 {
 /// The FNV-1a offset basis (the start of [`hash_floats`]).
 pub const HASH_START: u64 = 0xcbf2_9ce4_8422_2325;
 
-/// What every controller's `new` checks: z within [`MAX_Z`] (and at least the two wheels), the
+/// What every controller's `new` checks: z within [`MAX_Z`] (and as the layout says), the
 /// arm trajectory and Lambda one per joint, Lambda > 0, and the limits.
 pub(crate) fn check_setup<A: crate::trajectory::ArmTrajectory>(
     d: crate::Dims,
@@ -299,15 +299,15 @@ pub(crate) fn check_setup<A: crate::trajectory::ArmTrajectory>(
             need: MAX_Z,
         });
     }
-    if d.nz < 2 {
+    if d.layout.nz() != d.nz || d.layout.n() != d.n {
         return Err(Fault::Dimension {
-            what: "z (the two drive wheels at least)",
+            what: "z (the layout's wheels and arm joints)",
             got: d.nz,
-            need: 2,
+            need: d.layout.nz(),
         });
     }
-    check_len("the arm trajectory", arm_len, d.nz - 2)?;
-    check_len("Lambda", lambda.len(), d.nz - 2)?;
+    check_len("the arm trajectory", arm_len, d.layout.arm)?;
+    check_len("Lambda", lambda.len(), d.layout.arm)?;
     adaptive::positive_gain("Lambda", lambda)?;
     limits.validate(d.n, d.nz)
 }

@@ -1,0 +1,450 @@
+//! The (2,0) platform: two coaxial drive wheels on the root link (named in the description or
+//! detected from the geometry), the wheel radius, and the rolling constraints and velocity map.
+
+use super::super::{clean, rpy_matrix, Ctx, Frame, LockReason, Platform, MAX_WHEEL_CANDIDATES};
+use crate::description::JointKind;
+use crate::error::{Error, Result};
+use crate::expr::{Graph, Id};
+use crate::mechanism::Mechanism;
+use nalgebra::{Matrix3, Vector3};
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+/// Whether a world-frame axis is horizontal.
+fn horizontal(a: &Vector3<f64>) -> bool {
+    a.z.abs() < 1e-6
+}
+
+/// Whether two (centre, axis) pairs are one line through distinct centres.
+fn coaxial(
+    (c1, a1): &(Vector3<f64>, Vector3<f64>),
+    (c2, a2): &(Vector3<f64>, Vector3<f64>),
+) -> bool {
+    let d = c2 - c1;
+    a1.cross(a2).norm() < 1e-6 && d.norm() > 1e-6 && d.cross(a1).norm() < 1e-6 * d.norm().max(1.0)
+}
+
+/// The drive-wheel joints, right wheel first: those the description names, or the one coaxial
+/// pair of horizontal continuous joints on the platform.
+pub(crate) fn drive_wheels(ctx: &Ctx) -> Result<[usize; 2]> {
+    let poses = ctx.platform_poses();
+    match &ctx.desc.options.drive_wheels {
+        Some(names) => named(ctx, names, &poses),
+        None => detect(ctx, &poses),
+    }
+}
+
+/// The wheels the description names, checked.
+fn named(ctx: &Ctx, names: &[String; 2], poses: &HashMap<usize, Frame>) -> Result<[usize; 2]> {
+    let (desc, path, root) = (ctx.desc, ctx.path, ctx.root);
+    let (joint_index, infos) = (&ctx.joint_index, &ctx.infos);
+    let on_platform = |k: usize, poses: &HashMap<usize, Frame>| ctx.on_platform(k, poses);
+    let world_axis = |k: usize, poses: &HashMap<usize, Frame>| ctx.world_axis(k, poses);
+    let mut ks = [0usize; 2];
+    for (i, n) in names.iter().enumerate() {
+        let el = format!("drive wheel '{n}'");
+        let Some(&k) = joint_index.get(n.as_str()) else {
+            return Err(Error::invalid(path, el, "no joint of that name"));
+        };
+        if infos[k].kind != JointKind::Continuous && infos[k].kind != JointKind::Revolute {
+            return Err(Error::invalid(
+                path,
+                el,
+                format!(
+                    "is a {} joint; a drive wheel must be continuous",
+                    infos[k].kind.name()
+                ),
+            ));
+        }
+        if infos[k].lock.is_some() {
+            return Err(Error::invalid(path, el, "is locked"));
+        }
+        if !on_platform(k, poses) {
+            return Err(Error::invalid(
+                path,
+                el,
+                format!(
+                    "its parent link '{}' is not rigidly attached to the root link '{}'",
+                    desc.joints[k].parent, desc.links[root].name
+                ),
+            ));
+        }
+        ks[i] = k;
+    }
+    if ks[0] == ks[1] {
+        return Err(Error::invalid(
+            path,
+            "platform.drive_wheels",
+            format!(
+                "names joint '{}' twice; name the right and the left wheel",
+                names[0]
+            ),
+        ));
+    }
+    let (w1, w2) = (world_axis(ks[0], poses), world_axis(ks[1], poses));
+    if !horizontal(&w1.1) || !horizontal(&w2.1) {
+        return Err(Error::invalid(
+            path,
+            format!(
+                "drive wheel '{}'",
+                names[if horizontal(&w1.1) { 1 } else { 0 }]
+            ),
+            "wheel axis is not horizontal",
+        ));
+    }
+    if !coaxial(&w1, &w2) {
+        return Err(Error::invalid(
+            path,
+            format!("drive wheels '{}' and '{}'", names[0], names[1]),
+            "wheel axes are not collinear",
+        ));
+    }
+    Ok(ks)
+}
+
+/// The one coaxial pair of horizontal continuous joints on the platform.
+fn detect(ctx: &Ctx, poses: &HashMap<usize, Frame>) -> Result<[usize; 2]> {
+    let (desc, path, root) = (ctx.desc, ctx.path, ctx.root);
+    let infos = &ctx.infos;
+    let on_platform = |k: usize, poses: &HashMap<usize, Frame>| ctx.on_platform(k, poses);
+    let world_axis = |k: usize, poses: &HashMap<usize, Frame>| ctx.world_axis(k, poses);
+    let (order, actuated) = (&ctx.order, &ctx.actuated);
+    let cands: Vec<usize> = order
+        .iter()
+        .copied()
+        .filter(|&k| {
+            infos[k].kind == JointKind::Continuous
+                && infos[k].lock.is_none()
+                && on_platform(k, poses)
+                && !actuated.contains(desc.joints[k].name.as_str())
+        })
+        .collect();
+    let horiz: Vec<usize> = cands
+        .iter()
+        .copied()
+        .filter(|&k| horizontal(&world_axis(k, poses).1))
+        .collect();
+    // Every pair is compared: bound the quadratic work.
+    if horiz.len() > MAX_WHEEL_CANDIDATES {
+        return Err(Error::invalid(
+            path,
+            "platform",
+            format!(
+                "{} continuous joints with horizontal axes are attached to the root link '{}', more than the {MAX_WHEEL_CANDIDATES} the drive-wheel detection compares; name the two in platform.drive_wheels of a JSON description",
+                horiz.len(),
+                desc.links[root].name
+            ),
+        ));
+    }
+    let horiz_axes: Vec<(Vector3<f64>, Vector3<f64>)> =
+        horiz.iter().map(|&k| world_axis(k, poses)).collect();
+    let mut pairs = Vec::new();
+    for (i, a) in horiz_axes.iter().enumerate() {
+        for (j, b) in horiz_axes.iter().enumerate().skip(i + 1) {
+            if coaxial(a, b) {
+                pairs.push([horiz[i], horiz[j]]);
+            }
+        }
+    }
+    let names = |ks: &[usize]| -> String {
+        ks.iter()
+            .map(|&k| format!("'{}'", desc.joints[k].name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match pairs.as_slice() {
+        [pair] => {
+            let (ca, cb) = (world_axis(pair[0], poses).0, world_axis(pair[1], poses).0);
+            if ca.y <= cb.y {
+                Ok(*pair)
+            } else {
+                Ok([pair[1], pair[0]])
+            }
+        }
+        [] => {
+            let detail = no_pair_detail(ctx, poses, &cands, &horiz);
+            Err(Error::invalid(
+                path,
+                "platform",
+                format!("no pair of coaxial drive wheels: {detail}"),
+            ))
+        }
+        _ => {
+            let mut flat: Vec<usize> = Vec::new();
+            let mut listed: HashSet<usize> = HashSet::new();
+            for &k in pairs.iter().flatten() {
+                if listed.insert(k) {
+                    flat.push(k);
+                }
+            }
+            Err(Error::invalid(
+                path,
+                "platform",
+                format!(
+                    "ambiguous drive wheels: {} coaxial pairs among {}; name the two in platform.drive_wheels of a JSON description",
+                    pairs.len(),
+                    names(&flat)
+                ),
+            ))
+        }
+    }
+}
+
+/// Why no pair of coaxial drive wheels was found, from the candidates (`cands`: unlocked
+/// continuous joints on the platform) and those with a horizontal axis (`horiz`).
+fn no_pair_detail(
+    ctx: &Ctx,
+    poses: &HashMap<usize, Frame>,
+    cands: &[usize],
+    horiz: &[usize],
+) -> String {
+    let (desc, root, infos) = (ctx.desc, ctx.root, &ctx.infos);
+    let (order, actuated) = (&ctx.order, &ctx.actuated);
+    let on_platform = |k: usize, poses: &HashMap<usize, Frame>| ctx.on_platform(k, poses);
+    let world_axis = |k: usize, poses: &HashMap<usize, Frame>| ctx.world_axis(k, poses);
+    let names = |ks: &[usize]| -> String {
+        ks.iter()
+            .map(|&k| format!("'{}'", desc.joints[k].name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if cands.is_empty() {
+        // Say where the continuous joints are, if there are any.
+        let continuous = |f: &dyn Fn(usize) -> bool| -> Vec<usize> {
+            order
+                .iter()
+                .copied()
+                .filter(|&k| infos[k].kind == JointKind::Continuous && f(k))
+                .collect()
+        };
+        let mut notes = Vec::new();
+        let locked = continuous(&|k| {
+            on_platform(k, poses) && matches!(infos[k].lock, Some((_, LockReason::Requested)))
+        });
+        if !locked.is_empty() {
+            notes.push(format!("locked by the lock table: {}", names(&locked)));
+        }
+        let listed = continuous(&|k| {
+            on_platform(k, poses) && actuated.contains(desc.joints[k].name.as_str())
+        });
+        if !listed.is_empty() {
+            notes.push(format!("listed as actuated: {}", names(&listed)));
+        }
+        let elsewhere = continuous(&|k| !on_platform(k, poses));
+        if !elsewhere.is_empty() {
+            notes.push(format!(
+                "on links that move relative to the root: {}",
+                elsewhere
+                    .iter()
+                    .map(|&k| format!("'{}' (on '{}')", desc.joints[k].name, desc.joints[k].parent))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+        let notes = if notes.is_empty() {
+            String::new()
+        } else {
+            format!(" (continuous joints {})", notes.join("; "))
+        };
+        format!(
+            "no continuous joint is attached to the root link '{}'{notes}",
+            desc.links[root].name
+        )
+    } else if cands.len() == 1 {
+        format!(
+            "only one continuous joint is attached to the root link '{}': {}",
+            desc.links[root].name,
+            names(cands)
+        )
+    } else if horiz.len() < 2 {
+        format!(
+            "continuous joints attached to the root link '{}': {}, {} with a horizontal axis",
+            desc.links[root].name,
+            names(cands),
+            if horiz.is_empty() {
+                "none".to_string()
+            } else {
+                format!("only {}", names(horiz))
+            }
+        )
+    } else if let Some((a, b)) = horiz.iter().enumerate().find_map(|(i, &a)| {
+        horiz[i + 1..]
+            .iter()
+            .find(|&&b| (world_axis(a, poses).0 - world_axis(b, poses).0).norm() <= 1e-6)
+            .map(|&b| (a, b))
+    }) {
+        format!(
+            "continuous joints {} attached to the root link '{}' are at the same place",
+            names(&[a, b]),
+            desc.links[root].name
+        )
+    } else {
+        format!(
+            "continuous joints attached to the root link '{}' with horizontal axes: {}, no two of them coaxial",
+            desc.links[root].name,
+            names(horiz)
+        )
+    }
+}
+
+/// The platform's geometry: the wheel radius (the description's, or the wheels' collision
+/// cylinders along their axes) and the rolling constraints of the wheels `wheels`.
+pub(crate) fn geometry(ctx: &Ctx, wheels: [usize; 2]) -> Result<Platform> {
+    let (desc, path) = (ctx.desc, ctx.path);
+    let (link_index, infos) = (&ctx.link_index, &ctx.infos);
+    let poses = ctx.platform_poses();
+    let (c1, a1) = ctx.world_axis(wheels[0], &poses);
+    let (c2, a2) = ctx.world_axis(wheels[1], &poses);
+    let wheel_names = [
+        desc.joints[wheels[0]].name.clone(),
+        desc.joints[wheels[1]].name.clone(),
+    ];
+    let radius = match desc.options.wheel_radius {
+        Some(r) => {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(Error::invalid(
+                    path,
+                    "platform.wheel_radius",
+                    format!("must be positive and finite, got {r}"),
+                ));
+            }
+            r
+        }
+        None => {
+            let mut radii = [0.0; 2];
+            for (i, &k) in wheels.iter().enumerate() {
+                let j = &desc.joints[k];
+                let link = &desc.links[link_index[j.child.as_str()]];
+                let cyl = link.cylinders.iter().find(|c| {
+                    let axis = rpy_matrix(c.origin.rpy) * Vector3::z();
+                    axis.cross(&infos[k].axis).norm() < 1e-6
+                });
+                let Some(cyl) = cyl else {
+                    return Err(Error::invalid(
+                        path,
+                        format!("link '{}'", link.name),
+                        format!(
+                            "drive wheel '{}' has no collision cylinder along its axis to take the radius from; set platform.wheel_radius in a JSON description",
+                            j.name
+                        ),
+                    ));
+                };
+                if cyl.radius.is_nan() || cyl.radius <= 0.0 {
+                    return Err(Error::invalid(
+                        path,
+                        format!("link '{}'", link.name),
+                        format!("wheel radius must be positive, got {}", cyl.radius),
+                    ));
+                }
+                radii[i] = cyl.radius;
+            }
+            if (radii[0] - radii[1]).abs() > 1e-9 * radii[0].max(radii[1]) {
+                return Err(Error::invalid(
+                    path,
+                    format!("drive wheels '{}' and '{}'", wheel_names[0], wheel_names[1]),
+                    format!(
+                        "unequal wheel radii {} and {}; set platform.wheel_radius to override",
+                        radii[0], radii[1]
+                    ),
+                ));
+            }
+            radii[0]
+        }
+    };
+    let platform = platform_geometry(path, wheel_names, radius, [c1, c2], [a1, a2])?;
+    Ok(platform)
+}
+
+/// Rolling without slip from the wheel geometry.
+///
+/// The contact point of wheel i is its centre c_i minus r e_z; the wheel's material point there
+/// moves with `v + omega e_z x c_i - r phidot_i (a_i x e_z)` in the root frame, which must vanish.
+/// Projecting onto the rolling direction n_i = a_i x e_z of each wheel and onto the first wheel's
+/// axis gives three independent rows; their solution for (v_x, v_y, omega) is the velocity map.
+fn platform_geometry(
+    path: &Path,
+    wheels: [String; 2],
+    radius: f64,
+    centres: [Vector3<f64>; 2],
+    axes: [Vector3<f64>; 2],
+) -> Result<Platform> {
+    let ez = Vector3::z();
+    let mut rows = [[0.0; 5]; 3];
+    let mut m3 = Matrix3::zeros();
+    for i in 0..2 {
+        let n = axes[i].cross(&ez).normalize();
+        let lever = ez.cross(&centres[i]);
+        rows[i] = [n.x, n.y, n.dot(&lever), 0.0, 0.0];
+        rows[i][3 + i] = -radius * axes[i].cross(&ez).dot(&n);
+    }
+    let lever = ez.cross(&centres[0]);
+    let a = axes[0];
+    rows[2] = [a.x, a.y, a.dot(&lever), 0.0, 0.0];
+    for r in 0..3 {
+        for c in 0..3 {
+            m3[(r, c)] = rows[r][c];
+        }
+    }
+    let Some(inv) = m3.try_inverse() else {
+        return Err(Error::invalid(
+            path,
+            "platform",
+            "the rolling constraints of the drive wheels are degenerate",
+        ));
+    };
+    if rows
+        .iter()
+        .flatten()
+        .chain(inv.iter())
+        .any(|x| !x.is_finite())
+    {
+        return Err(Error::invalid(
+            path,
+            "platform",
+            "the drive-wheel geometry is not finite (numbers too large)",
+        ));
+    }
+    let mut velocity_map = [[0.0; 2]; 3];
+    for (r, row) in velocity_map.iter_mut().enumerate() {
+        for (i, v) in row.iter_mut().enumerate() {
+            // Column i: right-hand side -rows[.][3 + i].
+            *v = clean(-(inv[(r, i)] * rows[i][3 + i]));
+        }
+    }
+    let track = (centres[1] - centres[0]).norm();
+    Ok(Platform {
+        wheels,
+        radius,
+        centres,
+        axes,
+        track,
+        velocity_map,
+        constraint_rows: rows,
+        axle_midpoint: (centres[0] + centres[1]) / 2.0,
+    })
+}
+
+/// The symbolic velocity map Gbar(q) (N x (m+p), row-major) of a mechanism: qdot = Gbar z.
+///
+/// The platform rows rotate the root-frame velocity map of the wheel geometry by theta:
+/// `(xdot, ydot) = Rot(Z, theta) (v_x, v_y)`, `thetadot = omega`; the wheel and manipulator rows
+/// are the identity.
+pub fn gbar(g: &mut Graph, mech: &Mechanism) -> Vec<Id> {
+    let n = mech.n();
+    let nz = mech.nz();
+    let th = g.sym(2);
+    let c = g.cos(th);
+    let s = g.sin(th);
+    let mut out = vec![g.num(0.0); n * nz];
+    let s_map = mech.platform.velocity_map;
+    for i in 0..2 {
+        let (vx, vy, w) = (s_map[0][i], s_map[1][i], s_map[2][i]);
+        out[i] = g.linear(0.0, [(c, vx), (s, -vy)]);
+        out[nz + i] = g.linear(0.0, [(s, vx), (c, vy)]);
+        out[2 * nz + i] = g.num(w);
+    }
+    for k in 0..nz {
+        out[mech.q_of_z(k) * nz + k] = g.num(1.0);
+    }
+    out
+}
