@@ -864,8 +864,13 @@ pub fn identified_description(
     }
     out["inertials"] = serde_json::Value::Object(inertials);
     let actuators = mechanism.actuator_params();
-    if !actuators.is_empty() {
-        out["actuators"] = actuators_json(mechanism, &a[a.len() - actuators.len()..])?;
+    match out.as_object_mut() {
+        // The identified values replace the description's block; a model without terms
+        // (identified with `--friction none`) drops it, so that no term comes back unfitted.
+        Some(o) if actuators.is_empty() => {
+            o.remove("actuators");
+        }
+        _ => out["actuators"] = actuators_json(mechanism, &a[a.len() - actuators.len()..])?,
     }
     Ok(out)
 }
@@ -883,9 +888,9 @@ fn actuators_json(
         let name = &z_names[ap.z];
         if ap.term.non_negative() && v < 0.0 {
             return Err(format!(
-                "joint '{name}': the identified {} {} = {v:.6e} is negative, not physical; use --method consistent",
-                ap.term.name(),
+                "joint '{name}': the identified {} = {v:.6e} (the {} term) is negative, not physical; use --method consistent",
                 ap.term.field(),
+                ap.term.name(),
             ));
         }
         let entry = joints
@@ -914,9 +919,11 @@ pub fn validate<M: RobotModel + ?Sized, N: RobotModel + ?Sized>(
         || identified.param_names(ParamSet::Base) != model.param_names(ParamSet::Base)
     {
         return Err(format!(
-            "the identified description is not of this robot: its base parameters ({}) differ from the robot's ({})",
+            "the identified description is not of this robot: its base parameters ({}, {} friction and actuator parameters) differ from the robot's ({}, {}; --friction sets the robot's terms)",
             identified.param_names(ParamSet::Base).len(),
-            d.p_base
+            identified.actuator_params().len(),
+            d.p_base,
+            model.actuator_params().len()
         ));
     }
     let Equations {

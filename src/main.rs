@@ -193,7 +193,7 @@ enum Command {
         #[arg(long)]
         validate: Option<PathBuf>,
         /// Friction and actuator terms to identify with the inertial parameters, a
-        /// comma-separated list of viscous, coulomb, offset, armature (default: the
+        /// comma-separated list of viscous, coulomb, offset, armature, or none (default: the
         /// description's, none unless its `actuators` block lists some).
         #[arg(long, value_parser = parse_terms)]
         friction: Option<mm_codegen::actuation::Terms>,

@@ -261,8 +261,8 @@ const CASES: &[(&str, &str)] = &[
         "error: tests/fixtures/errors/json_effort_unknown_joint.json: effort 'arm_jont': no joint of that name in the description",
     ),
     (
-        "negative_damping.urdf",
-        "error: tests/fixtures/errors/negative_damping.urdf: joint 'arm_joint': damping = -0.5: must be a finite number >= 0",
+        "json_negative_damping.json",
+        "error: tests/fixtures/errors/json_negative_damping.json: joint 'arm_joint': damping = -0.5: must be a finite number >= 0 (the viscous term)",
     ),
     (
         "json_friction_unknown_term.json",
@@ -274,7 +274,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "json_negative_armature.json",
-        "error: tests/fixtures/errors/json_negative_armature.json: joint 'arm_joint': armature = -0.1: must be a finite number >= 0",
+        "error: tests/fixtures/errors/json_negative_armature.json: joint 'arm_joint': armature = -0.1: must be a finite number >= 0 (the armature term)",
     ),
     (
         "json_negative_coulomb_velocity.json",

@@ -236,6 +236,24 @@ fn friction_and_armature_are_identified_with_the_inertial_parameters() {
         "{err}"
     );
     assert!(err.contains("use --method consistent"), "{err}");
+    // Identified without the terms (`--friction none`) from a description that has them, the
+    // description written has no actuators block (no term comes back unfitted).
+    let res = mm(&[
+        "identify",
+        "robots/rtr_2_0_friction.json",
+        "--friction",
+        "none",
+        "--data",
+        data.to_str().unwrap(),
+        "--method",
+        "consistent",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    let desc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert!(desc.get("actuators").is_none(), "{desc}");
     let res = cli(&["--method", "consistent", "-o", out.to_str().unwrap()]);
     assert!(
         res.status.success(),
@@ -306,9 +324,10 @@ fn friction_and_armature_are_identified_with_the_inertial_parameters() {
     );
 }
 
-/// With noise on the torques, the consistent method keeps friction and armature non-negative
-/// where least squares may not, and the truth lies within 3 deviations for at least 95 % of
-/// the base parameters.
+/// With noise on the torques the truth lies within 3 deviations for at least 95 % of the base
+/// parameters; the consistent method's friction and armature values are non-negative (by its
+/// parameterization) and within 5 % of the truth for the viscous and Coulomb terms (each its
+/// own base parameter here).
 #[test]
 fn noisy_friction_data_within_three_deviations_and_consistent_values_non_negative() {
     let truth = rtr_sign_friction();
@@ -336,9 +355,14 @@ fn noisy_friction_data_within_three_deviations_and_consistent_values_non_negativ
     let c = fit(Method::Consistent).unwrap();
     let std = c.standard_identified.unwrap();
     let first = std.len() - truth.actuator_params().len();
+    let a_std = truth.param_values(ParamSet::Standard);
     for (k, ap) in truth.actuator_params().iter().enumerate() {
         if ap.term.non_negative() {
             assert!(std[first + k] >= 0.0, "{ap:?}: {}", std[first + k]);
+        }
+        if matches!(ap.term, ActuatorTerm::Viscous | ActuatorTerm::Coulomb) {
+            let (x, y) = (std[first + k], a_std[first + k]);
+            assert!((x - y).abs() <= 0.05 * y, "{ap:?}: consistent {x}, true {y}");
         }
     }
     assert!(c.min_pseudo_inertia_eigenvalue.unwrap() >= 0.0);
@@ -416,4 +440,45 @@ fn the_adaptive_law_adapts_friction_and_armature() {
         .filter(|(n, (x, y))| n.ends_with(".fv") && (*x - *y).abs() > 1e-3)
         .count();
     assert!(moved >= 3, "viscous estimates that moved: {moved}");
+}
+
+/// A URDF's `<dynamics>` values are checked where the model uses them: NaN friction on a joint
+/// whose Coulomb term is on is an error naming the joint; with the terms off (the default) the
+/// values are ignored, with a warning that says so.
+#[test]
+fn dynamics_values_are_checked_where_used_and_ignored_values_are_reported() {
+    let dir = scratch("friction_nan");
+    let urdf = std::fs::read_to_string("tests/fixtures/errors/valid_base.urdf")
+        .unwrap()
+        .replace(
+            "<axis xyz=\"0 0 1\"/>",
+            "<axis xyz=\"0 0 1\"/>\n    <dynamics damping=\"0.5\" friction=\"nan\"/>",
+        );
+    assert!(urdf.contains("friction=\"nan\""));
+    std::fs::write(dir.join("base.urdf"), &urdf).unwrap();
+    std::fs::write(
+        dir.join("robot.json"),
+        r#"{ "urdf": "base.urdf", "actuators": { "terms": ["viscous", "coulomb"] } }"#,
+    )
+    .unwrap();
+    let err = mm_codegen::load_model(dir.join("robot.json"))
+        .err()
+        .expect("NaN friction is refused")
+        .to_string();
+    assert!(
+        err.contains("joint 'arm_joint': friction = NaN: must be a finite number >= 0 (the coulomb term)"),
+        "{err}"
+    );
+    // Terms off: the URDF loads; the values are reported as ignored.
+    let model = mm_codegen::load_model(dir.join("base.urdf")).unwrap();
+    assert!(model.mechanism.actuator_params().is_empty());
+    assert!(
+        model
+            .mechanism
+            .warnings
+            .iter()
+            .any(|w| w.contains("are ignored") && w.contains("arm_joint")),
+        "{:?}",
+        model.mechanism.warnings
+    );
 }

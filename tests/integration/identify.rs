@@ -335,12 +335,16 @@ fn tiago_with_friction_identified_with_the_base_parked() {
     let model = mm_codegen::load_model("robots/tiago_friction.json").unwrap();
     let evaluated = mm_tool::evaluated::EvaluatedModel::new(&model);
     let r = tiago_parked(&evaluated, "TIAGo with friction");
+    let mut friction = 0;
     for (i, name) in r.base_names.iter().enumerate() {
         let moving = name.starts_with("torso_lift_joint.") || name.starts_with("arm_");
         if moving && (name.ends_with(".fv") || name.ends_with(".fc")) {
             assert!(r.identifiable[i], "{name} not identified");
+            friction += 1;
         }
     }
+    // Viscous and Coulomb friction of the 8 moving joints.
+    assert_eq!(friction, 16, "{:?}", r.base_names);
 }
 
 /// TIAGo data with the base parked (8,000 samples of the torso and arm joints), identified by

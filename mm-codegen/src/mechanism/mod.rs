@@ -8,8 +8,9 @@
 //! The build runs in steps, one module each: `validate` (links and joints), `tree` (the root,
 //! loops, the depth-first order), `locks` (the lock table, mimic joints, casters), `platform`
 //! (the drive kind: its detection and rolling geometry), `bodies` (merging links into bodies and
-//! their parameters).
+//! their parameters), `actuators` (the friction and actuator values the model uses).
 
+mod actuators;
 mod bodies;
 mod locks;
 mod platform;
@@ -435,7 +436,8 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
     let wheels = platform::drive_wheels(&ctx)?;
     locks::casters(&mut ctx, &wheels);
     let (mut bodies, coords, body_of_link) = bodies::assign(&ctx, wheels)?;
-    let warnings = bodies::masses(&ctx, &mut bodies, &body_of_link, bad_links)?;
+    let mut warnings = bodies::masses(&ctx, &mut bodies, &body_of_link, bad_links)?;
+    warnings.extend(actuators::check(desc, &bodies)?);
     let platform = platform::geometry(&ctx, wheels)?;
     let locked = ctx
         .order

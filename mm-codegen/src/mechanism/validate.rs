@@ -3,7 +3,6 @@
 //! types, valid axes, limits and friction values).
 
 use super::{clean, Frame, JointInfo};
-use crate::actuation::Term;
 use crate::description::{Description, JointKind};
 use crate::error::{Error, Result};
 use nalgebra::{Matrix3, Vector3};
@@ -195,17 +194,6 @@ pub(super) fn joints<'a>(
                     path,
                     el,
                     format!("invalid limits [{lo}, {hi}]"),
-                ));
-            }
-        }
-        for t in Term::ALL {
-            let v = j.dynamics.value(t);
-            if !v.is_finite() || (t.non_negative() && v < 0.0) {
-                let bound = if t.non_negative() { " >= 0" } else { "" };
-                return Err(Error::invalid(
-                    path,
-                    el.clone(),
-                    format!("{} = {v}: must be a finite number{bound}", t.field()),
                 ));
             }
         }
