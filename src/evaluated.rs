@@ -129,7 +129,7 @@ impl EvaluatedModel {
 
     /// Every quantity of [`ALL_QUANTITIES`] at one state in one evaluation, concatenated
     /// row-major into `out`: Gbar (N x NZ), Q*, C*, D*, F*, B*, C_k, and Y_k (NZ x P) in `set`
-    /// (with e_z), for standard parameters `a`. `out` needs `N NZ + 3 NZ^2 + 2 NZ + NZ P`
+    /// (with e_z), for standard parameters `a`. `out` needs `N NZ + 4 NZ^2 + 2 NZ + NZ P`
     /// entries.
     #[allow(clippy::too_many_arguments)]
     pub fn eval_all(

@@ -18,7 +18,7 @@
 //! resampled by linear interpolation onto the uniform grid of the same span and count.
 //!
 //! **Rows.** At every sample the model gives `Y_base(zdot, z, 0, z, q) a_base = B* u`
-//! (Q* zdot + C* z + D* = B* u with z_d = z and e_z = 0); only the entries of z with a `tau:`
+//! (Q* zdot + C* z + D* + F*(z) = B* u with z_d = z and e_z = 0); only the entries of z with a `tau:`
 //! column give rows.
 //!
 //! **Identifiability.** The stacked regressor's columns are scaled to unit norm and factored by
@@ -463,7 +463,8 @@ pub struct Identified {
     /// every sample that gave a row (for the residual figure).
     #[serde(skip)]
     pub residuals: Vec<[Vec<(f64, f64)>; 2]>,
-    /// The consistent method's standard parameters (10 per body) and the smallest eigenvalue of
+    /// The consistent method's standard parameters (10 per body, then the friction and actuator
+    /// ones) and the smallest eigenvalue of
     /// their pseudo-inertias.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub standard_identified: Option<Vec<f64>>,

@@ -29,7 +29,7 @@ struct Cli {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum Params {
-    /// The standard parameters (10 per body).
+    /// The standard parameters (10 per body, then any friction and actuator parameters).
     Standard,
     /// The base (minimal) parameters.
     Base,

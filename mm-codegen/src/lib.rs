@@ -7,9 +7,10 @@
 //! Q*(q) zdot + C*(q, z) z + D*(q) = B*(q) u,      qdot = Gbar(q) z,   z = (eta, qdot_r)
 //! ```
 //!
-//! with the Property 2 correction C_k, the standard inertial parameters a (10 per body), the
-//! regressor `Y_k(zd_dot, zd, e_z, z, q) a = Q* zd_dot + C* zd + D* - C_k e_z`, and the base
-//! parameters.
+//! with the Property 2 correction C_k, the standard parameters a (10 inertial per body, then
+//! the optional friction and actuator terms of [`actuation`], which add F*(z) to the left-hand
+//! side), the regressor `Y_k(zd_dot, zd, e_z, z, q) a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z`,
+//! and the base parameters.
 //!
 //! ```
 //! let model = mm_codegen::load_model("../robots/rtr_2_0.urdf").unwrap();

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 /// Which parameter vector a regressor is expressed in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ParamSet {
-    /// The standard parameters: 10 per body.
+    /// The standard parameters: 10 inertial per body, then the friction and actuator ones.
     #[default]
     Standard,
     /// The base (minimal) parameters.

@@ -50,6 +50,9 @@ pub struct Sample {
     pub input_power: f64,
     /// z^T D*, the power of gravity.
     pub gravity_power: f64,
+    /// z^T F*(z), the power the friction and offset terms take (zero without them):
+    /// d/dt (1/2 z^T Q* z) = input_power - gravity_power - friction_power.
+    pub friction_power: f64,
     /// 1/2 z^T Q* z, the kinetic energy.
     pub kinetic_energy: f64,
     /// q.

@@ -11,7 +11,8 @@ use nalgebra::{SMatrix, SVector};
 /// Which parameter vector a regressor is expressed in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum ParamSet {
-    /// The standard inertial parameters (10 per body).
+    /// The standard parameters: the inertial ones (10 per body), then the friction and actuator
+    /// ones of the model's terms ([`RobotModel::actuator_params`]).
     #[default]
     Standard,
     /// The base (minimal) parameters.

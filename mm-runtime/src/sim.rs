@@ -516,6 +516,8 @@ fn log_sample<M: RobotModel>(
         .collect();
     let mut d_star = vec![0.0; nz];
     model.d_star(q, &plant.a_true, &mut d_star);
+    let mut f_star = vec![0.0; nz];
+    model.f_star(q, z, &plant.a_true, &mut f_star);
     let v_param: f64 = 0.5
         * r.gamma
             .iter()
@@ -535,6 +537,7 @@ fn log_sample<M: RobotModel>(
         v: 0.5 * quad(&q_star, r.e_z) + v_param,
         input_power: dot(z, &bu),
         gravity_power: dot(z, &d_star),
+        friction_power: dot(z, &f_star),
         kinetic_energy: 0.5 * quad(&q_star, z),
         q: q.to_vec(),
         z: z.to_vec(),

@@ -83,34 +83,49 @@ fn baselines_converge() {
     }
 }
 
-/// Along any motion of the plant, d/dt (1/2 z' Q* z) = z' B* u - z' D* (C_k = 0 makes
-/// z' C* z = 1/2 z' dQ*/dt z). Integrated over a run with the trapezoid rule on fine samples.
+/// Along any motion of the plant, d/dt (1/2 z' Q* z) = z' B* u - z' D* - z' F*(z) (C_k = 0
+/// makes z' C* z = 1/2 z' dQ*/dt z; F* the friction forces, zero for rtr_2_0). Integrated over
+/// a run with the trapezoid rule on fine samples, for rtr_2_0 and for rtr_2_0 with every
+/// friction and actuator term (the armature in Q*).
 #[test]
 fn plant_energy_balance() {
-    let mut study = short_study(3.0);
-    study.sim.integrator = Integrator::Rk4 { dt: 2e-4 };
-    study.sim.log_interval = 2e-3;
-    let log = run_algorithm(
-        &Rtr20,
-        &Circle::default(),
-        &paper_arm(),
-        &study,
-        Algorithm::SlotineLiKnown,
-    )
-    .unwrap();
-    let s = &log.samples;
-    let mut work = 0.0;
-    for w in s.windows(2) {
-        let p0 = w[0].input_power - w[0].gravity_power;
-        let p1 = w[1].input_power - w[1].gravity_power;
-        work += 0.5 * (p0 + p1) * (w[1].t - w[0].t);
+    fn balance<M: mm_runtime::RobotModel>(model: &M) {
+        let mut study = short_study(3.0);
+        study.sim.integrator = Integrator::Rk4 { dt: 2e-4 };
+        study.sim.log_interval = 2e-3;
+        let log = run_algorithm(
+            model,
+            &Circle::default(),
+            &paper_arm(),
+            &study,
+            Algorithm::SlotineLiKnown,
+        )
+        .unwrap();
+        let s = &log.samples;
+        let mut work = 0.0;
+        let mut dissipated = 0.0;
+        for w in s.windows(2) {
+            let p0 = w[0].input_power - w[0].gravity_power - w[0].friction_power;
+            let p1 = w[1].input_power - w[1].gravity_power - w[1].friction_power;
+            work += 0.5 * (p0 + p1) * (w[1].t - w[0].t);
+            dissipated += 0.5 * (w[0].friction_power + w[1].friction_power) * (w[1].t - w[0].t);
+        }
+        let de = s.last().unwrap().kinetic_energy - s[0].kinetic_energy;
+        let scale = s.iter().map(|x| x.kinetic_energy).fold(0.0, f64::max);
+        assert!(
+            (de - work).abs() < 1e-5 * scale,
+            "{}: kinetic energy change {de}, work {work} (scale {scale}, friction {dissipated})",
+            model.name()
+        );
+        // Friction takes work where there is some (viscous and Coulomb dissipate).
+        assert_eq!(
+            dissipated > 0.1 * scale,
+            !model.actuator_params().is_empty(),
+            "{dissipated}"
+        );
     }
-    let de = s.last().unwrap().kinetic_energy - s[0].kinetic_energy;
-    let scale = s.iter().map(|x| x.kinetic_energy).fold(0.0, f64::max);
-    assert!(
-        (de - work).abs() < 1e-5 * scale,
-        "kinetic energy change {de}, work {work} (scale {scale})"
-    );
+    balance(&Rtr20);
+    balance(&crate::support::RtrFriction);
 }
 
 #[test]

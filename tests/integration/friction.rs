@@ -250,7 +250,11 @@ fn friction_and_armature_are_identified_with_the_inertial_parameters() {
         "-o",
         out.to_str().unwrap(),
     ]);
-    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
     let desc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert!(desc.get("actuators").is_none(), "{desc}");
@@ -362,7 +366,10 @@ fn noisy_friction_data_within_three_deviations_and_consistent_values_non_negativ
         }
         if matches!(ap.term, ActuatorTerm::Viscous | ActuatorTerm::Coulomb) {
             let (x, y) = (std[first + k], a_std[first + k]);
-            assert!((x - y).abs() <= 0.05 * y, "{ap:?}: consistent {x}, true {y}");
+            assert!(
+                (x - y).abs() <= 0.05 * y,
+                "{ap:?}: consistent {x}, true {y}"
+            );
         }
     }
     assert!(c.min_pseudo_inertia_eigenvalue.unwrap() >= 0.0);
@@ -466,7 +473,9 @@ fn dynamics_values_are_checked_where_used_and_ignored_values_are_reported() {
         .expect("NaN friction is refused")
         .to_string();
     assert!(
-        err.contains("joint 'arm_joint': friction = NaN: must be a finite number >= 0 (the coulomb term)"),
+        err.contains(
+            "joint 'arm_joint': friction = NaN: must be a finite number >= 0 (the coulomb term)"
+        ),
         "{err}"
     );
     // Terms off: the URDF loads; the values are reported as ignored.

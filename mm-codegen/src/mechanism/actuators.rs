@@ -36,8 +36,7 @@ pub(super) fn check(desc: &Description, bodies: &[Body]) -> Result<Vec<String>> 
     let mut ignored: Vec<&str> = Vec::new();
     for j in &desc.joints {
         let unused = Term::ALL.into_iter().any(|t| {
-            j.dynamics.value(t) != 0.0
-                && !(terms.contains(t) && actuated.contains(j.name.as_str()))
+            j.dynamics.value(t) != 0.0 && !(terms.contains(t) && actuated.contains(j.name.as_str()))
         });
         if unused {
             ignored.push(j.name.as_str());

@@ -106,7 +106,8 @@ class Model:
 
     @property
     def param_names(self) -> list:
-        """Names of the default parameter set (10 per body for ``standard``, ``<body>.<p>``
+        """Names of the default parameter set (10 per body for ``standard``, then the friction and
+        actuator parameters ``<joint>.fv``, ``.fc``, ``.fo``, ``.Ia`` if the model has them; ``<body>.<p>``
         with p in m, mx, my, mz (mass times centre of mass), Ixx, Ixy, Iyy, Ixz, Iyz, Izz
         (inertia about the body frame's origin))."""
         return self._m.param_names_of(self.params)
@@ -201,7 +202,7 @@ class Model:
     def plant_terms(
         self, q: ArrayLike, z: ArrayLike, u: ArrayLike, a: Optional[ArrayLike] = None
     ) -> np.ndarray:
-        """The reduced forward dynamics ``zdot = Q*^-1 (B* u - C* z - D*)`` for torques
+        """The reduced forward dynamics ``zdot = Q*^-1 (B* u - C* z - D* - F*)`` for torques
         ``u`` (NZ) and standard parameters ``a`` (the description's unless given)."""
         return self._m.plant_terms(
             _array("q", q), _array("z", z), _array("u", u), _optional("a", a)

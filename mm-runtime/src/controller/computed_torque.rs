@@ -1,5 +1,5 @@
 //! Computed torque with the description's parameters (the paper's exact-linearization
-//! baseline): `u = B*^-1 (Q* (zd_dot - K e_z) + C* z + D*)`, so that `de_z/dt = -K e_z`.
+//! baseline): `u = B*^-1 (Q* (zd_dot - K e_z) + C* z + D* + F*(z))`, so that `de_z/dt = -K e_z`.
 
 use super::adaptive::positive_gain;
 use super::layer::{KinematicLayer, PlatformRef, RefParts};
@@ -165,7 +165,7 @@ where
             Some(meas.z),
             &mut w.r,
         )?;
-        // Q* (zd_dot - K e_z) + C* z + D* is Y_k(zd_dot - K e_z, z, 0, z, q) a: the product
+        // Q* (zd_dot - K e_z) + C* z + D* + F*(z) is Y_k(zd_dot - K e_z, z, 0, z, q) a: the product
         // form with z_d = z and e_z = 0.
         for i in 0..d.nz {
             w.accel[i] = w.r.zd_dot[i] - self.cfg.k[i] * w.r.e_z[i];
