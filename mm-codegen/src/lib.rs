@@ -105,6 +105,9 @@ pub struct GenerateOptions {
     pub param_set: ParamSet,
     /// Closed form, recursion, or per quantity the cheaper (the default).
     pub strategy: Strategy,
+    /// The friction and actuator terms, replacing the description's (`None`: the
+    /// description's, none unless its `actuators` block lists some).
+    pub friction: Option<actuation::Terms>,
 }
 
 /// Resolves a description path given to `robot_model!`: relative to `manifest_dir`, then to its
@@ -176,6 +179,9 @@ pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Mode
     let mut desc = load_description(path)?;
     if let Some(w) = &options.drive_wheels {
         desc.options.drive_wheels = Some(w.clone());
+    }
+    if let Some(t) = options.friction {
+        desc.options.actuation.terms = t;
     }
     let model = Model::build_with(mechanism::build(&desc)?, options.strategy);
     let p2 = &model.property2;

@@ -12,6 +12,7 @@
 //!     drive_wheels = ["wheel_right_joint", "wheel_left_joint"],
 //!     params = base,
 //!     strategy = recursive,
+//!     friction = "viscous,coulomb", // friction terms (docs/friction.md); default: the description's
 //! );
 //! ```
 //!
@@ -52,7 +53,7 @@ struct Args {
     wheels: Option<(Span, [LitStr; 2])>,
 }
 
-const USAGE: &str = "robot_model!(\"robots/rtr_2_0.urdf\", name = Type, drive_wheels = [\"right\", \"left\"], params = base|standard, strategy = auto|closed|recursive)";
+const USAGE: &str = "robot_model!(\"robots/rtr_2_0.urdf\", name = Type, drive_wheels = [\"right\", \"left\"], params = base|standard, strategy = auto|closed|recursive, friction = \"viscous,coulomb,offset,armature\")";
 
 impl Parse for Args {
     fn parse(input: ParseStream) -> syn::Result<Self> {
@@ -73,7 +74,7 @@ impl Parse for Args {
             let key: Ident = input.parse().map_err(|e| {
                 syn::Error::new(
                     e.span(),
-                    "expected an argument `name = Type`, `drive_wheels = [\"right\", \"left\"]`, `params = base|standard` or `strategy = auto|closed|recursive`",
+                    "expected an argument `name = Type`, `drive_wheels = [\"right\", \"left\"]`, `params = base|standard`, `strategy = auto|closed|recursive` or `friction = \"viscous,coulomb,offset,armature\"`",
                 )
             })?;
             let key_name = key.to_string();
@@ -143,11 +144,22 @@ impl Parse for Args {
                         syn::Error::new(v.span(), e.replace('\'', "`"))
                     })?;
                 }
+                "friction" => {
+                    let v: LitStr = input.parse().map_err(|e| {
+                        syn::Error::new(
+                            e.span(),
+                            "`friction` takes a string of terms, such as `friction = \"viscous,coulomb\"` (viscous, coulomb, offset, armature, or none)",
+                        )
+                    })?;
+                    let terms = mm_codegen::actuation::Terms::parse_list(&v.value())
+                        .map_err(|e| syn::Error::new(v.span(), e.replace('\'', "`")))?;
+                    options.friction = Some(terms);
+                }
                 other => {
                     return Err(syn::Error::new(
                         key.span(),
                         format!(
-                        "unknown argument `{other}`: expected `name`, `drive_wheels`, `params` or `strategy`"
+                        "unknown argument `{other}`: expected `name`, `drive_wheels`, `params`, `strategy` or `friction`"
                     ),
                     ))
                 }

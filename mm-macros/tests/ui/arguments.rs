@@ -29,4 +29,7 @@ mm_macros::robot_model!("tests/fixtures/errors/valid_base.urdf", drive_wheels = 
 // A drive_wheels override naming a joint that does not exist.
 mm_macros::robot_model!("tests/fixtures/errors/valid_base.urdf", drive_wheels = ["wheel_right_joint", "no_such_joint"]);
 
+// An unknown friction term is refused on its value.
+mm_macros::robot_model!("tests/fixtures/errors/valid_base.urdf", friction = "viscous,stiction");
+
 fn main() {}
