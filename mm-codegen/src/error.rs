@@ -2,6 +2,73 @@
 
 use std::path::{Path, PathBuf};
 
+/// The part of a description an error is about, so that a caller (the `robot_model!` macro)
+/// can place the error without reading its text. Prints as the error line shows it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Element {
+    /// The description as a whole: `robot`.
+    Robot,
+    /// The mobile platform: `platform`.
+    Platform,
+    /// A link: `link 'name'`.
+    Link(String),
+    /// A joint: `joint 'name'`.
+    Joint(String),
+    /// A body, links merged by fixed or locked joints: `body 'name' (links a, b)`.
+    Body {
+        /// The body's own link.
+        name: String,
+        /// Every link merged into it.
+        links: Vec<String>,
+    },
+    /// A drive wheel named in the description or the macro call: `drive wheel 'name'`.
+    DriveWheel(String),
+    /// Both drive wheels, right first: `drive wheels 'right' and 'left'`.
+    DriveWheels([String; 2]),
+    /// The list of drive wheels given: `platform.drive_wheels`.
+    DriveWheelList,
+    /// Another field of the description, an entry of one, or a generated artefact, as it
+    /// prints (`lock 'hand_*'`, `field 'urdf'`, `actuators.coulomb_velocity`, `generated code`).
+    Field(String),
+}
+
+impl std::fmt::Display for Element {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Element::Robot => write!(f, "robot"),
+            Element::Platform => write!(f, "platform"),
+            Element::Link(n) => write!(f, "link '{n}'"),
+            Element::Joint(n) => write!(f, "joint '{n}'"),
+            Element::Body { name, links } => {
+                write!(f, "body '{name}' (links {})", links.join(", "))
+            }
+            Element::DriveWheel(n) => write!(f, "drive wheel '{n}'"),
+            Element::DriveWheels([a, b]) => write!(f, "drive wheels '{a}' and '{b}'"),
+            Element::DriveWheelList => write!(f, "platform.drive_wheels"),
+            Element::Field(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+impl From<&Element> for Element {
+    fn from(e: &Element) -> Element {
+        e.clone()
+    }
+}
+
+impl From<&str> for Element {
+    fn from(s: &str) -> Element {
+        Element::Field(s.to_string())
+    }
+}
+
+impl From<String> for Element {
+    fn from(s: String) -> Element {
+        Element::Field(s)
+    }
+}
+
 /// Everything that can go wrong between a robot description and its model.
 ///
 /// Every variant prints as one line that names the file and, where there is one, the element of
@@ -32,7 +99,7 @@ pub enum Error {
         /// The file.
         path: PathBuf,
         /// The element at fault, such as `link 'chassis'` or `joint 'theta1'`.
-        element: String,
+        element: Element,
         /// What is wrong with it.
         message: String,
     },
@@ -78,7 +145,7 @@ pub fn one_line(s: impl std::fmt::Display) -> String {
 impl Error {
     pub(crate) fn invalid(
         path: &Path,
-        element: impl Into<String>,
+        element: impl Into<Element>,
         message: impl Into<String>,
     ) -> Error {
         Error::Invalid {
@@ -110,7 +177,11 @@ mod tests {
 
     #[test]
     fn messages_stay_on_one_line() {
-        let e = Error::invalid(Path::new("a\nb.urdf"), "link 'x\ny'", "bad\r\tvalue");
+        let e = Error::invalid(
+            Path::new("a\nb.urdf"),
+            super::Element::Link("x\ny".into()),
+            "bad\r\tvalue",
+        );
         assert_eq!(e.to_string(), r"a\nb.urdf: link 'x\ny': bad\r\tvalue");
         let e = Error::syntax(Path::new("r.urdf"), "line 1\n  more");
         assert_eq!(e.to_string(), "r.urdf: line 1 more");

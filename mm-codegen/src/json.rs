@@ -69,7 +69,7 @@ use crate::actuation::{ActuationOptions, JointActuation, Term, Terms};
 use crate::description::{
     Cylinder, Description, Inertial, Joint, JointKind, Link, Mimic, Options, Pose,
 };
-use crate::error::{Error, Result};
+use crate::error::{Element, Error, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -315,7 +315,7 @@ pub fn parse_json(
                 other => {
                     return Err(Error::invalid(
                         path,
-                        format!("joint '{}'", j.name),
+                        Element::Joint(j.name.clone()),
                         format!("unknown joint type '{other}'"),
                     ))
                 }

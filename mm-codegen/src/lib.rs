@@ -43,7 +43,7 @@ pub mod strategy;
 pub mod urdf;
 
 pub use description::Description;
-pub use error::{Error, Result};
+pub use error::{Element, Error, Result};
 pub use mechanism::Mechanism;
 pub use model::{Model, ParamSet};
 pub use strategy::Strategy;
@@ -116,7 +116,7 @@ pub fn resolve_description_path(manifest_dir: &Path, rel: &str) -> Result<std::p
     let p = Path::new(rel);
     let refuse = |message: &str| Error::Invalid {
         path: p.to_path_buf(),
-        element: "robot_model! path".into(),
+        element: Element::Field("robot_model! path".into()),
         message: message.into(),
     };
     if p.is_absolute() || rel.starts_with('/') || rel.starts_with('\\') {
@@ -188,7 +188,7 @@ pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Mode
     if !p2.holds {
         return Err(Error::Invalid {
             path: path.to_path_buf(),
-            element: "generated model".into(),
+            element: Element::Field("generated model".into()),
             message: format!(
                 "Property 2 fails for the emitted factorization: residual {:.3e} exceeds {:.0e}",
                 p2.residual, p2.tolerance
@@ -252,7 +252,7 @@ pub fn generate_file(path: &Path, options: &GenerateOptions) -> Result<String> {
     let code = emit::emit(&model, &opts);
     let file = syn::parse_file(&code).map_err(|e| Error::Invalid {
         path: path.to_path_buf(),
-        element: "generated code".into(),
+        element: Element::Field("generated code".into()),
         message: format!("does not parse: {e}"),
     })?;
     let body = prettyplease::unparse(&file);

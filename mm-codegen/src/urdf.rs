@@ -9,7 +9,7 @@
 
 use crate::actuation::JointActuation;
 use crate::description::{Cylinder, Description, Inertial, Joint, JointKind, Link, Mimic, Pose};
-use crate::error::{Error, Result};
+use crate::error::{Element, Error, Result};
 use std::path::Path;
 
 fn pose(p: &urdf_rs::Pose) -> Pose {
@@ -239,10 +239,10 @@ fn check_schema(root: &xml::Element, path: &Path) -> Result<()> {
                 }
             }
             "material" => {
-                let el = match e.attr("name") {
+                let el = Element::Field(match e.attr("name") {
                     Some(n) => format!("material '{n}'"),
                     None => format!("<material> (line {})", e.line),
-                };
+                });
                 Checker {
                     path,
                     el: &el,
@@ -256,10 +256,14 @@ fn check_schema(root: &xml::Element, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The element string of a named `<link>` or `<joint>`: `link 'name'`.
-fn named(e: &xml::Element, path: &Path, kind: &str) -> Result<String> {
+/// The element of a named `<link>` or `<joint>` (`kind`): `link 'name'`.
+fn named(e: &xml::Element, path: &Path, kind: &str) -> Result<Element> {
     match e.attr("name") {
-        Some(n) if !n.trim().is_empty() => Ok(format!("{kind} '{n}'")),
+        Some(n) if !n.trim().is_empty() => Ok(if kind == "link" {
+            Element::Link(n.to_string())
+        } else {
+            Element::Joint(n.to_string())
+        }),
         _ => Err(Error::invalid(
             path,
             format!("<{kind}> (line {})", e.line),
@@ -271,7 +275,7 @@ fn named(e: &xml::Element, path: &Path, kind: &str) -> Result<String> {
 /// Schema checks inside one link, joint or material.
 struct Checker<'a> {
     path: &'a Path,
-    el: &'a str,
+    el: &'a Element,
     /// URDF version (major, minor).
     version: (u32, u32),
 }

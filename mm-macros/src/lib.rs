@@ -299,13 +299,16 @@ fn resolve(rel: &str, source_file: Option<PathBuf>) -> Result<(PathBuf, PathBuf)
 fn generator_error(args: &Args, e: &mm_codegen::Error, root: &Path) -> syn::Error {
     let mut span = args.path.span();
     if let (mm_codegen::Error::Invalid { element, .. }, Some((all, names))) = (e, &args.wheels) {
-        if let Some(name) = names
-            .iter()
-            .find(|n| *element == format!("drive wheel '{}'", n.value()))
-        {
-            span = name.span();
-        } else if element == "platform.drive_wheels" {
-            span = *all;
+        match element {
+            mm_codegen::Element::DriveWheel(wheel) => {
+                if let Some(name) = names.iter().find(|n| n.value() == *wheel) {
+                    span = name.span();
+                }
+            }
+            mm_codegen::Element::DriveWheelList | mm_codegen::Element::DriveWheels(_) => {
+                span = *all
+            }
+            _ => {}
         }
     }
     syn::Error::new(span, relative_to(&e.to_string(), root))

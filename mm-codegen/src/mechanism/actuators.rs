@@ -6,7 +6,7 @@
 use super::Body;
 use crate::actuation::{Term, Terms};
 use crate::description::Description;
-use crate::error::{Error, Result};
+use crate::error::{Element, Error, Result};
 use std::collections::HashSet;
 
 /// Checks the used values and returns the warnings about ignored ones.
@@ -23,7 +23,7 @@ pub(super) fn check(desc: &Description, bodies: &[Body]) -> Result<Vec<String>> 
                 let bound = if t.non_negative() { " >= 0" } else { "" };
                 return Err(Error::invalid(
                     path,
-                    format!("joint '{}'", j.name),
+                    Element::Joint(j.name.clone()),
                     format!(
                         "{} = {v}: must be a finite number{bound} (the {} term)",
                         t.field(),

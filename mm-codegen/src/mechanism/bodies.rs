@@ -5,7 +5,7 @@
 use super::validate::{check_inertia, tensor};
 use super::{Body, BodyJoint, Ctx, Frame, Motion, MAX_COORDINATES};
 use crate::description::{Inertial, JointKind};
-use crate::error::{Error, Result};
+use crate::error::{Element, Error, Result};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
 
@@ -131,7 +131,7 @@ pub(super) fn assign(
             if (1..=2).contains(&pb) {
                 return Err(Error::invalid(
                     path,
-                    format!("joint '{}'", j.name),
+                    Element::Joint(j.name.clone()),
                     format!(
                         "is mounted on drive wheel '{}': movable joints on a wheel are not supported",
                         bodies[pb].name
@@ -169,7 +169,7 @@ pub(super) fn assign(
     if coords.len() > MAX_COORDINATES {
         return Err(Error::invalid(
             path,
-            "robot",
+            Element::Robot,
             format!(
                 "{} generalized coordinates exceed the generator's limit of {MAX_COORDINATES}; lock joints in a JSON description",
                 coords.len()
@@ -215,9 +215,12 @@ pub(super) fn masses(
     }
     for (b, body) in bodies.iter_mut().enumerate() {
         let el = if body.links.len() > 1 {
-            format!("body '{}' (links {})", body.name, body.links.join(", "))
+            Element::Body {
+                name: body.name.clone(),
+                links: body.links.clone(),
+            }
         } else {
-            format!("link '{}'", body.name)
+            Element::Link(body.name.clone())
         };
         if acc[b].m <= 0.0 {
             return Err(Error::invalid(

@@ -4,7 +4,7 @@
 use super::validate::check_finite;
 use super::{Ctx, Frame, JointInfo, LockReason, MAX_LOCK_WILDCARDS};
 use crate::description::{pattern_matches, Description, JointKind};
-use crate::error::{Error, Result};
+use crate::error::{Element, Error, Result};
 use std::collections::{HashMap, HashSet};
 
 /// The lock table: names are looked up, patterns with `*` matched against every joint.
@@ -29,7 +29,7 @@ pub(super) fn requested(ctx: &mut Ctx) -> Result<()> {
     }
     for (pattern, value) in &desc.options.lock {
         let el = format!("lock '{pattern}'");
-        check_finite(path, &el, "lock value", &[*value])?;
+        check_finite(path, &Element::Field(el.clone()), "lock value", &[*value])?;
         let matching: Vec<usize> = if pattern.contains('*') {
             (0..desc.joints.len())
                 .filter(|&k| pattern_matches(pattern, &desc.joints[k].name))
@@ -62,7 +62,7 @@ pub(super) fn mimic(ctx: &mut Ctx) -> Result<()> {
     let infos = &mut ctx.infos;
     for j in &desc.joints {
         if let Some(m) = &j.mimic {
-            let el = format!("joint '{}'", j.name);
+            let el = Element::Joint(j.name.clone());
             if !joint_index.contains_key(m.joint.as_str()) {
                 return Err(Error::invalid(
                     path,
@@ -97,7 +97,7 @@ pub(super) fn mimic(ctx: &mut Ctx) -> Result<()> {
                     .collect();
                 return Err(Error::invalid(
                     path,
-                    format!("joint '{}'", desc.joints[k].name),
+                    Element::Joint(desc.joints[k].name.clone()),
                     format!(
                         "mimic joints follow each other in a loop: '{}'",
                         names.join("' -> '")
@@ -116,7 +116,7 @@ pub(super) fn mimic(ctx: &mut Ctx) -> Result<()> {
     for (k, j) in desc.joints.iter().enumerate() {
         if j.mimic.is_some() && infos[k].lock.is_none() && j.kind != JointKind::Fixed {
             let v = mimic_value(desc, infos, joint_index, &mut mimic_values, k);
-            check_finite(path, &format!("joint '{}'", j.name), "mimic value", &[v])?;
+            check_finite(path, &Element::Joint(j.name.clone()), "mimic value", &[v])?;
             infos[k].lock = Some((v, LockReason::Mimic));
         }
     }

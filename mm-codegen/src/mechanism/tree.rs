@@ -2,7 +2,7 @@
 //! depth-first order of the joints.
 
 use crate::description::Description;
-use crate::error::{Error, Result};
+use crate::error::{Element, Error, Result};
 use std::collections::{HashMap, HashSet};
 
 /// The root link and the joints in depth-first order (iterative, children in file order).
@@ -46,7 +46,7 @@ pub(super) fn root_and_order(
             let detail = loop_above(0).unwrap_or_default();
             return Err(Error::invalid(
                 path,
-                "robot",
+                Element::Robot,
                 format!(
                     "every link is the child of a joint: kinematic loop through links {detail}"
                 ),
@@ -55,7 +55,7 @@ pub(super) fn root_and_order(
         _ => {
             return Err(Error::invalid(
                 path,
-                "robot",
+                Element::Robot,
                 format!(
                     "several root links ({}): the links must form one tree",
                     roots.join(", ")
@@ -82,7 +82,7 @@ pub(super) fn root_and_order(
             .unwrap_or_default();
         return Err(Error::invalid(
             path,
-            format!("joint '{}'", desc.joints[k].name),
+            Element::Joint(desc.joints[k].name.clone()),
             format!(
                 "is part of a kinematic loop{detail}, not connected to the root link '{}'",
                 desc.links[root].name

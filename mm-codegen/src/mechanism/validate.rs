@@ -4,12 +4,12 @@
 
 use super::{clean, Frame, JointInfo};
 use crate::description::{Description, JointKind};
-use crate::error::{Error, Result};
+use crate::error::{Element, Error, Result};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
 
-pub(super) fn check_finite(path: &Path, element: &str, what: &str, xs: &[f64]) -> Result<()> {
+pub(super) fn check_finite(path: &Path, element: &Element, what: &str, xs: &[f64]) -> Result<()> {
     if let Some(x) = xs.iter().find(|x| !x.is_finite()) {
         return Err(Error::invalid(
             path,
@@ -25,7 +25,7 @@ pub(super) fn tensor(i: &[f64; 6]) -> Matrix3<f64> {
 }
 
 /// Checks that an inertia tensor about the mass centre is physically valid.
-pub(super) fn check_inertia(path: &Path, element: &str, i: &Matrix3<f64>) -> Result<()> {
+pub(super) fn check_inertia(path: &Path, element: &Element, i: &Matrix3<f64>) -> Result<()> {
     let mut ev: Vec<f64> = i.symmetric_eigenvalues().iter().copied().collect();
     ev.sort_by(|a, b| a.total_cmp(b));
     let scale = ev[2].abs().max(f64::MIN_POSITIVE);
@@ -62,7 +62,7 @@ pub(super) fn links(desc: &Description) -> Result<Links<'_>> {
     let mut link_index: HashMap<&str, usize> = HashMap::new();
     let mut bad_links: HashMap<usize, Error> = HashMap::new();
     for (i, l) in desc.links.iter().enumerate() {
-        let el = format!("link '{}'", l.name);
+        let el = Element::Link(l.name.clone());
         if link_index.insert(l.name.as_str(), i).is_some() {
             return Err(Error::invalid(path, el, "duplicate link name"));
         }
@@ -95,7 +95,7 @@ pub(super) fn links(desc: &Description) -> Result<Links<'_>> {
     if desc.links.is_empty() {
         return Err(Error::invalid(
             path,
-            "robot",
+            Element::Robot,
             "the description has no links",
         ));
     }
@@ -122,7 +122,7 @@ pub(super) fn joints<'a>(
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); desc.links.len()];
     let mut infos: Vec<JointInfo> = Vec::with_capacity(desc.joints.len());
     for (k, j) in desc.joints.iter().enumerate() {
-        let el = format!("joint '{}'", j.name);
+        let el = Element::Joint(j.name.clone());
         if joint_index.insert(j.name.as_str(), k).is_some() {
             return Err(Error::invalid(path, el, "duplicate joint name"));
         }

@@ -3,7 +3,7 @@
 
 use super::super::{clean, rpy_matrix, Ctx, Frame, LockReason, Platform, MAX_WHEEL_CANDIDATES};
 use crate::description::JointKind;
-use crate::error::{Error, Result};
+use crate::error::{Element, Error, Result};
 use crate::expr::{Graph, Id};
 use crate::mechanism::Mechanism;
 use nalgebra::{Matrix3, Vector3};
@@ -42,7 +42,7 @@ fn named(ctx: &Ctx, names: &[String; 2], poses: &HashMap<usize, Frame>) -> Resul
     let world_axis = |k: usize, poses: &HashMap<usize, Frame>| ctx.world_axis(k, poses);
     let mut ks = [0usize; 2];
     for (i, n) in names.iter().enumerate() {
-        let el = format!("drive wheel '{n}'");
+        let el = Element::DriveWheel(n.clone());
         let Some(&k) = joint_index.get(n.as_str()) else {
             return Err(Error::invalid(path, el, "no joint of that name"));
         };
@@ -74,7 +74,7 @@ fn named(ctx: &Ctx, names: &[String; 2], poses: &HashMap<usize, Frame>) -> Resul
     if ks[0] == ks[1] {
         return Err(Error::invalid(
             path,
-            "platform.drive_wheels",
+            Element::DriveWheelList,
             format!(
                 "names joint '{}' twice; name the right and the left wheel",
                 names[0]
@@ -85,17 +85,14 @@ fn named(ctx: &Ctx, names: &[String; 2], poses: &HashMap<usize, Frame>) -> Resul
     if !horizontal(&w1.1) || !horizontal(&w2.1) {
         return Err(Error::invalid(
             path,
-            format!(
-                "drive wheel '{}'",
-                names[if horizontal(&w1.1) { 1 } else { 0 }]
-            ),
+            Element::DriveWheel(names[if horizontal(&w1.1) { 1 } else { 0 }].clone()),
             "wheel axis is not horizontal",
         ));
     }
     if !coaxial(&w1, &w2) {
         return Err(Error::invalid(
             path,
-            format!("drive wheels '{}' and '{}'", names[0], names[1]),
+            Element::DriveWheels(names.clone()),
             "wheel axes are not collinear",
         ));
     }
@@ -128,7 +125,7 @@ fn detect(ctx: &Ctx, poses: &HashMap<usize, Frame>) -> Result<[usize; 2]> {
     if horiz.len() > MAX_WHEEL_CANDIDATES {
         return Err(Error::invalid(
             path,
-            "platform",
+            Element::Platform,
             format!(
                 "{} continuous joints with horizontal axes are attached to the root link '{}', more than the {MAX_WHEEL_CANDIDATES} the drive-wheel detection compares; name the two in platform.drive_wheels of a JSON description",
                 horiz.len(),
@@ -165,7 +162,7 @@ fn detect(ctx: &Ctx, poses: &HashMap<usize, Frame>) -> Result<[usize; 2]> {
             let detail = no_pair_detail(ctx, poses, &cands, &horiz);
             Err(Error::invalid(
                 path,
-                "platform",
+                Element::Platform,
                 format!("no pair of coaxial drive wheels: {detail}"),
             ))
         }
@@ -179,7 +176,7 @@ fn detect(ctx: &Ctx, poses: &HashMap<usize, Frame>) -> Result<[usize; 2]> {
             }
             Err(Error::invalid(
                 path,
-                "platform",
+                Element::Platform,
                 format!(
                     "ambiguous drive wheels: {} coaxial pairs among {}; name the two in platform.drive_wheels of a JSON description",
                     pairs.len(),
@@ -322,7 +319,7 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: [usize; 2]) -> Result<Platform> {
                 let Some(cyl) = cyl else {
                     return Err(Error::invalid(
                         path,
-                        format!("link '{}'", link.name),
+                        Element::Link(link.name.clone()),
                         format!(
                             "drive wheel '{}' has no collision cylinder along its axis to take the radius from; set platform.wheel_radius in a JSON description",
                             j.name
@@ -332,7 +329,7 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: [usize; 2]) -> Result<Platform> {
                 if cyl.radius.is_nan() || cyl.radius <= 0.0 {
                     return Err(Error::invalid(
                         path,
-                        format!("link '{}'", link.name),
+                        Element::Link(link.name.clone()),
                         format!("wheel radius must be positive, got {}", cyl.radius),
                     ));
                 }
@@ -341,7 +338,7 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: [usize; 2]) -> Result<Platform> {
             if (radii[0] - radii[1]).abs() > 1e-9 * radii[0].max(radii[1]) {
                 return Err(Error::invalid(
                     path,
-                    format!("drive wheels '{}' and '{}'", wheel_names[0], wheel_names[1]),
+                    Element::DriveWheels(wheel_names.clone()),
                     format!(
                         "unequal wheel radii {} and {}; set platform.wheel_radius to override",
                         radii[0], radii[1]
@@ -388,7 +385,7 @@ fn platform_geometry(
     let Some(inv) = m3.try_inverse() else {
         return Err(Error::invalid(
             path,
-            "platform",
+            Element::Platform,
             "the rolling constraints of the drive wheels are degenerate",
         ));
     };
@@ -400,7 +397,7 @@ fn platform_geometry(
     {
         return Err(Error::invalid(
             path,
-            "platform",
+            Element::Platform,
             "the drive-wheel geometry is not finite (numbers too large)",
         ));
     }
