@@ -149,14 +149,20 @@ fn rtr_sign_friction() -> EvaluatedModel {
     EvaluatedModel::new(&mm_codegen::Model::build(mech))
 }
 
-/// Noise-free data of the robot with friction: the inertial and the friction base parameters
-/// come back to 1e-8, through the library and through `mm identify --friction`, and the
-/// identified description (with its actuators block) reproduces the torques.
-#[test]
-fn friction_and_armature_are_identified_with_the_inertial_parameters() {
+/// Noise-free data of the robot with friction (sign Coulomb): the model, its base parameters and
+/// the CSV.
+fn noise_free_friction_data() -> (EvaluatedModel, Vec<f64>, String) {
     let truth = rtr_sign_friction();
     let a = truth.param_values(ParamSet::Base).to_vec();
     let csv = rtr_csv_of(&truth, &a, 4000, 200.0, 0.0, true, 1);
+    (truth, a, csv)
+}
+
+/// Noise-free data of the robot with friction: the inertial and the friction base parameters
+/// come back to 1e-8.
+#[test]
+fn friction_and_armature_are_identified_with_the_inertial_parameters() {
+    let (truth, _, csv) = noise_free_friction_data();
     let path = Path::new("friction.csv");
     let r = identify(
         &truth,
@@ -181,9 +187,14 @@ fn friction_and_armature_are_identified_with_the_inertial_parameters() {
             r.base_names[i]
         );
     }
+}
 
-    // The CLI on rtr_2_0.urdf with the terms switched on: the description's friction values are
-    // 0, the data's are not.
+/// `mm identify --friction` on rtr_2_0.urdf (whose friction values are 0) with the data of the
+/// robot with friction: the base parameters to 1e-8; the identified description (with its
+/// actuators block) loads and reproduces the torques.
+#[test]
+fn mm_identify_friction_writes_and_validates_a_description() {
+    let (truth, a, csv) = noise_free_friction_data();
     let dir = scratch("identify_friction");
     let data = dir.join("friction.csv");
     std::fs::write(&data, &csv).unwrap();
