@@ -18,7 +18,7 @@
 //! - The regressor: `Y_k(zd_dot, zd, e_z, z, q) a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z`.
 
 use crate::expr::{Graph, Id};
-use crate::kinematics::{cross, dot, gbar, kinematics};
+use crate::kinematics::{cross, dot, gbar, kinematics, Kinematics};
 use crate::linear::{Lin, LinAcc};
 use crate::mechanism::Mechanism;
 
@@ -177,142 +177,11 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
     };
     let kin = kinematics(g, mech);
     let gb = gbar(g, mech);
-
-    // Q(q): the Hessian of T in qdot, body by body.
-    let mut mass_acc: Vec<LinAcc> = (0..n * n).map(|_| LinAcc::default()).collect();
-    for (b, cols) in kin.jacobian.iter().enumerate() {
-        let base = 10 * b as u32;
-        for (ii, (ci, vi, wi)) in cols.iter().enumerate() {
-            for (cj, vj, wj) in cols.iter().skip(ii) {
-                let acc = &mut mass_acc[ci * n + cj];
-                let mm = dot(g, vi, vj);
-                acc.add(base, mm, 1.0);
-                let x1 = cross(g, vi, wj);
-                let x2 = cross(g, vj, wi);
-                for k in 0..3 {
-                    let e = g.add(x1[k], x2[k]);
-                    acc.add(base + 1 + k as u32, e, 1.0);
-                }
-                let w = |a: usize, bb: usize, g: &mut Graph| {
-                    if a == bb {
-                        g.mul(wi[a], wj[a])
-                    } else {
-                        let p = g.mul(wi[a], wj[bb]);
-                        let q = g.mul(wi[bb], wj[a]);
-                        g.add(p, q)
-                    }
-                };
-                // Ixx, Ixy, Iyy, Ixz, Iyz, Izz
-                for (k, (a, bb)) in [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    let e = w(a, bb, g);
-                    acc.add(base + 4 + k as u32, e, 1.0);
-                }
-            }
-        }
-    }
-    let mut mass: Vec<Lin> = Vec::with_capacity(n * n);
-    let mut upper: Vec<Option<Lin>> = Vec::with_capacity(n * n);
-    for acc in mass_acc {
-        upper.push(Some(acc.finish(g)));
-    }
-    for i in 0..n {
-        for j in 0..n {
-            let (a, b) = if i <= j { (i, j) } else { (j, i) };
-            mass.push(upper[a * n + b].clone().unwrap_or_default());
-        }
-    }
-    drop(upper);
-
-    // D(q) = dV/dq.
-    let mut potential: Vec<(u32, Id)> = Vec::new();
-    for b in 0..mech.bodies.len() {
-        let base = 10 * b as u32;
-        let h = g.scale(GRAVITY, kin.height[b]);
-        potential.push((base, h));
-        for k in 0..3 {
-            let u = g.scale(GRAVITY, kin.up[b][k]);
-            potential.push((base + 1 + k as u32, u));
-        }
-    }
-    let gravity: Vec<Lin> = (0..n)
-        .map(|i| {
-            let mut acc = LinAcc::default();
-            for &(p, e) in &potential {
-                if g.depends_on(e, i as u32) {
-                    let d = g.diff(e, i as u32);
-                    acc.add(p, d, 1.0);
-                }
-            }
-            acc.finish(g)
-        })
-        .collect();
-
-    // qdot = Gbar z.
-    let qdot: Vec<Id> = (0..n)
-        .map(|i| {
-            let cols: Vec<usize> = (0..nz).filter(|&c| !g.is_zero(gb[i * nz + c])).collect();
-            let terms: Vec<(Id, f64)> = cols
-                .into_iter()
-                .map(|c| {
-                    let zc = g.sym((layout.z() + c) as u32);
-                    (g.mul(gb[i * nz + c], zc), 1.0)
-                })
-                .collect();
-            g.linear(0.0, terms)
-        })
-        .collect();
-
-    // dQ/dq_k for the coordinates Q depends on.
-    let mut dq: Vec<Option<Vec<Lin>>> = vec![None; n];
-    for (k, slot) in dq.iter_mut().enumerate() {
-        let depends = mass
-            .iter()
-            .any(|l| l.ids().any(|id| g.depends_on(id, k as u32)));
-        if depends {
-            *slot = Some(mass.iter().map(|l| l.diff(g, k as u32)).collect());
-        }
-    }
-    // C_ij = sum_k 1/2 (dQ_ij/dq_k + dQ_ik/dq_j - dQ_jk/dq_i) qdot_k.
-    let mut coriolis = Vec::with_capacity(n * n);
-    for i in 0..n {
-        for j in 0..n {
-            let mut acc = LinAcc::default();
-            for (k, &qk) in qdot.iter().enumerate() {
-                if g.is_zero(qk) {
-                    continue;
-                }
-                if let Some(d) = &dq[k] {
-                    acc.add_lin(&d[i * n + j], Some(qk), 0.5, g);
-                }
-                if let Some(d) = &dq[j] {
-                    acc.add_lin(&d[i * n + k], Some(qk), 0.5, g);
-                }
-                if let Some(d) = &dq[i] {
-                    acc.add_lin(&d[j * n + k], Some(qk), -0.5, g);
-                }
-            }
-            coriolis.push(acc.finish(g));
-        }
-    }
-
-    // dGbar/dt = sum_k dGbar/dq_k qdot_k.
-    let gbar_dot: Vec<Id> = gb
-        .iter()
-        .map(|&e| {
-            let ks: Vec<usize> = (0..n).filter(|&k| g.depends_on(e, k as u32)).collect();
-            let terms: Vec<(Id, f64)> = ks
-                .into_iter()
-                .map(|k| {
-                    let d = g.diff(e, k as u32);
-                    (g.mul(d, qdot[k]), 1.0)
-                })
-                .collect();
-            g.linear(0.0, terms)
-        })
-        .collect();
+    let mass = mass_matrix(g, mech, &kin);
+    let gravity = gravity(g, mech, &kin);
+    let qdot = qdot(g, &gb, layout);
+    let coriolis = coriolis(g, &mass, &qdot);
+    let gbar_dot = gbar_dot(g, &gb, &qdot);
 
     // B selects the actuated coordinates: wheels and manipulator joints (after the pose).
     let b_star: Vec<Id> = (0..nz * nz)
@@ -402,6 +271,163 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
         friction: act.friction,
         friction_ref: act.friction_ref,
     }
+}
+
+/// Q(q), N x N: the Hessian of T in qdot, body by body.
+fn mass_matrix(g: &mut Graph, mech: &Mechanism, kin: &Kinematics) -> Vec<Lin> {
+    let n = mech.n();
+    let mut mass_acc: Vec<LinAcc> = (0..n * n).map(|_| LinAcc::default()).collect();
+    for (b, cols) in kin.jacobian.iter().enumerate() {
+        let base = 10 * b as u32;
+        for (ii, (ci, vi, wi)) in cols.iter().enumerate() {
+            for (cj, vj, wj) in cols.iter().skip(ii) {
+                let acc = &mut mass_acc[ci * n + cj];
+                let mm = dot(g, vi, vj);
+                acc.add(base, mm, 1.0);
+                let x1 = cross(g, vi, wj);
+                let x2 = cross(g, vj, wi);
+                for k in 0..3 {
+                    let e = g.add(x1[k], x2[k]);
+                    acc.add(base + 1 + k as u32, e, 1.0);
+                }
+                let w = |a: usize, bb: usize, g: &mut Graph| {
+                    if a == bb {
+                        g.mul(wi[a], wj[a])
+                    } else {
+                        let p = g.mul(wi[a], wj[bb]);
+                        let q = g.mul(wi[bb], wj[a]);
+                        g.add(p, q)
+                    }
+                };
+                // Ixx, Ixy, Iyy, Ixz, Iyz, Izz
+                for (k, (a, bb)) in [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let e = w(a, bb, g);
+                    acc.add(base + 4 + k as u32, e, 1.0);
+                }
+            }
+        }
+    }
+    let mut mass: Vec<Lin> = Vec::with_capacity(n * n);
+    let mut upper: Vec<Option<Lin>> = Vec::with_capacity(n * n);
+    for acc in mass_acc {
+        upper.push(Some(acc.finish(g)));
+    }
+    for i in 0..n {
+        for j in 0..n {
+            let (a, b) = if i <= j { (i, j) } else { (j, i) };
+            mass.push(upper[a * n + b].clone().unwrap_or_default());
+        }
+    }
+    drop(upper);
+    mass
+}
+
+/// D(q) = dV/dq, N.
+fn gravity(g: &mut Graph, mech: &Mechanism, kin: &Kinematics) -> Vec<Lin> {
+    let n = mech.n();
+    let mut potential: Vec<(u32, Id)> = Vec::new();
+    for b in 0..mech.bodies.len() {
+        let base = 10 * b as u32;
+        let h = g.scale(GRAVITY, kin.height[b]);
+        potential.push((base, h));
+        for k in 0..3 {
+            let u = g.scale(GRAVITY, kin.up[b][k]);
+            potential.push((base + 1 + k as u32, u));
+        }
+    }
+    let gravity: Vec<Lin> = (0..n)
+        .map(|i| {
+            let mut acc = LinAcc::default();
+            for &(p, e) in &potential {
+                if g.depends_on(e, i as u32) {
+                    let d = g.diff(e, i as u32);
+                    acc.add(p, d, 1.0);
+                }
+            }
+            acc.finish(g)
+        })
+        .collect();
+    gravity
+}
+
+/// qdot = Gbar z, N, in the z symbols of `layout`.
+fn qdot(g: &mut Graph, gb: &[Id], layout: Layout) -> Vec<Id> {
+    let (n, nz) = (layout.n_q, layout.n_z);
+    let qdot: Vec<Id> = (0..n)
+        .map(|i| {
+            let cols: Vec<usize> = (0..nz).filter(|&c| !g.is_zero(gb[i * nz + c])).collect();
+            let terms: Vec<(Id, f64)> = cols
+                .into_iter()
+                .map(|c| {
+                    let zc = g.sym((layout.z() + c) as u32);
+                    (g.mul(gb[i * nz + c], zc), 1.0)
+                })
+                .collect();
+            g.linear(0.0, terms)
+        })
+        .collect();
+    qdot
+}
+
+/// C(q, qdot), N x N, from the Christoffel symbols of Q:
+/// `C_ij = sum_k 1/2 (dQ_ij/dq_k + dQ_ik/dq_j - dQ_jk/dq_i) qdot_k`.
+fn coriolis(g: &mut Graph, mass: &[Lin], qdot: &[Id]) -> Vec<Lin> {
+    let n = qdot.len();
+    let mut dq: Vec<Option<Vec<Lin>>> = vec![None; n];
+    for (k, slot) in dq.iter_mut().enumerate() {
+        let depends = mass
+            .iter()
+            .any(|l| l.ids().any(|id| g.depends_on(id, k as u32)));
+        if depends {
+            *slot = Some(mass.iter().map(|l| l.diff(g, k as u32)).collect());
+        }
+    }
+    // C_ij = sum_k 1/2 (dQ_ij/dq_k + dQ_ik/dq_j - dQ_jk/dq_i) qdot_k.
+    let mut coriolis = Vec::with_capacity(n * n);
+    for i in 0..n {
+        for j in 0..n {
+            let mut acc = LinAcc::default();
+            for (k, &qk) in qdot.iter().enumerate() {
+                if g.is_zero(qk) {
+                    continue;
+                }
+                if let Some(d) = &dq[k] {
+                    acc.add_lin(&d[i * n + j], Some(qk), 0.5, g);
+                }
+                if let Some(d) = &dq[j] {
+                    acc.add_lin(&d[i * n + k], Some(qk), 0.5, g);
+                }
+                if let Some(d) = &dq[i] {
+                    acc.add_lin(&d[j * n + k], Some(qk), -0.5, g);
+                }
+            }
+            coriolis.push(acc.finish(g));
+        }
+    }
+    coriolis
+}
+
+/// dGbar/dt = sum_k dGbar/dq_k qdot_k, N x NZ.
+fn gbar_dot(g: &mut Graph, gb: &[Id], qdot: &[Id]) -> Vec<Id> {
+    let n = qdot.len();
+    let gbar_dot: Vec<Id> = gb
+        .iter()
+        .map(|&e| {
+            let ks: Vec<usize> = (0..n).filter(|&k| g.depends_on(e, k as u32)).collect();
+            let terms: Vec<(Id, f64)> = ks
+                .into_iter()
+                .map(|k| {
+                    let d = g.diff(e, k as u32);
+                    (g.mul(d, qdot[k]), 1.0)
+                })
+                .collect();
+            g.linear(0.0, terms)
+        })
+        .collect();
+    gbar_dot
 }
 
 /// The regressor Y_k ((m+p) x P, row-major):
