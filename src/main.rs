@@ -264,43 +264,13 @@ fn run(cli: Cli) -> Result<String, String> {
             robot,
             json,
             strategy,
-        } => {
-            let mech = mm_codegen::load_mechanism(&robot).map_err(|e| e.to_string())?;
-            let model = mm_codegen::Model::build_with(mech, strategy.into());
-            let r = report::inspect(&model);
-            let text = if json {
-                serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?
-            } else {
-                r.to_text()
-            };
-            if !r.property2.holds {
-                // The report is printed, then the failure is an error (exit status 2).
-                println!("{}", text.trim_end());
-                return Err(format!(
-                    "{}: Property 2 fails for the emitted factorization: residual {:.3e} exceeds {:.0e}",
-                    robot.display(),
-                    r.property2.residual,
-                    r.property2.tolerance
-                ));
-            }
-            Ok(text)
-        }
+        } => inspect(&robot, json, strategy),
         Command::Generate {
             robot,
             output,
             name,
             strategy,
-        } => {
-            let opts = mm_codegen::GenerateOptions {
-                type_name: name,
-                strategy: strategy.into(),
-                ..Default::default()
-            };
-            let code = mm_codegen::generate_file(&robot, &opts).map_err(|e| e.to_string())?;
-            std::fs::write(&output, code)
-                .map_err(|e| format!("{}: cannot write file: {e}", output.display()))?;
-            Ok(format!("wrote {}", output.display()))
-        }
+        } => generate(&robot, &output, name, strategy),
         Command::Simulate {
             scenario,
             quiet,
@@ -361,29 +331,13 @@ fn run(cli: Cli) -> Result<String, String> {
             speed,
             size,
         } => {
-            let robot = robot
-                .or_else(|| mm_tool::animate::recorded_description(&run))
-                .ok_or_else(|| {
-                    format!(
-                        "{}: no robot description: give --robot (the run's summary.json records none)",
-                        run.display()
-                    )
-                })?;
-            let mech = mm_codegen::load_mechanism(&robot).map_err(|e| e.to_string())?;
-            let csv = mm_tool::animate::RunCsv::read(&run)?;
             let opts = mm_tool::animate::Options {
                 seconds,
                 fps,
                 speed,
                 size,
             };
-            let anim = mm_tool::animate::animation(&mech, &csv, &run, &opts)?;
-            anim.write_gif(&output)?;
-            Ok(format!(
-                "wrote {} ({} frames)",
-                output.display(),
-                anim.frames.len()
-            ))
+            animate(&run, &output, robot, &opts)
         }
         Command::Identify {
             robot,
@@ -427,60 +381,146 @@ fn run(cli: Cli) -> Result<String, String> {
             evaluations,
             seed,
         } => {
-            if !(rate.is_finite() && rate > 0.0) {
-                return Err(format!("--rate {rate}: must be a number > 0 (Hz)"));
-            }
-            let model = mm_codegen::load_model(&robot).map_err(|e| e.to_string())?;
-            let m = mm_tool::evaluated::EvaluatedModel::new(&model);
-            let z_names = mm_runtime::RobotModel::z_names(&m);
-            let joints = joints
-                .iter()
-                .map(|j| {
-                    z_names.iter().position(|n| n == j).ok_or_else(|| {
-                        format!(
-                            "--joints: no joint '{j}' in the model ({})",
-                            z_names.join(", ")
-                        )
-                    })
-                })
-                .collect::<Result<Vec<_>, _>>()?;
             let spec = mm_tool::excite::ExciteSpec {
-                joints,
+                joints: Vec::new(),
                 period,
                 harmonics,
                 accel_limit,
                 evaluations,
                 seed,
             };
-            let e = mm_tool::excite::design(&m, &spec)?;
-            std::fs::write(&output, e.to_csv(&m, rate))
-                .map_err(|err| format!("{}: cannot write file: {err}", output.display()))?;
-            Ok(format!(
-                "condition number {:.4e} over the {} base parameters these joints excite (random start {:.4e}); one period of {} s written to {}",
-                e.condition,
-                e.excitable,
-                e.initial_condition,
-                period,
-                output.display()
-            ))
+            excite(&robot, &joints, spec, rate, &output)
         }
         Command::Eval {
             robot,
             states,
             params,
-        } => {
-            let text = std::fs::read_to_string(&states)
-                .map_err(|e| format!("{}: cannot read file: {e}", states.display()))?;
-            let parsed = report::parse_states(&text, &states).map_err(|e| e.to_string())?;
-            let model = mm_codegen::load_model(&robot).map_err(|e| e.to_string())?;
-            let set = match params {
-                Params::Standard => ParamSet::Standard,
-                Params::Base => ParamSet::Base,
-            };
-            let out = report::evaluate(&model, &parsed, set, &states).map_err(|e| e.to_string())?;
-            serde_json::to_string(&out).map_err(|e| e.to_string())
-        }
+        } => eval(&robot, &states, params),
     }
+}
+
+/// `mm generate`.
+fn generate(
+    robot: &std::path::Path,
+    output: &std::path::Path,
+    name: Option<String>,
+    strategy: StrategyArg,
+) -> Result<String, String> {
+    let opts = mm_codegen::GenerateOptions {
+        type_name: name,
+        strategy: strategy.into(),
+        ..Default::default()
+    };
+    let code = mm_codegen::generate_file(robot, &opts).map_err(|e| e.to_string())?;
+    std::fs::write(output, code)
+        .map_err(|e| format!("{}: cannot write file: {e}", output.display()))?;
+    Ok(format!("wrote {}", output.display()))
+}
+
+/// `mm eval`.
+fn eval(
+    robot: &std::path::Path,
+    states: &std::path::Path,
+    params: Params,
+) -> Result<String, String> {
+    let text = std::fs::read_to_string(states)
+        .map_err(|e| format!("{}: cannot read file: {e}", states.display()))?;
+    let parsed = report::parse_states(&text, states).map_err(|e| e.to_string())?;
+    let model = mm_codegen::load_model(robot).map_err(|e| e.to_string())?;
+    let set = match params {
+        Params::Standard => ParamSet::Standard,
+        Params::Base => ParamSet::Base,
+    };
+    let out = report::evaluate(&model, &parsed, set, states).map_err(|e| e.to_string())?;
+    serde_json::to_string(&out).map_err(|e| e.to_string())
+}
+
+/// `mm inspect`.
+fn inspect(robot: &std::path::Path, json: bool, strategy: StrategyArg) -> Result<String, String> {
+    let mech = mm_codegen::load_mechanism(robot).map_err(|e| e.to_string())?;
+    let model = mm_codegen::Model::build_with(mech, strategy.into());
+    let r = report::inspect(&model);
+    let text = if json {
+        serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?
+    } else {
+        r.to_text()
+    };
+    if !r.property2.holds {
+        // The report is printed, then the failure is an error (exit status 2).
+        println!("{}", text.trim_end());
+        return Err(format!(
+            "{}: Property 2 fails for the emitted factorization: residual {:.3e} exceeds {:.0e}",
+            robot.display(),
+            r.property2.residual,
+            r.property2.tolerance
+        ));
+    }
+    Ok(text)
+}
+
+/// `mm animate`: the run's robot from `--robot` or its summary.
+fn animate(
+    run: &std::path::Path,
+    output: &std::path::Path,
+    robot: Option<PathBuf>,
+    opts: &mm_tool::animate::Options,
+) -> Result<String, String> {
+    let robot = robot
+        .or_else(|| mm_tool::animate::recorded_description(run))
+        .ok_or_else(|| {
+            format!(
+                "{}: no robot description: give --robot (the run's summary.json records none)",
+                run.display()
+            )
+        })?;
+    let mech = mm_codegen::load_mechanism(&robot).map_err(|e| e.to_string())?;
+    let csv = mm_tool::animate::RunCsv::read(run)?;
+    let anim = mm_tool::animate::animation(&mech, &csv, run, opts)?;
+    anim.write_gif(output)?;
+    Ok(format!(
+        "wrote {} ({} frames)",
+        output.display(),
+        anim.frames.len()
+    ))
+}
+
+/// `mm excite`: `spec` without its joints, which come by name.
+fn excite(
+    robot: &std::path::Path,
+    joints: &[String],
+    spec: mm_tool::excite::ExciteSpec,
+    rate: f64,
+    output: &std::path::Path,
+) -> Result<String, String> {
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(format!("--rate {rate}: must be a number > 0 (Hz)"));
+    }
+    let model = mm_codegen::load_model(robot).map_err(|e| e.to_string())?;
+    let m = mm_tool::evaluated::EvaluatedModel::new(&model);
+    let z_names = mm_runtime::RobotModel::z_names(&m);
+    let joints = joints
+        .iter()
+        .map(|j| {
+            z_names.iter().position(|n| n == j).ok_or_else(|| {
+                format!(
+                    "--joints: no joint '{j}' in the model ({})",
+                    z_names.join(", ")
+                )
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let spec = mm_tool::excite::ExciteSpec { joints, ..spec };
+    let e = mm_tool::excite::design(&m, &spec)?;
+    std::fs::write(output, e.to_csv(&m, rate))
+        .map_err(|err| format!("{}: cannot write file: {err}", output.display()))?;
+    Ok(format!(
+        "condition number {:.4e} over the {} base parameters these joints excite (random start {:.4e}); one period of {} s written to {}",
+        e.condition,
+        e.excitable,
+        e.initial_condition,
+        spec.period,
+        output.display()
+    ))
 }
 
 fn simulate(

@@ -172,6 +172,22 @@ pub fn inspect(model: &Model) -> Inspection {
 }
 
 impl Inspection {
+    /// The line that says which friction and actuator terms the model has.
+    fn friction_line(&self) -> String {
+        if self.friction_terms.is_empty() {
+            return "friction and actuator terms: none (enable them in a JSON description's actuators block)".into();
+        }
+        let shape = if self.coulomb_velocity > 0.0 {
+            format!("tanh(v / {})", self.coulomb_velocity)
+        } else {
+            "sign(v)".into()
+        };
+        format!(
+            "friction and actuator terms: {} (Coulomb shape {shape}), per actuated joint after the inertial parameters",
+            self.friction_terms.join(", ")
+        )
+    }
+
     /// The human-readable form.
     pub fn to_text(&self) -> String {
         use std::fmt::Write;
@@ -214,23 +230,7 @@ impl Inspection {
                 let _ = writeln!(s, "  {} at {} ({:?})", l.joint, l.value, l.reason);
             }
         }
-        if self.friction_terms.is_empty() {
-            let _ = writeln!(
-                s,
-                "friction and actuator terms: none (enable them in a JSON description's actuators block)"
-            );
-        } else {
-            let shape = if self.coulomb_velocity > 0.0 {
-                format!("tanh(v / {})", self.coulomb_velocity)
-            } else {
-                "sign(v)".into()
-            };
-            let _ = writeln!(
-                s,
-                "friction and actuator terms: {} (Coulomb shape {shape}), per actuated joint after the inertial parameters",
-                self.friction_terms.join(", ")
-            );
-        }
+        let _ = writeln!(s, "{}", self.friction_line());
         for w in &self.warnings {
             let _ = writeln!(s, "warning: {w}");
         }

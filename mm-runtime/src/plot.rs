@@ -344,31 +344,33 @@ fn transformed(panel: &Panel<'_>, floor: f64) -> Vec<Vec<(f64, f64)>> {
         .collect()
 }
 
+/// The smallest value a log panel shows: it spans at most 14 decades below its largest value
+/// (0 for a linear panel).
+fn log_floor(panel: &Panel<'_>) -> f64 {
+    let in_x = |x: f64| panel.x_range.is_none_or(|(a, b)| x >= a && x <= b);
+    match panel.scale {
+        Scale::Linear => 0.0,
+        Scale::Log => {
+            let values = || {
+                panel
+                    .series
+                    .iter()
+                    .flat_map(|s| s.points.iter().filter(|p| in_x(p.0)).map(|p| p.1.abs()))
+            };
+            let top = values().fold(0.0f64, f64::max);
+            let low = values().filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
+            low.max(top * 1e-14).max(f64::MIN_POSITIVE)
+        }
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     panel: &Panel<'_>,
     title_size: u32,
 ) -> Result<(), String> {
     let in_x = |x: f64| panel.x_range.is_none_or(|(a, b)| x >= a && x <= b);
-    // Log panels span at most 14 decades below their largest value.
-    let floor = match panel.scale {
-        Scale::Linear => 0.0,
-        Scale::Log => {
-            let top = panel
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().filter(|p| in_x(p.0)).map(|p| p.1.abs()))
-                .fold(0.0f64, f64::max);
-            let low = panel
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().filter(|p| in_x(p.0)).map(|p| p.1.abs()))
-                .filter(|v| *v > 0.0)
-                .fold(f64::INFINITY, f64::min);
-            low.max(top * 1e-14).max(f64::MIN_POSITIVE)
-        }
-    };
-    let data = transformed(panel, floor);
+    let data = transformed(panel, log_floor(panel));
     let visible: Vec<(f64, f64)> = data
         .iter()
         .flatten()
