@@ -1,24 +1,58 @@
-//! The generated code of rtr_2_0 is kept under review in tests/golden/rtr_2_0.rs: this test
-//! regenerates it and compares, and compiles the checked-in file and checks it against the
-//! macro's expansion. After an intended change to the emitter, regenerate with
-//! `MM_BLESS=1 cargo test --test integration golden_model` (or `mm generate robots/rtr_2_0.urdf -o
-//! tests/golden/rtr_2_0.rs`) and review the diff.
+//! The generated code of rtr_2_0 and of the toy robot (robots/toy_2_0.urdf, two wheels and an
+//! arm of two bodies) is kept under review in tests/golden/: this test regenerates both and
+//! compares, and compiles the checked-in files (rtr_2_0's against the macro's expansion). After
+//! an intended change to the emitter, regenerate with
+//! `MM_BLESS=1 cargo test --test integration golden_model` (or `mm generate robots/<robot>.urdf -o
+//! tests/golden/<robot>.rs`) and review the diff.
 
 use crate::support::Rtr20;
 use mm_runtime::nalgebra::SVector;
 use std::path::Path;
 
-// Not every function of the checked-in file is called here.
+// Not every function of the checked-in files is called here.
 #[allow(dead_code)]
 mod golden {
     include!("../golden/rtr_2_0.rs");
 }
 
+#[allow(dead_code)]
+mod toy {
+    include!("../golden/toy_2_0.rs");
+}
+
+/// The toy model compiles and is a model of its description.
+#[test]
+fn toy_golden_file_compiles_and_is_the_description() {
+    use mm_runtime::RobotModel;
+    let m = toy::Toy20;
+    assert_eq!((m.dims().n, m.dims().nz, m.dims().p), (7, 4, 50));
+    let reference = mm_codegen::load_model("robots/toy_2_0.urdf").unwrap();
+    assert_eq!(
+        toy::Toy20::PARAM_VALUES.as_slice(),
+        reference.param_values.as_slice()
+    );
+}
+
 #[test]
 fn golden_file_is_up_to_date() {
-    let fresh = mm_codegen::generate_file(Path::new("robots/rtr_2_0.urdf"), &Default::default())
-        .expect("rtr_2_0 generates");
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/rtr_2_0.rs");
+    check_golden("rtr_2_0");
+}
+
+/// The smallest robot of the kind (robots/toy_2_0.urdf: two drive wheels and an arm of two
+/// bodies), whose generated code a reviewer can follow beside rtr_2_0's.
+#[test]
+fn toy_golden_file_is_up_to_date() {
+    check_golden("toy_2_0");
+}
+
+/// Regenerates `robots/<robot>.urdf` and compares it with `tests/golden/<robot>.rs`.
+fn check_golden(robot: &str) {
+    let fresh = mm_codegen::generate_file(
+        Path::new(&format!("robots/{robot}.urdf")),
+        &Default::default(),
+    )
+    .expect("the robot generates");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/golden/{robot}.rs"));
     if std::env::var_os("MM_BLESS").is_some() {
         std::fs::write(&path, &fresh).unwrap();
     }
@@ -30,7 +64,7 @@ fn golden_file_is_up_to_date() {
             .position(|(a, b)| a != b)
             .unwrap_or(golden.lines().count().min(fresh.lines().count()));
         panic!(
-            "tests/golden/rtr_2_0.rs differs from the generator's output from line {}; \
+            "tests/golden/{robot}.rs differs from the generator's output from line {}; \
              rerun with MM_BLESS=1 and review the diff",
             line + 1
         );
