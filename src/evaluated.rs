@@ -8,7 +8,7 @@
 use mm_codegen::actuation::Term;
 use mm_codegen::eval::Tape;
 use mm_codegen::model::FormTapes;
-use mm_codegen::Model;
+use mm_codegen::{Model, Quantity};
 use mm_runtime::{ActuatorParam, ActuatorTerm, Dims, ParamSet, PlatformGeometry, RobotModel};
 
 /// The runtime's name of a generator's friction term.
@@ -47,16 +47,11 @@ pub struct EvaluatedModel {
     position_limits: Vec<[f64; 2]>,
     actuator_params: Vec<ActuatorParam>,
     tapes: FormTapes,
-    // Gbar, Q*, C*, D*, F*, B*, C_k and Y_k (standard parameters) in one tape.
+    // The quantities of Quantity::EVAL (Y_k in the standard parameters) in one tape.
     all: Tape,
     // Y_k a, Y_k^T e_z (standard parameters) and B* in one tape.
     control: Tape,
 }
-
-/// The quantities of [`EvaluatedModel::eval_all`], in its output order.
-pub const ALL_QUANTITIES: [&str; 8] = [
-    "G", "Q_star", "C_star", "D_star", "F_star", "B_star", "C_k", "Y_k",
-];
 
 impl EvaluatedModel {
     /// Compiles the tapes of a generated model.
@@ -112,8 +107,8 @@ impl EvaluatedModel {
                 axle_midpoint: pl.axle_midpoint.into(),
             },
             tapes: model.form_tapes(),
-            all: model.fused_tape(&ALL_QUANTITIES),
-            control: model.fused_tape(&["Y_a", "Y_t_e", "B_star"]),
+            all: model.fused_tape(&Quantity::EVAL),
+            control: model.fused_tape(&[Quantity::Ya, Quantity::Yte, Quantity::BStar]),
         }
     }
 
@@ -127,7 +122,7 @@ impl EvaluatedModel {
         x
     }
 
-    /// Every quantity of [`ALL_QUANTITIES`] at one state in one evaluation, concatenated
+    /// Every quantity of [`Quantity::EVAL`] at one state in one evaluation, concatenated
     /// row-major into `out`: Gbar (N x NZ), Q*, C*, D*, F*, B*, C_k, and Y_k (NZ x P) in `set`
     /// (with e_z), for standard parameters `a`. `out` needs `N NZ + 4 NZ^2 + 2 NZ + NZ P`
     /// entries.
@@ -178,9 +173,9 @@ impl EvaluatedModel {
 
     /// Evaluates quantity `name` with the input groups `parts` (symbol offset, values); every
     /// other input is zero.
-    fn eval(&self, name: &str, parts: &[(usize, &[f64])], out: &mut [f64]) {
+    fn eval(&self, q: Quantity, parts: &[(usize, &[f64])], out: &mut [f64]) {
         let x = self.inputs(parts);
-        let v: Vec<f64> = self.tapes.eval(name, &x);
+        let v: Vec<f64> = self.tapes.eval(q, &x);
         out[..v.len()].copy_from_slice(&v);
     }
 
@@ -246,30 +241,30 @@ impl RobotModel for EvaluatedModel {
         self.platform
     }
     fn gbar(&self, q: &[f64], out: &mut [f64]) {
-        self.eval("G", &[(0, q)], out);
+        self.eval(Quantity::Gbar, &[(0, q)], out);
     }
     fn q_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
         let l = self.tapes.layout();
-        self.eval("Q_star", &[(0, q), (l.a(), a)], out);
+        self.eval(Quantity::QStar, &[(0, q), (l.a(), a)], out);
     }
     fn c_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
         let l = self.tapes.layout();
-        self.eval("C_star", &[(0, q), (l.z(), z), (l.a(), a)], out);
+        self.eval(Quantity::CStar, &[(0, q), (l.z(), z), (l.a(), a)], out);
     }
     fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
         let l = self.tapes.layout();
-        self.eval("D_star", &[(0, q), (l.a(), a)], out);
+        self.eval(Quantity::DStar, &[(0, q), (l.a(), a)], out);
     }
     fn f_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
         let l = self.tapes.layout();
-        self.eval("F_star", &[(0, q), (l.z(), z), (l.a(), a)], out);
+        self.eval(Quantity::FStar, &[(0, q), (l.z(), z), (l.a(), a)], out);
     }
     fn b_star(&self, q: &[f64], out: &mut [f64]) {
-        self.eval("B_star", &[(0, q)], out);
+        self.eval(Quantity::BStar, &[(0, q)], out);
     }
     fn c_k(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
         let l = self.tapes.layout();
-        self.eval("C_k", &[(0, q), (l.z(), z), (l.a(), a)], out);
+        self.eval(Quantity::Ck, &[(0, q), (l.z(), z), (l.a(), a)], out);
     }
     fn y_k(
         &self,
@@ -291,7 +286,7 @@ impl RobotModel for EvaluatedModel {
             (l.e_z(), e_z),
         ];
         let mut full = vec![0.0; nz * p];
-        self.eval("Y_k", &parts, &mut full);
+        self.eval(Quantity::Yk, &parts, &mut full);
         self.columns_in(set, &full, nz, out);
     }
     fn control_terms(
@@ -326,6 +321,10 @@ impl RobotModel for EvaluatedModel {
     }
     fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]) {
         let l = self.tapes.layout();
-        self.eval("zdot", &[(0, q), (l.z(), z), (l.a(), a), (l.u(), u)], zdot);
+        self.eval(
+            Quantity::Zdot,
+            &[(0, q), (l.z(), z), (l.a(), a), (l.u(), u)],
+            zdot,
+        );
     }
 }

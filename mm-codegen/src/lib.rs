@@ -36,6 +36,7 @@ pub mod kinematics;
 pub mod linear;
 pub mod mechanism;
 pub mod model;
+pub mod quantity;
 pub mod recursive;
 pub mod report;
 pub mod spatial;
@@ -46,6 +47,7 @@ pub use description::Description;
 pub use error::{Element, Error, Result};
 pub use mechanism::Mechanism;
 pub use model::{Model, ParamSet};
+pub use quantity::Quantity;
 pub use strategy::Strategy;
 
 use std::path::Path;

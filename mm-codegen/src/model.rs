@@ -7,6 +7,7 @@ use crate::eval::Tape;
 use crate::expr::{Graph, Id, OpCount};
 use crate::linear::Lin;
 use crate::mechanism::Mechanism;
+use crate::quantity::Quantity;
 use crate::strategy::{choose, closed_forms, recursive_forms, Choice, Forms, Strategy};
 use nalgebra::{DMatrix, DVector};
 use num_dual::DualNum;
@@ -163,6 +164,24 @@ pub struct Evaluator {
     y_cols: usize,
 }
 
+impl<T> Evaluation<T> {
+    /// The values of a quantity of [`Quantity::EVAL`] (row-major); `None` for the product forms
+    /// and the forward dynamics, which the evaluator does not compute.
+    pub fn get(&self, q: Quantity) -> Option<&[T]> {
+        Some(match q {
+            Quantity::Gbar => &self.gbar,
+            Quantity::QStar => &self.q_star,
+            Quantity::CStar => &self.c_star,
+            Quantity::DStar => &self.d_star,
+            Quantity::FStar => &self.f_star,
+            Quantity::BStar => &self.b_star,
+            Quantity::Ck => &self.c_k,
+            Quantity::Yk => &self.y_k,
+            Quantity::Ya | Quantity::Yte | Quantity::Zdot => return None,
+        })
+    }
+}
+
 impl Evaluator {
     /// Evaluates all quantities for inputs `[q, z, zd, zd_dot, e_z]` and parameters `a`.
     pub fn eval<T: DualNum<Primitive = f64>>(&self, inputs: &[T], a: &[f64]) -> Evaluation<T> {
@@ -217,19 +236,18 @@ pub struct FusedOps {
     pub emitted: OpCount,
 }
 
-/// Tapes of a model's emitted quantities: the chosen forms (closed or recursive per quantity),
+/// Tapes of a model's emitted quantities ([`Quantity::ALL`]): the chosen forms (closed or recursive per quantity),
 /// Gbar, B* and C_k, each evaluated over the full input vector `[q, z, zd, zd_dot, e_z, a, u]`
 /// ([`Layout::len_all`]).
 pub struct FormTapes {
     layout: Layout,
-    tapes: Vec<(&'static str, Tape)>,
+    tapes: Vec<(Quantity, Tape)>,
 }
 
 impl FormTapes {
-    /// The names of the evaluable quantities: `G`, `B_star`, `C_k` and those of
-    /// [`crate::strategy::QUANTITIES`].
-    pub fn names(&self) -> Vec<&'static str> {
-        self.tapes.iter().map(|(n, _)| *n).collect()
+    /// The evaluable quantities: every one of [`Quantity::ALL`].
+    pub fn quantities(&self) -> Vec<Quantity> {
+        self.tapes.iter().map(|(q, _)| *q).collect()
     }
 
     /// The input layout.
@@ -240,39 +258,33 @@ impl FormTapes {
     /// Evaluates one quantity (row-major) at `inputs` (at least [`Layout::len_all`] values).
     ///
     /// # Panics
-    /// On an unknown quantity name or short inputs (programming errors).
-    pub fn eval<T: DualNum<Primitive = f64>>(&self, name: &str, inputs: &[T]) -> Vec<T> {
+    /// On short inputs (a programming error).
+    pub fn eval<T: DualNum<Primitive = f64>>(&self, q: Quantity, inputs: &[T]) -> Vec<T> {
         let (_, tape) = self
             .tapes
             .iter()
-            .find(|(n, _)| *n == name)
-            .unwrap_or_else(|| panic!("no quantity {name}"));
+            .find(|(n, _)| *n == q)
+            .expect("every quantity has a tape");
         tape.eval(inputs)
     }
 }
 
 impl Model {
-    /// The expressions of an evaluable quantity: `G`, `B_star`, `C_k` or one of
-    /// [`crate::strategy::QUANTITIES`] (in its emitted form).
-    ///
-    /// # Panics
-    /// On an unknown name (a programming error).
-    pub fn quantity(&self, name: &str) -> &[Id] {
-        match name {
-            "G" => &self.sym.gbar,
-            "B_star" => &self.sym.b_star,
-            "C_k" => &self.c_k_expr,
-            other => self.forms.get(other),
+    /// The expressions of a quantity, the one of [`Quantity::FORMS`] in its emitted form.
+    pub fn quantity(&self, q: Quantity) -> &[Id] {
+        match q {
+            Quantity::Gbar => &self.sym.gbar,
+            Quantity::BStar => &self.sym.b_star,
+            Quantity::Ck => &self.c_k_expr,
+            other => self.forms.get(other).unwrap_or_default(),
         }
     }
 
     /// Tapes of the emitted quantities (what the emitted code computes, for run-time use).
     pub fn form_tapes(&self) -> FormTapes {
-        let mut names = vec!["G", "B_star", "C_k"];
-        names.extend(crate::strategy::QUANTITIES);
-        let tapes = names
+        let tapes = Quantity::ALL
             .into_iter()
-            .map(|name| (name, Tape::new(&self.graph, self.quantity(name))))
+            .map(|q| (q, Tape::new(&self.graph, self.quantity(q))))
             .collect();
         FormTapes {
             layout: self.layout(),
@@ -280,13 +292,12 @@ impl Model {
         }
     }
 
-    /// One tape of several quantities (names as in [`Model::quantity`]), their outputs
-    /// concatenated in order: subexpressions they share (the kinematics, the trigonometry) are
-    /// evaluated once.
-    pub fn fused_tape(&self, names: &[&str]) -> Tape {
-        let roots: Vec<Id> = names
+    /// One tape of several quantities, their outputs concatenated in order: subexpressions they
+    /// share (the kinematics, the trigonometry) are evaluated once.
+    pub fn fused_tape(&self, quantities: &[Quantity]) -> Tape {
+        let roots: Vec<Id> = quantities
             .iter()
-            .flat_map(|n| self.quantity(n).iter().copied())
+            .flat_map(|&q| self.quantity(q).iter().copied())
             .collect();
         Tape::new(&self.graph, &roots)
     }
@@ -568,18 +579,14 @@ impl Model {
     }
 
     /// Operation counts of each emitted quantity (shared subexpressions counted once within a
-    /// quantity): Gbar, B*, C_k and the chosen forms of [`crate::strategy::QUANTITIES`].
-    pub fn op_counts(&self) -> Vec<(&'static str, OpCount)> {
+    /// quantity): Gbar, B*, C_k and the chosen forms of [`Quantity::FORMS`].
+    pub fn op_counts(&self) -> Vec<(Quantity, OpCount)> {
         let g = &self.graph;
-        let mut v = vec![
-            ("G", g.ops(&self.sym.gbar)),
-            ("B_star", g.ops(&self.sym.b_star)),
-            ("C_k", g.ops(&self.c_k_expr)),
-        ];
-        for name in crate::strategy::QUANTITIES {
-            v.push((name, g.ops(self.forms.get(name))));
-        }
-        v
+        [Quantity::Gbar, Quantity::BStar, Quantity::Ck]
+            .into_iter()
+            .chain(Quantity::FORMS)
+            .map(|q| (q, g.ops(self.quantity(q))))
+            .collect()
     }
 }
 

@@ -4,6 +4,7 @@ use crate::error::{Error, Result};
 use crate::expr::OpCount;
 use crate::mechanism::LockedJoint;
 use crate::model::{Model, ParamSet};
+use crate::quantity::Quantity;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -347,27 +348,9 @@ struct StatesFile {
     states: Vec<State>,
 }
 
-/// One evaluation in `mm eval`'s output.
-#[derive(Serialize)]
-#[allow(non_snake_case)]
-pub struct EvalOut {
-    /// Gbar, N x (m+p).
-    pub G: Vec<Vec<f64>>,
-    /// Q*.
-    pub Q_star: Vec<Vec<f64>>,
-    /// C*.
-    pub C_star: Vec<Vec<f64>>,
-    /// D*.
-    pub D_star: Vec<f64>,
-    /// F*(z): the friction and offset forces (zero without friction terms).
-    pub F_star: Vec<f64>,
-    /// B*.
-    pub B_star: Vec<Vec<f64>>,
-    /// C_k.
-    pub C_k: Vec<Vec<f64>>,
-    /// Y_k.
-    pub Y_k: Vec<Vec<f64>>,
-}
+/// One evaluation in `mm eval`'s output: each quantity of [`Quantity::EVAL`] by its name, a
+/// matrix as a list of rows, a vector as a list.
+pub type EvalOut = serde_json::Map<String, serde_json::Value>;
 
 /// `mm eval`'s output.
 #[derive(Serialize)]
@@ -424,7 +407,7 @@ pub fn check_state(i: usize, parts: &[(&str, &[f64], usize)]) -> std::result::Re
 /// Evaluates a model at states, as `mm eval` prints it.
 pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> Result<EvalReport> {
     let m = &model.mechanism;
-    let (n, nz) = (m.n(), m.n() - 3);
+    let (n, nz) = (m.n(), m.nz());
     let (param_names, param_values) = model.params(set);
     let evaluator = model.evaluator(set);
     let mut evaluations = Vec::with_capacity(states.len());
@@ -449,16 +432,20 @@ pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> 
         inputs.extend_from_slice(&s.zd_dot);
         inputs.extend(s.z.iter().zip(&s.zd).map(|(z, zd)| z - zd));
         let e = evaluator.eval(&inputs, &model.param_values);
-        evaluations.push(EvalOut {
-            G: rows(&e.gbar, nz),
-            Q_star: rows(&e.q_star, nz),
-            C_star: rows(&e.c_star, nz),
-            D_star: e.d_star,
-            F_star: e.f_star,
-            B_star: rows(&e.b_star, nz),
-            C_k: rows(&e.c_k, nz),
-            Y_k: rows(&e.y_k, evaluator.y_cols()),
-        });
+        let mut out = EvalOut::new();
+        for q in Quantity::EVAL {
+            let v = e
+                .get(q)
+                .expect("the evaluator computes every quantity of EVAL");
+            let (_, cols) = q.shape(n, nz, evaluator.y_cols());
+            let value = if q.is_vector() {
+                serde_json::json!(v)
+            } else {
+                serde_json::json!(rows(v, cols))
+            };
+            out.insert(q.name().to_string(), value);
+        }
+        evaluations.push(out);
     }
     Ok(EvalReport {
         robot: m.name.clone(),

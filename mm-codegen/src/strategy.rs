@@ -11,6 +11,7 @@ use crate::dynamics::{Layout, Symbolic};
 use crate::expr::{Graph, Id, OpCount};
 use crate::linear::Lin;
 use crate::mechanism::Mechanism;
+use crate::quantity::Quantity;
 use crate::recursive::{self, Transforms, Tree};
 
 /// How the generator chooses between the closed form and the recursion.
@@ -61,47 +62,43 @@ pub struct Forms {
     pub zdot: Vec<Id>,
 }
 
-/// The quantities of [`Forms`], by name, in order.
-pub const QUANTITIES: [&str; 8] = [
-    "Q_star", "C_star", "D_star", "F_star", "Y_k", "Y_a", "Y_t_e", "zdot",
-];
-
 impl Forms {
-    /// The expressions of a quantity of [`QUANTITIES`].
-    pub fn get(&self, name: &str) -> &[Id] {
-        match name {
-            "Q_star" => &self.q_star,
-            "C_star" => &self.c_star,
-            "D_star" => &self.d_star,
-            "F_star" => &self.f_star,
-            "Y_k" => &self.y_k,
-            "Y_a" => &self.y_a,
-            "Y_t_e" => &self.y_t_e,
-            "zdot" => &self.zdot,
-            other => panic!("no quantity {other}"),
-        }
+    /// The expressions of a quantity of [`Quantity::FORMS`]; `None` for the others (Gbar, B*
+    /// and C_k have one form).
+    pub fn get(&self, q: Quantity) -> Option<&[Id]> {
+        Some(match q {
+            Quantity::QStar => &self.q_star,
+            Quantity::CStar => &self.c_star,
+            Quantity::DStar => &self.d_star,
+            Quantity::FStar => &self.f_star,
+            Quantity::Yk => &self.y_k,
+            Quantity::Ya => &self.y_a,
+            Quantity::Yte => &self.y_t_e,
+            Quantity::Zdot => &self.zdot,
+            Quantity::Gbar | Quantity::BStar | Quantity::Ck => return None,
+        })
     }
 
-    fn get_mut(&mut self, name: &str) -> &mut Vec<Id> {
-        match name {
-            "Q_star" => &mut self.q_star,
-            "C_star" => &mut self.c_star,
-            "D_star" => &mut self.d_star,
-            "F_star" => &mut self.f_star,
-            "Y_k" => &mut self.y_k,
-            "Y_a" => &mut self.y_a,
-            "Y_t_e" => &mut self.y_t_e,
-            "zdot" => &mut self.zdot,
-            other => panic!("no quantity {other}"),
-        }
+    fn get_mut(&mut self, q: Quantity) -> Option<&mut Vec<Id>> {
+        Some(match q {
+            Quantity::QStar => &mut self.q_star,
+            Quantity::CStar => &mut self.c_star,
+            Quantity::DStar => &mut self.d_star,
+            Quantity::FStar => &mut self.f_star,
+            Quantity::Yk => &mut self.y_k,
+            Quantity::Ya => &mut self.y_a,
+            Quantity::Yte => &mut self.y_t_e,
+            Quantity::Zdot => &mut self.zdot,
+            Quantity::Gbar | Quantity::BStar | Quantity::Ck => return None,
+        })
     }
 }
 
 /// The choice for one quantity.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct Choice {
-    /// The quantity (one of [`QUANTITIES`]).
-    pub quantity: &'static str,
+    /// The quantity (one of [`Quantity::FORMS`]).
+    pub quantity: Quantity,
     /// Operations of the closed form.
     pub closed: OpCount,
     /// Operations of the recursive form (`None` where it does not apply).
@@ -288,10 +285,10 @@ pub fn choose(
     strategy: Strategy,
 ) -> (Forms, Vec<Choice>) {
     let mut chosen = closed.clone();
-    let mut choices = Vec::with_capacity(QUANTITIES.len());
-    for name in QUANTITIES {
-        let c_ops = g.ops(closed.get(name));
-        let r_ops = recursive.map(|r| g.ops(r.get(name)));
+    let mut choices = Vec::with_capacity(Quantity::FORMS.len());
+    for name in Quantity::FORMS {
+        let c_ops = g.ops(closed.get(name).unwrap_or_default());
+        let r_ops = recursive.map(|r| g.ops(r.get(name).unwrap_or_default()));
         let pick = match (strategy, r_ops) {
             (_, None) | (Strategy::Closed, _) => Strategy::Closed,
             (Strategy::Recursive, Some(_)) => Strategy::Recursive,
@@ -304,8 +301,8 @@ pub fn choose(
             }
         };
         if pick == Strategy::Recursive {
-            if let Some(r) = recursive {
-                *chosen.get_mut(name) = r.get(name).to_vec();
+            if let (Some(r), Some(slot)) = (recursive, chosen.get_mut(name)) {
+                *slot = r.get(name).unwrap_or_default().to_vec();
             }
         }
         choices.push(Choice {
@@ -331,8 +328,8 @@ mod tests {
         let rec = model.recursive.as_ref().expect("C_k is zero");
         let l = model.layout();
         let mut rng = SplitMix::new(11);
-        for name in QUANTITIES {
-            let (c, r) = (model.closed.get(name), rec.get(name));
+        for name in Quantity::FORMS {
+            let (c, r) = (model.closed.get(name).unwrap(), rec.get(name).unwrap());
             assert_eq!(c.len(), r.len(), "{name}");
             let tc = Tape::new(&model.graph, c);
             let tr = Tape::new(&model.graph, r);

@@ -262,16 +262,19 @@ impl NativeModel {
         )?;
         let a = self.robot().param_values(ParamSet::Standard);
         let robot = self.robot();
-        let outputs = [
-            ("G", vec![n, nz]),
-            ("Q_star", vec![nz, nz]),
-            ("C_star", vec![nz, nz]),
-            ("D_star", vec![nz]),
-            ("F_star", vec![nz]),
-            ("B_star", vec![nz, nz]),
-            ("C_k", vec![nz, nz]),
-            ("Y_k", vec![nz, p]),
-        ];
+        // The quantities in mm eval's order, vectors one-dimensional.
+        let outputs: Vec<(&str, Vec<usize>)> = mm_codegen::Quantity::EVAL
+            .iter()
+            .map(|q| {
+                let (rows, cols) = q.shape(n, nz, p);
+                let shape = if q.is_vector() {
+                    vec![rows]
+                } else {
+                    vec![rows, cols]
+                };
+                (q.name(), shape)
+            })
+            .collect();
         let backend = &self.backend;
         evaluate(py, states, &outputs, |i, out| {
             let (qi, zi, zdi, zddi) = (q.row(i), z.row(i), zd.row(i), zdd.row(i));

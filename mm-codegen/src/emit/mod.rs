@@ -20,6 +20,7 @@ pub use body::CHUNK;
 
 use crate::expr::Id;
 use crate::model::Model;
+use crate::quantity::Quantity;
 use body::{uses_math, FnEmitter, Input};
 use std::collections::HashMap;
 use std::fmt::Write;
@@ -145,31 +146,23 @@ impl Groups {
     }
 }
 
-/// The specs of every separately emitted quantity.
+/// The specs of every separately emitted quantity ([`Quantity::EMITTED`]).
 fn specs(model: &Model, gr: &Groups) -> Vec<Spec> {
     let l = model.layout();
-    let (n, nz, p) = (l.n_q, l.n_z, l.n_p);
-    let c_k = &model.c_k_expr;
-    let f = &model.forms;
-    let spec = |name, doc: &str, inputs: &[&'static str], rows, cols, ids: &[Id]| Spec {
-        name,
-        doc: doc.to_string(),
-        inputs: gr.pick(inputs),
-        rows,
-        cols,
-        ids: ids.to_vec(),
-    };
-    vec![
-        spec("gbar", "Gbar(q) (N x (m+p)): qdot = Gbar(q) z, the rolling constraints' null space G in the platform block, the identity for the manipulator (paper (2), (7)).", &["q"], n, nz, &model.sym.gbar),
-        spec("q_star", "Q*(q, a) = Gbar^T Q Gbar: the reduced inertia matrix of model (6).", &["q", "a"], nz, nz, &f.q_star),
-        spec("c_star", "C*(q, z, a) = Gbar^T (C Gbar + Q dGbar/dt): the reduced Coriolis matrix of model (6), C from Christoffel symbols (with the Q21 dG/dt term of the lower-left block).", &["q", "z", "a"], nz, nz, &f.c_star),
-        spec("d_star", "D*(q, a) = Gbar^T D: the reduced gravity vector of model (6).", &["q", "a"], nz, 1, &f.d_star),
-        spec("f_star", "F*(q, z, a) = B* (f_v v + f_c s(v) + f_o), v = B*^T z: the reduced friction and offset forces of the actuated joints (zero without friction terms); model (6) reads Q* zdot + C* z + D* + F* = B* u.", &["q", "z", "a"], nz, 1, &f.f_star),
-        spec("b_star", "B*(q) = Gbar^T B: the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r).", &["q"], nz, nz, &model.sym.b_star),
-        spec("c_k", "C_k(q, z, a): the Property 2 correction, dQ*/dt = (C* + C_k) + (C* + C_k)^T.", &["q", "z", "a"], nz, nz, c_k),
-        spec("y_k", "Y_k(zd_dot, zd, e_z, z, q) in the standard parameters: Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z (paper section 2.2, with the friction terms at the reference rates).", &["zd_dot", "zd", "e_z", "z", "q"], nz, p, &f.y_k),
-        spec("plant_terms", "The reduced forward dynamics of the plant, zdot = Q*(q, a)^-1 (B*(q) u - C*(q, z, a) z - D*(q, a) - F*(q, z, a)) (model (6)), the solve by an unrolled LDL^T factorization of Q*. A Q* that is not positive definite (a physically impossible a) gives non-finite values.", &["q", "z", "a", "u"], nz, 1, &f.zdot),
-    ]
+    Quantity::EMITTED
+        .into_iter()
+        .map(|q| {
+            let (rows, cols) = q.shape_in(l);
+            Spec {
+                name: q.fn_name(),
+                doc: q.doc().to_string(),
+                inputs: gr.pick(q.inputs()),
+                rows,
+                cols,
+                ids: model.quantity(q).to_vec(),
+            }
+        })
+        .collect()
 }
 
 fn vec_ty(rt: &str, k: usize) -> String {
@@ -417,42 +410,36 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
     for sp in &specs {
         emit_spec(&mut out, &mut helpers, model, sp, opts);
     }
-    let by = |name: &str| {
-        specs
-            .iter()
-            .find(|s| s.name == name)
-            .expect("every quantity has a spec")
+    // The parts of the fused functions: a field of the runtime struct per quantity, named as
+    // the quantity's function.
+    let part = |q: Quantity| -> Spec {
+        let (rows, cols) = q.shape_in(l);
+        Spec {
+            name: q.fn_name(),
+            doc: String::new(),
+            inputs: Vec::new(),
+            rows,
+            cols,
+            ids: model.quantity(q).to_vec(),
+        }
     };
-    let y_a = Spec {
-        name: "y_a",
-        doc: String::new(),
-        inputs: Vec::new(),
-        rows: nz,
-        cols: 1,
-        ids: model.forms.y_a.clone(),
-    };
-    let y_t_e = Spec {
-        name: "y_t_e",
-        doc: String::new(),
-        inputs: Vec::new(),
-        rows: p,
-        cols: 1,
-        ids: model.forms.y_t_e.clone(),
-    };
+    let parts = |qs: &[Quantity]| -> Vec<Spec> { qs.iter().map(|&q| part(q)).collect() };
+    let step_parts = parts(&[
+        Quantity::Gbar,
+        Quantity::QStar,
+        Quantity::CStar,
+        Quantity::DStar,
+        Quantity::FStar,
+        Quantity::BStar,
+        Quantity::Yk,
+    ]);
+    let control_parts = parts(&[Quantity::Ya, Quantity::Yte, Quantity::BStar]);
     let step = Fused {
         name: "step_terms",
         doc: "Every model term of one adaptive control step in one evaluation, the regressor in the standard parameters: Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), F*(q, z, a), B*(q) and Y_k(zd_dot, zd, e_z, z, q) (model (6)-(7), section 2.2). Equal to the separate functions; faster, because trigonometry and subexpressions shared by the quantities are computed once.",
         inputs: gr.pick(&["q", "z", "zd", "zd_dot", "e_z", "a"]),
         ty: format!("{rt}::StepTerms<{n}, {nz}, {p}>"),
-        parts: vec![
-            ("gbar", by("gbar")),
-            ("q_star", by("q_star")),
-            ("c_star", by("c_star")),
-            ("d_star", by("d_star")),
-            ("f_star", by("f_star")),
-            ("b_star", by("b_star")),
-            ("y_k", by("y_k")),
-        ],
+        parts: step_parts.iter().map(|s| (s.name, s)).collect(),
     };
     emit_fused(&mut out, &mut helpers, model, &step, opts);
     let control = Fused {
@@ -460,7 +447,7 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
         doc: "The product forms of one adaptive control step (Theorem 1), without forming a matrix of NZ x P: y_a = Y_k(zd_dot, zd, e_z, z, q) a_hat = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z, y_t_e = Y_k^T e_z (the adaptation law (13) is -Gamma^-1 y_t_e) in the standard parameters, and B*(q).",
         inputs: gr.pick(&["q", "z", "zd", "zd_dot", "e_z", "a"]),
         ty: format!("{rt}::ControlTerms<{nz}, {p}>"),
-        parts: vec![("y_a", &y_a), ("y_t_e", &y_t_e), ("b_star", by("b_star"))],
+        parts: control_parts.iter().map(|s| (s.name, s)).collect(),
     };
     emit_fused(&mut out, &mut helpers, model, &control, opts);
     emit_base_variants(&mut out, model, rt);
