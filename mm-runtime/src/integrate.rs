@@ -1,9 +1,11 @@
 //! ODE integrators: fixed-step classical Runge-Kutta (RK4) and adaptive Dormand-Prince 5(4).
 
+use crate::error::SimError;
+
 /// An ODE `xdot = f(t, x)` whose evaluation can fail (a singular matrix, a bad gain).
 pub trait Ode {
     /// Writes f(t, x) into `dx`.
-    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String>;
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimError>;
 }
 
 /// How to integrate.
@@ -32,7 +34,7 @@ pub fn rk4_step<O: Ode>(
     x: &[f64],
     h: f64,
     out: &mut [f64],
-) -> Result<(), String> {
+) -> Result<(), SimError> {
     let n = x.len();
     let mut k1 = vec![0.0; n];
     let mut k2 = vec![0.0; n];
@@ -110,7 +112,7 @@ const B4: [f64; 7] = [
 ];
 
 /// Called after every accepted step with (t, x); an error stops the integration.
-pub type Observer<'a> = dyn FnMut(f64, &[f64]) -> Result<(), String> + 'a;
+pub type Observer<'a> = dyn FnMut(f64, &[f64]) -> Result<(), SimError> + 'a;
 
 /// Error-control settings and the step size carried from one call to the next.
 #[derive(Clone, Copy, Debug)]
@@ -134,7 +136,7 @@ pub fn dormand_prince<O: Ode>(
     x: &mut [f64],
     ctl: &mut StepControl,
     observe: &mut Observer<'_>,
-) -> Result<usize, String> {
+) -> Result<usize, SimError> {
     let (rtol, atol, max_step) = (ctl.rtol, ctl.atol, ctl.max_step);
     let n = x.len();
     let mut k = vec![vec![0.0; n]; 7];
@@ -176,7 +178,7 @@ pub fn dormand_prince<O: Ode>(
         if !err.is_finite() {
             h *= 0.25;
             if h < 1e-14 * t1.abs().max(1.0) {
-                return Err(format!("step size underflow at t = {t}"));
+                return Err(SimError::StepUnderflow { t });
             }
             continue;
         }
@@ -195,7 +197,7 @@ pub fn dormand_prince<O: Ode>(
         };
         h = (h * factor).min(max_step);
         if !clipped && h < 1e-14 * t1.abs().max(1.0) {
-            return Err(format!("step size underflow at t = {t}"));
+            return Err(SimError::StepUnderflow { t });
         }
     }
     // Carry the step size on (not the one clipped to the end of this interval).
@@ -210,7 +212,7 @@ mod tests {
     /// The harmonic oscillator: x0 = cos t, x1 = -sin t.
     struct Test;
     impl Ode for Test {
-        fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+        fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimError> {
             dx[0] = x[1];
             dx[1] = -x[0];
             Ok(())

@@ -23,6 +23,8 @@ pub mod animate;
 #[cfg(feature = "std")]
 pub mod control;
 #[cfg(feature = "std")]
+pub mod error;
+#[cfg(feature = "std")]
 pub mod figures;
 #[cfg(feature = "std")]
 pub mod integrate;

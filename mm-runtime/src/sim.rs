@@ -15,6 +15,7 @@
 
 use crate::control::{Noise, Sample};
 use crate::controller::{CommandKind, Controller, Fault, Measurement, Snapshot};
+use crate::error::SimError;
 use crate::integrate::{dormand_prince, rk4_step, Integrator, Ode, StepControl};
 use crate::{ParamSet, RobotModel};
 
@@ -38,12 +39,14 @@ pub struct SimOptions {
 impl SimOptions {
     /// Checks every option: times and steps finite and > 0, `rtol` in (0, 1); the message names
     /// the option.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SimError> {
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name} = {v}: must be a finite number > 0"))
+                Err(SimError::Setup(format!(
+                    "{name} = {v}: must be a finite number > 0"
+                )))
             }
         };
         positive("t_end", self.t_end)?;
@@ -59,7 +62,9 @@ impl SimOptions {
                 max_step,
             } => {
                 if !(rtol > 0.0 && rtol < 1.0) {
-                    return Err(format!("rtol = {rtol}: must be a number in (0, 1)"));
+                    return Err(SimError::Setup(format!(
+                        "rtol = {rtol}: must be a number in (0, 1)"
+                    )));
                 }
                 positive("atol", atol)?;
                 positive("max_step", max_step)
@@ -92,13 +97,13 @@ impl<'a, M: RobotModel> Plant<'a, M> {
     }
 
     /// The model with the standard parameters `a_true` (finite, one per standard parameter).
-    pub fn with_params(model: &'a M, set: ParamSet, a_true: Vec<f64>) -> Result<Self, String> {
+    pub fn with_params(model: &'a M, set: ParamSet, a_true: Vec<f64>) -> Result<Self, SimError> {
         let p = model.dims().p;
         if a_true.len() != p || a_true.iter().any(|v| !v.is_finite()) {
-            return Err(format!(
+            return Err(SimError::Setup(format!(
                 "the plant's parameters: {} values (finite ones needed), the model has {p}",
                 a_true.len()
-            ));
+            )));
         }
         Ok(Plant::from_standard(model, set, a_true))
     }
@@ -209,19 +214,26 @@ impl Gaussian {
     }
 }
 
-fn check(t: f64, x: &[f64]) -> Result<(), String> {
-    for (i, v) in x.iter().enumerate() {
+fn check(t: f64, x: &[f64]) -> Result<(), SimError> {
+    for (i, &v) in x.iter().enumerate() {
         if !v.is_finite() {
-            return Err(format!("t = {t:.6} s: state[{i}] = {v}"));
+            return Err(fault(t, format!("state[{i}]"), v));
         }
         if v.abs() > DIVERGENCE_LIMIT {
-            return Err(format!(
-                "t = {t:.6} s: diverged, |state[{i}]| = {:.3e} exceeds {DIVERGENCE_LIMIT:e}",
-                v.abs()
-            ));
+            return Err(SimError::Diverged {
+                t,
+                quantity: format!("state[{i}]"),
+                value: v.abs(),
+                limit: DIVERGENCE_LIMIT,
+            });
         }
     }
     Ok(())
+}
+
+/// A non-finite value of a quantity at t.
+fn fault(t: f64, quantity: String, value: f64) -> SimError {
+    SimError::Fault { t, quantity, value }
 }
 
 /// The closed loop as an ODE: the plant, with the command held (sampled-data) or the
@@ -265,7 +277,7 @@ fn plant_rhs<M: RobotModel>(
     cmd: &[f64],
     velocity: bool,
     dx: &mut [f64],
-) -> Result<(), String> {
+) -> Result<(), SimError> {
     let model = plant.model;
     let d = model.dims();
     let (n, nz) = (d.n, d.nz);
@@ -288,15 +300,17 @@ fn plant_rhs<M: RobotModel>(
         let sol = b
             .lu()
             .solve(&nalgebra::DVector::from_vec(dv))
-            .ok_or_else(|| format!("t = {t:.6} s: B* is singular"))?;
+            .ok_or(SimError::Singular { t, what: "B*" })?;
         for (ui, v) in u.iter_mut().zip(sol.iter()) {
             *ui += v;
         }
     }
     model.plant_terms(q, z, &plant.a_true, &u, &mut s.zdot);
-    if let Some((i, v)) = s.zdot.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(format!(
-            "t = {t:.6} s: the plant's zdot[{i}] (Q* not positive definite?) = {v}"
+    if let Some((i, &v)) = s.zdot.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(fault(
+            t,
+            format!("the plant's zdot[{i}] (Q* not positive definite?)"),
+            v,
         ));
     }
     dx[n..n + nz].copy_from_slice(&s.zdot);
@@ -316,16 +330,16 @@ pub struct PlantStepper<'p, 'a, M: RobotModel> {
 
 impl<'p, 'a, M: RobotModel> PlantStepper<'p, 'a, M> {
     /// The plant at q(0), z(0), t = 0.
-    pub fn new(plant: &'p Plant<'a, M>, q0: &[f64], z0: &[f64]) -> Result<Self, String> {
+    pub fn new(plant: &'p Plant<'a, M>, q0: &[f64], z0: &[f64]) -> Result<Self, SimError> {
         let d = plant.model.dims();
         if q0.len() != d.n || z0.len() != d.nz {
-            return Err(format!(
+            return Err(SimError::Setup(format!(
                 "initial state: q has {}, z has {} entries; the model needs {} and {}",
                 q0.len(),
                 z0.len(),
                 d.n,
                 d.nz
-            ));
+            )));
         }
         let mut x = q0.to_vec();
         x.extend_from_slice(z0);
@@ -342,14 +356,18 @@ impl<'p, 'a, M: RobotModel> PlantStepper<'p, 'a, M> {
 
     /// Integrates the plant over `period` s with the torques `u` held, in RK4 steps of at most
     /// `dt` s.
-    pub fn step(&mut self, u: &[f64], period: f64, dt: f64) -> Result<(), String> {
+    pub fn step(&mut self, u: &[f64], period: f64, dt: f64) -> Result<(), SimError> {
         if u.len() != self.u.len() {
-            return Err(format!("u has {} entries, z has {}", u.len(), self.u.len()));
+            return Err(SimError::Setup(format!(
+                "u has {} entries, z has {}",
+                u.len(),
+                self.u.len()
+            )));
         }
         if !(period.is_finite() && period > 0.0 && dt.is_finite() && dt > 0.0) {
-            return Err(format!(
+            return Err(SimError::Setup(format!(
                 "period = {period}, dt = {dt}: must be finite and > 0"
-            ));
+            )));
         }
         self.u.copy_from_slice(u);
         let k = (period / dt).ceil().max(1.0) as usize;
@@ -383,7 +401,7 @@ impl<'p, 'a, M: RobotModel> PlantStepper<'p, 'a, M> {
 }
 
 impl<M: RobotModel> Ode for PlantStepper<'_, '_, M> {
-    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimError> {
         let u = std::mem::take(&mut self.u);
         let r = plant_rhs(self.plant, &mut self.scratch, t, x, &u, false, dx);
         self.u = u;
@@ -403,7 +421,7 @@ impl<M: RobotModel> Loop<'_, '_, M> {
 }
 
 impl<M: RobotModel> Ode for Loop<'_, '_, M> {
-    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), String> {
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimError> {
         let (n, nz) = (self.n, self.nz);
         let pl = self.plant_len();
         let q = &x[..n];
@@ -420,7 +438,7 @@ impl<M: RobotModel> Ode for Loop<'_, '_, M> {
                 let c = self
                     .ctl
                     .evaluate(t, &Measurement { q, z })
-                    .map_err(|e| fault_text(model, &e))?;
+                    .map_err(|e| SimError::Controller(fault_text(model, &e)))?;
                 self.force.copy_from_slice(c.values());
                 self.ctl.adaptive_rates(&mut dx[pl..]);
                 &self.force
@@ -473,7 +491,7 @@ fn log_sample<M: RobotModel>(
     q: &[f64],
     z: &[f64],
     u_cmd: &[f64],
-) -> Result<Sample, String> {
+) -> Result<Sample, SimError> {
     let model = plant.model;
     let nz = z.len();
     let r = ctl.report();
@@ -504,7 +522,7 @@ fn log_sample<M: RobotModel>(
         u = bm
             .lu()
             .solve(&nalgebra::DVector::from_vec(tau))
-            .ok_or_else(|| format!("t = {t:.6} s: B* is singular"))?
+            .ok_or(SimError::Singular { t, what: "B*" })?
             .iter()
             .copied()
             .collect();
@@ -554,12 +572,12 @@ fn log_sample<M: RobotModel>(
         ("z", &s.z),
     ];
     for (name, v) in fields {
-        if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-            return Err(format!("t = {t:.6} s: {name}[{i}] = {x}"));
+        if let Some((i, &x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(fault(t, format!("{name}[{i}]"), x));
         }
     }
     if !s.v.is_finite() {
-        return Err(format!("t = {t:.6} s: V = {}", s.v));
+        return Err(fault(t, "V".into(), s.v));
     }
     Ok(s)
 }
@@ -581,7 +599,7 @@ pub fn simulate<M: RobotModel>(
     q0: &[f64],
     z0: &[f64],
     opts: &SimOptions,
-) -> Result<RunLog, String> {
+) -> Result<RunLog, SimError> {
     simulate_with(
         ctl,
         plant,
@@ -603,18 +621,18 @@ pub fn simulate_with<M: RobotModel>(
     opts: &SimOptions,
     run: &RunControl,
     progress: &mut dyn FnMut(f64),
-) -> Result<RunLog, String> {
+) -> Result<RunLog, SimError> {
     opts.validate()?;
     let model = plant.model;
     let d = model.dims();
     if q0.len() != d.n || z0.len() != d.nz {
-        return Err(format!(
+        return Err(SimError::Setup(format!(
             "initial state: q has {}, z has {} entries; the model needs {} and {}",
             q0.len(),
             z0.len(),
             d.n,
             d.nz
-        ));
+        )));
     }
     let velocity = ctl.kind() == CommandKind::Velocity;
     let mut lp = Loop {
@@ -696,7 +714,7 @@ fn integrate<M: RobotModel>(
     t1: f64,
     integrator: Integrator,
     step: &mut StepControl,
-) -> Result<usize, String> {
+) -> Result<usize, SimError> {
     match integrator {
         Integrator::Rk4 { dt } => {
             let n = ((t1 - t0) / dt).ceil().max(1.0) as usize;
@@ -727,7 +745,7 @@ fn sampled<M: RobotModel>(
     run: &RunControl,
     log: &mut RunLog,
     progress: &mut dyn FnMut(f64),
-) -> Result<(), String> {
+) -> Result<(), SimError> {
     let (n, nz) = (lp.n, lp.nz);
     let period = 1.0 / rate;
     let nseg = (opts.t_end / period - 1e-9).ceil() as usize;
@@ -738,30 +756,30 @@ fn sampled<M: RobotModel>(
     if let Some(c) = &run.resume {
         let sum = c.compute_checksum();
         if c.checksum != sum {
-            return Err(format!(
+            return Err(SimError::Setup(format!(
                 "corrupt checkpoint: checksum {} does not match its contents ({sum}): the file was changed or damaged",
                 c.checksum
-            ));
+            )));
         }
         if c.control_rate != rate {
-            return Err(format!(
+            return Err(SimError::Setup(format!(
                 "checkpoint: taken at a control rate of {} Hz, this run's is {rate} Hz",
                 c.control_rate
-            ));
+            )));
         }
         if c.sample > nseg {
-            return Err(format!(
+            return Err(SimError::Setup(format!(
                 "checkpoint: at t = {} s, after this run's end t_end = {} s",
                 c.sample as f64 * period,
                 opts.t_end
-            ));
+            )));
         }
         if c.plant.len() != x.len() {
-            return Err(format!(
+            return Err(SimError::Setup(format!(
                 "checkpoint: the plant state has {} entries, this run {}",
                 c.plant.len(),
                 x.len()
-            ));
+            )));
         }
         c.controller
             .restore(plant.model, lp.ctl)
@@ -777,14 +795,16 @@ fn sampled<M: RobotModel>(
         let t = (k as f64 * period).min(opts.t_end);
         let rng_before = rng.0;
         let (q, z) = x.split_at(n);
-        lp.ctl.advance(t).map_err(|e| fault_text(plant.model, &e))?;
+        lp.ctl
+            .advance(t)
+            .map_err(|e| SimError::Controller(fault_text(plant.model, &e)))?;
         let logged = k % every == 0 || k == nseg;
         if logged && (plant.noise.is_some() || k == nseg) {
             // The log shows the law at the true state.
             let c = lp
                 .ctl
                 .evaluate(t, &Measurement { q, z })
-                .map_err(|e| fault_text(plant.model, &e))?;
+                .map_err(|e| SimError::Controller(fault_text(plant.model, &e)))?;
             let u = c.values().to_vec();
             let zl = if lp.velocity { &u[..] } else { z };
             log.samples.push(log_sample(&*lp.ctl, plant, t, q, zl, &u)?);
@@ -810,7 +830,7 @@ fn sampled<M: RobotModel>(
                     z: &mz[..z.len()],
                 },
             )
-            .map_err(|e| fault_text(plant.model, &e))?;
+            .map_err(|e| SimError::Controller(fault_text(plant.model, &e)))?;
         let u = cmd.values().to_vec();
         if logged && plant.noise.is_none() {
             let zl = if lp.velocity { &u[..] } else { z };
@@ -847,7 +867,7 @@ fn continuous<M: RobotModel>(
     step: &mut StepControl,
     log: &mut RunLog,
     progress: &mut dyn FnMut(f64),
-) -> Result<(), String> {
+) -> Result<(), SimError> {
     let pl = lp.plant_len();
     let mut a = vec![0.0; lp.ctl.adaptive_len()];
     lp.ctl.read_adaptive(&mut a);
@@ -855,14 +875,14 @@ fn continuous<M: RobotModel>(
     check(0.0, &x)?;
     let seg = opts.log_interval;
     let nseg = (opts.t_end / seg - 1e-9).ceil() as usize;
-    let sample_at = |lp: &mut Loop<'_, '_, M>, t: f64, x: &[f64]| -> Result<Sample, String> {
+    let sample_at = |lp: &mut Loop<'_, '_, M>, t: f64, x: &[f64]| -> Result<Sample, SimError> {
         lp.ctl.write_adaptive(&x[pl..]);
         let (q, z) = (&x[..lp.n], &x[lp.n..pl]);
         let model = lp.plant.model;
         let c = lp
             .ctl
             .evaluate(t, &Measurement { q, z })
-            .map_err(|e| fault_text(model, &e))?;
+            .map_err(|e| SimError::Controller(fault_text(model, &e)))?;
         let u = c.values().to_vec();
         let zl = if lp.velocity { &u[..] } else { z };
         log_sample(&*lp.ctl, lp.plant, t, q, zl, &u)

@@ -204,11 +204,21 @@ fn a_divergent_loop_stops_with_the_time_and_the_quantity() {
         log_interval: 0.01,
     };
     let err = simulate(&mut *cl, &plant, &q0, &vec![0.0; d.nz], &opts).unwrap_err();
-    assert!(err.starts_with("t = "), "{err}");
-    assert!(
-        err.contains("state[") || err.contains("u[") || err.contains("Q*"),
-        "{err}"
-    );
+    // A typed fault that names the time and the quantity.
+    match &err {
+        mm_runtime::error::SimError::Fault { t, quantity, .. }
+        | mm_runtime::error::SimError::Diverged { t, quantity, .. } => {
+            assert!(*t > 0.0 && *t <= 5.0, "{err}");
+            assert!(
+                quantity.starts_with("state[")
+                    || quantity.starts_with("u[")
+                    || quantity.contains("Q*"),
+                "{err}"
+            );
+        }
+        other => panic!("not a numerical fault: {other:?}"),
+    }
+    assert!(err.to_string().starts_with("t = "), "{err}");
 }
 
 #[test]

@@ -794,7 +794,10 @@ fn a_resumed_run_equals_the_uninterrupted_one_exactly() {
         resume: Some(edited),
     })
     .unwrap_err();
-    assert!(e.starts_with("corrupt checkpoint: checksum"), "{e}");
+    assert!(
+        e.to_string().starts_with("corrupt checkpoint: checksum"),
+        "{e}"
+    );
     let mut late = checkpoint.clone();
     late.sample = 6000;
     late.checksum = late.compute_checksum();
@@ -804,7 +807,7 @@ fn a_resumed_run_equals_the_uninterrupted_one_exactly() {
     })
     .unwrap_err();
     assert_eq!(
-        e,
+        e.to_string(),
         "checkpoint: at t = 6 s, after this run's end t_end = 5 s"
     );
     let mut other_rate = checkpoint;
@@ -816,7 +819,7 @@ fn a_resumed_run_equals_the_uninterrupted_one_exactly() {
     })
     .unwrap_err();
     assert_eq!(
-        e,
+        e.to_string(),
         "checkpoint: taken at a control rate of 500 Hz, this run's is 1000 Hz"
     );
 }

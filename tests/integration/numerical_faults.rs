@@ -54,7 +54,13 @@ fn run_adaptive<M: RobotModel>(
     let mut q0 = vec![0.0; d.n];
     q0[1] = -10.0;
     q0[5..].copy_from_slice(&[1.5, 1.0, 1.5]);
-    simulate(&mut *cl, &plant, &q0, &vec![0.0; d.nz], &opts(t_end))
+    Ok(simulate(
+        &mut *cl,
+        &plant,
+        &q0,
+        &vec![0.0; d.nz],
+        &opts(t_end),
+    )?)
 }
 
 #[test]
