@@ -11,9 +11,15 @@
 //!
 //! The emitted code refers to `::mm_runtime` (for nalgebra, the trigonometry and the
 //! `RobotModel` trait); the root path can be changed with [`EmitOptions::runtime`].
+//!
+//! Modules: `header` (the type, its documentation and constants), `body` (function bodies),
+//! `quantities` (one function per quantity), `step` (the fused functions and the base-parameter
+//! variants), `trait_impl` (the `RobotModel` implementation).
 
 mod body;
 mod header;
+mod quantities;
+mod step;
 mod trait_impl;
 
 pub use body::CHUNK;
@@ -21,9 +27,11 @@ pub use body::CHUNK;
 use crate::expr::Id;
 use crate::model::Model;
 use crate::quantity::Quantity;
-use body::{uses_math, FnEmitter, Input};
+use body::{FnEmitter, Input};
+use quantities::{emit_spec, specs, Groups, Spec};
 use std::collections::HashMap;
 use std::fmt::Write;
+use step::{emit_base_variants, emit_fused, Fused};
 
 /// Options of the emitter.
 #[derive(Clone, Debug)]
@@ -77,99 +85,11 @@ fn lit(x: f64) -> String {
     }
 }
 
-/// One emitted quantity: `rows x cols` outputs (row-major) of some input groups.
-struct Spec {
-    name: &'static str,
-    doc: String,
-    inputs: Vec<Input>,
-    rows: usize,
-    cols: usize,
-    ids: Vec<Id>,
-}
-
-impl Spec {
-    /// Writes one statement per output entry, `lvalue(r, c) = ...;`, explicit zeros included,
-    /// so that a reused output buffer is overwritten entirely; a symmetric entry whose mirror is
-    /// the same expression is copied from it.
-    fn write_outputs(
-        &self,
-        out: &mut String,
-        fe: &FnEmitter,
-        indent: &str,
-        lvalue: &dyn Fn(usize, usize) -> String,
-    ) {
-        for r in 0..self.rows {
-            for c in 0..self.cols {
-                let k = r * self.cols + c;
-                if self.rows == self.cols && c < r && self.ids[k] == self.ids[c * self.cols + r] {
-                    let _ = writeln!(out, "{indent}{} = {};", lvalue(r, c), lvalue(c, r));
-                    continue;
-                }
-                let id = self.ids[k];
-                let e = if fe.g.is_zero(id) {
-                    "0.0_f64".to_string()
-                } else {
-                    fe.atom(id)
-                };
-                let _ = writeln!(out, "{indent}{} = {e};", lvalue(r, c));
-            }
-        }
-    }
-}
-
-/// The input groups of a model, by name.
-struct Groups {
-    groups: HashMap<&'static str, Input>,
-}
-
-impl Groups {
-    fn new(model: &Model) -> Groups {
-        let l = model.layout();
-        let mk = |name, first, len| (name, Input { name, first, len });
-        Groups {
-            groups: [
-                mk("q", 0, l.n_q),
-                mk("z", l.z(), l.n_z),
-                mk("zd", l.zd(), l.n_z),
-                mk("zd_dot", l.zd_dot(), l.n_z),
-                mk("e_z", l.e_z(), l.n_z),
-                mk("a", l.a(), l.n_p),
-                mk("u", l.u(), l.n_z),
-            ]
-            .into_iter()
-            .collect(),
-        }
-    }
-
-    fn pick(&self, names: &[&'static str]) -> Vec<Input> {
-        names.iter().map(|n| self.groups[n].clone()).collect()
-    }
-}
-
-/// The specs of every separately emitted quantity ([`Quantity::EMITTED`]).
-fn specs(model: &Model, gr: &Groups) -> Vec<Spec> {
-    let l = model.layout();
-    Quantity::EMITTED
-        .into_iter()
-        .map(|q| {
-            let (rows, cols) = q.shape_in(l);
-            Spec {
-                name: q.fn_name(),
-                doc: q.doc().to_string(),
-                inputs: gr.pick(q.inputs()),
-                rows,
-                cols,
-                ids: model.quantity(q).to_vec(),
-            }
-        })
-        .collect()
-}
-
-fn vec_ty(rt: &str, k: usize) -> String {
+pub(super) fn vec_ty(rt: &str, k: usize) -> String {
     format!("{rt}::nalgebra::SVector<f64, {k}>")
 }
 
-fn mat_ty(rt: &str, r: usize, c: usize) -> String {
+pub(super) fn mat_ty(rt: &str, r: usize, c: usize) -> String {
     if c == 1 {
         vec_ty(rt, r)
     } else {
@@ -178,7 +98,7 @@ fn mat_ty(rt: &str, r: usize, c: usize) -> String {
 }
 
 /// Statements computing `roots` for a function with `inputs`, and the chunk helpers.
-fn fn_body<'g>(
+pub(super) fn fn_body<'g>(
     model: &'g Model,
     inputs: &[Input],
     roots: &[Id],
@@ -198,203 +118,6 @@ fn fn_body<'g>(
     let call = inputs.iter().map(|i| i.name).collect::<Vec<_>>().join(", ");
     let b = fe.body(roots, prefix, &sig, &call, rt);
     (fe, b.code, b.chunks)
-}
-
-/// One quantity as `name(typed) -> Matrix` and `name_into(arrays, out)`.
-fn emit_spec(out: &mut String, helpers: &mut String, model: &Model, sp: &Spec, o: &EmitOptions) {
-    let rt = &o.runtime;
-    let prefix = format!("__{}_{}", o.type_name.to_lowercase(), sp.name);
-    let (fe, code, chunks) = fn_body(model, &sp.inputs, &sp.ids, &prefix, rt);
-    helpers.push_str(&chunks);
-    let ret = mat_ty(rt, sp.rows, sp.cols);
-    let typed: Vec<String> = sp
-        .inputs
-        .iter()
-        .map(|i| format!("{}: &{}", i.name, vec_ty(rt, i.len)))
-        .collect();
-    let arrays: Vec<String> = sp
-        .inputs
-        .iter()
-        .map(|i| format!("{}: &[f64; {}]", i.name, i.len))
-        .collect();
-    let pass: Vec<String> = sp
-        .inputs
-        .iter()
-        .map(|i| format!("&{}.data.0[0]", i.name))
-        .collect();
-    let len = sp.rows * sp.cols;
-    let _ = writeln!(out, "    /// {}", sp.doc);
-    let _ = writeln!(
-        out,
-        "    #[inline]\n    pub fn {}({}) -> {ret} {{\n        let mut out = [0.0_f64; {len}];\n        Self::{}_into({}, &mut out);\n        <{ret}>::from_row_slice(&out)\n    }}",
-        sp.name,
-        typed.join(", "),
-        sp.name,
-        pass.join(", ")
-    );
-    let _ = writeln!(out, "    /// {} Row-major output.", sp.doc);
-    let _ = writeln!(
-        out,
-        "    pub fn {}_into({}, out: &mut [f64; {len}]) {{",
-        sp.name,
-        arrays.join(", ")
-    );
-    if uses_math(&code) {
-        let _ = writeln!(out, "        use {rt}::math::*;");
-    }
-    for line in code.lines() {
-        let _ = writeln!(out, "        {line}");
-    }
-    sp.write_outputs(out, &fe, "        ", &|r, c| {
-        format!("out[{}]", r * sp.cols + c)
-    });
-    let _ = writeln!(out, "    }}");
-}
-
-/// A fused function: several quantities from one body, into the fields of a runtime struct.
-struct Fused<'s> {
-    name: &'static str,
-    doc: &'static str,
-    inputs: Vec<Input>,
-    /// The struct, with its generic arguments.
-    ty: String,
-    /// (field, spec) pairs.
-    parts: Vec<(&'static str, &'s Spec)>,
-}
-
-fn emit_fused(out: &mut String, helpers: &mut String, model: &Model, f: &Fused, o: &EmitOptions) {
-    let rt = &o.runtime;
-    let roots: Vec<Id> = f.parts.iter().flat_map(|(_, s)| s.ids.clone()).collect();
-    let prefix = format!("__{}_{}", o.type_name.to_lowercase(), f.name);
-    let (fe, code, chunks) = fn_body(model, &f.inputs, &roots, &prefix, rt);
-    helpers.push_str(&chunks);
-    let typed: Vec<String> = f
-        .inputs
-        .iter()
-        .map(|i| format!("{}: &{}", i.name, vec_ty(rt, i.len)))
-        .collect();
-    let arrays: Vec<String> = f
-        .inputs
-        .iter()
-        .map(|i| format!("{}: &[f64; {}]", i.name, i.len))
-        .collect();
-    let pass: Vec<String> = f
-        .inputs
-        .iter()
-        .map(|i| format!("&{}.data.0[0]", i.name))
-        .collect();
-    let _ = writeln!(
-        out,
-        "    /// {}\n    #[inline]\n    pub fn {}({}) -> {} {{\n        let mut out = <{}>::default();\n        Self::{}_into({}, &mut out);\n        out\n    }}",
-        f.doc,
-        f.name,
-        typed.join(", "),
-        f.ty,
-        f.ty,
-        f.name,
-        pass.join(", ")
-    );
-    let _ = writeln!(
-        out,
-        "    /// {} Over fixed-size arrays (see [`Self::{}`]).\n    pub fn {}_into({}, out: &mut {}) {{",
-        f.doc,
-        f.name,
-        f.name,
-        arrays.join(", "),
-        f.ty
-    );
-    if uses_math(&code) {
-        let _ = writeln!(out, "        use {rt}::math::*;");
-    }
-    for line in code.lines() {
-        let _ = writeln!(out, "        {line}");
-    }
-    for (field, sp) in &f.parts {
-        sp.write_outputs(out, &fe, "        ", &|r, c| {
-            format!("out.{field}.data.0[{c}][{r}]")
-        });
-    }
-    let _ = writeln!(out, "    }}");
-}
-
-/// The base-parameter variants, from the standard functions: Y_base = Y_std[:, BASE_COLUMNS],
-/// and Y_base a_base = Y_std a with a_base placed at BASE_COLUMNS.
-fn emit_base_variants(out: &mut String, model: &Model, rt: &str) {
-    let l = model.layout();
-    let (n, nz, p) = (l.n_q, l.n_z, l.n_p);
-    let pb = model.base.independent.len();
-    let v = |k| vec_ty(rt, k);
-    let _ = writeln!(
-        out,
-        r#"    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a (the columns [`Self::BASE_COLUMNS`] of Y_k).
-    #[inline]
-    pub fn y_k_base(zd_dot: &{vz}, zd: &{vz}, e_z: &{vz}, z: &{vz}, q: &{vq}) -> {rt}::nalgebra::SMatrix<f64, {nz}, {pb}> {{
-        let mut out = [0.0_f64; {nzpb}];
-        Self::y_k_base_into(&zd_dot.data.0[0], &zd.data.0[0], &e_z.data.0[0], &z.data.0[0], &q.data.0[0], &mut out);
-        <{rt}::nalgebra::SMatrix<f64, {nz}, {pb}>>::from_row_slice(&out)
-    }}
-    /// Y_k in the base parameters, row-major (see [`Self::y_k_base`]).
-    pub fn y_k_base_into(zd_dot: &[f64; {nz}], zd: &[f64; {nz}], e_z: &[f64; {nz}], z: &[f64; {nz}], q: &[f64; {n}], out: &mut [f64; {nzpb}]) {{
-        let mut full = [0.0_f64; {nzp}];
-        Self::y_k_into(zd_dot, zd, e_z, z, q, &mut full);
-        for r in 0..{nz} {{
-            for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {{
-                out[r * {pb} + j] = full[r * {p} + c];
-            }}
-        }}
-    }}
-    /// Every model term of one adaptive control step with the regressor in the base parameters
-    /// (`a` holds the standard parameters of Q*, C*, D*): [`Self::step_terms`] with Y_k's columns
-    /// [`Self::BASE_COLUMNS`].
-    #[inline]
-    pub fn step_terms_base(q: &{vq}, z: &{vz}, zd: &{vz}, zd_dot: &{vz}, e_z: &{vz}, a: &{vp}) -> {rt}::StepTerms<{n}, {nz}, {pb}> {{
-        let mut out = <{rt}::StepTerms<{n}, {nz}, {pb}>>::default();
-        Self::step_terms_base_into(&q.data.0[0], &z.data.0[0], &zd.data.0[0], &zd_dot.data.0[0], &e_z.data.0[0], &a.data.0[0], &mut out);
-        out
-    }}
-    /// [`Self::step_terms_base`] over fixed-size arrays.
-    pub fn step_terms_base_into(q: &[f64; {n}], z: &[f64; {nz}], zd: &[f64; {nz}], zd_dot: &[f64; {nz}], e_z: &[f64; {nz}], a: &[f64; {p}], out: &mut {rt}::StepTerms<{n}, {nz}, {pb}>) {{
-        let mut full = <{rt}::StepTerms<{n}, {nz}, {p}>>::default();
-        Self::step_terms_into(q, z, zd, zd_dot, e_z, a, &mut full);
-        out.gbar = full.gbar;
-        out.q_star = full.q_star;
-        out.c_star = full.c_star;
-        out.d_star = full.d_star;
-        out.f_star = full.f_star;
-        out.b_star = full.b_star;
-        for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {{
-            out.y_k.set_column(j, &full.y_k.column(c));
-        }}
-    }}
-    /// The product forms of one adaptive control step in the base parameters: Y_k_base a_base
-    /// (= Y_k a with a_base placed at [`Self::BASE_COLUMNS`]), Y_k_base^T e_z and B*.
-    #[inline]
-    pub fn control_terms_base(q: &{vq}, z: &{vz}, zd: &{vz}, zd_dot: &{vz}, e_z: &{vz}, a_base: &{vpb}) -> {rt}::ControlTerms<{nz}, {pb}> {{
-        let mut out = <{rt}::ControlTerms<{nz}, {pb}>>::default();
-        Self::control_terms_base_into(&q.data.0[0], &z.data.0[0], &zd.data.0[0], &zd_dot.data.0[0], &e_z.data.0[0], &a_base.data.0[0], &mut out);
-        out
-    }}
-    /// [`Self::control_terms_base`] over fixed-size arrays.
-    pub fn control_terms_base_into(q: &[f64; {n}], z: &[f64; {nz}], zd: &[f64; {nz}], zd_dot: &[f64; {nz}], e_z: &[f64; {nz}], a_base: &[f64; {pb}], out: &mut {rt}::ControlTerms<{nz}, {pb}>) {{
-        let mut a = [0.0_f64; {p}];
-        for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {{
-            a[c] = a_base[j];
-        }}
-        let mut full = <{rt}::ControlTerms<{nz}, {p}>>::default();
-        Self::control_terms_into(q, z, zd, zd_dot, e_z, &a, &mut full);
-        out.y_a = full.y_a;
-        out.b_star = full.b_star;
-        for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {{
-            out.y_t_e[j] = full.y_t_e[c];
-        }}
-    }}"#,
-        vz = v(nz),
-        vq = v(n),
-        vp = v(p),
-        vpb = v(pb),
-        nzpb = nz * pb,
-        nzp = nz * p,
-    );
 }
 
 /// The emitted Rust source of a model.
