@@ -23,6 +23,10 @@
 //! ```
 #![warn(missing_docs)]
 
+// The public modules are what a user of the generator needs: the description and its formats'
+// errors, the mechanism, the model (its quantities, parameters, evaluator and tapes), the
+// emitter and the reports. The kinematic, recursive and spatial algebra behind the model and the
+// URDF reader are internal (`parse_description` and `load_*` read URDF).
 pub mod actuation;
 pub mod base_params;
 pub mod description;
@@ -32,16 +36,16 @@ pub mod error;
 pub mod eval;
 pub mod expr;
 pub mod json;
-pub mod kinematics;
+pub(crate) mod kinematics;
 pub mod linear;
 pub mod mechanism;
 pub mod model;
 pub mod quantity;
-pub mod recursive;
+pub(crate) mod recursive;
 pub mod report;
-pub mod spatial;
+pub(crate) mod spatial;
 pub mod strategy;
-pub mod urdf;
+pub(crate) mod urdf;
 
 pub use description::Description;
 pub use error::{Element, Error, Result};

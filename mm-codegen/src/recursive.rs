@@ -163,8 +163,8 @@ impl Transforms {
     /// Body b's inertia in its parent's frame.
     pub fn inertia_back(&self, g: &mut Graph, b: usize, i: &Inertia) -> Inertia {
         let (o, j) = self.0[b].as_ref().expect("the platform has no parent");
-        let i = i.to_parent(g, j);
-        i.to_parent(g, o)
+        let i = i.in_parent(g, j);
+        i.in_parent(g, o)
     }
 }
 

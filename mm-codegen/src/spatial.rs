@@ -80,16 +80,6 @@ pub fn cross3(g: &mut Graph, a: &V3, b: &V3) -> V3 {
     r
 }
 
-/// `M v` for a numeric matrix.
-pub fn mat_num(g: &mut Graph, m: &Matrix3<f64>, v: &V3) -> V3 {
-    let mut r = zero3(g);
-    for (i, e) in r.iter_mut().enumerate() {
-        let terms: Vec<(Id, f64)> = (0..3).map(|j| (v[j], m[(i, j)])).collect();
-        *e = g.linear(0.0, terms);
-    }
-    r
-}
-
 impl S6 {
     /// The zero vector.
     pub fn zero(g: &mut Graph) -> S6 {
@@ -107,27 +97,12 @@ impl S6 {
         }
     }
 
-    /// `s self` for an expression `s`.
-    pub fn mul(&self, g: &mut Graph, s: Id) -> S6 {
-        S6 {
-            a: mul3(g, s, &self.a),
-            l: mul3(g, s, &self.l),
-        }
-    }
-
     /// `c self`.
     pub fn scale(&self, g: &mut Graph, c: f64) -> S6 {
         S6 {
             a: scale3(g, c, &self.a),
             l: scale3(g, c, &self.l),
         }
-    }
-
-    /// `self . o` (a motion against a force: power).
-    pub fn dot(&self, g: &mut Graph, o: &S6) -> Id {
-        let x = dot3(g, &self.a, &o.a);
-        let y = dot3(g, &self.l, &o.l);
-        g.add(x, y)
     }
 
     /// The motion cross product `self x m`: `(w x w_m, w x v_m + v x w_m)`.
@@ -307,16 +282,6 @@ impl Inertia {
         }
     }
 
-    /// The zero inertia.
-    pub fn zero(g: &mut Graph) -> Inertia {
-        let z = g.num(0.0);
-        Inertia {
-            m: z,
-            h: [z; 3],
-            i: [z; 6],
-        }
-    }
-
     fn entry(&self, r: usize, c: usize) -> Id {
         let (r, c) = if r <= c { (r, c) } else { (c, r) };
         let k = INERTIA_ENTRIES
@@ -362,7 +327,7 @@ impl Inertia {
     /// The same inertia about the parent's origin in the parent's axes, `X^T I X`: with
     /// `h' = R h`, `Ibar' = R Ibar R^T + m S(r) + 2 (r . h') 1 - r h'^T - h' r^T`,
     /// `S(r) = |r|^2 1 - r r^T`.
-    pub fn to_parent(&self, g: &mut Graph, x: &Transform) -> Inertia {
+    pub fn in_parent(&self, g: &mut Graph, x: &Transform) -> Inertia {
         // R Ibar R^T, column by column: R (Ibar R^T e_j) with R^T e_j the j-th column of R^T.
         let mut rirt = [[g.num(0.0); 3]; 3];
         for j in 0..3 {

@@ -2,7 +2,7 @@
 //!
 //! Every quantity the emitter writes exists in two forms in one expression DAG: the closed form
 //! of the Lagrangian derivation ([`crate::dynamics`]) and the recursive one
-//! ([`crate::recursive`]). Both are lists of expressions in the input symbols q, z, zd, zd_dot,
+//! (the `recursive` module). Both are lists of expressions in the input symbols q, z, zd, zd_dot,
 //! e_z, the standard parameters a and the torques u ([`Layout`]). [`choose`] counts the
 //! operations of each (shared subexpressions once within a quantity) and keeps the cheaper one,
 //! unless a [`Strategy`] forces one.
