@@ -519,3 +519,33 @@ fn the_generator_and_the_runtime_share_the_coulomb_shape() {
     assert_eq!(mm_runtime::math::coulomb(0.0, 0.0), 0.0);
     assert_eq!(mm_runtime::math::coulomb(-2.0, 0.0), -1.0);
 }
+
+/// `mm simulate scenarios/friction_circle.toml`: on the plant with every friction and actuator
+/// term, the adaptive law (a_hat(0) = 0.6 a, friction included) settles on the circle and the
+/// exact linearization tracks it to round-off.
+#[test]
+fn the_friction_scenario_runs_and_tracks() {
+    let res = mm(&["simulate", "--quiet", "scenarios/friction_circle.toml"]);
+    let out = String::from_utf8_lossy(&res.stdout);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let worst = |run: &str| -> f64 {
+        let line = out
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(run))
+            .unwrap_or_else(|| panic!("no row {run}: {out}"));
+        // run, t_end, |e_x|, |e_y|, |e_theta|, max|e_arm|, max|u|
+        let cols: Vec<f64> = line
+            .split_whitespace()
+            .skip(2)
+            .take(4)
+            .map(|x| x.parse().unwrap())
+            .collect();
+        cols.into_iter().fold(0.0, f64::max)
+    };
+    assert!(worst("adaptive") < 1e-2, "{out}");
+    assert!(worst("exact_linearization") < 1e-10, "{out}");
+}
