@@ -31,6 +31,7 @@
 //! format) or a caller does (`mm identify --friction`): the paper's model has none, and a URDF's
 //! `<dynamics damping friction>` is often a simulator setting rather than a measured value.
 
+use crate::dynamics::Layout;
 use crate::expr::{Graph, Id};
 use crate::linear::{Lin, LinAcc};
 
@@ -241,18 +242,17 @@ pub struct ActuatorForms {
 }
 
 /// Builds the actuator contributions for the numeric-symbolic B* (`b_star`, NZ x NZ row-major),
-/// the parameters `params` numbered from `first`, the Coulomb smoothing `v_s`, and the first
-/// symbols of z and zd.
+/// the parameters `params` (the last of the layout's standard parameters) and the Coulomb
+/// smoothing `v_s`, in the input symbols of `layout`.
 pub fn forms(
     g: &mut Graph,
     b_star: &[Id],
     params: &[ActuatorParam],
-    first: usize,
     v_s: f64,
-    z_first: usize,
-    zd_first: usize,
+    layout: Layout,
 ) -> ActuatorForms {
-    let nz = (b_star.len() as f64).sqrt() as usize;
+    let nz = layout.n_z;
+    let first = layout.n_p - params.len();
     let b = |r: usize, c: usize| b_star[r * nz + c];
     let mut armature: Vec<LinAcc> = (0..nz * nz).map(|_| LinAcc::default()).collect();
     for (k, p) in params.iter().enumerate() {
@@ -304,8 +304,8 @@ pub fn forms(
         }
         acc.into_iter().map(|a| a.finish(g)).collect()
     };
-    let friction = force(z_first, g);
-    let friction_ref = force(zd_first, g);
+    let friction = force(layout.z(), g);
+    let friction_ref = force(layout.zd(), g);
     ActuatorForms {
         armature,
         friction,

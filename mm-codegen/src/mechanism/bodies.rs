@@ -50,19 +50,7 @@ impl MassAcc {
     }
 
     fn params(&self) -> [f64; 10] {
-        let i = &self.io;
-        [
-            self.m,
-            self.mc.x,
-            self.mc.y,
-            self.mc.z,
-            i[(0, 0)],
-            i[(0, 1)],
-            i[(1, 1)],
-            i[(0, 2)],
-            i[(1, 2)],
-            i[(2, 2)],
-        ]
+        crate::dynamics::standard_params(self.m, self.mc.into(), &self.io)
     }
 
     /// Inertia about the mass centre.
