@@ -77,6 +77,12 @@ impl Layout {
         self.pose + i
     }
 
+    /// One value per entry of z: `wheels` for the wheels, `arm` for the manipulator joints
+    /// (per-entry gains such as K(0)).
+    pub fn per_z(&self, wheels: f64, arm: f64) -> impl Iterator<Item = f64> {
+        core::iter::repeat_n(wheels, self.wheels).chain(core::iter::repeat_n(arm, self.arm))
+    }
+
     /// The manipulator joints of q.
     pub fn arm<'a>(&self, q: &'a [f64]) -> &'a [f64] {
         &q[self.arm_q()]

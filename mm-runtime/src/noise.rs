@@ -48,15 +48,11 @@ pub fn noise_variants<M: RobotModel + ?Sized>(model: &M) -> Vec<Variant> {
     let bounds = physical_bounds(a_true, model.actuator_params(), 1e-3, 1.0);
     // The gains may rise by at most 0.05 above the paper's K(0).
     let paper = CircleStudy::paper();
-    let lay = model.dims().layout;
-    let gain_bound: Vec<f64> = (0..lay.nz())
-        .map(|i| {
-            0.05 + if lay.wheels_z().contains(&i) {
-                paper.k0_wheels
-            } else {
-                paper.k0_arm
-            }
-        })
+    let gain_bound: Vec<f64> = model
+        .dims()
+        .layout
+        .per_z(paper.k0_wheels, paper.k0_arm)
+        .map(|k| 0.05 + k)
         .collect();
     vec![
         Variant {

@@ -239,15 +239,7 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
             }
             k.clone()
         }
-        _ => (0..d.nz)
-            .map(|i| {
-                if d.layout.wheels_z().contains(&i) {
-                    kw
-                } else {
-                    ka
-                }
-            })
-            .collect(),
+        _ => d.layout.per_z(kw, ka).collect(),
     };
     let gains = DynamicGains {
         lambda: vec![study.lambda; d.layout.arm],
