@@ -6,7 +6,7 @@
 //! diag(I_a) to Q*, and F*(z)_j = f_v,j z_j + f_c,j tanh(z_j / v_s) + f_o,j; the plant is
 //! Q* zdot = u - C* z - D* - F*.
 
-use crate::identify::rtr_csv_of;
+use crate::identify::{assert_recovered, rtr_csv_of};
 use crate::support::{mm, scratch, Rtr20, RtrFriction};
 use mm_runtime::control::Algorithm;
 use mm_runtime::integrate::Integrator;
@@ -179,14 +179,7 @@ fn friction_and_armature_are_identified_with_the_inertial_parameters() {
         .filter(|n| n.ends_with(".fv") || n.ends_with(".fc") || n.ends_with(".fo"))
         .collect();
     assert_eq!(friction_names.len(), 15, "{friction_names:?}");
-    for i in 0..r.base_names.len() {
-        let (x, y) = (r.base_identified[i], r.base_nominal[i]);
-        assert!(
-            (x - y).abs() <= 1e-8 * y.abs().max(1e-3),
-            "{}: identified {x}, true {y}",
-            r.base_names[i]
-        );
-    }
+    assert_recovered(&r, 1e-8, 1e-3, "identified");
 }
 
 /// `mm identify --friction` on rtr_2_0.urdf (whose friction values are 0) with the data of the

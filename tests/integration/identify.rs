@@ -106,6 +106,24 @@ pub(crate) fn rtr_csv_of<M: RobotModel + ?Sized>(
     out
 }
 
+/// Every base parameter of `r` within `rel * max(|true|, floor)` of its true (nominal) value;
+/// `what` names the estimate in the message.
+pub(crate) fn assert_recovered(
+    r: &mm_tool::identify::Identified,
+    rel: f64,
+    floor: f64,
+    what: &str,
+) {
+    assert_eq!(r.base_identified.len(), r.base_nominal.len());
+    for (i, (x, y)) in r.base_identified.iter().zip(&r.base_nominal).enumerate() {
+        assert!(
+            (x - y).abs() <= rel * y.abs().max(floor),
+            "{}: {what} {x}, true {y}",
+            r.base_names[i]
+        );
+    }
+}
+
 fn fit(csv: &str, method: Method) -> mm_tool::identify::Identified {
     let path = Path::new("data.csv");
     let data = parse_csv(csv, path, &Rtr20).unwrap();
@@ -121,14 +139,7 @@ fn noise_free_data_recovers_the_base_parameters() {
         "unidentifiable: {:?}",
         r.identifiable
     );
-    for i in 0..Rtr20::P_BASE {
-        let (a, b) = (r.base_identified[i], r.base_nominal[i]);
-        assert!(
-            (a - b).abs() <= 1e-8 * b.abs().max(1e-3),
-            "{}: identified {a}, true {b}",
-            r.base_names[i]
-        );
-    }
+    assert_recovered(&r, 1e-8, 1e-3, "identified");
     assert!(
         r.rmse_identified.iter().all(|e| *e < 1e-8),
         "{:?}",
@@ -173,14 +184,7 @@ fn positions_alone_give_filtered_derivatives_that_fit() {
     }
     let total = |v: &[f64]| v.iter().map(|e| e * e).sum::<f64>();
     assert!(total(&r.rmse_identified) <= total(&r.rmse_nominal));
-    for i in 0..Rtr20::P_BASE {
-        let (a, b) = (r.base_identified[i], r.base_nominal[i]);
-        assert!(
-            (a - b).abs() <= 0.05 * b.abs().max(0.1),
-            "{}: identified {a}, true {b}",
-            r.base_names[i]
-        );
-    }
+    assert_recovered(&r, 0.05, 0.1, "identified");
 }
 
 #[test]
@@ -423,14 +427,7 @@ fn tiago_parked<M: RobotModel>(model: &M, label: &str) -> mm_tool::identify::Ide
     );
     assert_eq!(r.joints.len(), 8);
     assert!(r.rank > 20 && r.rank < d.p_base, "rank {}", r.rank);
-    for i in 0..d.p_base {
-        let (a, b) = (r.base_identified[i], r.base_nominal[i]);
-        assert!(
-            (a - b).abs() <= 1e-8 * b.abs().max(1e-3),
-            "{}: identified {a}, true {b}",
-            r.base_names[i]
-        );
-    }
+    assert_recovered(&r, 1e-8, 1e-3, "identified");
     // The consistent method on the same data: physical bodies, the excited parameters kept.
     let start = std::time::Instant::now();
     let data = parse_csv(&csv, path, model).unwrap();
@@ -441,13 +438,7 @@ fn tiago_parked<M: RobotModel>(model: &M, label: &str) -> mm_tool::identify::Ide
         c.min_pseudo_inertia_eigenvalue.unwrap()
     );
     assert!(c.min_pseudo_inertia_eigenvalue.unwrap() >= 0.0);
-    for (i, (x, y)) in c.base_identified.iter().zip(&c.base_nominal).enumerate() {
-        assert!(
-            (x - y).abs() <= 1e-5 * y.abs().max(1e-2),
-            "{}: consistent {x}, true {y}",
-            c.base_names[i]
-        );
-    }
+    assert_recovered(&c, 1e-5, 1e-2, "consistent");
     // The head's and the platform's parameters are not excited.
     for (i, name) in r.base_names.iter().enumerate() {
         if name.starts_with("head") || name.starts_with("base") {
@@ -559,14 +550,7 @@ fn the_consistent_method_recovers_physical_parameters() {
     let r = fit(&rtr_csv(2000, 200.0, 0.0, true, 1), Method::Consistent);
     let low = r.min_pseudo_inertia_eigenvalue.unwrap();
     assert!(low >= 0.0, "a body's pseudo-inertia eigenvalue {low}");
-    for i in 0..Rtr20::P_BASE {
-        let (a, b) = (r.base_identified[i], r.base_nominal[i]);
-        assert!(
-            (a - b).abs() <= 1e-6 * b.abs().max(1e-2),
-            "{}: consistent {a}, true {b}",
-            r.base_names[i]
-        );
-    }
+    assert_recovered(&r, 1e-6, 1e-2, "consistent");
 }
 
 /// Torques of a physically impossible link 3 (a negative inertia about its x axis): least
