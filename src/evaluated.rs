@@ -68,7 +68,7 @@ impl EvaluatedModel {
                 nz: layout.n_z,
                 p,
                 p_base: pb,
-                layout: mm_runtime::Layout::differential(m.p()),
+                layout: mm_runtime::Layout::of(platform_kind(m.platform.kind), m.p()),
             },
             q_names: leak(&m.coords),
             z_names: leak(&m.z_names()),
@@ -94,17 +94,13 @@ impl EvaluatedModel {
                 })
                 .collect(),
             platform: PlatformGeometry {
+                kind: platform_kind(pl.kind),
                 radius: pl.radius,
                 track: pl.track,
-                velocity_map: [
-                    pl.velocity_map[0][0],
-                    pl.velocity_map[0][1],
-                    pl.velocity_map[1][0],
-                    pl.velocity_map[1][1],
-                    pl.velocity_map[2][0],
-                    pl.velocity_map[2][1],
-                ],
-                axle_midpoint: pl.axle_midpoint.into(),
+                velocity_map: std::array::from_fn(|i| {
+                    pl.velocity_map.get(i).copied().unwrap_or([0.0; 3])
+                }),
+                tracked_point: pl.tracked_point.into(),
             },
             tapes: model.form_tapes(),
             all: model.fused_tape(&Quantity::EVAL),
@@ -326,5 +322,14 @@ impl RobotModel for EvaluatedModel {
             &[(0, q), (l.z(), z), (l.a(), a), (l.u(), u)],
             zdot,
         );
+    }
+}
+
+/// The runtime's name for a description's platform kind.
+pub fn platform_kind(k: mm_codegen::PlatformKind) -> mm_runtime::PlatformKind {
+    match k {
+        mm_codegen::PlatformKind::Differential => mm_runtime::PlatformKind::Differential,
+        mm_codegen::PlatformKind::Omnidirectional => mm_runtime::PlatformKind::Omnidirectional,
+        mm_codegen::PlatformKind::Fixed => mm_runtime::PlatformKind::Fixed,
     }
 }

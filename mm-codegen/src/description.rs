@@ -124,11 +124,42 @@ pub struct Joint {
     pub dynamics: JointActuation,
 }
 
+/// How the platform moves (the JSON format's `platform.kind`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlatformKind {
+    /// (2,0): two coaxial drive wheels (the default).
+    #[default]
+    Differential,
+    /// (3,0): three omnidirectional wheels, each with a roller angle.
+    Omnidirectional,
+    /// A fixed base: the root link does not move, the wheels (if any) are locked.
+    Fixed,
+}
+
+impl PlatformKind {
+    /// The kind as the description spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlatformKind::Differential => "differential",
+            PlatformKind::Omnidirectional => "omnidirectional",
+            PlatformKind::Fixed => "fixed",
+        }
+    }
+}
+
 /// Options of the project's JSON format that steer the platform detection.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Options {
-    /// The drive-wheel joints, right wheel first; detected from the geometry when `None`.
-    pub drive_wheels: Option<[String; 2]>,
+    /// The drive kind.
+    pub platform: PlatformKind,
+    /// The drive-wheel joints (right wheel first on a (2,0) platform, in z order on a (3,0)
+    /// one); detected from the geometry when `None`.
+    pub drive_wheels: Option<Vec<String>>,
+    /// The roller angle gamma (rad) of each wheel of a (3,0) platform, by joint name: the angle
+    /// from the wheel's rolling direction to the axis of the roller in contact (0 for an omni
+    /// wheel, +-pi/4 for a mecanum wheel).
+    pub roller_angles: Vec<(String, f64)>,
     /// Wheel radius; read from the wheels' collision cylinders when `None`.
     pub wheel_radius: Option<f64>,
     /// Joints to lock, as (name or `*` pattern, value) pairs.

@@ -45,8 +45,15 @@
 //! `revolute`, `continuous`, `prismatic`), `parent`, `child`, `origin`, `axis` (default x),
 //! `limits` (`[lower, upper]`), `effort` (the actuator's largest |torque| in N m, or |force|
 //! in N), `velocity` (the largest |rate|) and `mimic` (`joint`, `multiplier`, `offset`).
-//! `platform.drive_wheels` names the two drive-wheel joints, right wheel first;
-//! `platform.wheel_radius` overrides the radius read from the collision cylinders; `lock` maps
+//! `platform.kind` is the drive kind: `differential` ((2,0), the default), `omnidirectional`
+//! ((3,0): three omni or Swedish wheels) or `fixed` (the root link does not move: an arm alone,
+//! or a base parked with its wheels locked); `platform.drive_wheels` names the drive-wheel
+//! joints (the two of a (2,0) platform, right wheel first; the three of a (3,0) one, in the
+//! order they take in z); `platform.roller_angles` maps each wheel of a (3,0) platform to its
+//! roller angle gamma in radians (the angle from the wheel's rolling direction to the axis of
+//! the roller in contact with the ground: 0 for an omni wheel, +-pi/4 for a mecanum wheel; every
+//! wheel must have one); `platform.wheel_radius` overrides the radius read from the collision
+//! cylinders; `lock` maps
 //! joint names (with `*` wildcards) to the value they are locked at; `actuated` lists continuous
 //! joints on the platform that belong to the manipulator rather than to a caster; `inertials`
 //! replaces the inertial of named links of a referenced URDF; `effort` and `velocity` map joint
@@ -140,7 +147,11 @@ impl JsonDynamics {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct JsonPlatform {
-    drive_wheels: Option<[String; 2]>,
+    #[serde(default)]
+    kind: crate::description::PlatformKind,
+    drive_wheels: Option<Vec<String>>,
+    #[serde(default)]
+    roller_angles: BTreeMap<String, f64>,
     wheel_radius: Option<f64>,
 }
 
@@ -395,7 +406,9 @@ pub fn parse_json(
         Some(a) => apply_actuators(&mut desc, a, path)?,
     };
     desc.options = Options {
+        platform: d.platform.kind,
         drive_wheels: d.platform.drive_wheels,
+        roller_angles: d.platform.roller_angles.into_iter().collect(),
         wheel_radius: d.platform.wheel_radius,
         lock: d.lock.into_iter().collect(),
         actuated: d.actuated,

@@ -117,17 +117,19 @@ pub fn kinematics(g: &mut Graph, mech: &Mechanism) -> Kinematics {
     let mut up = vec![[zero; 3]; nb];
     let mut jacobian: Vec<Vec<(usize, V3, V3)>> = vec![Vec::new(); nb];
 
-    // The platform: pose (x, y, 0, Rz(theta)).
-    let th = g.sym(2);
-    let c = g.cos(th);
-    let s = g.sin(th);
-    let ms = g.neg(s);
+    // The platform: pose (x, y, 0, Rz(theta)); a fixed base does not move.
     up[0] = [zero, zero, one];
-    jacobian[0] = vec![
-        (0, [c, ms, zero], [zero; 3]),
-        (1, [s, c, zero], [zero; 3]),
-        (2, [zero; 3], [zero, zero, one]),
-    ];
+    if mech.pose_len() == 3 {
+        let th = g.sym(2);
+        let c = g.cos(th);
+        let s = g.sin(th);
+        let ms = g.neg(s);
+        jacobian[0] = vec![
+            (0, [c, ms, zero], [zero; 3]),
+            (1, [s, c, zero], [zero; 3]),
+            (2, [zero; 3], [zero, zero, one]),
+        ];
+    }
 
     for b in 1..nb {
         let body = &mech.bodies[b];

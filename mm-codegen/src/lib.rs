@@ -47,7 +47,7 @@ pub(crate) mod spatial;
 pub mod strategy;
 pub(crate) mod urdf;
 
-pub use description::Description;
+pub use description::{Description, PlatformKind};
 pub use error::{Element, Error, Result};
 pub use mechanism::Mechanism;
 pub use model::{Model, ParamSet};
@@ -106,7 +106,7 @@ pub struct GenerateOptions {
     /// Name of the model type; from the robot's name when `None` (`rtr_2_0` -> `Rtr20`).
     pub type_name: Option<String>,
     /// The drive-wheel joints, right wheel first, overriding the detection.
-    pub drive_wheels: Option<[String; 2]>,
+    pub drive_wheels: Option<Vec<String>>,
     /// The parameter set the type names as its default (`PARAM_SET`).
     pub param_set: ParamSet,
     /// Closed form, recursion, or per quantity the cheaper (the default).

@@ -70,19 +70,22 @@ pub struct Tree {
 impl Tree {
     /// The tree of a mechanism.
     pub fn of(mech: &Mechanism) -> Tree {
-        let nz = mech.n() - 3;
-        let vm = mech.platform.velocity_map;
+        let nz = mech.nz();
+        let vm = &mech.platform.velocity_map;
+        let pose = mech.pose_len();
         let mut bodies = Vec::with_capacity(mech.bodies.len());
         for (b, body) in mech.bodies.iter().enumerate() {
             match &body.joint {
                 None => {
-                    let columns = (0..2)
-                        .map(|i| {
+                    let columns = vm
+                        .iter()
+                        .enumerate()
+                        .map(|(i, &[vx, vy, w])| {
                             (
                                 i,
                                 Axis6 {
-                                    a: Vector3::new(0.0, 0.0, vm[2][i]),
-                                    l: Vector3::new(vm[0][i], vm[1][i], 0.0),
+                                    a: Vector3::new(0.0, 0.0, w),
+                                    l: Vector3::new(vx, vy, 0.0),
                                 },
                             )
                         })
@@ -97,7 +100,7 @@ impl Tree {
                 Some(j) => {
                     let parent = body.parent.expect("a jointed body has a parent");
                     assert!(parent < b, "bodies come after their parents");
-                    let zi = j.coord - 3;
+                    let zi = j.coord - pose;
                     let axis = match j.motion {
                         Motion::Revolute => Axis6 {
                             a: j.axis,

@@ -53,16 +53,21 @@ pub struct Inspection {
     pub coordinates: Vec<String>,
     /// z = (eta, qdot_r).
     pub z: Vec<String>,
-    /// The drive-wheel joints, right first.
+    /// The drive kind: `differential`, `omnidirectional` or `fixed`.
+    pub platform: &'static str,
+    /// The wheel joints in z order (right first on a (2,0) platform).
     pub drive_wheels: Vec<String>,
     /// Wheel radius r.
     pub wheel_radius: f64,
-    /// Distance between the wheel centres (2 b).
+    /// The largest distance between two wheel centres (2 b on a (2,0) platform).
     pub track: f64,
-    /// The axle midpoint in the root frame.
-    pub axle_midpoint: [f64; 3],
+    /// The point the kinematic law tracks in the root frame (the axle midpoint of a (2,0)
+    /// platform).
+    pub tracked_point: [f64; 3],
+    /// Each wheel's roller angle gamma (rad; 0 on a (2,0) platform).
+    pub roller_angles: Vec<f64>,
     /// Root-frame (v_x, v_y, omega) per unit wheel rate (rows), one column per wheel.
-    pub platform_velocity_map: [[f64; 2]; 3],
+    pub platform_velocity_map: Vec<Vec<f64>>,
     /// Locked joints.
     pub locked_joints: Vec<LockedJoint>,
     /// The friction and actuator terms of the actuated joints (empty: none, the default).
@@ -108,11 +113,15 @@ pub fn inspect(model: &Model) -> Inspection {
         root_link: m.root_link.clone(),
         coordinates: m.coords.clone(),
         z: m.z_names(),
+        platform: m.platform.kind.name(),
         drive_wheels: m.platform.wheels.to_vec(),
         wheel_radius: m.platform.radius,
         track: m.platform.track,
-        axle_midpoint: m.platform.axle_midpoint.into(),
-        platform_velocity_map: m.platform.velocity_map,
+        tracked_point: m.platform.tracked_point.into(),
+        roller_angles: m.platform.roller_angles.clone(),
+        platform_velocity_map: (0..3)
+            .map(|r| m.platform.velocity_map.iter().map(|c| c[r]).collect())
+            .collect(),
         locked_joints: m.locked.clone(),
         friction_terms: m.actuation.terms.names(),
         coulomb_velocity: m.actuation.coulomb_velocity,
@@ -173,6 +182,64 @@ pub fn inspect(model: &Model) -> Inspection {
 }
 
 impl Inspection {
+    /// The lines about the platform: its wheels, geometry and velocity map.
+    fn platform_lines(&self, s: &mut String) {
+        use std::fmt::Write;
+        let p = &self.tracked_point;
+        match self.platform {
+            "fixed" => {
+                let _ = writeln!(s, "platform: fixed base (no pose, no wheels)");
+                return;
+            }
+            "omnidirectional" => {
+                let _ = writeln!(
+                    s,
+                    "omnidirectional wheels: {}; roller angles (rad) = {}; radius r = {}; largest distance between wheel centres = {}; wheel-centre centroid in {} frame = ({}, {}, {})",
+                    self.drive_wheels.join(", "),
+                    self.roller_angles
+                        .iter()
+                        .map(|g| g.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    self.wheel_radius,
+                    self.track,
+                    self.root_link,
+                    p[0],
+                    p[1],
+                    p[2]
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    s,
+                    "drive wheels (right first): {}; radius r = {}; track 2b = {}; axle midpoint in {} frame = ({}, {}, {})",
+                    self.drive_wheels.join(", "),
+                    self.wheel_radius,
+                    self.track,
+                    self.root_link,
+                    p[0],
+                    p[1],
+                    p[2]
+                );
+            }
+        }
+        let row = |r: usize| {
+            self.platform_velocity_map[r]
+                .iter()
+                .enumerate()
+                .map(|(i, v)| format!("{v} eta_{}", i + 1))
+                .collect::<Vec<_>>()
+                .join(" + ")
+        };
+        let _ = writeln!(
+            s,
+            "platform velocity per wheel rate: v_x = {}, v_y = {}, omega = {}",
+            row(0),
+            row(1),
+            row(2)
+        );
+    }
+
     /// The line that says which friction and actuator terms the model has.
     fn friction_line(&self) -> String {
         if self.friction_terms.is_empty() {
@@ -206,23 +273,7 @@ impl Inspection {
             self.z.len(),
             self.z.join(", ")
         );
-        let _ = writeln!(
-            s,
-            "drive wheels (right first): {}; radius r = {}; track 2b = {}; axle midpoint in {} frame = ({}, {}, {})",
-            self.drive_wheels.join(", "),
-            self.wheel_radius,
-            self.track,
-            self.root_link,
-            self.axle_midpoint[0],
-            self.axle_midpoint[1],
-            self.axle_midpoint[2]
-        );
-        let vm = &self.platform_velocity_map;
-        let _ = writeln!(
-            s,
-            "platform velocity per wheel rate: v_x = {} eta_1 + {} eta_2, v_y = {} eta_1 + {} eta_2, omega = {} eta_1 + {} eta_2",
-            vm[0][0], vm[0][1], vm[1][0], vm[1][1], vm[2][0], vm[2][1]
-        );
+        self.platform_lines(&mut s);
         if self.locked_joints.is_empty() {
             let _ = writeln!(s, "locked joints: none");
         } else {

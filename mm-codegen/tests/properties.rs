@@ -444,7 +444,7 @@ proptest! {
         );
         prop_assert!(lateral.abs() <= tol, "lateral speed of the axle midpoint {lateral}");
         let platform = &r.model.mechanism.platform;
-        prop_assert!((platform.axle_midpoint - Vector3::new(midpoint, 0.0, 0.0)).norm() < 1e-15);
+        prop_assert!((platform.tracked_point - Vector3::new(midpoint, 0.0, 0.0)).norm() < 1e-15);
         prop_assert_eq!(platform.radius, 2.0);
         prop_assert!((platform.track - 2.0).abs() < 1e-15);
     }

@@ -113,7 +113,7 @@ impl Parse for Args {
                             ),
                         ));
                     };
-                    options.drive_wheels = Some([r.value(), l.value()]);
+                    options.drive_wheels = Some(vec![r.value(), l.value()]);
                     wheels = Some((bracket.span.join(), [r.clone(), l.clone()]));
                 }
                 "params" => {

@@ -81,15 +81,13 @@ pub fn load(
     let set = param_set(params)?;
     let drive_wheels = match drive_wheels {
         None => None,
-        Some(w) => match <[String; 2]>::try_from(w) {
-            Ok(pair) => Some(pair),
-            Err(w) => {
-                return Err(value_error(format!(
-                    "drive_wheels: give two joint names, right wheel first (got {} names)",
-                    w.len()
-                )))
-            }
-        },
+        Some(w) if w.len() == 2 => Some(w),
+        Some(w) => {
+            return Err(value_error(format!(
+                "drive_wheels: give two joint names, right wheel first (got {} names)",
+                w.len()
+            )))
+        }
     };
     let overridden = drive_wheels.is_some();
     py.detach(move || {

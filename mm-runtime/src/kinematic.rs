@@ -165,9 +165,9 @@ impl Unicycle {
     /// Derives the unicycle geometry from a platform's velocity map.
     pub fn new(p: &PlatformGeometry) -> Result<Unicycle, Fault> {
         let s = &p.velocity_map;
-        let (mx, my) = (p.axle_midpoint[0], p.axle_midpoint[1]);
+        let (mx, my) = (p.tracked_point[0], p.tracked_point[1]);
         // Velocity of the axle midpoint (root frame) per unit rate of each wheel.
-        let vm = |i: usize| (s[i] - s[4 + i] * my, s[2 + i] + s[4 + i] * mx);
+        let vm = |i: usize| (s[i][0] - s[i][2] * my, s[i][1] + s[i][2] * mx);
         let (a, b) = (vm(0), vm(1));
         let na = libm::sqrt(a.0 * a.0 + a.1 * a.1);
         if na == 0.0 {
@@ -177,7 +177,7 @@ impl Unicycle {
         }
         let n = (a.0 / na, a.1 / na);
         let v_of = |v: (f64, f64)| v.0 * n.0 + v.1 * n.1;
-        let m = [v_of(a), v_of(b), s[4], s[5]];
+        let m = [v_of(a), v_of(b), s[0][2], s[1][2]];
         let det = m[0] * m[3] - m[1] * m[2];
         if libm::fabs(det) < 1e-12 {
             return Err(Fault::Platform("the wheel rates do not span (v, w)"));
@@ -210,6 +210,100 @@ impl Unicycle {
     pub fn vw(&self, eta: [f64; 2]) -> [f64; 2] {
         let m = &self.vw_of_eta;
         [m[0] * eta[0] + m[1] * eta[1], m[2] * eta[0] + m[3] * eta[1]]
+    }
+}
+
+/// The holonomic pose-tracking law of a (3,0) platform. The tracked point p (the centroid of
+/// the wheel centres, at `point` in the root frame) and the heading theta follow the desired
+/// pose with first-order error dynamics:
+///
+/// ```text
+/// pdot_r     = pdot_d + k0 (p_d - p)          (world frame)
+/// thetadot_r = thetadot_d + k1 (theta_d - theta)
+/// ```
+///
+/// so that, with the rates tracked exactly, `e_p = p_d - p` and `e_theta = theta_d - theta`
+/// decay as `exp(-k0 t)` and `exp(-k1 t)`. The root-frame twist of the root origin,
+/// `(R^T (pdot_r - thetadot_r e_z x R point), thetadot_r)`, is mapped to wheel rates by the
+/// inverse of the platform's velocity map. theta_e is never wrapped.
+#[derive(Clone, Copy, Debug)]
+pub struct Holonomic {
+    /// The tracked point in the root frame (x, y).
+    pub point: [f64; 2],
+    /// eta = eta_of_twist * (v_x, v_y, omega), row-major 3 x 3.
+    pub eta_of_twist: [f64; 9],
+}
+
+impl Holonomic {
+    /// Derives the law's geometry from a (3,0) platform's velocity map.
+    pub fn new(p: &PlatformGeometry) -> Result<Holonomic, Fault> {
+        let s = &p.velocity_map;
+        // M: column i is wheel i's twist per unit rate.
+        let m = [
+            [s[0][0], s[1][0], s[2][0]],
+            [s[0][1], s[1][1], s[2][1]],
+            [s[0][2], s[1][2], s[2][2]],
+        ];
+        let cof = |r: usize, c: usize| {
+            let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
+            let (c1, c2) = ((c + 1) % 3, (c + 2) % 3);
+            m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1]
+        };
+        let det = m[0][0] * cof(0, 0) + m[0][1] * cof(0, 1) + m[0][2] * cof(0, 2);
+        let scale = s
+            .iter()
+            .flatten()
+            .fold(0.0f64, |a, &x| a.max(libm::fabs(x)));
+        if !(libm::fabs(det) > 1e-12 * scale * scale * scale) {
+            return Err(Fault::Platform(
+                "the wheel rates do not span the platform's twist (v_x, v_y, omega)",
+            ));
+        }
+        let mut inv = [0.0; 9];
+        for r in 0..3 {
+            for c in 0..3 {
+                // inverse = adjugate / det; adjugate(r, c) = cofactor(c, r).
+                inv[3 * r + c] = cof(c, r) / det;
+            }
+        }
+        Ok(Holonomic {
+            point: [p.tracked_point[0], p.tracked_point[1]],
+            eta_of_twist: inv,
+        })
+    }
+
+    /// The tracked point's pose (position, heading theta) of a root pose (x, y, theta).
+    pub fn pose<D: Real>(&self, root: [D; 3]) -> [D; 3] {
+        let (s, c) = (root[2].sin(), root[2].cos());
+        [
+            root[0] + c * self.point[0] - s * self.point[1],
+            root[1] + s * self.point[0] + c * self.point[1],
+            root[2],
+        ]
+    }
+
+    /// Wheel rates of the law at the root pose `root` for the desired pose `d` (with v_d and
+    /// w_d), gains k0 (position) and k1 (heading).
+    pub fn eta<D: Real>(&self, k0: f64, k1: f64, root: [D; 3], d: &DesiredPlatform<D>) -> [D; 3] {
+        let p = self.pose(root);
+        let (sd, cd) = (d.theta.sin(), d.theta.cos());
+        // World-frame commands of the tracked point.
+        let px = d.v * cd + (d.x - p[0]) * k0;
+        let py = d.v * sd + (d.y - p[1]) * k0;
+        let w = d.w + (d.theta - p[2]) * k1;
+        // The root origin's world velocity: pdot - w e_z x (R point).
+        let (s, c) = (root[2].sin(), root[2].cos());
+        let (rx, ry) = (
+            c * self.point[0] - s * self.point[1],
+            s * self.point[0] + c * self.point[1],
+        );
+        let (ox, oy) = (px + w * ry, py - w * rx);
+        // In the root frame.
+        let twist = [c * ox + s * oy, c * oy - s * ox, w];
+        let m = &self.eta_of_twist;
+        let row =
+            |r: usize| twist[0] * m[3 * r] + twist[1] * m[3 * r + 1] + twist[2] * m[3 * r + 2];
+        [row(0), row(1), row(2)]
     }
 }
 
@@ -285,13 +379,66 @@ mod tests {
     }
 
     #[test]
+    fn holonomic_law_gives_first_order_error_decay() {
+        // Three omni wheels at 120 degrees, radius 0.05, centres 0.2 from a point (0.1, 0).
+        let (r, l) = (0.05, 0.2);
+        let mut vm = [[0.0; 3]; 3];
+        let mut jac = [[0.0; 3]; 3];
+        for (i, row) in jac.iter_mut().enumerate() {
+            let a = 2.0 * core::f64::consts::PI * i as f64 / 3.0;
+            let (cx, cy) = (0.1 + l * a.cos(), l * a.sin());
+            let d = [-a.sin(), a.cos()];
+            // r phidot = d . (v + w e_z x c)
+            *row = [d[0] / r, d[1] / r, (d[0] * -cy + d[1] * cx) / r];
+        }
+        let inv = nalgebra::Matrix3::from_fn(|i, j| jac[i][j])
+            .try_inverse()
+            .unwrap();
+        for (i, col) in vm.iter_mut().enumerate() {
+            *col = [inv[(0, i)], inv[(1, i)], inv[(2, i)]];
+        }
+        let p = PlatformGeometry {
+            radius: r,
+            track: l * 3f64.sqrt(),
+            kind: crate::PlatformKind::Omnidirectional,
+            velocity_map: vm,
+            tracked_point: [0.1, 0.0, 0.0],
+        };
+        let h = Holonomic::new(&p).unwrap();
+        let c = Circle::default();
+        let (k0, k1) = (2.0, 3.0);
+        for &(t, dx, dy, dth) in &[(0.3, 0.2, -0.1, 0.4), (4.0, -1.0, 0.5, -2.0)] {
+            let d = desired_platform(&c, t);
+            // A root pose whose tracked point is off the desired one by (dx, dy, dth).
+            let th = d.theta - dth;
+            let (s, co) = (th.sin(), th.cos());
+            let root = [d.x - dx - (co * 0.1), d.y - dy - (s * 0.1), th];
+            let eta = h.eta(k0, k1, root, &d);
+            // The twist these rates make, in the world frame at the tracked point.
+            let tw: [f64; 3] = core::array::from_fn(|k| (0..3).map(|i| vm[i][k] * eta[i]).sum());
+            let (vx, vy) = (co * tw[0] - s * tw[1], s * tw[0] + co * tw[1]);
+            let (rx, ry) = (co * 0.1, s * 0.1);
+            let (px, py) = (vx - tw[2] * ry, vy + tw[2] * rx);
+            let want = [
+                d.v * d.theta.cos() + k0 * dx,
+                d.v * d.theta.sin() + k0 * dy,
+                d.w + k1 * dth,
+            ];
+            for (got, want) in [px, py, tw[2]].iter().zip(want) {
+                assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+            }
+        }
+    }
+
+    #[test]
     fn paper_normalization_gives_v_sum_w_difference() {
         // r = 2, b = 1, root 0.3 behind the axle (the rtr_2_0 geometry).
         let p = PlatformGeometry {
             radius: 2.0,
             track: 2.0,
-            velocity_map: [1.0, 1.0, -0.3, 0.3, 1.0, -1.0],
-            axle_midpoint: [0.3, 0.0, 0.0],
+            kind: crate::PlatformKind::Differential,
+            velocity_map: [[1.0, -0.3, 1.0], [1.0, 0.3, -1.0], [0.0; 3]],
+            tracked_point: [0.3, 0.0, 0.0],
         };
         let u = Unicycle::new(&p).unwrap();
         let [v, w] = u.vw([0.7, 0.2]);

@@ -41,7 +41,7 @@ pub mod study;
 
 pub use model::{
     fixed, ActuatorParam, ActuatorTerm, ControlTerms, Dims, Layout, ParamSet, PlatformGeometry,
-    RobotModel, StepTerms,
+    PlatformKind, RobotModel, StepTerms, MAX_WHEELS,
 };
 pub use nalgebra;
 pub use real::Real;

@@ -21,7 +21,8 @@ pub enum ParamSet {
 
 /// Where the platform and the manipulator sit in q and z: q = (pose, wheel angles, arm joints),
 /// z = (eta, qdot_r) = (wheel rates, arm rates). The (2,0) platform has a planar pose
-/// (x, y, theta) and m = 2 drive wheels.
+/// (x, y, theta) and m = 2 drive wheels, the (3,0) platform the planar pose and m = 3
+/// omnidirectional wheels, and a fixed base neither (q and z are the arm joints).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Layout {
     /// Entries of the platform pose at the start of q (3 for a planar pose).
@@ -38,6 +39,15 @@ impl Layout {
         Layout {
             pose: 3,
             wheels: 2,
+            arm: p,
+        }
+    }
+
+    /// The layout of a platform kind with `p` manipulator joints.
+    pub const fn of(kind: PlatformKind, p: usize) -> Layout {
+        Layout {
+            pose: kind.pose_len(),
+            wheels: kind.wheels(),
             arm: p,
         }
     }
@@ -124,17 +134,64 @@ impl Dims {
     }
 }
 
-/// The (2,0) platform's geometry.
+/// The largest number of wheels in eta of any platform kind.
+pub const MAX_WHEELS: usize = 3;
+
+/// How the platform moves: the drive kind (docs/design.md, "Platform kinds").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PlatformKind {
+    /// (2,0): two coaxial drive wheels; the platform cannot move sideways.
+    Differential,
+    /// (3,0): three omnidirectional (Swedish or omni) wheels; G has full rank 3 on the platform.
+    Omnidirectional,
+    /// A fixed base: an arm alone, or a mobile manipulator with its base parked.
+    Fixed,
+}
+
+impl PlatformKind {
+    /// Entries of the platform pose at the start of q: 3 (x, y, theta), or 0 for a fixed base.
+    pub const fn pose_len(self) -> usize {
+        match self {
+            PlatformKind::Fixed => 0,
+            _ => 3,
+        }
+    }
+
+    /// m, the wheels in eta: 2, 3 or 0.
+    pub const fn wheels(self) -> usize {
+        match self {
+            PlatformKind::Differential => 2,
+            PlatformKind::Omnidirectional => 3,
+            PlatformKind::Fixed => 0,
+        }
+    }
+
+    /// The kind's name as descriptions spell it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            PlatformKind::Differential => "differential",
+            PlatformKind::Omnidirectional => "omnidirectional",
+            PlatformKind::Fixed => "fixed",
+        }
+    }
+}
+
+/// The platform's geometry: what the kinematic layer needs of it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlatformGeometry {
-    /// Drive-wheel radius r.
+    /// The drive kind.
+    pub kind: PlatformKind,
+    /// Wheel radius r (0 for a fixed base).
     pub radius: f64,
-    /// Distance between the wheel centres (2 b).
+    /// The largest distance between two wheel centres (2 b on a (2,0) platform; 0 for a fixed
+    /// base).
     pub track: f64,
-    /// Root-frame (v_x, v_y, omega) per unit wheel rate, row-major 3 x 2 (column i: eta_i).
-    pub velocity_map: [f64; 6],
-    /// The axle midpoint in the root frame (the unicycle point).
-    pub axle_midpoint: [f64; 3],
+    /// Root-frame (v_x, v_y, omega) per unit rate of each wheel: entry i is the column of
+    /// eta_i; entries past the kind's wheels are zero.
+    pub velocity_map: [[f64; 3]; MAX_WHEELS],
+    /// The point the kinematic law tracks, in the root frame: the axle midpoint of a (2,0)
+    /// platform (the unicycle point), the centroid of the wheel centres of a (3,0) one.
+    pub tracked_point: [f64; 3],
 }
 
 /// One friction or actuator term of an actuated joint (the parameter's meaning).

@@ -1513,21 +1513,18 @@ impl Toy20 {
         0, 1, 2, 9, 11, 13, 14, 15, 17, 18, 21, 23, 24, 25, 27, 28, 31, 32, 39, 41, 43,
         44, 45, 46, 47, 48,
     ];
-    /// Drive-wheel radius r.
-    pub const WHEEL_RADIUS: f64 = 0.1_f64;
-    /// Distance between the drive-wheel centres (2 b).
-    pub const TRACK: f64 = 0.4_f64;
-    /// Root-frame (v_x, v_y, omega) per unit wheel rate, row-major 3 x 2.
-    pub const VELOCITY_MAP: [f64; 6] = [
-        0.05_f64,
-        0.05_f64,
-        0.0_f64,
-        0.0_f64,
-        0.25_f64,
-        (-0.25_f64),
-    ];
-    /// The axle midpoint in the root frame.
-    pub const AXLE_MIDPOINT: [f64; 3] = [0.0_f64, 0.0_f64, 0.0_f64];
+    /// The platform: (2,0), two drive wheels of radius r, `track` (2 b) between their centres; the root-frame (v_x, v_y, omega) per unit rate of each wheel; the axle midpoint in the root frame (the unicycle point).
+    pub const PLATFORM: ::mm_runtime::PlatformGeometry = ::mm_runtime::PlatformGeometry {
+        kind: ::mm_runtime::PlatformKind::Differential,
+        radius: 0.1_f64,
+        track: 0.4_f64,
+        velocity_map: [
+            [0.05_f64, 0.0_f64, 0.25_f64],
+            [0.05_f64, 0.0_f64, (-0.25_f64)],
+            [0.0_f64, 0.0_f64, 0.0_f64],
+        ],
+        tracked_point: [0.0_f64, 0.0_f64, 0.0_f64],
+    };
     /// The actuator's largest |u_i| per entry of z (N m or N; infinite: not given).
     pub const EFFORT_LIMITS: [f64; 4] = [
         f64::INFINITY,
@@ -5994,12 +5991,7 @@ impl ::mm_runtime::RobotModel for Toy20 {
         &Self::ACTUATOR_PARAMS
     }
     fn platform(&self) -> ::mm_runtime::PlatformGeometry {
-        ::mm_runtime::PlatformGeometry {
-            radius: Self::WHEEL_RADIUS,
-            track: Self::TRACK,
-            velocity_map: Self::VELOCITY_MAP,
-            axle_midpoint: Self::AXLE_MIDPOINT,
-        }
+        Self::PLATFORM
     }
     fn gbar(&self, q: &[f64], out: &mut [f64]) {
         let mut o = [0.0_f64; 28];

@@ -2,6 +2,7 @@
 //! the platform geometry), up to the opening of its `impl` block.
 
 use super::{lit, lit_or_inf, EmitOptions};
+use crate::description::PlatformKind;
 use crate::model::Model;
 use crate::strategy::Strategy;
 use std::fmt::Write;
@@ -107,14 +108,8 @@ impl {ty} {{
     /// The standard parameter whose regressor column each base parameter keeps:
     /// Y_k_base = Y_k[:, BASE_COLUMNS].
     pub const BASE_COLUMNS: [usize; {pb}] = [{columns}];
-    /// Drive-wheel radius r.
-    pub const WHEEL_RADIUS: f64 = {r};
-    /// Distance between the drive-wheel centres (2 b).
-    pub const TRACK: f64 = {track};
-    /// Root-frame (v_x, v_y, omega) per unit wheel rate, row-major 3 x 2.
-    pub const VELOCITY_MAP: [f64; 6] = [{vmap}];
-    /// The axle midpoint in the root frame.
-    pub const AXLE_MIDPOINT: [f64; 3] = [{axle}];
+    /// The platform: {kind_doc}
+    pub const PLATFORM: {rt}::PlatformGeometry = {rt}::PlatformGeometry {{ kind: {rt}::PlatformKind::{kind}, radius: {r}, track: {track}, velocity_map: [{vmap}], tracked_point: [{tracked}] }};
     /// The actuator's largest |u_i| per entry of z (N m or N; infinite: not given).
     pub const EFFORT_LIMITS: [f64; {nz}] = [{effort}];
     /// The largest |z_i| per entry of z (infinite: not given).
@@ -163,14 +158,17 @@ impl {ty} {{
         columns = columns.join(", "),
         r = lit(pl.radius),
         track = lit(pl.track),
-        vmap = floats(
-            &pl.velocity_map
-                .iter()
-                .flatten()
-                .copied()
-                .collect::<Vec<_>>()
-        ),
-        axle = floats(&[pl.axle_midpoint.x, pl.axle_midpoint.y, pl.axle_midpoint.z]),
+        kind = format!("{:?}", pl.kind),
+        kind_doc = match pl.kind {
+            PlatformKind::Differential => "(2,0), two drive wheels of radius r, `track` (2 b) between their centres; the root-frame (v_x, v_y, omega) per unit rate of each wheel; the axle midpoint in the root frame (the unicycle point).",
+            PlatformKind::Omnidirectional => "(3,0), three omnidirectional wheels of radius r, `track` the largest distance between their centres; the root-frame (v_x, v_y, omega) per unit rate of each wheel; the centroid of the wheel centres in the root frame (the tracked point).",
+            PlatformKind::Fixed => "a fixed base, without wheels.",
+        },
+        vmap = (0..3)
+            .map(|i| format!("[{}]", floats(&pl.velocity_map.get(i).copied().unwrap_or([0.0; 3]))))
+            .collect::<Vec<_>>()
+            .join(", "),
+        tracked = floats(&[pl.tracked_point.x, pl.tracked_point.y, pl.tracked_point.z]),
         effort = limits(&m.effort_limits()),
         velocity = limits(&m.velocity_limits()),
         position = m

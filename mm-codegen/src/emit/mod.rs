@@ -176,10 +176,21 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
     emit_base_variants(&mut out, model, rt);
     let _ = writeln!(out, "}}\n");
     out.push_str(&helpers);
+    let mech = &model.mechanism;
+    let layout = if mech.platform.kind == crate::description::PlatformKind::Differential {
+        format!("{rt}::Layout::differential({})", mech.p())
+    } else {
+        format!(
+            "{rt}::Layout {{ pose: {}, wheels: {}, arm: {} }}",
+            mech.pose_len(),
+            mech.platform.wheels.len(),
+            mech.p()
+        )
+    };
     out.push_str(&trait_impl::trait_impl(
         n,
         nz,
-        model.mechanism.p(),
+        &layout,
         p,
         pb,
         &opts.type_name,

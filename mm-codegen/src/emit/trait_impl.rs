@@ -2,12 +2,12 @@
 //! fixed-size functions.
 
 /// The `impl RobotModel for <type>` block.
-/// `arm` is the number p of manipulator joints.
+/// `layout` is the (pose, wheels, arm) split of q as the runtime's `Layout` literal.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn trait_impl(
     n: usize,
     nz: usize,
-    arm: usize,
+    layout: &str,
     p: usize,
     pb: usize,
     ty: &str,
@@ -17,7 +17,7 @@ pub(super) fn trait_impl(
         r#"
 impl {rt}::RobotModel for {ty} {{
     fn name(&self) -> &str {{ Self::NAME }}
-    fn dims(&self) -> {rt}::Dims {{ {rt}::Dims {{ n: {n}, nz: {nz}, p: {p}, p_base: {pb}, layout: {rt}::Layout::differential({arm}) }} }}
+    fn dims(&self) -> {rt}::Dims {{ {rt}::Dims {{ n: {n}, nz: {nz}, p: {p}, p_base: {pb}, layout: {layout} }} }}
     fn q_names(&self) -> &[&str] {{ &Self::Q_NAMES }}
     fn z_names(&self) -> &[&str] {{ &Self::Z_NAMES }}
     fn q_units(&self) -> &[&str] {{ &Self::Q_UNITS }}
@@ -33,7 +33,7 @@ impl {rt}::RobotModel for {ty} {{
     fn position_limits(&self) -> &[[f64; 2]] {{ &Self::POSITION_LIMITS }}
     fn actuator_params(&self) -> &[{rt}::ActuatorParam] {{ &Self::ACTUATOR_PARAMS }}
     fn platform(&self) -> {rt}::PlatformGeometry {{
-        {rt}::PlatformGeometry {{ radius: Self::WHEEL_RADIUS, track: Self::TRACK, velocity_map: Self::VELOCITY_MAP, axle_midpoint: Self::AXLE_MIDPOINT }}
+        Self::PLATFORM
     }}
     fn gbar(&self, q: &[f64], out: &mut [f64]) {{
         let mut o = [0.0_f64; {gn}];

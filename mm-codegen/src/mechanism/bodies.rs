@@ -64,15 +64,13 @@ impl MassAcc {
 pub(super) type BodyOfLink = HashMap<usize, (usize, Frame)>;
 
 /// The bodies (without their mass properties), the coordinates q and each link's body.
-pub(super) fn assign(
-    ctx: &Ctx,
-    wheels: [usize; 2],
-) -> Result<(Vec<Body>, Vec<String>, BodyOfLink)> {
+pub(super) fn assign(ctx: &Ctx, wheels: &[usize]) -> Result<(Vec<Body>, Vec<String>, BodyOfLink)> {
     let (desc, path, root) = (ctx.desc, ctx.path, ctx.root);
     let (link_index, order, infos) = (&ctx.link_index, &ctx.order, &ctx.infos);
     let mut body_of_link: HashMap<usize, (usize, Frame)> = HashMap::new();
     let mut bodies: Vec<Body> = Vec::new();
-    let mut coords: Vec<String> = super::platform::POSE.map(String::from).to_vec();
+    let pose = super::platform::pose_names(ctx.desc.options.platform);
+    let mut coords: Vec<String> = pose.iter().map(|s| s.to_string()).collect();
     bodies.push(Body {
         name: desc.links[root].name.clone(),
         parent: None,
@@ -116,7 +114,7 @@ pub(super) fn assign(
             bodies[pb].links.push(j.child.clone());
         } else {
             let b = body_number[&k];
-            if (1..=2).contains(&pb) {
+            if (1..=wheels.len()).contains(&pb) {
                 return Err(Error::invalid(
                     path,
                     Element::Joint(j.name.clone()),
@@ -137,7 +135,7 @@ pub(super) fn assign(
                     name: j.name.clone(),
                     motion,
                     // Body b >= 1 is entry b - 1 of z, after the platform pose in q.
-                    coord: super::platform::POSE.len() + b - 1,
+                    coord: pose.len() + b - 1,
                     origin: pf.then(&infos[k].origin),
                     axis: infos[k].axis,
                     limits: j.limits,

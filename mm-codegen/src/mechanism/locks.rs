@@ -211,7 +211,12 @@ pub(super) fn casters(ctx: &mut Ctx, wheels: &[usize]) {
             && !wheels.contains(&k)
             && !actuated.contains(j.name.as_str())
         {
-            infos[k].lock = Some((0.0, LockReason::Caster));
+            let reason = if desc.options.platform == crate::description::PlatformKind::Fixed {
+                LockReason::Parked
+            } else {
+                LockReason::Caster
+            };
+            infos[k].lock = Some((0.0, reason));
         }
         if infos[k].is_rigid() {
             let v = infos[k].lock.as_ref().map(|l| l.0).unwrap_or(0.0);

@@ -16,11 +16,12 @@ mod locks;
 mod platform;
 
 pub use platform::gbar;
+pub use platform::pose_names;
 mod tree;
 mod validate;
 
 use crate::actuation::{actuator_params, ActuationOptions, ActuatorParam, JointActuation};
-use crate::description::{Description, JointKind, Pose};
+use crate::description::{Description, JointKind, PlatformKind, Pose};
 use crate::error::Result;
 use nalgebra::{Matrix3, Vector3};
 use std::collections::{HashMap, HashSet};
@@ -171,6 +172,8 @@ pub enum LockReason {
     Requested,
     /// A mimic joint, locked at its value for a leader at zero.
     Mimic,
+    /// A wheel or caster of a base declared fixed (`platform.kind = "fixed"`).
+    Parked,
 }
 
 /// A joint locked at a value and merged into its parent body.
@@ -184,27 +187,52 @@ pub struct LockedJoint {
     pub reason: LockReason,
 }
 
-/// The drive-wheel geometry of the (2,0) platform, in the root frame.
+/// The platform's drive kind and wheel geometry, in the root frame.
 #[derive(Clone, Debug)]
 pub struct Platform {
-    /// The two drive-wheel joints, right wheel first.
-    pub wheels: [String; 2],
-    /// Wheel radius r.
+    /// The drive kind.
+    pub kind: PlatformKind,
+    /// The wheel joints in z order: the two drive wheels of a (2,0) platform (right wheel
+    /// first), the three wheels of a (3,0) one; none for a fixed base.
+    pub wheels: Vec<String>,
+    /// Wheel radius r (0 for a fixed base).
     pub radius: f64,
     /// Wheel centres (joint origins) in the root frame.
-    pub centres: [Vector3<f64>; 2],
+    pub centres: Vec<Vector3<f64>>,
     /// Unit wheel axes (joints' own positive sense) in the root frame.
-    pub axes: [Vector3<f64>; 2],
-    /// Distance between the wheel centres (twice the half track b).
+    pub axes: Vec<Vector3<f64>>,
+    /// Each wheel's roller angle gamma (0 for the drive wheels of a (2,0) platform).
+    pub roller_angles: Vec<f64>,
+    /// The largest distance between two wheel centres (twice the half track b on a (2,0)
+    /// platform).
     pub track: f64,
-    /// Root-frame velocity `(v_x, v_y, omega)` per unit wheel rate: column i belongs to eta_i.
-    pub velocity_map: [[f64; 2]; 3],
-    /// The three rolling constraints in the root frame, rows over
-    /// `(v_x, v_y, omega, phi_1 dot, phi_2 dot)`: the rolling rows of both wheels and one lateral
-    /// row.
-    pub constraint_rows: [[f64; 5]; 3],
-    /// The axle midpoint in the root frame (the unicycle point of the kinematic controller).
-    pub axle_midpoint: Vector3<f64>,
+    /// Root-frame velocity `(v_x, v_y, omega)` per unit wheel rate: entry i belongs to eta_i.
+    pub velocity_map: Vec<[f64; 3]>,
+    /// The rolling constraints in the root frame, rows over `(v_x, v_y, omega, phidot_1, ...)`:
+    /// on a (2,0) platform the rolling rows of both wheels and one lateral row, on a (3,0) one
+    /// each wheel's no-slip row along its roller axis.
+    pub constraint_rows: Vec<Vec<f64>>,
+    /// The point the kinematic law tracks, in the root frame: the axle midpoint (the unicycle
+    /// point) of a (2,0) platform, the centroid of the wheel centres of a (3,0) one.
+    pub tracked_point: Vector3<f64>,
+}
+
+impl Platform {
+    /// The platform of a fixed base: no wheels.
+    pub(crate) fn fixed() -> Platform {
+        Platform {
+            kind: PlatformKind::Fixed,
+            wheels: vec![],
+            radius: 0.0,
+            centres: vec![],
+            axes: vec![],
+            roller_angles: vec![],
+            track: 0.0,
+            velocity_map: vec![],
+            constraint_rows: vec![],
+            tracked_point: Vector3::zeros(),
+        }
+    }
 }
 
 /// A validated mechanism: bodies, coordinates and platform.
@@ -216,8 +244,8 @@ pub struct Mechanism {
     pub source: PathBuf,
     /// The root link.
     pub root_link: String,
-    /// Bodies: 0 is the platform, 1 and 2 the drive wheels, then the manipulator bodies in
-    /// coordinate order (body `k >= 1` is moved by coordinate `k + 2`).
+    /// Bodies: 0 is the platform, then the wheels, then the manipulator bodies in coordinate
+    /// order (body `k >= 1` is moved by coordinate `k - 1` after the pose).
     pub bodies: Vec<Body>,
     /// Names of the generalized coordinates q.
     pub coords: Vec<String>,
@@ -236,6 +264,11 @@ impl Mechanism {
     /// Number of generalized coordinates N.
     pub fn n(&self) -> usize {
         self.coords.len()
+    }
+
+    /// Entries of the platform pose at the start of q: 3 (x, y, theta), 0 for a fixed base.
+    pub fn pose_len(&self) -> usize {
+        pose_names(self.platform.kind).len()
     }
 
     /// Size m + p of z: one rate per body after the platform (the wheels, then the
@@ -263,7 +296,7 @@ impl Mechanism {
     /// The actuator parameters (friction and armature), in the order they follow the inertial
     /// parameters: joint by joint in z order, each joint's enabled terms in order.
     pub fn actuator_params(&self) -> Vec<ActuatorParam> {
-        actuator_params(self.n() - 3, self.actuation.terms)
+        actuator_params(self.nz(), self.actuation.terms)
     }
 
     /// The description's value of an actuator parameter.
@@ -290,7 +323,7 @@ impl Mechanism {
     /// without limits.
     pub fn position_limits(&self) -> Vec<[f64; 2]> {
         let free = [f64::NEG_INFINITY, f64::INFINITY];
-        let mut v = vec![free; platform::POSE.len()];
+        let mut v = vec![free; self.pose_len()];
         v.extend(
             self.bodies[1..]
                 .iter()
@@ -306,13 +339,13 @@ impl Mechanism {
 
     /// Names of z = (eta, qdot_r): the drive-wheel and manipulator joint names.
     pub fn z_names(&self) -> Vec<String> {
-        self.coords[platform::POSE.len()..].to_vec()
+        self.coords[self.pose_len()..].to_vec()
     }
 
     /// The unit of each coordinate of q: `m` for x, y and prismatic joints, `rad` for theta
     /// and revolute joints (the velocities in z are in the same unit per second).
     pub fn q_units(&self) -> Vec<&'static str> {
-        let mut u = platform::POSE_UNITS.to_vec();
+        let mut u = platform::pose_units(self.platform.kind).to_vec();
         u.extend(
             self.bodies
                 .iter()
@@ -433,12 +466,12 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
     locks::requested(&mut ctx)?;
     locks::mimic(&mut ctx)?;
     ctx.actuated = locks::actuated(desc, &ctx.joint_index)?;
-    let wheels = platform::drive_wheels(&ctx)?;
+    let wheels = platform::wheels(&ctx)?;
     locks::casters(&mut ctx, &wheels);
-    let (mut bodies, coords, body_of_link) = bodies::assign(&ctx, wheels)?;
+    let (mut bodies, coords, body_of_link) = bodies::assign(&ctx, &wheels)?;
     let mut warnings = bodies::masses(&ctx, &mut bodies, &body_of_link, bad_links)?;
     warnings.extend(actuators::check(desc, &bodies)?);
-    let platform = platform::geometry(&ctx, wheels)?;
+    let platform = platform::geometry(&ctx, &wheels)?;
     let locked = ctx
         .order
         .iter()

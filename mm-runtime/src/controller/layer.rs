@@ -1,15 +1,16 @@
-//! The kinematic layer every controller shares: the desired trajectories, Lee-Lee-Teng's eta_r
+//! The kinematic layer every controller shares: the desired trajectories, the platform's eta_r
 //! with its time derivative along the measured motion (by dual numbers), the arm's reference
-//! `qdot_ref = qdot_rd - Lambda e`, and e_z.
+//! `qdot_ref = qdot_rd - Lambda e`, and e_z. eta_r comes from Lee-Lee-Teng's law on a (2,0)
+//! platform and from the holonomic pose-tracking law on a (3,0) one; a fixed base has none.
 
 use super::linalg::mat_vec;
 use super::Fault;
-use crate::kinematic::{lee_lee_teng, LltGains, Unicycle};
+use crate::kinematic::{lee_lee_teng, Holonomic, LltGains, Unicycle};
 use crate::real::Dual64;
 use crate::trajectory::{
     arm_state_into, constraint_violation, desired_platform, ArmTrajectory, PlatformTrajectory,
 };
-use crate::{PlatformGeometry, RobotModel};
+use crate::{PlatformGeometry, PlatformKind, RobotModel, MAX_WHEELS};
 
 /// Relative tolerance on the lateral velocity of a desired trajectory (constraint (20)).
 pub const NONHOLONOMIC_TOLERANCE: f64 = 1e-6;
@@ -17,33 +18,54 @@ pub const NONHOLONOMIC_TOLERANCE: f64 = 1e-6;
 /// Smallest |alpha| of the kinematic law accepted (the gain bounds keep it near 1).
 pub const MIN_ALPHA: f64 = 1e-3;
 
-/// Lee-Lee-Teng's gains and the platform's unicycle geometry.
+/// The platform's kinematic law, by drive kind.
+#[derive(Clone, Copy, Debug)]
+pub enum PlatformLaw {
+    /// (2,0): Lee-Lee-Teng's law on the unicycle point.
+    Unicycle(Unicycle),
+    /// (3,0): the holonomic pose-tracking law ([`Holonomic`]), gains k0 (position) and k1
+    /// (heading).
+    Holonomic(Holonomic),
+    /// A fixed base: no platform reference.
+    Fixed,
+}
+
+/// The kinematic gains and the platform's law.
 #[derive(Clone, Copy, Debug)]
 pub struct KinematicLayer {
-    /// The kinematic gains.
+    /// The kinematic gains (all of them on a (2,0) platform; k0 and k1 on a (3,0) one).
     pub llt: LltGains,
-    /// The unicycle geometry of the platform.
-    pub unicycle: Unicycle,
+    /// The platform's law and geometry.
+    pub law: PlatformLaw,
 }
 
 impl KinematicLayer {
     /// The gains and geometry into a settings hash.
     pub(crate) fn hash(&self, h: u64) -> u64 {
         let g = &self.llt;
-        let u = &self.unicycle;
         let h = super::hash_floats(h, &[g.k0, g.k1, g.eps, g.gamma, g.t0, g.delta]);
-        let h = super::hash_floats(h, &u.midpoint);
-        let h = super::hash_floats(h, &[u.heading_offset]);
-        super::hash_floats(super::hash_floats(h, &u.vw_of_eta), &u.eta_of_vw)
+        match &self.law {
+            PlatformLaw::Unicycle(u) => {
+                let h = super::hash_floats(h, &u.midpoint);
+                let h = super::hash_floats(h, &[u.heading_offset]);
+                super::hash_floats(super::hash_floats(h, &u.vw_of_eta), &u.eta_of_vw)
+            }
+            PlatformLaw::Holonomic(o) => {
+                super::hash_floats(super::hash_floats(h, &o.point), &o.eta_of_twist)
+            }
+            PlatformLaw::Fixed => super::hash_floats(h, &[f64::NAN]),
+        }
     }
 
-    /// Checks the gains and derives the unicycle from the platform geometry.
+    /// Checks the gains and derives the law from the platform geometry.
     pub fn new(llt: LltGains, platform: &PlatformGeometry) -> Result<Self, Fault> {
         llt.validate()?;
-        Ok(KinematicLayer {
-            llt,
-            unicycle: Unicycle::new(platform)?,
-        })
+        let law = match platform.kind {
+            PlatformKind::Differential => PlatformLaw::Unicycle(Unicycle::new(platform)?),
+            PlatformKind::Omnidirectional => PlatformLaw::Holonomic(Holonomic::new(platform)?),
+            PlatformKind::Fixed => PlatformLaw::Fixed,
+        };
+        Ok(KinematicLayer { llt, law })
     }
 }
 
@@ -105,38 +127,57 @@ pub(crate) struct PlatformRef {
 }
 
 impl KinematicLayer {
-    /// eta_r and d(eta_r)/dt along the motion `qdot`, with the platform errors.
+    /// eta_r and d(eta_r)/dt along the motion `qdot` (the first m entries), with the platform
+    /// errors.
     fn eta_r<T: PlatformTrajectory>(
         &self,
         platform: &T,
         t: f64,
         q: &[f64],
         qdot: &[f64],
-    ) -> Result<([f64; 2], [f64; 2], PlatformRef), Fault> {
+    ) -> Result<([f64; MAX_WHEELS], [f64; MAX_WHEELS], PlatformRef), Fault> {
         let td = Dual64::new(t, 1.0);
-        let root = [
-            Dual64::new(q[0], qdot[0]),
-            Dual64::new(q[1], qdot[1]),
-            Dual64::new(q[2], qdot[2]),
-        ];
-        let pose = self.unicycle.pose(root);
-        let des = desired_platform(platform, td);
-        let lateral = constraint_violation(platform, t);
-        if libm::fabs(lateral) > NONHOLONOMIC_TOLERANCE * libm::fabs(des.v.re).max(1.0)
-            || !lateral.is_finite()
-        {
-            return Err(Fault::Nonholonomic { t, lateral });
-        }
-        let out = lee_lee_teng(&self.llt, td, pose, &des);
-        if out.alpha.re.is_nan() || libm::fabs(out.alpha.re) <= MIN_ALPHA {
-            return Err(Fault::Alpha {
-                t,
-                alpha: out.alpha.re,
-            });
-        }
-        let eta = self.unicycle.eta(out.v_r, out.w_r);
-        for (index, value) in [eta[0].re, eta[1].re, eta[0].eps, eta[1].eps]
-            .into_iter()
+        let zero = Dual64::new(0.0, 0.0);
+        let (pose, eta) = match &self.law {
+            PlatformLaw::Fixed => return Ok(Default::default()),
+            PlatformLaw::Unicycle(u) => {
+                let root = [
+                    Dual64::new(q[0], qdot[0]),
+                    Dual64::new(q[1], qdot[1]),
+                    Dual64::new(q[2], qdot[2]),
+                ];
+                let pose = u.pose(root);
+                let des = desired_platform(platform, td);
+                let lateral = constraint_violation(platform, t);
+                if libm::fabs(lateral) > NONHOLONOMIC_TOLERANCE * libm::fabs(des.v.re).max(1.0)
+                    || !lateral.is_finite()
+                {
+                    return Err(Fault::Nonholonomic { t, lateral });
+                }
+                let out = lee_lee_teng(&self.llt, td, pose, &des);
+                if out.alpha.re.is_nan() || libm::fabs(out.alpha.re) <= MIN_ALPHA {
+                    return Err(Fault::Alpha {
+                        t,
+                        alpha: out.alpha.re,
+                    });
+                }
+                let [e0, e1] = u.eta(out.v_r, out.w_r);
+                (pose, [e0, e1, zero])
+            }
+            PlatformLaw::Holonomic(h) => {
+                let root = [
+                    Dual64::new(q[0], qdot[0]),
+                    Dual64::new(q[1], qdot[1]),
+                    Dual64::new(q[2], qdot[2]),
+                ];
+                let des = desired_platform(platform, td);
+                (h.pose(root), h.eta(self.llt.k0, self.llt.k1, root, &des))
+            }
+        };
+        for (index, value) in eta
+            .iter()
+            .map(|e| e.re)
+            .chain(eta.iter().map(|e| e.eps))
             .enumerate()
         {
             if !value.is_finite() {
@@ -148,16 +189,17 @@ impl KinematicLayer {
                 });
             }
         }
+        let des = platform.pose(t);
         let r = PlatformRef {
             pose: [pose[0].re, pose[1].re, pose[2].re],
-            desired: [des.x.re, des.y.re, des.theta.re],
+            desired: des,
             error: [
-                des.x.re - pose[0].re,
-                des.y.re - pose[1].re,
-                des.theta.re - pose[2].re,
+                des[0] - pose[0].re,
+                des[1] - pose[1].re,
+                des[2] - pose[2].re,
             ],
         };
-        Ok(([eta[0].re, eta[1].re], [eta[0].eps, eta[1].eps], r))
+        Ok((eta.map(|e| e.re), eta.map(|e| e.eps), r))
     }
 
     /// The reference at `(t, q, z)`: z_d, dz_d/dt, e_z and e into `w`, with Gbar(q) and
@@ -191,13 +233,13 @@ impl KinematicLayer {
             w.e_z[arm_z.clone()].copy_from_slice(&w.zd[arm_z.clone()]);
             mat_vec(w.gbar, n, nz, w.e_z, w.qdot);
             let (eta, _, _) = self.eta_r(platform, t, q, w.qdot)?;
-            w.e_z[wheels.clone()].copy_from_slice(&eta);
+            w.e_z[wheels.clone()].copy_from_slice(&eta[..lay.wheels]);
         }
         let zv: &[f64] = z.unwrap_or(w.e_z);
         mat_vec(w.gbar, n, nz, zv, w.qdot);
         let (eta, eta_dot, r) = self.eta_r(platform, t, q, w.qdot)?;
-        w.zd[wheels.clone()].copy_from_slice(&eta);
-        w.zd_dot[wheels].copy_from_slice(&eta_dot);
+        w.zd[wheels.clone()].copy_from_slice(&eta[..lay.wheels]);
+        w.zd_dot[wheels].copy_from_slice(&eta_dot[..lay.wheels]);
         for (i, &rate) in lay.arm_rates(zv).iter().enumerate() {
             let edot = rate - w.qad[i];
             w.zd_dot[arm_z.start + i] = w.qadd[i] - lambda[i] * edot;

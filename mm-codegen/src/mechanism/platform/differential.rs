@@ -1,11 +1,9 @@
 //! The (2,0) platform: two coaxial drive wheels on the root link (named in the description or
 //! detected from the geometry), the wheel radius, and the rolling constraints and velocity map.
 
-use super::super::{clean, rpy_matrix, Ctx, Frame, LockReason, Platform, MAX_WHEEL_CANDIDATES};
-use crate::description::JointKind;
+use super::super::{clean, Ctx, Frame, LockReason, Platform, MAX_WHEEL_CANDIDATES};
+use crate::description::{JointKind, PlatformKind};
 use crate::error::{Element, Error, Result};
-use crate::expr::{Graph, Id};
-use crate::mechanism::Mechanism;
 use nalgebra::{Matrix3, Vector3};
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
@@ -35,42 +33,23 @@ pub(crate) fn drive_wheels(ctx: &Ctx) -> Result<[usize; 2]> {
 }
 
 /// The wheels the description names, checked.
-fn named(ctx: &Ctx, names: &[String; 2], poses: &HashMap<usize, Frame>) -> Result<[usize; 2]> {
-    let (desc, path, root) = (ctx.desc, ctx.path, ctx.root);
-    let (joint_index, infos) = (&ctx.joint_index, &ctx.infos);
-    let on_platform = |k: usize, poses: &HashMap<usize, Frame>| ctx.on_platform(k, poses);
+fn named(ctx: &Ctx, list: &[String], poses: &HashMap<usize, Frame>) -> Result<[usize; 2]> {
+    let Ok(names) = <&[String; 2]>::try_from(list) else {
+        return Err(Error::invalid(
+            ctx.path,
+            Element::DriveWheelList,
+            format!(
+                "names {} joint(s); a differential platform has two drive wheels, right wheel first",
+                list.len()
+            ),
+        ));
+    };
+    let path = ctx.path;
     let world_axis = |k: usize, poses: &HashMap<usize, Frame>| ctx.world_axis(k, poses);
-    let mut ks = [0usize; 2];
-    for (i, n) in names.iter().enumerate() {
-        let el = Element::DriveWheel(n.clone());
-        let Some(&k) = joint_index.get(n.as_str()) else {
-            return Err(Error::invalid(path, el, "no joint of that name"));
-        };
-        if infos[k].kind != JointKind::Continuous && infos[k].kind != JointKind::Revolute {
-            return Err(Error::invalid(
-                path,
-                el,
-                format!(
-                    "is a {} joint; a drive wheel must be continuous",
-                    infos[k].kind.name()
-                ),
-            ));
-        }
-        if infos[k].lock.is_some() {
-            return Err(Error::invalid(path, el, "is locked"));
-        }
-        if !on_platform(k, poses) {
-            return Err(Error::invalid(
-                path,
-                el,
-                format!(
-                    "its parent link '{}' is not rigidly attached to the root link '{}'",
-                    desc.joints[k].parent, desc.links[root].name
-                ),
-            ));
-        }
-        ks[i] = k;
-    }
+    let ks = [
+        super::named_wheel(ctx, &names[0], poses)?,
+        super::named_wheel(ctx, &names[1], poses)?,
+    ];
     if ks[0] == ks[1] {
         return Err(Error::invalid(
             path,
@@ -287,69 +266,15 @@ fn no_pair_detail(
 /// The platform's geometry: the wheel radius (the description's, or the wheels' collision
 /// cylinders along their axes) and the rolling constraints of the wheels `wheels`.
 pub(crate) fn geometry(ctx: &Ctx, wheels: [usize; 2]) -> Result<Platform> {
-    let (desc, path) = (ctx.desc, ctx.path);
-    let (link_index, infos) = (&ctx.link_index, &ctx.infos);
     let poses = ctx.platform_poses();
     let (c1, a1) = ctx.world_axis(wheels[0], &poses);
     let (c2, a2) = ctx.world_axis(wheels[1], &poses);
     let wheel_names = [
-        desc.joints[wheels[0]].name.clone(),
-        desc.joints[wheels[1]].name.clone(),
+        ctx.desc.joints[wheels[0]].name.clone(),
+        ctx.desc.joints[wheels[1]].name.clone(),
     ];
-    let radius = match desc.options.wheel_radius {
-        Some(r) => {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(Error::invalid(
-                    path,
-                    "platform.wheel_radius",
-                    format!("must be positive and finite, got {r}"),
-                ));
-            }
-            r
-        }
-        None => {
-            let mut radii = [0.0; 2];
-            for (i, &k) in wheels.iter().enumerate() {
-                let j = &desc.joints[k];
-                let link = &desc.links[link_index[j.child.as_str()]];
-                let cyl = link.cylinders.iter().find(|c| {
-                    let axis = rpy_matrix(c.origin.rpy) * Vector3::z();
-                    axis.cross(&infos[k].axis).norm() < 1e-6
-                });
-                let Some(cyl) = cyl else {
-                    return Err(Error::invalid(
-                        path,
-                        Element::Link(link.name.clone()),
-                        format!(
-                            "drive wheel '{}' has no collision cylinder along its axis to take the radius from; set platform.wheel_radius in a JSON description",
-                            j.name
-                        ),
-                    ));
-                };
-                if cyl.radius.is_nan() || cyl.radius <= 0.0 {
-                    return Err(Error::invalid(
-                        path,
-                        Element::Link(link.name.clone()),
-                        format!("wheel radius must be positive, got {}", cyl.radius),
-                    ));
-                }
-                radii[i] = cyl.radius;
-            }
-            if (radii[0] - radii[1]).abs() > 1e-9 * radii[0].max(radii[1]) {
-                return Err(Error::invalid(
-                    path,
-                    Element::DriveWheels(wheel_names.clone()),
-                    format!(
-                        "unequal wheel radii {} and {}; set platform.wheel_radius to override",
-                        radii[0], radii[1]
-                    ),
-                ));
-            }
-            radii[0]
-        }
-    };
-    let platform = platform_geometry(path, wheel_names, radius, [c1, c2], [a1, a2])?;
-    Ok(platform)
+    let radius = super::wheel_radius(ctx, &wheels)?;
+    platform_geometry(ctx.path, wheel_names, radius, [c1, c2], [a1, a2])
 }
 
 /// Rolling without slip from the wheel geometry.
@@ -401,47 +326,21 @@ fn platform_geometry(
             "the drive-wheel geometry is not finite (numbers too large)",
         ));
     }
-    let mut velocity_map = [[0.0; 2]; 3];
-    for (r, row) in velocity_map.iter_mut().enumerate() {
-        for (i, v) in row.iter_mut().enumerate() {
-            // Column i: right-hand side -rows[.][3 + i].
-            *v = clean(-(inv[(r, i)] * rows[i][3 + i]));
-        }
-    }
+    // Column i: right-hand side -rows[.][3 + i].
+    let velocity_map = (0..2)
+        .map(|i| std::array::from_fn(|r| clean(-(inv[(r, i)] * rows[i][3 + i]))))
+        .collect();
     let track = (centres[1] - centres[0]).norm();
     Ok(Platform {
-        wheels,
+        kind: PlatformKind::Differential,
+        wheels: wheels.to_vec(),
         radius,
-        centres,
-        axes,
+        centres: centres.to_vec(),
+        axes: axes.to_vec(),
+        roller_angles: vec![0.0; 2],
         track,
         velocity_map,
-        constraint_rows: rows,
-        axle_midpoint: (centres[0] + centres[1]) / 2.0,
+        constraint_rows: rows.iter().map(|r| r.to_vec()).collect(),
+        tracked_point: (centres[0] + centres[1]) / 2.0,
     })
-}
-
-/// The symbolic velocity map Gbar(q) (N x (m+p), row-major) of a mechanism: qdot = Gbar z.
-///
-/// The platform rows rotate the root-frame velocity map of the wheel geometry by theta:
-/// `(xdot, ydot) = Rot(Z, theta) (v_x, v_y)`, `thetadot = omega`; the wheel and manipulator rows
-/// are the identity.
-pub fn gbar(g: &mut Graph, mech: &Mechanism) -> Vec<Id> {
-    let n = mech.n();
-    let nz = mech.nz();
-    let th = g.sym(2);
-    let c = g.cos(th);
-    let s = g.sin(th);
-    let mut out = vec![g.num(0.0); n * nz];
-    let s_map = mech.platform.velocity_map;
-    for i in 0..2 {
-        let (vx, vy, w) = (s_map[0][i], s_map[1][i], s_map[2][i]);
-        out[i] = g.linear(0.0, [(c, vx), (s, -vy)]);
-        out[nz + i] = g.linear(0.0, [(s, vx), (c, vy)]);
-        out[2 * nz + i] = g.num(w);
-    }
-    for k in 0..nz {
-        out[mech.q_of_z(k) * nz + k] = g.num(1.0);
-    }
-    out
 }

@@ -1,0 +1,217 @@
+//! The (3,0) platform: three omnidirectional wheels on the root link (named in the description
+//! or detected), each with a roller angle, their radius, and the rolling constraints and
+//! velocity map.
+//!
+//! A wheel with rollers (an omni or Swedish wheel) keeps one no-slip condition: its contact
+//! point does not slide along the axis of the roller in contact, which makes the angle gamma with
+//! the wheel's rolling direction (0 for an omni wheel, +-pi/4 for a mecanum wheel). The rollers
+//! turn freely, so they are not coordinates.
+
+use super::super::{clean, Ctx, Platform};
+use crate::description::{JointKind, PlatformKind};
+use crate::error::{Element, Error, Result};
+use nalgebra::{Matrix3, Vector3};
+
+/// The number of wheels of a (3,0) platform.
+const WHEELS: usize = 3;
+
+/// Smallest |cos gamma| accepted: a roller along the wheel axis leaves the wheel free to spin.
+const MIN_COS_GAMMA: f64 = 1e-3;
+
+/// The wheels, in z order: those the description names, or the three continuous joints with
+/// horizontal axes on the platform (in the description's depth-first order).
+pub(crate) fn wheels(ctx: &Ctx) -> Result<Vec<usize>> {
+    let poses = ctx.platform_poses();
+    let horizontal = |k: usize| ctx.world_axis(k, &poses).1.z.abs() < 1e-6;
+    let names = |ks: &[usize]| -> String {
+        ks.iter()
+            .map(|&k| format!("'{}'", ctx.desc.joints[k].name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let ks: Vec<usize> = match &ctx.desc.options.drive_wheels {
+        Some(list) => {
+            if list.len() != WHEELS {
+                return Err(Error::invalid(
+                    ctx.path,
+                    Element::DriveWheelList,
+                    format!(
+                        "names {} joint(s); an omnidirectional platform has {WHEELS} wheels",
+                        list.len()
+                    ),
+                ));
+            }
+            let mut ks = Vec::with_capacity(WHEELS);
+            for n in list {
+                let k = super::named_wheel(ctx, n, &poses)?;
+                if ks.contains(&k) {
+                    return Err(Error::invalid(
+                        ctx.path,
+                        Element::DriveWheelList,
+                        format!("names joint '{n}' twice"),
+                    ));
+                }
+                if !horizontal(k) {
+                    return Err(Error::invalid(
+                        ctx.path,
+                        Element::DriveWheel(n.clone()),
+                        "wheel axis is not horizontal",
+                    ));
+                }
+                ks.push(k);
+            }
+            ks
+        }
+        None => {
+            let ks: Vec<usize> = ctx
+                .order
+                .iter()
+                .copied()
+                .filter(|&k| {
+                    ctx.infos[k].kind == JointKind::Continuous
+                        && ctx.infos[k].lock.is_none()
+                        && ctx.on_platform(k, &poses)
+                        && !ctx.actuated.contains(ctx.desc.joints[k].name.as_str())
+                        && horizontal(k)
+                })
+                .collect();
+            if ks.len() != WHEELS {
+                return Err(Error::invalid(
+                    ctx.path,
+                    Element::Platform,
+                    format!(
+                        "an omnidirectional platform has {WHEELS} wheels, but {} continuous joints with horizontal axes are attached to the root link '{}'{}{}; name the wheels in platform.drive_wheels",
+                        ks.len(),
+                        ctx.desc.links[ctx.root].name,
+                        if ks.is_empty() { "" } else { ": " },
+                        names(&ks)
+                    ),
+                ));
+            }
+            ks
+        }
+    };
+    Ok(ks)
+}
+
+/// Each wheel's roller angle from `platform.roller_angles`: every wheel has one, every entry
+/// names a wheel, and |gamma| < pi/2.
+fn roller_angles(ctx: &Ctx, wheels: &[usize]) -> Result<Vec<f64>> {
+    let given = &ctx.desc.options.roller_angles;
+    let wheel_names: Vec<&str> = wheels
+        .iter()
+        .map(|&k| ctx.desc.joints[k].name.as_str())
+        .collect();
+    for (n, _) in given {
+        if !wheel_names.contains(&n.as_str()) {
+            return Err(Error::invalid(
+                ctx.path,
+                "platform.roller_angles",
+                format!(
+                    "'{n}' is not a wheel of the platform (the wheels are '{}')",
+                    wheel_names.join("', '")
+                ),
+            ));
+        }
+    }
+    wheel_names
+        .iter()
+        .map(|&n| {
+            let Some(&(_, g)) = given.iter().find(|(k, _)| k == n) else {
+                return Err(Error::invalid(
+                    ctx.path,
+                    Element::DriveWheel(n.to_string()),
+                    format!(
+                        "has no roller angle: set platform.roller_angles.{n} (radians; 0 for an omni wheel, 0.7853981633974483 or -0.7853981633974483 for a mecanum wheel)"
+                    ),
+                ));
+            };
+            if !g.is_finite() || g.cos().abs() < MIN_COS_GAMMA {
+                return Err(Error::invalid(
+                    ctx.path,
+                    Element::Field(format!("platform.roller_angles.{n}")),
+                    format!(
+                        "{g}: must be finite and strictly between -pi/2 and pi/2 (a roller along the wheel axis does not roll)"
+                    ),
+                ));
+            }
+            Ok(g)
+        })
+        .collect()
+}
+
+/// The platform's geometry: the radius, the roller angles, the rolling constraints and the
+/// velocity map.
+///
+/// Wheel i, with centre c_i and axis a_i in the root frame, rolls along n_i = a_i x e_z; its
+/// roller in contact has the axis d_i = cos(gamma_i) n_i + sin(gamma_i) a_i. The wheel's
+/// material point at the contact moves with `v + omega e_z x c_i - r phidot_i n_i`, and its
+/// component along d_i must vanish (the roller turns freely about d_i):
+/// `d_i . v + (d_i . (e_z x c_i)) omega - r cos(gamma_i) phidot_i = 0`. The three rows give
+/// phidot = J (v_x, v_y, omega); the velocity map is J^-1.
+pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
+    let poses = ctx.platform_poses();
+    let radius = super::wheel_radius(ctx, wheels)?;
+    let gammas = roller_angles(ctx, wheels)?;
+    let ez = Vector3::z();
+    let (mut centres, mut axes, mut rows) = (vec![], vec![], vec![]);
+    let mut jac = Matrix3::zeros();
+    for (i, (&k, &gamma)) in wheels.iter().zip(&gammas).enumerate() {
+        let (c, a) = ctx.world_axis(k, &poses);
+        let n = a.cross(&ez).normalize();
+        let d = n * gamma.cos() + a * gamma.sin();
+        let lever = d.dot(&ez.cross(&c));
+        let mut row = vec![d.x, d.y, lever, 0.0, 0.0, 0.0];
+        row[3 + i] = -radius * gamma.cos();
+        for col in 0..3 {
+            jac[(i, col)] = row[col] / (radius * gamma.cos());
+        }
+        rows.push(row);
+        centres.push(c);
+        axes.push(a);
+    }
+    let scale = jac.abs().max();
+    let singular = Error::invalid(
+        ctx.path,
+        Element::Platform,
+        "the rolling constraints of the wheels are degenerate: their rollers' directions do not determine the platform's motion (v_x, v_y, omega)",
+    );
+    if !(jac.determinant().abs() > 1e-9 * scale * scale * scale) {
+        return Err(singular);
+    }
+    let Some(inv) = jac.try_inverse() else {
+        return Err(singular);
+    };
+    if inv.iter().chain(jac.iter()).any(|x| !x.is_finite()) {
+        return Err(Error::invalid(
+            ctx.path,
+            Element::Platform,
+            "the wheel geometry is not finite (numbers too large)",
+        ));
+    }
+    let velocity_map = (0..WHEELS)
+        .map(|i| std::array::from_fn(|r| clean(inv[(r, i)])))
+        .collect();
+    let mut track = 0.0f64;
+    for a in &centres {
+        for b in &centres {
+            track = track.max((a - b).norm());
+        }
+    }
+    let tracked_point = centres.iter().sum::<Vector3<f64>>() / WHEELS as f64;
+    Ok(Platform {
+        kind: PlatformKind::Omnidirectional,
+        wheels: wheels
+            .iter()
+            .map(|&k| ctx.desc.joints[k].name.clone())
+            .collect(),
+        radius,
+        centres,
+        axes,
+        roller_angles: gammas,
+        track,
+        velocity_map,
+        constraint_rows: rows,
+        tracked_point,
+    })
+}
