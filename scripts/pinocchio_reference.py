@@ -47,6 +47,12 @@ ROBOTS = [
     # (as Pinocchio parses them), offsets and armatures from the JSON's "actuators" block.
     ("tiago_friction", "robots/tiago_no_hand.urdf", "robots/tiago_friction.json",
      ["wheel_right_joint", "wheel_left_joint"]),
+    # (3,0) platforms: three wheels with rollers, the roller angles from the JSON's
+    # "platform.roller_angles" (omni wheels, then Swedish wheels at three different angles).
+    ("omni_3_0", "robots/omni_3_0.urdf", "robots/omni_3_0.json",
+     ["wheel_a_joint", "wheel_b_joint", "wheel_c_joint"]),
+    ("omni_3_0_swedish", "robots/omni_3_0.urdf", "robots/omni_3_0_swedish.json",
+     ["wheel_a_joint", "wheel_b_joint", "wheel_c_joint"]),
 ]
 # Friction and actuator terms, in the project's parameter order, with their parameter suffixes.
 ACTUATOR_TERMS = [("viscous", "fv"), ("coulomb", "fc"), ("offset", "fo"), ("armature", "Ia")]
@@ -176,8 +182,11 @@ class Robot:
             reference_config(full, [full.getJointId(n) for n in override_locked]))
         stage1.gravity = full.gravity
 
-        # 2. drive wheels: continuous joints whose parent is the root body, horizontal and
-        #    collinear axes (geometry from Pinocchio at the root pose = identity)
+        # 2. drive wheels: continuous joints whose parent is the root body, horizontal axes;
+        #    (2,0): two, collinear; (3,0): three, each with a roller angle (geometry from
+        #    Pinocchio at the root pose = identity)
+        platform = overrides.get("platform", {})
+        self.kind = platform.get("kind", "differential")
         d1 = stage1.createData()
         q1 = pin.neutral(stage1)
         pin.computeJointJacobians(stage1, d1, q1)
@@ -190,11 +199,19 @@ class Robot:
                 axis = J[3:, jm.idx_v].copy()
                 if abs(axis[2]) < 1e-9:
                     candidates.append((stage1.names[jid], d1.oMi[jid].translation.copy(), axis))
-        assert len(candidates) == 2, [c[0] for c in candidates]
-        (n_a, c_a, a_a), (n_b, c_b, a_b) = candidates
-        assert np.linalg.norm(np.cross(a_a, a_b)) < 1e-9, "wheel axes not parallel"
-        assert np.linalg.norm(np.cross(c_b - c_a, a_a)) < 1e-9, "wheel axes not collinear"
-        wheels = sorted(candidates, key=lambda c: c[1][1])  # right = smaller y in the root frame
+        if self.kind == "omnidirectional":
+            assert len(candidates) == 3, [c[0] for c in candidates]
+            order = platform.get("drive_wheels", [c[0] for c in candidates])
+            wheels = [next(c for c in candidates if c[0] == n) for n in order]
+            self.rollers = [float(platform["roller_angles"][n]) for n in order]
+        else:
+            assert self.kind == "differential", self.kind
+            assert len(candidates) == 2, [c[0] for c in candidates]
+            (n_a, c_a, a_a), (n_b, c_b, a_b) = candidates
+            assert np.linalg.norm(np.cross(a_a, a_b)) < 1e-9, "wheel axes not parallel"
+            assert np.linalg.norm(np.cross(c_b - c_a, a_a)) < 1e-9, "wheel axes not collinear"
+            wheels = sorted(candidates, key=lambda c: c[1][1])  # right = smaller y in root frame
+            self.rollers = [0.0, 0.0]
         self.wheels = [w[0] for w in wheels]
         assert self.wheels == expected_wheels, self.wheels
         if "platform" in overrides and "drive_wheels" in overrides["platform"]:
@@ -225,7 +242,7 @@ class Robot:
             self.r = float(overrides["platform"]["wheel_radius"])
         else:
             radii = [self.urdf.collision_cylinder_radius(l) for l in wheel_links]
-            assert abs(radii[0] - radii[1]) < 1e-12, radii
+            assert max(radii) - min(radii) < 1e-12, radii
             self.r = radii[0]
 
         # coordinates: x, y, theta, wheels, manipulator joints in URDF document order
@@ -235,7 +252,7 @@ class Robot:
         self.q_names = ["x", "y", "theta"] + self.wheels + self.manip
         self.z_names = self.wheels + self.manip
         self.N = len(self.q_names)
-        self.m = 2
+        self.m = len(self.wheels)
         self.p = len(self.manip)
         self.nz = self.m + self.p
         assert model.nv == self.N
@@ -419,52 +436,74 @@ class Robot:
         return np.einsum("ijk,k->ij", Gam, v)
 
     # ---------------- nonholonomic kinematics ----------------
-    def constraint_rows(self, q):
+    def contact_jacobians(self, q):
         """Velocity of each wheel's material point at its contact (centre - r e_z), in world
-        axes: rows (x, y, z) per wheel, columns in our ordering."""
+        axes: one 3 x N block (rows x, y, z) per wheel, columns in our ordering, and each wheel's
+        world axis."""
         qp = self.to_pin(q)
         pin.computeJointJacobians(self.model, self.data, qp)
-        rows = []
+        out = []
         for w in self.wheels:
-            J = pin.getJointJacobian(self.model, self.data, self.model.getJointId(w),
+            jid = self.model.getJointId(w)
+            J = pin.getJointJacobian(self.model, self.data, jid,
                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             # v_contact = v_centre + omega x (-r e_z) = v_centre + r e_z x omega
             A = J[:3, :] + self.r * EZ_CROSS @ J[3:, :]
-            rows.append(A[:, self.perm])
-        return np.vstack(rows)
+            axis = J[3:, self.model.joints[jid].idx_v].copy()
+            out.append((A[:, self.perm], axis))
+        return out
+
+    def no_slip_directions(self, axis, gamma):
+        """The world directions along which a wheel's contact point must not slide: both
+        horizontal ones for a plain wheel ((2,0)); for a wheel with rollers, only the axis of the
+        roller in contact, d = cos(gamma) n + sin(gamma) a with n = a x e_z."""
+        if self.kind == "differential":
+            return [np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])]
+        n = np.cross(axis, np.array([0.0, 0.0, 1.0]))
+        n /= np.linalg.norm(n)
+        return [math.cos(gamma) * n + math.sin(gamma) * axis]
+
+    def constraint_rows(self, q):
+        """The no-slip rows A(q) (A qdot = 0), columns in our ordering."""
+        rows = []
+        for (A, axis), gamma in zip(self.contact_jacobians(q), self.rollers):
+            assert np.max(np.abs(A[2, :])) < 1e-12, "vertical contact velocity not zero"
+            rows.extend(d @ A for d in self.no_slip_directions(axis, gamma))
+        return np.array(rows)
 
     def G_numeric(self, q):
         A = self.constraint_rows(q)
-        assert np.max(np.abs(A[[2, 5], :])) < 1e-12, "vertical contact velocity not zero"
-        A = A[[0, 1, 3, 4], :]
+        m = self.m
         sv = np.linalg.svd(A, compute_uv=False)
-        assert sv[2] > 1e-6 * sv[0] and sv[3] < 1e-12 * sv[0], ("rank of A is not 3", sv)
-        assert np.max(np.abs(A[:, 5:])) < 1e-12, "manipulator joints enter the constraint"
-        Ab, Aw = A[:, :3], A[:, 3:5]
+        assert sv[2] > 1e-6 * sv[0] and np.all(sv[3:] < 1e-12 * sv[0]), ("rank of A is not 3", sv)
+        assert np.max(np.abs(A[:, 3 + m:])) < 1e-12, "manipulator joints enter the constraint"
+        Ab, Aw = A[:, :3], A[:, 3:3 + m]
         Gb = -np.linalg.lstsq(Ab, Aw, rcond=None)[0]
         assert rel_err(Ab @ Gb, -Aw) < TOL_ROUNDOFF
-        return np.vstack([Gb, np.eye(2)])
+        return np.vstack([Gb, np.eye(m)])
 
     def G(self, q):
         th = q[2]
         R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
-        return np.vstack([R @ self.K[:2, :], self.K[2:3, :], np.eye(2)])
+        return np.vstack([R @ self.K[:2, :], self.K[2:3, :], np.eye(self.m)])
 
     def dG_dt(self, q, qdot):
         """dG/dt = sum_k dG/dq_k qdot_k = theta_dot * [Rz'(theta) K_xy; 0; 0]."""
         th = q[2]
         dR = np.array([[-math.sin(th), -math.cos(th)], [math.cos(th), -math.sin(th)]])
-        return np.vstack([qdot[2] * dR @ self.K[:2, :], np.zeros((3, 2))])
+        return np.vstack([qdot[2] * dR @ self.K[:2, :], np.zeros((1 + self.m, self.m))])
 
     def Gbar(self, q):
+        m = self.m
         Gb = np.zeros((self.N, self.nz))
-        Gb[:5, :2] = self.G(q)
-        Gb[5:, 2:] = np.eye(self.p)
+        Gb[:3 + m, :m] = self.G(q)
+        Gb[3 + m:, m:] = np.eye(self.p)
         return Gb
 
     def dGbar_dt(self, q, qdot):
+        m = self.m
         D = np.zeros((self.N, self.nz))
-        D[:5, :2] = self.dG_dt(q, qdot)
+        D[:3 + m, :m] = self.dG_dt(q, qdot)
         return D
 
     def Bmat(self):
@@ -481,9 +520,10 @@ def sample_states(robot):
         q = np.zeros(robot.N)
         q[0:2] = rng.uniform(-2.0, 2.0, 2)
         q[2] = rng.uniform(-math.pi, math.pi)
-        q[3:5] = rng.uniform(-math.pi, math.pi, 2)
+        m = robot.m
+        q[3:3 + m] = rng.uniform(-math.pi, math.pi, m)
         for i, (lo, hi) in enumerate(robot.ranges):
-            q[5 + i] = rng.uniform(lo, hi)
+            q[3 + m + i] = rng.uniform(lo, hi)
         z = rng.uniform(-1.0, 1.0, robot.nz)
         zd = rng.uniform(-1.0, 1.0, robot.nz)
         zd_dot = rng.uniform(-1.0, 1.0, robot.nz)
@@ -506,20 +546,25 @@ def evaluate(robot, q, z, zd, zd_dot, res):
 
     # --- nonholonomic kinematics checks
     worst("G analytic vs from Jacobians", rel_err(robot.G(q), robot.G_numeric(q)))
-    worst("A(q) G(q)", float(np.max(np.abs(robot.constraint_rows(q)[:, :5] @ robot.G(q)))))
-    # contact point velocity from Pinocchio's forward kinematics (independent of the Jacobian)
+    m = robot.m
+    worst("A(q) G(q)", float(np.max(np.abs(robot.constraint_rows(q)[:, :3 + m] @ robot.G(q)))))
+    # contact point velocity from Pinocchio's forward kinematics (independent of the Jacobian),
+    # along the directions it must not slide in
     pin.forwardKinematics(robot.model, robot.data, robot.to_pin(q), robot.to_pin_v(qdot))
     vc = 0.0
-    for w in robot.wheels:
+    axes = [ax for _, ax in robot.contact_jacobians(q)]
+    for w, gamma, ax in zip(robot.wheels, robot.rollers, axes):
         jid = robot.model.getJointId(w)
         vel = pin.getVelocity(robot.model, robot.data, jid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         vcont = vel.linear + np.cross(vel.angular, np.array([0.0, 0.0, -robot.r]))
-        vc = max(vc, float(np.max(np.abs(vcont))))
+        vc = max(vc, abs(float(vcont[2])))
+        for d in robot.no_slip_directions(ax, gamma):
+            vc = max(vc, abs(float(d @ vcont)))
     worst("contact velocity |v_c|", vc)
     dG_fd = richardson(lambda t: robot.Gbar(q + t * qdot), 0.05, 4)
     worst("dGbar/dt analytic vs FD", rel_err(dGbar, dG_fd))
     dGn_fd = richardson(lambda t: robot.G_numeric(q + t * qdot), 0.05, 4)
-    worst("dG/dt analytic vs FD of Jacobian G", rel_err(dGbar[:5, :2], dGn_fd))
+    worst("dG/dt analytic vs FD of Jacobian G", rel_err(dGbar[:3 + m, :m], dGn_fd))
 
     # --- full dynamics
     M = robot.M(q)
@@ -637,8 +682,10 @@ def run_robot(spec, out_dir):
     failed = [k for k, tol in ASSERTED.items() if not res[k] <= tol]
 
     print("== %s (%s)" % (robot.name, robot.urdf_rel))
-    print("   N = %d, m+p = %d (m = 2, p = %d), P = %d, r = %g, mass = %g kg, states = %d"
-          % (robot.N, robot.nz, robot.p, robot.P, robot.r, robot.total_mass, len(states)))
+    print("   %s: N = %d, m+p = %d (m = %d, p = %d), P = %d, r = %g, mass = %g kg, states = %d"
+          % (robot.kind, robot.N, robot.nz, robot.m, robot.p, robot.P, robot.r, robot.total_mass,
+             len(states)))
+    print("   roller angles: %s" % robot.rollers)
     print("   q_names: %s" % ", ".join(robot.q_names))
     print("   locked:  %s" % (", ".join(robot.locked) or "-"))
     print("   bodies:  %s" % ", ".join(robot.param_names[i][:-2] for i in range(0, robot.P_inertial, 10)))
@@ -658,6 +705,8 @@ def run_robot(spec, out_dir):
         "param_names": robot.param_names,
         "param_values": robot.param_values.tolist(),
         "wheel_radius": robot.r,
+        "platform": robot.kind,
+        "roller_angles": robot.rollers,
         "locked_joints": robot.locked,
         "states": [{"q": q.tolist(), "z": z.tolist(), "zd": zd.tolist(), "zd_dot": zdd.tolist()}
                    for (q, z, zd, zdd) in states],

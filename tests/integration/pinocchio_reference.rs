@@ -1,8 +1,9 @@
 //! The generated model against independent Pinocchio computations.
 //!
 //! The fixtures under tests/fixtures/pinocchio/ are written by scripts/pinocchio_reference.py
-//! (Pinocchio: M by CRBA, Christoffel C, RNEA-checked regressor, G from the wheel geometry, and
-//! for tiago_friction the friction forces and the armature in M). This
+//! (Pinocchio: M by CRBA, Christoffel C, RNEA-checked regressor, G from the wheel geometry (the
+//! no-slip directions of each wheel's contact point, along the roller axis for the (3,0)
+//! platforms), and for tiago_friction the friction forces and the armature in M). This
 //! test needs no Python: it loads each fixture, evaluates our model at the same states and
 //! compares every quantity, matching coordinates and parameters by name.
 
@@ -78,7 +79,7 @@ fn check(fixture: &str, description: &str) {
     let fx: Value = serde_json::from_str(&text).unwrap();
     let model = load_model(root().join(description)).unwrap();
     let m = &model.mechanism;
-    let (n, nz) = (m.n(), m.n() - 3);
+    let (n, nz) = (m.n(), m.nz());
     let qp = permutation(&m.coords, &strings(&fx["q_names"]), "q");
     let zp = permutation(&m.z_names(), &strings(&fx["z_names"]), "z");
     let pp = permutation(&model.param_names, &strings(&fx["param_names"]), "params");
@@ -92,6 +93,8 @@ fn check(fixture: &str, description: &str) {
         );
     }
     assert!((m.platform.radius - fx["wheel_radius"].as_f64().unwrap()).abs() < 1e-12);
+    assert_eq!(fx["platform"].as_str(), Some(m.platform.kind.name()));
+    assert_eq!(floats(&fx["roller_angles"]), m.platform.roller_angles);
 
     let eval = model.evaluator(ParamSet::Standard);
     // The recursive forms (what the emitted code computes for larger robots), checked against
@@ -243,4 +246,16 @@ fn tiago_with_friction_and_armature_matches_pinocchio() {
     // Damping and friction from the URDF's <dynamics> (Pinocchio's parser), offsets and
     // armatures from the JSON's actuators block (Pinocchio's CRBA and RNEA add the armature).
     check("tiago_friction.json", "robots/tiago_friction.json");
+}
+
+#[test]
+fn omni_3_0_matches_pinocchio() {
+    // (3,0): three omni wheels (roller angle 0), the kind and angles from the JSON.
+    check("omni_3_0.json", "robots/omni_3_0.json");
+}
+
+#[test]
+fn omni_3_0_with_swedish_wheels_matches_pinocchio() {
+    // (3,0) with roller angles pi/4, -0.3 and 0.5: G changes, the bodies do not.
+    check("omni_3_0_swedish.json", "robots/omni_3_0_swedish.json");
 }

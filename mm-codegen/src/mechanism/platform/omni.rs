@@ -198,7 +198,7 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
             track = track.max((a - b).norm());
         }
     }
-    let tracked_point = centres.iter().sum::<Vector3<f64>>() / WHEELS as f64;
+    let tracked_point = (centres.iter().sum::<Vector3<f64>>() / WHEELS as f64).map(clean);
     Ok(Platform {
         kind: PlatformKind::Omnidirectional,
         wheels: wheels
