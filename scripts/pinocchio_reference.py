@@ -53,6 +53,9 @@ ROBOTS = [
      ["wheel_a_joint", "wheel_b_joint", "wheel_c_joint"]),
     ("omni_3_0_swedish", "robots/omni_3_0.urdf", "robots/omni_3_0_swedish.json",
      ["wheel_a_joint", "wheel_b_joint", "wheel_c_joint"]),
+    # A fixed base: rtr_2_0 parked, its wheels and caster locked ("platform.kind": "fixed").
+    # The root joint stays in the Pinocchio model with zero velocity; q and z are the arm's.
+    ("rtr_parked", "robots/rtr_2_0.urdf", "robots/rtr_parked.json", []),
 ]
 # Friction and actuator terms, in the project's parameter order, with their parameter suffixes.
 ACTUATOR_TERMS = [("viscous", "fv"), ("coulomb", "fc"), ("offset", "fo"), ("armature", "Ia")]
@@ -199,7 +202,11 @@ class Robot:
                 axis = J[3:, jm.idx_v].copy()
                 if abs(axis[2]) < 1e-9:
                     candidates.append((stage1.names[jid], d1.oMi[jid].translation.copy(), axis))
-        if self.kind == "omnidirectional":
+        if self.kind == "fixed":
+            candidates = []
+            wheels = []
+            self.rollers = []
+        elif self.kind == "omnidirectional":
             assert len(candidates) == 3, [c[0] for c in candidates]
             order = platform.get("drive_wheels", [c[0] for c in candidates])
             wheels = [next(c for c in candidates if c[0] == n) for n in order]
@@ -238,7 +245,9 @@ class Robot:
 
         # wheel radius
         wheel_links = [self.urdf.joints[w]["child"] for w in self.wheels]
-        if "platform" in overrides and "wheel_radius" in overrides["platform"]:
+        if self.kind == "fixed":
+            self.r = 0.0
+        elif "platform" in overrides and "wheel_radius" in overrides["platform"]:
             self.r = float(overrides["platform"]["wheel_radius"])
         else:
             radii = [self.urdf.collision_cylinder_radius(l) for l in wheel_links]
@@ -318,7 +327,10 @@ class Robot:
         # (u_x, u_y) is the root-origin velocity in the root frame.  Derived from Pinocchio's
         # Jacobians at theta = 0 by the general routine G_numeric; the theta dependence of G
         # is the planar rotation of the (x, y) rows (checked below by finite differences).
-        self.K = self.G_numeric(np.zeros(self.N))[:3, :].copy()
+        if self.kind == "fixed":
+            self.K = np.zeros((3, 0))
+        else:
+            self.K = self.G_numeric(np.zeros(self.N))[:3, :].copy()
 
     def setup_actuators(self, block):
         """Friction and actuator parameters of the actuated joints (z order, each joint's enabled
@@ -518,8 +530,9 @@ def sample_states(robot):
     states = []
     for _ in range(N_RANDOM_STATES):
         q = np.zeros(robot.N)
-        q[0:2] = rng.uniform(-2.0, 2.0, 2)
-        q[2] = rng.uniform(-math.pi, math.pi)
+        if robot.kind != "fixed":  # a fixed base stays at the origin
+            q[0:2] = rng.uniform(-2.0, 2.0, 2)
+            q[2] = rng.uniform(-math.pi, math.pi)
         m = robot.m
         q[3:3 + m] = rng.uniform(-math.pi, math.pi, m)
         for i, (lo, hi) in enumerate(robot.ranges):
@@ -544,9 +557,11 @@ def evaluate(robot, q, z, zd, zd_dot, res):
     qdot = Gbar @ z
     dGbar = robot.dGbar_dt(q, qdot)
 
-    # --- nonholonomic kinematics checks
-    worst("G analytic vs from Jacobians", rel_err(robot.G(q), robot.G_numeric(q)))
+    # --- nonholonomic kinematics checks (none on a fixed base)
     m = robot.m
+    if m == 0:
+        return evaluate_reduced(robot, q, z, zd, zd_dot, res, Gbar, qdot, dGbar)
+    worst("G analytic vs from Jacobians", rel_err(robot.G(q), robot.G_numeric(q)))
     worst("A(q) G(q)", float(np.max(np.abs(robot.constraint_rows(q)[:, :3 + m] @ robot.G(q)))))
     # contact point velocity from Pinocchio's forward kinematics (independent of the Jacobian),
     # along the directions it must not slide in
@@ -565,6 +580,15 @@ def evaluate(robot, q, z, zd, zd_dot, res):
     worst("dGbar/dt analytic vs FD", rel_err(dGbar, dG_fd))
     dGn_fd = richardson(lambda t: robot.G_numeric(q + t * qdot), 0.05, 4)
     worst("dG/dt analytic vs FD of Jacobian G", rel_err(dGbar[:3 + m, :m], dGn_fd))
+    return evaluate_reduced(robot, q, z, zd, zd_dot, res, Gbar, qdot, dGbar)
+
+
+def evaluate_reduced(robot, q, z, zd, zd_dot, res, Gbar, qdot, dGbar):
+    """The full and reduced dynamics at one state (after the kinematic checks)."""
+    def worst(key, val):
+        res[key] = max(res.get(key, 0.0), val)
+
+    N = robot.N
 
     # --- full dynamics
     M = robot.M(q)
@@ -617,8 +641,10 @@ def evaluate(robot, q, z, zd, zd_dot, res):
     robot.model.armature[:] = arm
     worst("CRBA armature", rel_err(M - M0, np.diag(arm[robot.perm])))
 
+    # A fixed base's q is the arm's: the root joint's rows go (its velocity is zero).
+    rows = slice(3, None) if robot.kind == "fixed" else slice(None)
     ev = {
-        "G": Gbar[:, :].tolist(),  # Gbar = blockdiag(G, I_p), N x (m+p)
+        "G": Gbar[rows, :].tolist(),  # Gbar = blockdiag(G, I_p), N x (m+p)
         "Q_star": Q.tolist(),
         "C_star": Cs.tolist(),
         "D_star": Ds.tolist(),
@@ -652,6 +678,12 @@ ASSERTED = {
 }
 
 
+# The checks of the rolling constraints, which a fixed base does not have.
+ASSERTED_KINEMATIC = ("G analytic vs from Jacobians", "A(q) G(q)", "contact velocity |v_c|",
+                      "dGbar/dt analytic vs FD",
+                      "dG/dt analytic vs FD of Jacobian G")
+
+
 def write_fixture(path, obj):
     """JSON with one top-level key per line and one state / evaluation per line."""
     with open(path, "w") as f:
@@ -679,7 +711,11 @@ def run_robot(spec, out_dir):
     states = sample_states(robot)
     res = {}
     evals = [evaluate(robot, *s, res) for s in states]
-    failed = [k for k, tol in ASSERTED.items() if not res[k] <= tol]
+    # A fixed base has no rolling constraints: the kinematic checks do not apply to it.
+    kinematic = ASSERTED_KINEMATIC if robot.kind == "fixed" else ()
+    missing = [k for k in ASSERTED if k not in res and k not in kinematic]
+    assert not missing, "checks not run for %s: %s" % (robot.name, missing)
+    failed = [k for k, tol in ASSERTED.items() if k in res and not res[k] <= tol]
 
     print("== %s (%s)" % (robot.name, robot.urdf_rel))
     print("   %s: N = %d, m+p = %d (m = %d, p = %d), P = %d, r = %g, mass = %g kg, states = %d"
@@ -692,6 +728,9 @@ def run_robot(spec, out_dir):
     print("   K (body-frame [u_x; u_y; theta_dot] per wheel rate): %s"
           % np.array2string(robot.K, precision=6).replace("\n", ""))
     for k, tol in ASSERTED.items():
+        if k not in res:
+            print("   %-38s n/a (no wheels)" % k)
+            continue
         print("   %-38s %.3e  (tol %.0e)%s" % (k, res[k], tol, "  FAIL" if k in failed else ""))
     assert not failed, "self-checks failed for %s: %s" % (robot.name, failed)
 
@@ -700,7 +739,7 @@ def run_robot(spec, out_dir):
         "source": robot.urdf_rel,
         "generator": "scripts/pinocchio_reference.py",
         "pinocchio_version": pin.__version__,
-        "q_names": robot.q_names,
+        "q_names": robot.q_names[3:] if robot.kind == "fixed" else robot.q_names,
         "z_names": robot.z_names,
         "param_names": robot.param_names,
         "param_values": robot.param_values.tolist(),
@@ -708,7 +747,8 @@ def run_robot(spec, out_dir):
         "platform": robot.kind,
         "roller_angles": robot.rollers,
         "locked_joints": robot.locked,
-        "states": [{"q": q.tolist(), "z": z.tolist(), "zd": zd.tolist(), "zd_dot": zdd.tolist()}
+        "states": [{"q": (q[3:] if robot.kind == "fixed" else q).tolist(), "z": z.tolist(),
+                    "zd": zd.tolist(), "zd_dot": zdd.tolist()}
                    for (q, z, zd, zdd) in states],
         "evaluations": evals,
     }

@@ -226,13 +226,14 @@ pub enum ArmSpec {
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct InitialSpec {
-    /// Root pose (x, y, theta).
-    pub root_pose: [f64; 3],
+    /// Root pose (x, y, theta); absent for a fixed base.
+    #[serde(default)]
+    pub root_pose: Vec<f64>,
     /// Manipulator joint positions.
     pub arm: Vec<f64>,
-    /// Initial wheel rates.
+    /// Initial wheel rates, one per wheel (absent: at rest).
     #[serde(default)]
-    pub eta: [f64; 2],
+    pub eta: Vec<f64>,
 }
 
 /// Lee-Lee-Teng gains (defaults: k0 = k1 = 2, eps = 0.2, gamma = 0, t0 = 0, delta = 1e-6).
@@ -705,7 +706,7 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
     };
     let k = &s.kinematic;
     let study = CircleStudy {
-        root_pose0: s.initial.root_pose,
+        root_pose0: s.initial.root_pose.clone(),
         arm0: s.initial.arm.clone(),
         llt: LltGains {
             k0: k.k0,
@@ -719,7 +720,7 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         k0_wheels: s.dynamic.k0_wheels,
         k0_arm: s.dynamic.k0_arm,
         k0: s.dynamic.k0.clone(),
-        eta0: s.initial.eta,
+        eta0: s.initial.eta.clone(),
         gamma: s.dynamic.gamma,
         params,
         guess_factor: s.dynamic.guess_factor,

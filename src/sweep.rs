@@ -215,7 +215,7 @@ pub struct Drawn {
     /// a_hat(0) = guess_factor * a.
     pub guess_factor: f64,
     /// Initial root pose.
-    pub root_pose0: [f64; 3],
+    pub root_pose0: Vec<f64>,
     /// Initial arm posture.
     pub arm0: Vec<f64>,
     /// (q_std, z_std) drawn; applied only with sampled-data control.
@@ -352,12 +352,17 @@ impl Rng {
 pub fn draw(spec: &SweepSpec, base: &CircleStudy, seed: u64) -> Drawn {
     let mut r = Rng(seed);
     let guess_factor = r.uniform(spec.guess_factor[0], spec.guess_factor[1]);
-    let p = base.root_pose0;
-    let root_pose0 = [
-        p[0] + r.sym(spec.position_offset),
-        p[1] + r.sym(spec.position_offset),
-        p[2] + r.sym(spec.heading_offset),
-    ];
+    let p = &base.root_pose0;
+    // x, y, then theta (a fixed base has no pose and draws nothing for it).
+    let root_pose0 = if p.is_empty() {
+        vec![]
+    } else {
+        vec![
+            p[0] + r.sym(spec.position_offset),
+            p[1] + r.sym(spec.position_offset),
+            p[2] + r.sym(spec.heading_offset),
+        ]
+    };
     let arm0 = base
         .arm0
         .iter()
@@ -470,7 +475,7 @@ where
     let drawn = draw(&h.spec, &plan.study, seed);
     let mut study = plan.study.clone();
     study.guess_factor = drawn.guess_factor;
-    study.root_pose0 = drawn.root_pose0;
+    study.root_pose0 = drawn.root_pose0.clone();
     study.arm0 = drawn.arm0.clone();
     study.noise = if h.noise_applied && drawn.noise.iter().any(|v| *v > 0.0) {
         Some(Noise {

@@ -593,9 +593,13 @@ impl Model {
 /// Random inputs `[q, z, zd, zd_dot, e_z]`: joints inside their limits, velocities in [-1, 1].
 pub fn random_inputs(mech: &Mechanism, layout: Layout, rng: &mut SplitMix) -> Vec<f64> {
     let mut v = Vec::with_capacity(layout.len());
-    v.push(rng.uniform(-2.0, 2.0));
-    v.push(rng.uniform(-2.0, 2.0));
-    for b in &mech.bodies {
+    // x and y, then theta (the platform body) and the joints; a fixed base has no pose.
+    let fixed = mech.pose_len() == 0;
+    if !fixed {
+        v.push(rng.uniform(-2.0, 2.0));
+        v.push(rng.uniform(-2.0, 2.0));
+    }
+    for b in &mech.bodies[usize::from(fixed)..] {
         let (lo, hi) = match b.joint.as_ref().and_then(|j| j.limits) {
             Some([lo, hi]) if lo.is_finite() && hi.is_finite() && hi > lo => (lo, hi),
             _ => (-std::f64::consts::PI, std::f64::consts::PI),

@@ -292,7 +292,11 @@ impl Inspection {
                 s,
                 "  {} [{}] links: {}",
                 b.name,
-                b.joint.as_deref().unwrap_or("x, y, theta"),
+                b.joint.as_deref().unwrap_or(if self.platform == "fixed" {
+                    "fixed"
+                } else {
+                    "x, y, theta"
+                }),
                 b.links.join(", ")
             );
         }

@@ -10,7 +10,7 @@ use crate::control::{Algorithm, Sample};
 use crate::plot::{Figure, Panel, Series};
 use crate::sim::RunLog;
 use crate::study::{series, CircleStudy};
-use crate::{ParamSet, RobotModel};
+use crate::{ParamSet, PlatformKind, RobotModel};
 use std::path::Path;
 
 /// Length of the linear transient panels, s.
@@ -20,10 +20,10 @@ pub const TRANSIENT_SECONDS: f64 = 20.0;
 /// final values are in `summary.json`).
 pub const GAIN_SECONDS: f64 = 40.0;
 
-/// The paper's label of a run in Figures 2-4.
-pub fn paper_label(log: &RunLog) -> String {
+/// The paper's label of a run in Figures 2-4, for a platform kind.
+pub fn paper_label(log: &RunLog, kind: PlatformKind) -> String {
     match log.algorithm {
-        Some(a) if log.name == a.name() => a.label().into(),
+        Some(a) if log.name == a.name() => a.label_for(kind).into(),
         _ => log.name.clone(),
     }
 }
@@ -42,6 +42,7 @@ pub fn write_figures<M: RobotModel>(
     out: &Path,
 ) -> Result<(), String> {
     let runs = paper_runs(logs);
+    let kind = model.platform().kind;
     if !runs.is_empty() {
         for (fig, idx, file, sym, unit) in [
             (2, 0, "fig2_e_x.png", "e_x", "m"),
@@ -52,7 +53,7 @@ pub fn write_figures<M: RobotModel>(
                 .iter()
                 .map(|l| series(l, |s| s.platform_error[idx]))
                 .collect();
-            let labels: Vec<String> = runs.iter().map(|l| paper_label(l)).collect();
+            let labels: Vec<String> = runs.iter().map(|l| paper_label(l, kind)).collect();
             error_figure(
                 &out.join(file),
                 &format!("Figure {fig}: {sym}"),
@@ -83,7 +84,7 @@ pub fn write_figures<M: RobotModel>(
         Figure::column(vec![p]).save(&out.join("lyapunov.png"))?;
         gain_figure(model, &adaptive, &out.join("gains.png"))?;
     }
-    path_figure(&runs, &out.join("path.png"))
+    path_figure(&runs, kind, &out.join("path.png"))
 }
 
 /// Panels of one error: each run on linear axes over the transient, then |error| of all runs
@@ -271,7 +272,7 @@ fn parameter_figure<M: RobotModel>(
 /// Length of the x-y path figure, s: long enough to show the convergence onto the path.
 pub const PATH_SECONDS: f64 = 12.0;
 
-fn path_figure(runs: &[&RunLog], path: &Path) -> Result<(), String> {
+fn path_figure(runs: &[&RunLog], kind: PlatformKind, path: &Path) -> Result<(), String> {
     let early = |s: &&Sample| s.t <= PATH_SECONDS;
     let desired: Vec<(f64, f64)> = runs
         .first()
@@ -295,7 +296,13 @@ fn path_figure(runs: &[&RunLog], path: &Path) -> Result<(), String> {
         .collect();
     data.push(desired);
     let mut p = Panel::new(
-        format!("x-y path of the unicycle point (axle midpoint), first {PATH_SECONDS} s"),
+        format!(
+            "x-y path of the {}, first {PATH_SECONDS} s",
+            match kind {
+                PlatformKind::Omnidirectional => "tracked point (centroid of the wheel centres)",
+                _ => "unicycle point (axle midpoint)",
+            }
+        ),
         "x [m]",
         "y [m]",
     );
@@ -303,7 +310,7 @@ fn path_figure(runs: &[&RunLog], path: &Path) -> Result<(), String> {
     p = p.with(Series::new("desired", &data[runs.len()], 7));
     for (i, l) in runs.iter().enumerate() {
         // Later runs dashed, so that coinciding paths (b and c) both show.
-        let s = Series::new(paper_label(l), &data[i], i);
+        let s = Series::new(paper_label(l, kind), &data[i], i);
         p = p.with(if i > 0 { s.dashed() } else { s });
     }
     Figure {

@@ -21,8 +21,8 @@ use std::path::Path;
 /// Everything a study run needs besides the model and the trajectories.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CircleStudy {
-    /// Initial root pose (x, y, theta) of the platform.
-    pub root_pose0: [f64; 3],
+    /// Initial root pose (x, y, theta) of the platform (empty for a fixed base).
+    pub root_pose0: Vec<f64>,
     /// Initial manipulator joint positions.
     pub arm0: Vec<f64>,
     /// Kinematic gains.
@@ -36,8 +36,9 @@ pub struct CircleStudy {
     /// K(0) per entry of z, instead of `k0_wheels` and `k0_arm` (for robots whose joints differ
     /// by orders of magnitude in inertia, where one K would make the loop stiff or slow).
     pub k0: Option<Vec<f64>>,
-    /// Initial wheel rates eta(0) (the manipulator starts at rest).
-    pub eta0: [f64; 2],
+    /// Initial wheel rates eta(0), one per wheel (empty: at rest; the manipulator starts at
+    /// rest).
+    pub eta0: Vec<f64>,
     /// Gamma (one value for every parameter).
     pub gamma: f64,
     /// The parameter set of the adaptive law.
@@ -136,7 +137,7 @@ impl CircleStudy {
             // The desired unicycle point starts at (0, -10) heading 0. The root frame starts at
             // (-0.8, -10.4), turned by -0.3 rad; the tracked axle midpoint, 0.3 m ahead of it,
             // starts at (-0.513, -10.489): 0.513 m behind and 0.489 m outside the desired point.
-            root_pose0: [-0.8, -10.4, -0.3],
+            root_pose0: vec![-0.8, -10.4, -0.3],
             // Desired (pi/2, 1, pi/2); start at (pi/2 - 0.5, 0.7, pi/2 + 0.5).
             arm0: vec![
                 std::f64::consts::FRAC_PI_2 - 0.5,
@@ -157,7 +158,7 @@ impl CircleStudy {
             k0: None,
             // Rolling at the desired speed, v = 10 m/s and w = 1 rad/s: with r = 2 and b = 1,
             // eta = ((v + w) / 2, (v - w) / 2).
-            eta0: [5.5, 4.5],
+            eta0: vec![5.5, 4.5],
             // Gamma = 1: with 0.2 the errors still swing by 1e-3 after 300 s.
             gamma: 1.0,
             params: ParamSet::Base,
@@ -284,7 +285,21 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     };
     let mut q0 = vec![0.0; d.n];
     let lay = d.layout;
+    if study.root_pose0.len() != lay.pose {
+        return Err(format!(
+            "the initial root pose has {} entries, the model's platform pose {}",
+            study.root_pose0.len(),
+            lay.pose
+        ));
+    }
     q0[lay.pose_q()].copy_from_slice(&study.root_pose0);
+    if !study.eta0.is_empty() && study.eta0.len() != lay.wheels {
+        return Err(format!(
+            "the initial wheel rates have {} entries, the model's platform {} wheels",
+            study.eta0.len(),
+            lay.wheels
+        ));
+    }
     if study.arm0.len() != lay.arm {
         return Err(format!(
             "the initial arm posture has {} joints, the model {}",
@@ -294,7 +309,9 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     }
     q0[lay.arm_q()].copy_from_slice(&study.arm0);
     let mut z0 = vec![0.0; d.nz];
-    z0[lay.wheels_z()].copy_from_slice(&study.eta0);
+    if !study.eta0.is_empty() {
+        z0[lay.wheels_z()].copy_from_slice(&study.eta0);
+    }
     let limits = if study.limits {
         Limits::of_model(model)
     } else {

@@ -1,7 +1,7 @@
 //! The code `robot_model!` emits equals the generator's evaluator, to 1e-12 relative, at random
 //! states and random parameter vectors, for rtr_2_0 and a public 15-coordinate robot.
 
-use crate::support::{root, Rtr20, RtrFriction, Tiago};
+use crate::support::{root, Omni30, Rtr20, RtrFriction, Tiago};
 use mm_codegen::model::{random_inputs, SplitMix};
 use mm_codegen::{load_model, ParamSet};
 use mm_runtime::RobotModel;
@@ -151,6 +151,14 @@ fn rtr_2_0_emitted_equals_evaluator() {
 #[test]
 fn rtr_2_0_with_friction_and_armature_emitted_equals_evaluator() {
     check(&RtrFriction, "robots/rtr_2_0_friction.json");
+}
+
+#[test]
+fn omni_3_0_emitted_equals_evaluator() {
+    check(&Omni30, "robots/omni_3_0.json");
+    let p = Omni30.platform();
+    assert_eq!(p.kind, mm_runtime::PlatformKind::Omnidirectional);
+    assert_eq!(Omni30.dims().layout, mm_runtime::Layout::of(p.kind, 3));
 }
 
 #[test]

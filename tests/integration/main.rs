@@ -15,6 +15,7 @@ mod identify;
 mod json_description;
 mod limits;
 mod numerical_faults;
+mod omni;
 mod pinocchio_reference;
 mod readme_results;
 mod robust_adaptation;

@@ -259,3 +259,10 @@ fn omni_3_0_with_swedish_wheels_matches_pinocchio() {
     // (3,0) with roller angles pi/4, -0.3 and 0.5: G changes, the bodies do not.
     check("omni_3_0_swedish.json", "robots/omni_3_0_swedish.json");
 }
+
+#[test]
+fn a_parked_base_matches_pinocchio() {
+    // A fixed base: rtr_2_0 with "platform.kind": "fixed"; q and z are the arm joints, the
+    // wheels and caster are locked, and the chassis's parameters have zero regressor columns.
+    check("rtr_parked.json", "robots/rtr_parked.json");
+}

@@ -76,6 +76,20 @@ impl Algorithm {
         }
     }
 
+    /// The label of a run of this algorithm in the figures of a platform kind: the kinematic
+    /// run is the holonomic law on a (3,0) platform and the arm's reference on a fixed base.
+    pub fn label_for(self, kind: crate::PlatformKind) -> &'static str {
+        match (self, kind) {
+            (Algorithm::Kinematic, crate::PlatformKind::Omnidirectional) => {
+                "c) holonomic pose tracking without the dynamics (e_z = 0)"
+            }
+            (Algorithm::Kinematic, crate::PlatformKind::Fixed) => {
+                "c) the arm's reference without the dynamics (e_z = 0)"
+            }
+            _ => self.label(),
+        }
+    }
+
     /// The label of a run of this algorithm in the results tables (README, `mm simulate`).
     pub fn table_label(self) -> &'static str {
         match self {

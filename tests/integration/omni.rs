@@ -1,0 +1,75 @@
+//! The (3,0) omnidirectional platform in closed loop: `scenarios/omni_circle.toml` (omni_3_0
+//! follows the circle with the holonomic pose-tracking law and the adaptive law of Theorem 1),
+//! the README's figures of it, and the law's error dynamics.
+
+use crate::support::{mm, root};
+
+/// The rows of `mm simulate`'s summary table: run name and its numbers.
+fn table(out: &str) -> Vec<(String, Vec<f64>)> {
+    out.lines()
+        .skip_while(|l| !l.starts_with("run "))
+        .skip(1)
+        .take_while(|l| !l.starts_with("outputs in"))
+        .map(|l| {
+            let mut w = l.split_whitespace();
+            let name = w.next().unwrap().to_string();
+            (name, w.map(|x| x.parse().unwrap()).collect())
+        })
+        .collect()
+}
+
+/// One column of a CSV log by header name.
+fn column(csv: &str, name: &str) -> Vec<f64> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == name).unwrap();
+    lines
+        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
+    let res = mm(&["simulate", "--quiet", "scenarios/omni_circle.toml"]);
+    let out = String::from_utf8_lossy(&res.stdout).to_string();
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let rows = table(&out);
+    assert_eq!(rows.len(), 3, "{out}");
+    // run, t_end, |e_x|, |e_y|, |e_theta|, max|e_arm|, max|u|
+    let worst = |run: &str| -> f64 {
+        let (_, v) = rows.iter().find(|(n, _)| n == run).unwrap();
+        v[1..5].iter().fold(0.0, |m: f64, x| m.max(*x))
+    };
+    assert!(worst("adaptive") < 2e-3, "{out}");
+    assert!(worst("exact_linearization") < 1e-9, "{out}");
+    assert!(worst("kinematic") < 1e-9, "{out}");
+    let mut block = String::from(
+        "| run | t_end [s] | \\|e_x\\| | \\|e_y\\| | \\|e_theta\\| | max \\|e_arm\\| | max \\|u\\| |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+    );
+    for (name, v) in &rows {
+        block.push_str(&format!(
+            "| {name} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.1} |\n",
+            v[0], v[1], v[2], v[3], v[4], v[5]
+        ));
+    }
+    crate::readme_results::check_block("omni", &block);
+
+    // The kinematic run follows eta_r exactly (e_z = 0), so the holonomic law's errors decay as
+    // exp(-k0 t) for the position and exp(-k1 t) for the heading (k0 = k1 = 2 in the scenario).
+    let csv = std::fs::read_to_string(root().join("target/omni-circle/kinematic.csv")).unwrap();
+    let t = column(&csv, "t");
+    for name in ["e_x", "e_y", "e_theta"] {
+        let e = column(&csv, name);
+        for (ti, ei) in t.iter().zip(&e).take_while(|(t, _)| **t <= 5.0) {
+            let want = e[0] * (-2.0 * ti).exp();
+            assert!(
+                (ei - want).abs() < 1e-7 * e[0].abs(),
+                "{name} at {ti}: {ei} vs {want}"
+            );
+        }
+    }
+}
