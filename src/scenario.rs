@@ -7,6 +7,7 @@
 //! algorithms = ["adaptive", "exact_linearization", "kinematic"]
 //!
 //! [trajectory]                           # circle | line | figure_eight | waypoints
+//!                                        # (a fixed base has none)
 //! kind = "circle"
 //! radius = 10.0
 //! rate = 1.0
@@ -16,11 +17,12 @@
 //! position = [1.5707963267948966, 1.0, 1.5707963267948966]
 //!
 //! [initial]
-//! root_pose = [-0.8, -10.4, -0.3]
+//! root_pose = [-0.8, -10.4, -0.3]       # none for a fixed base
 //! arm = [1.0707963267948966, 0.7, 2.0707963267948966]
-//! eta = [5.5, 4.5]
+//! eta = [5.5, 4.5]                       # one per wheel (3 on a (3,0) platform); default 0
 //!
-//! [kinematic]                            # Lee-Lee-Teng gains
+//! [kinematic]                            # Lee-Lee-Teng gains (the holonomic law of a (3,0)
+//!                                        # platform uses k0 and k1)
 //! k0 = 2.0
 //! k1 = 2.0
 //! eps = 0.2
@@ -86,7 +88,9 @@ pub struct Scenario {
     /// Runs with their own names and settings (`[[runs]]` tables), instead of `algorithms`.
     pub runs: Option<Vec<RunTable>>,
     /// Desired platform trajectory.
-    pub trajectory: TrajectorySpec,
+    /// The platform's desired trajectory (absent only for a fixed base).
+    #[serde(default)]
+    pub trajectory: Option<TrajectorySpec>,
     /// Desired arm trajectory.
     pub arm: ArmSpec,
     /// Initial state.
@@ -274,8 +278,8 @@ impl Default for KinematicSpec {
 pub struct DynamicSpec {
     /// Lambda.
     pub lambda: f64,
-    /// K(0) of the wheels.
-    pub k0_wheels: f64,
+    /// K(0) of the wheels (not needed for a fixed base, which has none).
+    pub k0_wheels: Option<f64>,
     /// K(0) of the arm.
     pub k0_arm: f64,
     /// K(0) per entry of z (wheels first), instead of `k0_wheels` and `k0_arm`.
@@ -379,8 +383,10 @@ pub struct Prepared {
     pub output: PathBuf,
     /// The study settings, with its runs.
     pub study: CircleStudy,
-    /// Platform trajectory.
+    /// Platform trajectory (a standing pose at the origin when the scenario gives none).
     pub trajectory: AnyTrajectory,
+    /// Whether the scenario gives a platform trajectory (a mobile platform needs one).
+    pub trajectory_given: bool,
     /// Arm trajectory.
     pub arm: AnyArm,
     /// The `[sweep]` table, if any.
@@ -494,24 +500,25 @@ fn check_all(key: &str, vs: &[f64], range: Range) -> Result<(), String> {
 fn validate(s: &Scenario) -> Result<(), String> {
     use Range::*;
     match &s.trajectory {
-        TrajectorySpec::Circle { radius, rate } => {
+        None => {}
+        Some(TrajectorySpec::Circle { radius, rate }) => {
             check("trajectory.radius", *radius, Positive)?;
             check("trajectory.rate", *rate, NonZero)?;
         }
-        TrajectorySpec::Line {
+        Some(TrajectorySpec::Line {
             start,
             heading,
             speed,
-        } => {
+        }) => {
             check_all("trajectory.start", start, Finite)?;
             check("trajectory.heading", *heading, Finite)?;
             check("trajectory.speed", *speed, Finite)?;
         }
-        TrajectorySpec::FigureEight { size, rate } => {
+        Some(TrajectorySpec::FigureEight { size, rate }) => {
             check("trajectory.size", *size, NonZero)?;
             check("trajectory.rate", *rate, NonZero)?;
         }
-        TrajectorySpec::Waypoints { times, points } => {
+        Some(TrajectorySpec::Waypoints { times, points }) => {
             check_all("trajectory.times", times, Finite)?;
             for (i, p) in points.iter().enumerate() {
                 check_all(&format!("trajectory.points[{i}]"), p, Finite)?;
@@ -549,7 +556,9 @@ fn validate(s: &Scenario) -> Result<(), String> {
     }
     let d = &s.dynamic;
     check("dynamic.lambda", d.lambda, Positive)?;
-    check("dynamic.k0_wheels", d.k0_wheels, Positive)?;
+    if let Some(k) = d.k0_wheels {
+        check("dynamic.k0_wheels", k, Positive)?;
+    }
     check("dynamic.k0_arm", d.k0_arm, Positive)?;
     if let Some(k) = &d.k0 {
         check_all("dynamic.k0", k, Positive)?;
@@ -717,7 +726,8 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
             delta: k.delta,
         },
         lambda: s.dynamic.lambda,
-        k0_wheels: s.dynamic.k0_wheels,
+        // A fixed base has no wheel entries; on a mobile one the controllers refuse K(0) = 0.
+        k0_wheels: s.dynamic.k0_wheels.unwrap_or(0.0),
         k0_arm: s.dynamic.k0_arm,
         k0: s.dynamic.k0.clone(),
         eta0: s.initial.eta.clone(),
@@ -742,21 +752,29 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         .llt
         .validate()
         .map_err(|e| here(format!("kinematic: {e}")))?;
+    let trajectory_given = s.trajectory.is_some();
     let trajectory = match s.trajectory {
-        TrajectorySpec::Circle { radius, rate } => AnyTrajectory::Circle(Circle { radius, rate }),
-        TrajectorySpec::Line {
+        None => AnyTrajectory::Line(Line {
+            start: [0.0, 0.0],
+            heading: 0.0,
+            speed: 0.0,
+        }),
+        Some(TrajectorySpec::Circle { radius, rate }) => {
+            AnyTrajectory::Circle(Circle { radius, rate })
+        }
+        Some(TrajectorySpec::Line {
             start,
             heading,
             speed,
-        } => AnyTrajectory::Line(Line {
+        }) => AnyTrajectory::Line(Line {
             start,
             heading,
             speed,
         }),
-        TrajectorySpec::FigureEight { size, rate } => {
+        Some(TrajectorySpec::FigureEight { size, rate }) => {
             AnyTrajectory::FigureEight(FigureEight { size, rate })
         }
-        TrajectorySpec::Waypoints { times, points } => AnyTrajectory::Waypoints(
+        Some(TrajectorySpec::Waypoints { times, points }) => AnyTrajectory::Waypoints(
             Waypoints::new(&times, &points).map_err(|e| here(format!("trajectory: {e}")))?,
         ),
     };
@@ -793,6 +811,7 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
             .unwrap_or_else(|| PathBuf::from("target").join(stem)),
         study,
         trajectory,
+        trajectory_given,
         arm,
         sweep: s.sweep,
         measured: s.measured,

@@ -62,6 +62,12 @@ fn run_on<M: RobotModel>(
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<(StudySummary, Vec<RunLog>), String> {
     let (traj, arm, study, out) = (&prep.trajectory, &prep.arm, &prep.study, &prep.output);
+    if !prep.trajectory_given && model.platform().kind != mm_runtime::PlatformKind::Fixed {
+        return Err(format!(
+            "{origin}: trajectory: missing; the robot's {} platform needs a desired trajectory ([trajectory] kind = \"circle\", ...)",
+            model.platform().kind.name()
+        ));
+    }
     let (summary, logs) = run_study_with(model, traj, arm, study, out, control, progress)
         .map_err(|e| format!("{origin}: {e}"))?;
     if let Some(spec) = &prep.measured {

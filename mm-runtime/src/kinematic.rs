@@ -254,7 +254,8 @@ impl Holonomic {
             .iter()
             .flatten()
             .fold(0.0f64, |a, &x| a.max(libm::fabs(x)));
-        if !(libm::fabs(det) > 1e-12 * scale * scale * scale) {
+        let floor = 1e-12 * scale * scale * scale;
+        if det.is_nan() || libm::fabs(det) <= floor {
             return Err(Fault::Platform(
                 "the wheel rates do not span the platform's twist (v_x, v_y, omega)",
             ));

@@ -17,6 +17,38 @@ const DIR: &str = "tests/fixtures/errors";
 /// (fixture file, the exact line on standard error).
 const CASES: &[(&str, &str)] = &[
     (
+        "omni_missing_roller_angle.json",
+        "error: tests/fixtures/errors/omni_missing_roller_angle.json: drive wheel 'wheel_c_joint': has no roller angle: set platform.roller_angles.wheel_c_joint (radians; 0 for an omni wheel, 0.7853981633974483 or -0.7853981633974483 for a mecanum wheel)",
+    ),
+    (
+        "omni_roller_angle_90.json",
+        "error: tests/fixtures/errors/omni_roller_angle_90.json: platform.roller_angles.wheel_a_joint: 1.5707963267948966: must be finite and strictly between -pi/2 and pi/2 (a roller along the wheel axis does not roll)",
+    ),
+    (
+        "omni_unknown_roller.json",
+        "error: tests/fixtures/errors/omni_unknown_roller.json: platform.roller_angles: 'theta1' is not a wheel of the platform (the wheels are 'wheel_a_joint', 'wheel_b_joint', 'wheel_c_joint')",
+    ),
+    (
+        "omni_two_wheels.json",
+        "error: tests/fixtures/errors/omni_two_wheels.json: platform.drive_wheels: names 2 joint(s); an omnidirectional platform has 3 wheels",
+    ),
+    (
+        "omni_unknown_kind.json",
+        "error: tests/fixtures/errors/omni_unknown_kind.json: line 1, column 103: unknown variant `mecanum`, expected one of `differential`, `omnidirectional`, `fixed`",
+    ),
+    (
+        "roller_angles_on_differential.json",
+        "error: tests/fixtures/errors/roller_angles_on_differential.json: platform.roller_angles: only an omnidirectional platform has roller angles; this one is differential",
+    ),
+    (
+        "fixed_with_drive_wheels.json",
+        "error: tests/fixtures/errors/fixed_with_drive_wheels.json: platform.drive_wheels: names 2 wheel(s), but a fixed base has none (its wheels are locked)",
+    ),
+    (
+        "omni_differential_default.json",
+        "error: tests/fixtures/errors/omni_differential_default.json: platform: no pair of coaxial drive wheels: continuous joints attached to the root link 'chassis' with horizontal axes: 'wheel_a_joint', 'wheel_b_joint', 'wheel_c_joint', no two of them coaxial (for omnidirectional wheels, set platform.kind = \"omnidirectional\" in a JSON description)",
+    ),
+    (
         "no_such_file.urdf",
         "error: tests/fixtures/errors/no_such_file.urdf: cannot read file: No such file or directory (os error 2)",
     ),
@@ -306,7 +338,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "wheels_not_coaxial.urdf",
-        "error: tests/fixtures/errors/wheels_not_coaxial.urdf: platform: no pair of coaxial drive wheels: continuous joints attached to the root link 'base_link' with horizontal axes: 'wheel_right_joint', 'wheel_left_joint', no two of them coaxial",
+        "error: tests/fixtures/errors/wheels_not_coaxial.urdf: platform: no pair of coaxial drive wheels: continuous joints attached to the root link 'base_link' with horizontal axes: 'wheel_right_joint', 'wheel_left_joint', no two of them coaxial (for omnidirectional wheels, set platform.kind = \"omnidirectional\" in a JSON description)",
     ),
     (
         "wheels_same_place.urdf",

@@ -65,6 +65,7 @@ pub(super) fn header(model: &Model, opts: &EmitOptions) -> String {
         .map(|c| c.to_string())
         .collect();
     let actuators = m.actuator_params();
+    let kind_name = format!("{:?}", pl.kind);
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -158,7 +159,7 @@ impl {ty} {{
         columns = columns.join(", "),
         r = lit(pl.radius),
         track = lit(pl.track),
-        kind = format!("{:?}", pl.kind),
+        kind = kind_name,
         kind_doc = match pl.kind {
             PlatformKind::Differential => "(2,0), two drive wheels of radius r, `track` (2 b) between their centres; the root-frame (v_x, v_y, omega) per unit rate of each wheel; the axle midpoint in the root frame (the unicycle point).",
             PlatformKind::Omnidirectional => "(3,0), three omnidirectional wheels of radius r, `track` the largest distance between their centres; the root-frame (v_x, v_y, omega) per unit rate of each wheel; the centroid of the wheel centres in the root frame (the tracked point).",

@@ -256,7 +256,7 @@ fn no_pair_detail(
         )
     } else {
         format!(
-            "continuous joints attached to the root link '{}' with horizontal axes: {}, no two of them coaxial",
+            "continuous joints attached to the root link '{}' with horizontal axes: {}, no two of them coaxial (for omnidirectional wheels, set platform.kind = \"omnidirectional\" in a JSON description)",
             desc.links[root].name,
             names(horiz)
         )

@@ -176,7 +176,8 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
         Element::Platform,
         "the rolling constraints of the wheels are degenerate: their rollers' directions do not determine the platform's motion (v_x, v_y, omega)",
     );
-    if !(jac.determinant().abs() > 1e-9 * scale * scale * scale) {
+    let det = jac.determinant();
+    if det.is_nan() || det.abs() <= 1e-9 * scale * scale * scale {
         return Err(singular);
     }
     let Some(inv) = jac.try_inverse() else {

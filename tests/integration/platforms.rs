@@ -1,6 +1,7 @@
-//! The (3,0) omnidirectional platform in closed loop: `scenarios/omni_circle.toml` (omni_3_0
-//! follows the circle with the holonomic pose-tracking law and the adaptive law of Theorem 1),
-//! the README's figures of it, and the law's error dynamics.
+//! The platform kinds beyond (2,0) in closed loop: `scenarios/omni_circle.toml` (omni_3_0, a
+//! (3,0) platform, follows the circle with the holonomic pose-tracking law and the adaptive law
+//! of Theorem 1; the README's table of it; the law's error dynamics) and
+//! `scenarios/parked_arm.toml` (a fixed base: rtr_2_0 parked, the arm alone in q and z).
 
 use crate::support::{mm, root};
 
@@ -72,4 +73,61 @@ fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
             );
         }
     }
+}
+
+#[test]
+fn a_parked_base_tracks_the_arm_with_the_same_controllers() {
+    let res = mm(&["simulate", "--quiet", "scenarios/parked_arm.toml"]);
+    let out = String::from_utf8_lossy(&res.stdout).to_string();
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let rows = table(&out);
+    assert_eq!(rows.len(), 3, "{out}");
+    for (name, v) in &rows {
+        // No platform: its errors are zero; the arm's is the tracking error.
+        assert_eq!(&v[1..4], &[0.0, 0.0, 0.0], "{name}: {out}");
+        let bound = if name == "adaptive" { 5e-3 } else { 1e-9 };
+        assert!(v[4] < bound, "{name}: {out}");
+    }
+    // The log has the arm's three joints in q and z, nothing of the platform.
+    let csv = std::fs::read_to_string(root().join("target/parked-arm/adaptive.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("q:theta1,q:theta2,q:theta3,z:theta1"),
+        "{header}"
+    );
+    assert!(
+        !header.contains("q:x") && !header.contains("wheel"),
+        "{header}"
+    );
+}
+
+#[test]
+fn a_mobile_robot_without_a_trajectory_is_an_error() {
+    let dir = crate::support::scratch("no_trajectory");
+    let text = std::fs::read_to_string(root().join("scenarios/omni_circle.toml")).unwrap();
+    let mut kept = Vec::new();
+    let mut skip = false;
+    for l in text.lines() {
+        if l.starts_with('[') {
+            skip = l == "[trajectory]";
+        }
+        if !skip {
+            kept.push(l.replace("\"../robots/", &format!("\"{}/robots/", root().display())));
+        }
+    }
+    let path = dir.join("s.toml");
+    std::fs::write(&path, kept.join("\n")).unwrap();
+    let res = mm(&["simulate", "--quiet", path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(!res.status.success());
+    assert!(
+        err.contains(
+            "trajectory: missing; the robot's omnidirectional platform needs a desired trajectory"
+        ),
+        "{err}"
+    );
 }
