@@ -213,6 +213,13 @@ pub fn animation(
     if !(64..=2000).contains(&o.size) {
         return Err(format!("--size = {}: must be 64 to 2000 pixels", o.size));
     }
+    if mech.platform.kind != mm_codegen::PlatformKind::Differential {
+        return Err(format!(
+            "{}: the animation draws (2,0) platforms only; this robot's platform is {}",
+            mech.source.display(),
+            mech.platform.kind.name()
+        ));
+    }
     let t = csv.col("t", csv_path)?;
     let (xd, yd) = (csv.col("x_d", csv_path)?, csv.col("y_d", csv_path)?);
     let (xc, yc) = (csv.col("x", csv_path)?, csv.col("y", csv_path)?);

@@ -538,6 +538,12 @@ fn validate(s: &Scenario) -> Result<(), String> {
         }
         ArmSpec::Table { position, .. } => check_all("arm.position", position, Finite)?,
     }
+    if !matches!(s.initial.root_pose.len(), 0 | 3) {
+        return Err(format!(
+            "initial.root_pose: {} entries; give x, y and theta (3), or none for a fixed base",
+            s.initial.root_pose.len()
+        ));
+    }
     check_all("initial.root_pose", &s.initial.root_pose, Finite)?;
     check_all("initial.arm", &s.initial.arm, Finite)?;
     check_all("initial.eta", &s.initial.eta, Finite)?;

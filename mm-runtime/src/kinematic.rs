@@ -287,10 +287,10 @@ impl Holonomic {
     /// w_d), gains k0 (position) and k1 (heading).
     pub fn eta<D: Real>(&self, k0: f64, k1: f64, root: [D; 3], d: &DesiredPlatform<D>) -> [D; 3] {
         let p = self.pose(root);
-        let (sd, cd) = (d.theta.sin(), d.theta.cos());
-        // World-frame commands of the tracked point.
-        let px = d.v * cd + (d.x - p[0]) * k0;
-        let py = d.v * sd + (d.y - p[1]) * k0;
+        // World-frame commands of the tracked point (its whole desired velocity: the platform
+        // may move sideways).
+        let px = d.xdot + (d.x - p[0]) * k0;
+        let py = d.ydot + (d.y - p[1]) * k0;
         let w = d.w + (d.theta - p[2]) * k1;
         // The root origin's world velocity: pdot - w e_z x (R point).
         let (s, c) = (root[2].sin(), root[2].cos());
@@ -406,10 +406,21 @@ mod tests {
             tracked_point: [0.1, 0.0, 0.0],
         };
         let h = Holonomic::new(&p).unwrap();
-        let c = Circle::default();
+        // A circle with the heading along the tangent, and a sideways drift at a turning
+        // heading (what a (2,0) platform cannot follow).
+        struct Sideways;
+        impl PlatformTrajectory for Sideways {
+            fn pose<D: Real>(&self, t: D) -> [D; 3] {
+                [t * 0.2, t * 0.5, (t * 0.3).sin()]
+            }
+        }
         let (k0, k1) = (2.0, 3.0);
-        for &(t, dx, dy, dth) in &[(0.3, 0.2, -0.1, 0.4), (4.0, -1.0, 0.5, -2.0)] {
-            let d = desired_platform(&c, t);
+        let cases = [(0.3, 0.2, -0.1, 0.4), (4.0, -1.0, 0.5, -2.0)];
+        let ds = cases
+            .iter()
+            .map(|c| desired_platform(&Circle::default(), c.0))
+            .chain(cases.iter().map(|c| desired_platform(&Sideways, c.0)));
+        for (&(_, dx, dy, dth), d) in cases.iter().cycle().zip(ds) {
             // A root pose whose tracked point is off the desired one by (dx, dy, dth).
             let th = d.theta - dth;
             let (s, co) = (th.sin(), th.cos());
@@ -420,11 +431,7 @@ mod tests {
             let (vx, vy) = (co * tw[0] - s * tw[1], s * tw[0] + co * tw[1]);
             let (rx, ry) = (co * 0.1, s * 0.1);
             let (px, py) = (vx - tw[2] * ry, vy + tw[2] * rx);
-            let want = [
-                d.v * d.theta.cos() + k0 * dx,
-                d.v * d.theta.sin() + k0 * dy,
-                d.w + k1 * dth,
-            ];
+            let want = [d.xdot + k0 * dx, d.ydot + k0 * dy, d.w + k1 * dth];
             for (got, want) in [px, py, tw[2]].iter().zip(want) {
                 assert!((got - want).abs() < 1e-12, "{got} vs {want}");
             }

@@ -114,7 +114,8 @@ impl Layout {
 pub struct Dims {
     /// Number of generalized coordinates N.
     pub n: usize,
-    /// Size of z = (eta, qdot_r): m + p (m = 2 drive wheels).
+    /// Size of z = (eta, qdot_r): m + p (m wheels: 2 on a (2,0) platform, 3 on a (3,0) one, 0
+    /// for a fixed base).
     pub nz: usize,
     /// Number of standard parameters.
     pub p: usize,

@@ -46,6 +46,11 @@ pub struct DesiredPlatform<D> {
     pub v: D,
     /// Angular velocity w_d = thetadot_d.
     pub w: D,
+    /// xdot_d (world frame): with `ydot`, the whole velocity of the point, sideways part
+    /// included (a (3,0) platform may move sideways).
+    pub xdot: D,
+    /// ydot_d (world frame).
+    pub ydot: D,
 }
 
 /// Evaluates a platform trajectory with its first derivative (by dual numbers over `D`).
@@ -59,6 +64,8 @@ pub fn desired_platform<T: PlatformTrajectory, D: Real>(traj: &T, t: D) -> Desir
         theta: th,
         v: xd * th.cos() + yd * th.sin(),
         w: thd,
+        xdot: xd,
+        ydot: yd,
     }
 }
 

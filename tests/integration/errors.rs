@@ -22,7 +22,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "omni_roller_angle_90.json",
-        "error: tests/fixtures/errors/omni_roller_angle_90.json: platform.roller_angles.wheel_a_joint: 1.5707963267948966: must be finite and strictly between -pi/2 and pi/2 (a roller along the wheel axis does not roll)",
+        "error: tests/fixtures/errors/omni_roller_angle_90.json: platform.roller_angles.wheel_a_joint: 1.5707963267948966: must be finite, with |gamma| < pi/2 and cos(gamma) >= 0.001 (a roller along the wheel axis does not roll)",
     ),
     (
         "omni_unknown_roller.json",

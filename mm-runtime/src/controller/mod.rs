@@ -57,7 +57,8 @@ pub const MAX_Z: usize = 64;
 /// What a controller measures at one instant.
 #[derive(Clone, Copy, Debug)]
 pub struct Measurement<'a> {
-    /// q: x, y, theta, the wheel angles, the joint positions (N entries).
+    /// q: the platform pose (x, y, theta; none for a fixed base), the wheel angles, the joint
+    /// positions (N entries).
     pub q: &'a [f64],
     /// z: the drive-wheel rates eta and the joint rates (NZ entries); a [`KinematicOnly`]
     /// controller ignores it.

@@ -126,12 +126,12 @@ fn roller_angles(ctx: &Ctx, wheels: &[usize]) -> Result<Vec<f64>> {
                     ),
                 ));
             };
-            if !g.is_finite() || g.cos().abs() < MIN_COS_GAMMA {
+            if g.is_nan() || g.abs() >= std::f64::consts::FRAC_PI_2 || g.cos() < MIN_COS_GAMMA {
                 return Err(Error::invalid(
                     ctx.path,
                     Element::Field(format!("platform.roller_angles.{n}")),
                     format!(
-                        "{g}: must be finite and strictly between -pi/2 and pi/2 (a roller along the wheel axis does not roll)"
+                        "{g}: must be finite, with |gamma| < pi/2 and cos(gamma) >= {MIN_COS_GAMMA} (a roller along the wheel axis does not roll)"
                     ),
                 ));
             }
