@@ -235,7 +235,7 @@ fn figure(t: &Timing, path: &std::path::Path) -> Result<(), String> {
         .with(Series::new("1 ms", &nominal, 3).dashed())
         .log(),
     ];
-    Figure::column(panels).save(path)
+    Ok(Figure::column(panels).save(path)?)
 }
 
 fn controller_process(seconds: f64, out: PathBuf) -> Result<String, String> {

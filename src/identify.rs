@@ -1012,7 +1012,7 @@ pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
             .with(Series::new("identified", id, 0))
         })
         .collect();
-    Figure::column(panels).save(path)
+    Ok(Figure::column(panels).save(path)?)
 }
 
 /// Per-joint RMSE of `W a` against `y` (rows interleaved by joint).

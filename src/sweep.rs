@@ -527,7 +527,14 @@ where
                 rec.arm_error_norm = Some(an);
             }
         }
-        Err(e) => rec.error = Some(e.split_whitespace().collect::<Vec<_>>().join(" ")),
+        Err(e) => {
+            rec.error = Some(
+                e.to_string()
+                    .split_whitespace()
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            )
+        }
     }
     rec
 }

@@ -1,6 +1,7 @@
 //! Animations: frames of 2-D scenes (polylines and polygons in world coordinates) drawn with
 //! plotters on equal axes and written as an animated GIF.
 
+use crate::error::OutputError;
 use crate::plot::{register_font, tick_label, PALETTE};
 use plotters::prelude::*;
 use std::path::Path;
@@ -85,7 +86,7 @@ fn draw_shapes<DB: DrawingBackend>(
         Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
     >,
     shapes: &[Shape],
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     for s in shapes {
         let c = color(s.color);
         if s.closed && s.filled {
@@ -94,7 +95,7 @@ fn draw_shapes<DB: DrawingBackend>(
                     s.points.clone(),
                     c.mix(0.6).filled(),
                 )))
-                .map_err(|e| e.to_string())?;
+                .map_err(OutputError::draw)?;
         }
         let mut pts = s.points.clone();
         if s.closed {
@@ -104,17 +105,17 @@ fn draw_shapes<DB: DrawingBackend>(
         }
         chart
             .draw_series(LineSeries::new(pts, c.stroke_width(s.width)))
-            .map_err(|e| e.to_string())?;
+            .map_err(OutputError::draw)?;
     }
     Ok(())
 }
 
 impl Animation {
     /// Renders frame `k` into an RGB buffer of `size x size`.
-    fn render(&self, k: usize, buf: &mut [u8]) -> Result<(), String> {
+    fn render(&self, k: usize, buf: &mut [u8]) -> Result<(), OutputError> {
         register_font();
         let root = BitMapBackend::with_buffer(buf, (self.size, self.size)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE).map_err(OutputError::draw)?;
         let ((x0, x1), (y0, y1)) = self.window;
         let half = 0.5 * (x1 - x0).max(y1 - y0);
         let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
@@ -130,7 +131,7 @@ impl Animation {
             .x_label_area_size(35)
             .y_label_area_size(45)
             .build_cartesian_2d(cx - half..cx + half, cy - half..cy + half)
-            .map_err(|e| e.to_string())?;
+            .map_err(OutputError::draw)?;
         chart
             .configure_mesh()
             .x_desc("x [m]")
@@ -142,18 +143,21 @@ impl Animation {
             .label_style(("sans-serif", 12))
             .light_line_style(RGBColor(240, 240, 240))
             .draw()
-            .map_err(|e| e.to_string())?;
+            .map_err(OutputError::draw)?;
         draw_shapes(&mut chart, &self.background)?;
         draw_shapes(&mut chart, &frame.shapes)?;
-        root.present().map_err(|e| e.to_string())
+        root.present().map_err(OutputError::draw)
     }
 
     /// Writes the animation as a looping GIF.
-    pub fn write_gif(&self, path: &Path) -> Result<(), String> {
+    pub fn write_gif(&self, path: &Path) -> Result<(), OutputError> {
         if self.frames.is_empty() {
-            return Err("an animation needs at least one frame".into());
+            return Err(OutputError::file(
+                path,
+                "an animation needs at least one frame",
+            ));
         }
-        let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+        let err = |e: &dyn std::fmt::Display| OutputError::file(path, e);
         let file = std::fs::File::create(path).map_err(|e| err(&e))?;
         let side = u16::try_from(self.size).map_err(|e| err(&e))?;
         let mut enc = gif::Encoder::new(std::io::BufWriter::new(file), side, side, &[])

@@ -67,3 +67,93 @@ impl From<SimError> for String {
         e.to_string()
     }
 }
+
+/// Why a figure, an animation, a log or a summary could not be written.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum OutputError {
+    /// A file could not be created, read or written: `path: message`.
+    #[error("{}: {message}", path.display())]
+    File {
+        /// The file or directory.
+        path: std::path::PathBuf,
+        /// What the operating system or the encoder said.
+        message: String,
+    },
+    /// The plotting backend could not draw (or encode) a frame.
+    #[error("{0}")]
+    Draw(String),
+}
+
+impl OutputError {
+    /// A file error at `path`.
+    pub fn file(path: &std::path::Path, e: impl core::fmt::Display) -> OutputError {
+        OutputError::File {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
+    }
+
+    /// A drawing error.
+    pub fn draw(e: impl core::fmt::Display) -> OutputError {
+        OutputError::Draw(e.to_string())
+    }
+}
+
+impl From<OutputError> for String {
+    fn from(e: OutputError) -> String {
+        e.to_string()
+    }
+}
+
+/// Why a study (its runs, figures and summary) stopped.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StudyError {
+    /// A run's setting or simulation failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// An output could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+impl From<String> for StudyError {
+    fn from(s: String) -> StudyError {
+        StudyError::Sim(SimError::Setup(s))
+    }
+}
+
+impl From<StudyError> for String {
+    fn from(e: StudyError) -> String {
+        e.to_string()
+    }
+}
+
+/// A desired trajectory whose data does not describe a motion (too few or unordered times,
+/// values that are not finite, lengths that do not match).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidTrajectory(pub &'static str);
+
+impl From<InvalidTrajectory> for String {
+    fn from(e: InvalidTrajectory) -> String {
+        e.to_string()
+    }
+}
+
+/// An algorithm name that is not one of the registry's.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown algorithm '{name}' ({known})")]
+pub struct UnknownAlgorithm {
+    /// The name given.
+    pub name: String,
+    /// The known names, comma-separated.
+    pub known: String,
+}
+
+impl From<UnknownAlgorithm> for String {
+    fn from(e: UnknownAlgorithm) -> String {
+        e.to_string()
+    }
+}

@@ -7,6 +7,7 @@
 //! be seen.
 
 use crate::control::{Algorithm, Sample};
+use crate::error::OutputError;
 use crate::plot::{Figure, Panel, Series};
 use crate::sim::RunLog;
 use crate::study::{series, CircleStudy};
@@ -40,7 +41,7 @@ pub fn write_figures<M: RobotModel>(
     study: &CircleStudy,
     logs: &[RunLog],
     out: &Path,
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     let runs = paper_runs(logs);
     let kind = model.platform().kind;
     if !runs.is_empty() {
@@ -96,7 +97,7 @@ fn error_figure(
     unit: &str,
     labels: &[String],
     data: &[Vec<(f64, f64)>],
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     let y = format!("{sym} [{unit}]");
     let mut panels: Vec<Panel> = labels
         .iter()
@@ -145,7 +146,7 @@ pub fn envelope(points: &[(f64, f64)], w: f64) -> Vec<(f64, f64)> {
     out
 }
 
-fn arm_figure<M: RobotModel>(model: &M, ad: &RunLog, path: &Path) -> Result<(), String> {
+fn arm_figure<M: RobotModel>(model: &M, ad: &RunLog, path: &Path) -> Result<(), OutputError> {
     let d = model.dims();
     let units = model.q_units();
     let names = model.q_names();
@@ -187,7 +188,11 @@ fn arm_figure<M: RobotModel>(model: &M, ad: &RunLog, path: &Path) -> Result<(), 
     Figure::grid(panels, 2, (640, 330)).save(path)
 }
 
-fn gain_figure<M: RobotModel>(model: &M, adaptive: &[&RunLog], path: &Path) -> Result<(), String> {
+fn gain_figure<M: RobotModel>(
+    model: &M,
+    adaptive: &[&RunLog],
+    path: &Path,
+) -> Result<(), OutputError> {
     let z_names = model.z_names();
     let data: Vec<Vec<Vec<(f64, f64)>>> = adaptive
         .iter()
@@ -233,15 +238,15 @@ fn parameter_figure<M: RobotModel>(
     set: ParamSet,
     ad: &RunLog,
     path: &Path,
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     let names = model.param_names(set);
     let a = model.param_values(set);
     let na = ad.samples[0].a_hat.len();
     if na != a.len() {
-        return Err(format!(
+        return Err(OutputError::Draw(format!(
             "the run estimates {na} parameters, the model's set has {}",
             a.len()
-        ));
+        )));
     }
     let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let ratio: Vec<bool> = a.iter().map(|x| x.abs() > 1e-9 * scale).collect();
@@ -272,7 +277,7 @@ fn parameter_figure<M: RobotModel>(
 /// Length of the x-y path figure, s: long enough to show the convergence onto the path.
 pub const PATH_SECONDS: f64 = 12.0;
 
-fn path_figure(runs: &[&RunLog], kind: PlatformKind, path: &Path) -> Result<(), String> {
+fn path_figure(runs: &[&RunLog], kind: PlatformKind, path: &Path) -> Result<(), OutputError> {
     let early = |s: &&Sample| s.t <= PATH_SECONDS;
     let desired: Vec<(f64, f64)> = runs
         .first()

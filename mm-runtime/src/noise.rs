@@ -3,6 +3,7 @@
 //! ([`Robust`]).
 
 use crate::control::{physical_bounds, Algorithm, Robust};
+use crate::error::{OutputError, SimError};
 use crate::integrate::Integrator;
 use crate::plot::{Figure, Panel, Series};
 use crate::sim::{RunLog, SimOptions};
@@ -126,7 +127,7 @@ pub fn run_noise_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     arm: &A,
     study: &CircleStudy,
     variants: &[Variant],
-) -> Result<Vec<(NoiseResult, RunLog)>, String> {
+) -> Result<Vec<(NoiseResult, RunLog)>, SimError> {
     let a_true_std = model.param_values(ParamSet::Standard).to_vec();
     let a_true: Vec<f64> = match study.params {
         ParamSet::Standard => a_true_std,
@@ -138,7 +139,7 @@ pub fn run_noise_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
             let mut s = study.clone();
             s.robust = v.robust.clone();
             let log = run_algorithm(model, platform, arm, &s, Algorithm::Adaptive)
-                .map_err(|e| format!("{}: {e}", v.name))?;
+                .map_err(|e| SimError::Setup(format!("{}: {e}", v.name)))?;
             let samples = &log.samples;
             let end = samples.last().expect("samples");
             let at = |frac: f64| {
@@ -181,8 +182,8 @@ pub fn run_noise_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
 }
 
 /// Plots K_1(t), K_3(t) and the platform error of every variant of the noise study.
-pub fn plot_noise_study(results: &[(NoiseResult, RunLog)], out: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+pub fn plot_noise_study(results: &[(NoiseResult, RunLog)], out: &Path) -> Result<(), OutputError> {
+    std::fs::create_dir_all(out).map_err(|e| OutputError::file(out, e))?;
     let k1: Vec<Vec<(f64, f64)>> = results.iter().map(|(_, l)| series(l, |s| s.k[0])).collect();
     let k3: Vec<Vec<(f64, f64)>> = results.iter().map(|(_, l)| series(l, |s| s.k[2])).collect();
     let ey: Vec<Vec<(f64, f64)>> = results

@@ -6,6 +6,7 @@
 //! of its panel that the data leaves free; colours come from one ten-colour palette, so curves in
 //! one panel never share a colour while there are at most ten.
 
+use crate::error::OutputError;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -175,7 +176,7 @@ impl<'a> Figure<'a> {
     }
 
     /// Renders the figure and writes it as a PNG file.
-    pub fn save(&self, path: &Path) -> Result<(), String> {
+    pub fn save(&self, path: &Path) -> Result<(), OutputError> {
         let (w, h) = self.size();
         let mut buf = vec![255u8; (w * h * 3) as usize];
         self.render(&mut buf)?;
@@ -183,17 +184,17 @@ impl<'a> Figure<'a> {
     }
 
     /// Renders the figure into an RGB buffer of [`Figure::size`].
-    pub fn render(&self, buf: &mut [u8]) -> Result<(), String> {
+    pub fn render(&self, buf: &mut [u8]) -> Result<(), OutputError> {
         register_font();
         let (w, h) = self.size();
         let root = BitMapBackend::with_buffer(buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE).map_err(OutputError::draw)?;
         let rows = self.panels.len().div_ceil(self.cols).max(1);
         let areas = root.split_evenly((rows, self.cols));
         for (panel, area) in self.panels.iter().zip(areas.iter()) {
             draw_panel(area, panel, self.title_size)?;
         }
-        root.present().map_err(|e| e.to_string())
+        root.present().map_err(OutputError::draw)
     }
 }
 
@@ -232,8 +233,8 @@ pub fn log_histogram(values: &[f64], bins: usize) -> Vec<(f64, f64)> {
 }
 
 /// Writes an RGB buffer as a PNG file.
-pub fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+pub fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), OutputError> {
+    let err = |e: &dyn std::fmt::Display| OutputError::file(path, e);
     let file = std::fs::File::create(path).map_err(|e| err(&e))?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
     enc.set_color(png::ColorType::Rgb);
@@ -368,7 +369,7 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     panel: &Panel<'_>,
     title_size: u32,
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     let in_x = |x: f64| panel.x_range.is_none_or(|(a, b)| x >= a && x <= b);
     let data = transformed(panel, log_floor(panel));
     let visible: Vec<(f64, f64)> = data
@@ -426,7 +427,7 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_area_size(40)
         .y_label_area_size(if panel.equal_aspect { 60 } else { 75 })
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-        .map_err(|e| e.to_string())?;
+        .map_err(OutputError::draw)?;
     let x_step = (xr.1 - xr.0) / 8.0;
     let y_step = (yr.1 - yr.0) / 6.0;
     let log = panel.scale == Scale::Log;
@@ -459,7 +460,7 @@ fn draw_panel<DB: DrawingBackend>(
         .label_style(("sans-serif", 13))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(OutputError::draw)?;
     let mut labelled = false;
     for (s, pts) in panel.series.iter().zip(&data) {
         let color = PALETTE[s.color % PALETTE.len()];
@@ -468,16 +469,16 @@ fn draw_panel<DB: DrawingBackend>(
         if s.markers {
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                .map_err(|e| e.to_string())?;
+                .map_err(OutputError::draw)?;
         }
         let anno = if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                .map_err(|e| e.to_string())?
+                .map_err(OutputError::draw)?
         } else {
             chart
                 .draw_series(LineSeries::new(pts, style))
-                .map_err(|e| e.to_string())?
+                .map_err(OutputError::draw)?
         };
         if !s.label.is_empty() {
             labelled = true;
@@ -498,7 +499,7 @@ fn draw_panel<DB: DrawingBackend>(
             .border_style(RGBColor(160, 160, 160))
             .label_font(("sans-serif", 13))
             .draw()
-            .map_err(|e| e.to_string())?;
+            .map_err(OutputError::draw)?;
     }
     Ok(())
 }

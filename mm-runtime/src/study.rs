@@ -8,6 +8,7 @@
 use crate::control::{Algorithm, DynamicGains, Noise, Robust};
 use crate::controller::registry::ControllerSpec;
 use crate::controller::Limits;
+use crate::error::{OutputError, SimError, StudyError};
 use crate::integrate::Integrator;
 use crate::kinematic::LltGains;
 use crate::report::{summarize, write_csv, AlgorithmSummary};
@@ -205,7 +206,7 @@ pub fn run_algorithm<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     arm: &A,
     study: &CircleStudy,
     algorithm: Algorithm,
-) -> Result<RunLog, String> {
+) -> Result<RunLog, SimError> {
     run_spec(
         model,
         platform,
@@ -226,7 +227,7 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     spec: &RunSpec,
     run: &RunControl,
     progress: &mut dyn FnMut(f64),
-) -> Result<RunLog, String> {
+) -> Result<RunLog, SimError> {
     let d = model.dims();
     let p = d.params(study.params);
     let (kw, ka) = (
@@ -236,7 +237,11 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     let k0 = match (&study.k0, spec.k0_wheels.is_some() || spec.k0_arm.is_some()) {
         (Some(k), false) => {
             if k.len() != d.nz {
-                return Err(format!("K(0) has {} entries, z has {}", k.len(), d.nz));
+                return Err(SimError::Setup(format!(
+                    "K(0) has {} entries, z has {}",
+                    k.len(),
+                    d.nz
+                )));
             }
             k.clone()
         }
@@ -255,11 +260,11 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     plant.noise = study.noise.clone();
     if !study.disturbance.is_empty() {
         if study.disturbance.len() != d.nz {
-            return Err(format!(
+            return Err(SimError::Setup(format!(
                 "the disturbance has {} amplitudes, z has {} entries",
                 study.disturbance.len(),
                 d.nz
-            ));
+            )));
         }
         let amp = study.disturbance.clone();
         plant.disturbance = Some(Box::new(move |t: f64| {
@@ -272,10 +277,10 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     let a_hat0: Vec<f64> = match &study.a_hat0 {
         Some(a) if a.len() == p => a.clone(),
         Some(a) => {
-            return Err(format!(
+            return Err(SimError::Setup(format!(
                 "a_hat(0) has {} entries, the parameter set {p}",
                 a.len()
-            ))
+            )))
         }
         None => plant
             .a_true_set
@@ -286,26 +291,26 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     let mut q0 = vec![0.0; d.n];
     let lay = d.layout;
     if study.root_pose0.len() != lay.pose {
-        return Err(format!(
+        return Err(SimError::Setup(format!(
             "the initial root pose has {} entries, the model's platform pose {}",
             study.root_pose0.len(),
             lay.pose
-        ));
+        )));
     }
     q0[lay.pose_q()].copy_from_slice(&study.root_pose0);
     if !study.eta0.is_empty() && study.eta0.len() != lay.wheels {
-        return Err(format!(
+        return Err(SimError::Setup(format!(
             "the initial wheel rates have {} entries, and the model's platform has {} wheels",
             study.eta0.len(),
             lay.wheels
-        ));
+        )));
     }
     if study.arm0.len() != lay.arm {
-        return Err(format!(
+        return Err(SimError::Setup(format!(
             "the initial arm posture has {} joints, the model {}",
             study.arm0.len(),
             lay.arm
-        ));
+        )));
     }
     q0[lay.arm_q()].copy_from_slice(&study.arm0);
     let mut z0 = vec![0.0; d.nz];
@@ -357,7 +362,7 @@ pub fn run_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     arm: &A,
     study: &CircleStudy,
     out: &Path,
-) -> Result<(StudySummary, Vec<RunLog>), String> {
+) -> Result<(StudySummary, Vec<RunLog>), StudyError> {
     run_study_with(
         model,
         platform,
@@ -380,15 +385,16 @@ pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     out: &Path,
     run: &RunControl,
     progress: &mut dyn FnMut(usize, f64),
-) -> Result<(StudySummary, Vec<RunLog>), String> {
+) -> Result<(StudySummary, Vec<RunLog>), StudyError> {
     if study.runs.is_empty() {
-        return Err("no run to do: the study lists no algorithm".into());
+        return Err(SimError::Setup("no run to do: the study lists no algorithm".into()).into());
     }
     if (run.stop_at.is_some() || run.resume.is_some()) && study.runs.len() != 1 {
-        return Err(format!(
+        return Err(SimError::Setup(format!(
             "stopping or resuming a run needs a scenario of one run; this one has {}",
             study.runs.len()
-        ));
+        ))
+        .into());
     }
     let start = std::time::Instant::now();
     let mut logs = Vec::new();
@@ -416,27 +422,26 @@ pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         robot: model.name().to_string(),
         wall_seconds: wall,
     };
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| OutputError::file(out, e))?;
     for log in &logs {
         let p = out.join(format!("{}.csv", log.name));
-        write_csv(log, &p).map_err(|e| format!("{}: {e}", p.display()))?;
+        write_csv(log, &p).map_err(|e| OutputError::file(&p, e))?;
     }
     crate::figures::write_figures(model, study, &logs, out)?;
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    std::fs::write(out.join("summary.json"), json)
-        .map_err(|e| format!("{}: {e}", out.display()))?;
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| OutputError::file(out, e))?;
+    std::fs::write(out.join("summary.json"), json).map_err(|e| OutputError::file(out, e))?;
     Ok((summary, logs))
 }
 
 /// Records the robot description a study ran on in its `summary.json` (field `description`),
 /// so that tools that read the outputs (`mm animate`) find the geometry without being told.
-pub fn record_description(out: &Path, description: &Path) -> Result<(), String> {
+pub fn record_description(out: &Path, description: &Path) -> Result<(), OutputError> {
     let path = out.join("summary.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| OutputError::file(&path, e))?;
     let mut v: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| OutputError::file(&path, e))?;
     let abs = std::fs::canonicalize(description).unwrap_or_else(|_| description.to_path_buf());
     v["description"] = serde_json::Value::String(abs.display().to_string());
-    let json = serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?;
-    std::fs::write(&path, json).map_err(|e| format!("{}: {e}", path.display()))
+    let json = serde_json::to_string_pretty(&v).map_err(|e| OutputError::file(&path, e))?;
+    std::fs::write(&path, json).map_err(|e| OutputError::file(&path, e))
 }

@@ -292,8 +292,11 @@ fn fill_segments(times: &[f64], points: &[[f64; 3]], out: &mut [Segment]) {
 #[cfg(feature = "std")]
 impl Waypoints<Vec<Segment>> {
     /// A trajectory through `points` at `times` (strictly increasing, at least two).
-    pub fn new(times: &[f64], points: &[[f64; 3]]) -> Result<Self, String> {
-        check_waypoints(times, points)?;
+    pub fn new(
+        times: &[f64],
+        points: &[[f64; 3]],
+    ) -> Result<Self, crate::error::InvalidTrajectory> {
+        check_waypoints(times, points).map_err(crate::error::InvalidTrajectory)?;
         let mut segments = vec![Segment::default(); times.len() - 1];
         fill_segments(times, points, &mut segments);
         Ok(Waypoints { segments })
@@ -420,19 +423,27 @@ impl TableArm {
         t: Vec<f64>,
         columns: Vec<Option<(Vec<f64>, Vec<f64>)>>,
         hold: Vec<f64>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, crate::error::InvalidTrajectory> {
         if t.len() < 2 || t.iter().any(|x| !x.is_finite()) || t.windows(2).any(|w| w[1] <= w[0]) {
-            return Err("a played-back motion needs at least two finite, increasing times".into());
+            return Err(crate::error::InvalidTrajectory(
+                "a played-back motion needs at least two finite, increasing times",
+            ));
         }
         if hold.len() != columns.len() {
-            return Err("a played-back motion needs one column or held position per joint".into());
+            return Err(crate::error::InvalidTrajectory(
+                "a played-back motion needs one column or held position per joint",
+            ));
         }
         for (q, qd) in columns.iter().flatten() {
             if q.len() != t.len() || qd.len() != t.len() {
-                return Err("a played-back column has another length than its times".into());
+                return Err(crate::error::InvalidTrajectory(
+                    "a played-back column has another length than its times",
+                ));
             }
             if q.iter().chain(qd).any(|x| !x.is_finite()) {
-                return Err("a played-back motion must be finite".into());
+                return Err(crate::error::InvalidTrajectory(
+                    "a played-back motion must be finite",
+                ));
             }
         }
         Ok(TableArm { t, columns, hold })

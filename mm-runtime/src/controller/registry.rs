@@ -8,6 +8,7 @@ use super::{
     KinematicLayer, KinematicOnly, KinematicOnlyConfig, Limits,
 };
 use crate::control::{DynamicGains, Robust};
+use crate::error::UnknownAlgorithm;
 use crate::kinematic::LltGains;
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::RobotModel;
@@ -101,13 +102,16 @@ impl Algorithm {
     }
 
     /// The algorithm of a name (see [`Algorithm::name`]); the error lists the known names.
-    pub fn from_name(name: &str) -> Result<Algorithm, String> {
+    pub fn from_name(name: &str) -> Result<Algorithm, UnknownAlgorithm> {
         Algorithm::ALL
             .into_iter()
             .find(|a| a.name() == name)
             .ok_or_else(|| {
                 let known: Vec<&str> = Algorithm::ALL.iter().map(|a| a.name()).collect();
-                format!("unknown algorithm '{name}' ({})", known.join(", "))
+                UnknownAlgorithm {
+                    name: name.to_string(),
+                    known: known.join(", "),
+                }
             })
     }
 
