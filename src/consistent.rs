@@ -37,7 +37,7 @@ pub const MAX_ITERATIONS: usize = 500;
 /// A body's pseudo-inertia from its standard parameters.
 pub fn pseudo_inertia(p: &[f64]) -> Matrix4<f64> {
     let (m, h) = (p[0], [p[1], p[2], p[3]]);
-    let i = mm_codegen::dynamics::origin_inertia(p);
+    let i = mm_codegen::origin_inertia(p);
     let sigma = nalgebra::Matrix3::identity() * (0.5 * i.trace()) - i;
     let mut j = Matrix4::zeros();
     j.fixed_view_mut::<3, 3>(0, 0).copy_from(&sigma);
@@ -58,7 +58,7 @@ pub fn min_eigenvalue(p: &[f64]) -> f64 {
 fn params_of(j: &Matrix4<f64>) -> [f64; 10] {
     let sigma = j.fixed_view::<3, 3>(0, 0);
     let i = nalgebra::Matrix3::identity() * sigma.trace() - sigma;
-    mm_codegen::dynamics::standard_params(j[(3, 3)], [j[(0, 3)], j[(1, 3)], j[(2, 3)]], &i)
+    mm_codegen::standard_params(j[(3, 3)], [j[(0, 3)], j[(1, 3)], j[(2, 3)]], &i)
 }
 
 /// `U` from the ten log-Cholesky numbers: diagonal `exp(theta[0..4])`, then the entries

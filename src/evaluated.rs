@@ -6,8 +6,8 @@
 //! emitted code, but without a compilation step.
 
 use mm_codegen::actuation::Term;
-use mm_codegen::eval::Tape;
 use mm_codegen::model::FormTapes;
+use mm_codegen::Tape;
 use mm_codegen::{Model, Quantity};
 use mm_runtime::{ActuatorParam, ActuatorTerm, Dims, ParamSet, PlatformGeometry, RobotModel};
 

@@ -37,7 +37,7 @@
 //! squares the description's moved by the least change that gives the identified base
 //! parameters ([`standard_estimate`]). A body that is not physical is refused.
 
-use mm_codegen::base_params::pivoted_qr;
+use mm_codegen::pivoted_qr;
 use mm_runtime::{ParamSet, RobotModel};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;

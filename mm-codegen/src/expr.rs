@@ -97,7 +97,7 @@ fn val(b: u64) -> f64 {
     f64::from_bits(b)
 }
 
-/// The value of [`Node::Coulomb`]: `sign(v)` (0 at 0) for `v_s = 0`, `tanh(v / v_s)`
+/// The value of the expression graph's Coulomb node: `sign(v)` (0 at 0) for `v_s = 0`, `tanh(v / v_s)`
 /// otherwise. The emitted code calls the runtime's `math::coulomb`, the same function.
 pub fn coulomb_value(v: f64, v_s: f64) -> f64 {
     if v_s > 0.0 {

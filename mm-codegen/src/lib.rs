@@ -25,30 +25,36 @@
 
 // The public modules are what a user of the generator needs: the description and its formats'
 // errors, the mechanism, the model (its quantities, parameters, evaluator and tapes), the
-// emitter and the reports. The kinematic, recursive and spatial algebra behind the model and the
-// URDF reader are internal (`parse_description` and `load_*` read URDF).
+// friction terms, the emitter and the reports. The symbolic engine (expressions, parameter-linear
+// forms, tapes), the dynamics derivation, the base-parameter reduction, the strategy's forms,
+// the kinematic, recursive and spatial algebra and the URDF reader are internal; the few of
+// their items a user (or the `mm` CLI) needs are re-exported below.
 pub mod actuation;
-pub mod base_params;
+pub(crate) mod base_params;
 pub mod description;
-pub mod dynamics;
+pub(crate) mod dynamics;
 pub mod emit;
 pub mod error;
-pub mod eval;
-pub mod expr;
+pub(crate) mod eval;
+pub(crate) mod expr;
 pub mod json;
 pub(crate) mod kinematics;
-pub mod linear;
+pub(crate) mod linear;
 pub mod mechanism;
 pub mod model;
 pub mod quantity;
 pub(crate) mod recursive;
 pub mod report;
 pub(crate) mod spatial;
-pub mod strategy;
+pub(crate) mod strategy;
 pub(crate) mod urdf;
 
+pub use base_params::{pivoted_qr, BaseParams};
 pub use description::{Description, PlatformKind};
+pub use dynamics::{origin_inertia, standard_params, Layout, GRAVITY, PARAM_SUFFIXES};
 pub use error::{Element, Error, Result};
+pub use eval::Tape;
+pub use expr::coulomb_value;
 pub use mechanism::Mechanism;
 pub use model::{Model, ParamSet};
 pub use quantity::Quantity;

@@ -74,15 +74,15 @@ pub struct Model {
     /// The mechanism it was derived from.
     pub mechanism: Mechanism,
     /// The expression arena.
-    pub graph: Graph,
+    pub(crate) graph: Graph,
     /// The symbolic quantities.
-    pub sym: Symbolic,
+    pub(crate) sym: Symbolic,
     /// The emitted C_k: the derived one, or all zero when it vanishes identically.
-    pub c_k: Vec<Lin>,
+    pub(crate) c_k: Vec<Lin>,
     /// The emitted C_k as expressions in the parameter symbols.
-    pub c_k_expr: Vec<Id>,
+    pub(crate) c_k_expr: Vec<Id>,
     /// Y_k in the standard parameters ((m+p) x P, row-major).
-    pub y_k: Vec<Id>,
+    pub(crate) y_k: Vec<Id>,
     /// Names of the standard parameters (`body.m`, `body.mx`, ..., `body.Izz`, then the
     /// actuator parameters `joint.fv`, `joint.fc`, `joint.fo`, `joint.Ia`).
     pub param_names: Vec<String>,
@@ -93,11 +93,11 @@ pub struct Model {
     /// The base parameters.
     pub base: BaseParams,
     /// The quantities in closed form (the parameters as symbols).
-    pub closed: Forms,
+    pub(crate) closed: Forms,
     /// The quantities by the recursive algorithms (`None` when C_k is not zero).
-    pub recursive: Option<Forms>,
+    pub(crate) recursive: Option<Forms>,
     /// The emitted quantities: per quantity the closed or the recursive form.
-    pub forms: Forms,
+    pub(crate) forms: Forms,
     /// The strategy asked for.
     pub strategy: Strategy,
     /// The operation counts of both forms and the choice, per quantity.
@@ -282,9 +282,30 @@ impl Model {
 
     /// Tapes of the emitted quantities (what the emitted code computes, for run-time use).
     pub fn form_tapes(&self) -> FormTapes {
+        self.tapes_of(&self.forms)
+    }
+
+    /// Tapes of the recursive forms of the quantities of [`Quantity::FORMS`] (Gbar, B* and C_k
+    /// as emitted), `None` when the recursion does not apply (C_k not zero): what the emitted
+    /// code computes for robots where the recursion is the cheaper form, whatever this one
+    /// emits.
+    pub fn recursive_tapes(&self) -> Option<FormTapes> {
+        self.recursive.as_ref().map(|f| self.tapes_of(f))
+    }
+
+    /// Tapes of the closed forms of the quantities of [`Quantity::FORMS`] (Gbar, B* and C_k as
+    /// emitted).
+    pub fn closed_tapes(&self) -> FormTapes {
+        self.tapes_of(&self.closed)
+    }
+
+    fn tapes_of(&self, forms: &Forms) -> FormTapes {
         let tapes = Quantity::ALL
             .into_iter()
-            .map(|q| (q, Tape::new(&self.graph, self.quantity(q))))
+            .map(|q| {
+                let ids = forms.get(q).unwrap_or_else(|| self.quantity(q));
+                (q, Tape::new(&self.graph, ids))
+            })
             .collect();
         FormTapes {
             layout: self.layout(),

@@ -503,7 +503,7 @@ fn the_generator_and_the_runtime_share_the_coulomb_shape() {
     for v_s in [0.0, 1e-3, 0.05, 2.0] {
         for v in [-3.0, -0.05, -1e-9, 0.0, 1e-9, 0.02, 0.05, 10.0] {
             let (a, b) = (
-                mm_codegen::expr::coulomb_value(v, v_s),
+                mm_codegen::coulomb_value(v, v_s),
                 mm_runtime::math::coulomb(v, v_s),
             );
             assert!((a - b).abs() <= 1e-15, "v = {v}, v_s = {v_s}: {a} vs {b}");

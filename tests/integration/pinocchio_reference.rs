@@ -100,20 +100,9 @@ fn check(fixture: &str, description: &str) {
     // The recursive forms (what the emitted code computes for larger robots), checked against
     // the same references.
     let rec = model
-        .recursive
-        .as_ref()
+        .recursive_tapes()
         .expect("the recursion applies (C_k = 0)");
     let l = model.layout();
-    let tape = |ids: &[mm_codegen::expr::Id]| mm_codegen::eval::Tape::new(&model.graph, ids);
-    let (rq, rc, rd, rf, ry, rya, ryte) = (
-        tape(&rec.q_star),
-        tape(&rec.c_star),
-        tape(&rec.d_star),
-        tape(&rec.f_star),
-        tape(&rec.y_k),
-        tape(&rec.y_a),
-        tape(&rec.y_t_e),
-    );
     let mut worst = Worst {
         rel: 0.0,
         at: String::new(),
@@ -178,12 +167,48 @@ fn check(fixture: &str, description: &str) {
         let mut full = inputs.clone();
         full.extend(&model.param_values);
         full.resize(l.len_all(), 0.0);
-        let run = |t: &mm_codegen::eval::Tape| -> Vec<f64> { t.eval(&full) };
-        compare(&mut worst, "Q* (recursive)", &run(&rq), &qs, amax(&qs), s);
-        compare(&mut worst, "C* (recursive)", &run(&rc), &cs, amax(&cs), s);
-        compare(&mut worst, "D* (recursive)", &run(&rd), &ds, amax(&ds), s);
-        compare(&mut worst, "F* (recursive)", &run(&rf), &fs, amax(&fs), s);
-        compare(&mut worst, "Y_k (recursive)", &run(&ry), &yk, amax(&yk), s);
+        use mm_codegen::Quantity;
+        let run = |q: Quantity| -> Vec<f64> { rec.eval(q, &full) };
+        compare(
+            &mut worst,
+            "Q* (recursive)",
+            &run(Quantity::QStar),
+            &qs,
+            amax(&qs),
+            s,
+        );
+        compare(
+            &mut worst,
+            "C* (recursive)",
+            &run(Quantity::CStar),
+            &cs,
+            amax(&cs),
+            s,
+        );
+        compare(
+            &mut worst,
+            "D* (recursive)",
+            &run(Quantity::DStar),
+            &ds,
+            amax(&ds),
+            s,
+        );
+        compare(
+            &mut worst,
+            "F* (recursive)",
+            &run(Quantity::FStar),
+            &fs,
+            amax(&fs),
+            s,
+        );
+        compare(
+            &mut worst,
+            "Y_k (recursive)",
+            &run(Quantity::Yk),
+            &yk,
+            amax(&yk),
+            s,
+        );
         // The product forms against the reference regressor: Y_k a and Y_k^T e_z.
         let p = model.param_values.len();
         let ez: Vec<f64> = z.iter().zip(&zd).map(|(a, b)| a - b).collect();
@@ -193,7 +218,7 @@ fn check(fixture: &str, description: &str) {
         compare(
             &mut worst,
             "Y_k a (recursive)",
-            &run(&rya),
+            &run(Quantity::Ya),
             &ya,
             amax(&ya),
             s,
@@ -204,7 +229,7 @@ fn check(fixture: &str, description: &str) {
         compare(
             &mut worst,
             "Y_k^T e_z (recursive)",
-            &run(&ryte),
+            &run(Quantity::Yte),
             &yte,
             amax(&yte),
             s,

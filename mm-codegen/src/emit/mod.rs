@@ -2,7 +2,7 @@
 //!
 //! Each quantity becomes one function over statically sized nalgebra types, with an `_into`
 //! form over fixed-size arrays; its body is the quantity's sub-DAG as flat statements
-//! (the `body` module). The expressions are the model's chosen [`Forms`](crate::strategy::Forms): the
+//! (the `body` module). The expressions are the model's chosen forms: the
 //! closed form or the recursion, per quantity. The fused functions `step_terms` (every matrix
 //! of a control step) and `control_terms` (the product forms Y_k a and Y_k^T e_z) compute
 //! several quantities from one body, so that trigonometry and shared subexpressions are
