@@ -35,7 +35,8 @@ fn paper_runs(logs: &[RunLog]) -> Vec<&RunLog> {
     logs.iter().filter(|l| l.name == l.controller).collect()
 }
 
-/// Writes every figure of the study into `out`.
+/// Writes every figure of the study into `out` (a fixed base has no platform errors and no path:
+/// only the arm's, the parameters', V's and the gains' figures).
 pub fn write_figures<M: RobotModel>(
     model: &M,
     study: &CircleStudy,
@@ -44,7 +45,8 @@ pub fn write_figures<M: RobotModel>(
 ) -> Result<(), OutputError> {
     let runs = paper_runs(logs);
     let kind = model.platform().kind;
-    if !runs.is_empty() {
+    let mobile = kind != PlatformKind::Fixed;
+    if mobile && !runs.is_empty() {
         for (fig, idx, file, sym, unit) in [
             (2, 0, "fig2_e_x.png", "e_x", "m"),
             (3, 1, "fig3_e_y.png", "e_y", "m"),
@@ -85,7 +87,10 @@ pub fn write_figures<M: RobotModel>(
         Figure::column(vec![p]).save(&out.join("lyapunov.png"))?;
         gain_figure(model, &adaptive, &out.join("gains.png"))?;
     }
-    path_figure(&runs, kind, &out.join("path.png"))
+    if mobile {
+        path_figure(&runs, kind, &out.join("path.png"))?;
+    }
+    Ok(())
 }
 
 /// Panels of one error: each run on linear axes over the transient, then |error| of all runs

@@ -154,7 +154,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "json_lock_wheels.json",
-        "error: tests/fixtures/errors/json_lock_wheels.json: platform: no pair of coaxial drive wheels: no continuous joint is attached to the root link 'base_link' (continuous joints locked by the lock table: 'wheel_right_joint', 'wheel_left_joint')",
+        "error: tests/fixtures/errors/json_lock_wheels.json: platform: no pair of coaxial drive wheels: no continuous joint is attached to the root link 'base_link' (continuous joints locked by the lock table: 'wheel_right_joint', 'wheel_left_joint') (for an arm without a mobile base, set platform.kind = \"fixed\" in a JSON description)",
     ),
     (
         "json_inertial_unknown_link.json",
@@ -326,7 +326,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "no_wheels.urdf",
-        "error: tests/fixtures/errors/no_wheels.urdf: platform: no pair of coaxial drive wheels: no continuous joint is attached to the root link 'base_link'",
+        "error: tests/fixtures/errors/no_wheels.urdf: platform: no pair of coaxial drive wheels: no continuous joint is attached to the root link 'base_link' (for an arm without a mobile base, set platform.kind = \"fixed\" in a JSON description)",
     ),
     (
         "one_wheel.urdf",
@@ -350,7 +350,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "wheel_on_moving_body.urdf",
-        "error: tests/fixtures/errors/wheel_on_moving_body.urdf: platform: no pair of coaxial drive wheels: no continuous joint is attached to the root link 'base_link' (continuous joints on links that move relative to the root: 'wheel_right_joint' (on 'arm'), 'wheel_left_joint' (on 'arm'))",
+        "error: tests/fixtures/errors/wheel_on_moving_body.urdf: platform: no pair of coaxial drive wheels: no continuous joint is attached to the root link 'base_link' (continuous joints on links that move relative to the root: 'wheel_right_joint' (on 'arm'), 'wheel_left_joint' (on 'arm')) (for an arm without a mobile base, set platform.kind = \"fixed\" in a JSON description)",
     ),
     (
         "unequal_radii.urdf",

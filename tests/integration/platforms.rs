@@ -77,6 +77,7 @@ fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
 
 #[test]
 fn a_parked_base_tracks_the_arm_with_the_same_controllers() {
+    let _ = std::fs::remove_dir_all(root().join("target/parked-arm"));
     let res = mm(&["simulate", "--quiet", "scenarios/parked_arm.toml"]);
     let out = String::from_utf8_lossy(&res.stdout).to_string();
     assert!(
@@ -103,6 +104,10 @@ fn a_parked_base_tracks_the_arm_with_the_same_controllers() {
         !header.contains("q:x") && !header.contains("wheel"),
         "{header}"
     );
+    // The arm's figures, none of the platform's.
+    let out_dir = root().join("target/parked-arm");
+    assert!(out_dir.join("fig5_arm_errors.png").exists());
+    assert!(!out_dir.join("path.png").exists() && !out_dir.join("fig2_e_x.png").exists());
 }
 
 #[test]

@@ -223,7 +223,7 @@ fn no_pair_detail(
             format!(" (continuous joints {})", notes.join("; "))
         };
         format!(
-            "no continuous joint is attached to the root link '{}'{notes}",
+            "no continuous joint is attached to the root link '{}'{notes} (for an arm without a mobile base, set platform.kind = \"fixed\" in a JSON description)",
             desc.links[root].name
         )
     } else if cands.len() == 1 {
