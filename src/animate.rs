@@ -87,7 +87,8 @@ impl RunCsv {
     }
 }
 
-/// World transforms of every body at coordinates q (the root: (x, y, 0) and Rz(theta)).
+/// World transforms of every body at coordinates q (the root: (x, y, 0) and Rz(theta), or the
+/// world frame for a fixed base).
 fn body_frames(mech: &Mechanism, q: &[f64]) -> Vec<Frame> {
     let mut out: Vec<Frame> = Vec::with_capacity(mech.bodies.len());
     for b in &mech.bodies {
@@ -109,6 +110,7 @@ fn body_frames(mech: &Mechanism, q: &[f64]) -> Vec<Frame> {
                     pos: parent.pos + parent.rot * (j.origin.pos + j.origin.rot * motion.pos),
                 }
             }
+            _ if mech.pose_len() == 0 => Frame::identity(),
             _ => Frame {
                 rot: axis_angle(&Vector3::z(), q[2]),
                 pos: Vector3::new(q[0], q[1], 0.0),
@@ -123,20 +125,25 @@ fn xy(v: &Vector3<f64>) -> (f64, f64) {
     (v.x, v.y)
 }
 
+/// A wheel's rolling direction in the root frame (its axis x e_z).
+fn rolling(axis: &Vector3<f64>) -> Vector3<f64> {
+    axis.cross(&Vector3::z()).normalize()
+}
+
 /// The platform footprint in its own frame: the box around the wheels, the root origin, the
 /// platform's mass centre and the arm's base joints.
 fn footprint(mech: &Mechanism) -> Vec<Vector3<f64>> {
     let pl = &mech.platform;
     let mut pts: Vec<Vector3<f64>> = vec![Vector3::zeros()];
-    for c in &pl.centres {
-        pts.push(c + Vector3::x() * pl.radius);
-        pts.push(c - Vector3::x() * pl.radius);
+    for (c, a) in pl.centres.iter().zip(&pl.axes) {
+        pts.push(c + rolling(a) * pl.radius);
+        pts.push(c - rolling(a) * pl.radius);
     }
     let p = &mech.bodies[0].params;
     if p[0] > 0.0 {
         pts.push(Vector3::new(p[1], p[2], p[3]) / p[0]);
     }
-    for b in mech.bodies.iter().skip(3) {
+    for b in mech.bodies.iter().skip(1 + pl.wheels.len()) {
         if b.parent == Some(0) {
             if let Some(j) = &b.joint {
                 pts.push(j.origin.pos);
@@ -148,7 +155,13 @@ fn footprint(mech: &Mechanism) -> Vec<Vector3<f64>> {
         lo = lo.inf(v);
         hi = hi.sup(v);
     }
-    let pad = 0.08 * pl.track;
+    // A fixed base has no track: its size is the extent of the points.
+    let size = if pl.track > 0.0 {
+        pl.track
+    } else {
+        (hi - lo).xy().norm().max(0.2)
+    };
+    let pad = 0.08 * size;
     let (x0, x1, y0, y1) = (lo.x - pad, hi.x + pad, lo.y - pad, hi.y + pad);
     vec![
         Vector3::new(x0, y0, 0.0),
@@ -168,18 +181,20 @@ fn robot_shapes(mech: &Mechanism, q: &[f64], outline: &[Vector3<f64>]) -> Vec<Sh
         7,
     )];
     let pl = &mech.platform;
-    for c in &pl.centres {
+    for (c, a) in pl.centres.iter().zip(&pl.axes) {
+        // A rectangle along the wheel's rolling direction, its width along the axis.
+        let (n, a) = (rolling(a), Vector3::new(a.x, a.y, 0.0).normalize());
         let (l, w) = (pl.radius, 0.06 * pl.track);
         let corners = [(-l, -w), (l, -w), (l, w), (-l, w)];
         shapes.push(Shape::polygon(
             corners
                 .iter()
-                .map(|&(dx, dy)| world(&root, &(c + Vector3::new(dx, dy, 0.0))))
+                .map(|&(dn, da)| world(&root, &(c + n * dn + a * da)))
                 .collect(),
             11,
         ));
     }
-    for (k, b) in mech.bodies.iter().enumerate().skip(3) {
+    for (k, b) in mech.bodies.iter().enumerate().skip(1 + pl.wheels.len()) {
         let p = b.parent.expect("manipulator bodies have a parent");
         let from = xy(&frames[p].pos);
         let to = xy(&frames[k].pos);
@@ -213,13 +228,6 @@ pub fn animation(
     if !(64..=2000).contains(&o.size) {
         return Err(format!("--size = {}: must be 64 to 2000 pixels", o.size));
     }
-    if mech.platform.kind != mm_codegen::PlatformKind::Differential {
-        return Err(format!(
-            "{}: the animation draws (2,0) platforms only; this robot's platform is {}",
-            mech.source.display(),
-            mech.platform.kind.name()
-        ));
-    }
     let t = csv.col("t", csv_path)?;
     let (xd, yd) = (csv.col("x_d", csv_path)?, csv.col("y_d", csv_path)?);
     let (xc, yc) = (csv.col("x", csv_path)?, csv.col("y", csv_path)?);
@@ -232,11 +240,19 @@ pub fn animation(
     let shown: Vec<&Vec<f64>> = csv.rows.iter().filter(|r| r[t] <= end).collect();
     let desired: Vec<(f64, f64)> = shown.iter().map(|r| (r[xd], r[yd])).collect();
     let outline = footprint(mech);
+    // The root's position in the log: (x, y) of q, or the origin for a fixed base.
+    let root_xy = |r: &Vec<f64>| {
+        if mech.pose_len() == 0 {
+            (0.0, 0.0)
+        } else {
+            (r[qc[0]], r[qc[1]])
+        }
+    };
     // The window: the desired and actual paths, with the robot's size around them.
     let reach = outline.iter().map(|v| v.norm()).fold(0.0f64, f64::max) * 1.2;
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for r in &shown {
-        for (x, y) in [(r[xd], r[yd]), (r[qc[0]], r[qc[1]])] {
+        for (x, y) in [(r[xd], r[yd]), root_xy(r)] {
             x0 = x0.min(x - reach);
             x1 = x1.max(x + reach);
             y0 = y0.min(y - reach);
@@ -257,11 +273,13 @@ pub fn animation(
         let q: Vec<f64> = qc.iter().map(|&c| row[c]).collect();
         let mut shapes = vec![Shape::line(trail.clone(), 3, 2)];
         shapes.extend(robot_shapes(mech, &q, &outline));
-        // The desired point now: a cross.
-        let (dx, dy) = (row[xd], row[yd]);
-        let arm = 0.02 * (x1 - x0).max(y1 - y0);
-        shapes.push(Shape::line(vec![(dx - arm, dy), (dx + arm, dy)], 2, 3));
-        shapes.push(Shape::line(vec![(dx, dy - arm), (dx, dy + arm)], 2, 3));
+        // The desired point now: a cross (a fixed base has none).
+        if mech.pose_len() > 0 {
+            let (dx, dy) = (row[xd], row[yd]);
+            let arm = 0.02 * (x1 - x0).max(y1 - y0);
+            shapes.push(Shape::line(vec![(dx - arm, dy), (dx + arm, dy)], 2, 3));
+            shapes.push(Shape::line(vec![(dx, dy - arm), (dx, dy + arm)], 2, 3));
+        }
         frames.push(AnimFrame {
             shapes,
             caption: format!("t = {:.1} s", row[t]),

@@ -29,6 +29,30 @@ fn column(csv: &str, name: &str) -> Vec<f64> {
         .collect()
 }
 
+/// `mm animate` draws a run of the scenario's output: a GIF of 5 frames.
+fn animates(run_csv: &str, name: &str) {
+    let gif = crate::support::scratch(name).join("run.gif");
+    let res = mm(&[
+        "animate",
+        run_csv,
+        "-o",
+        gif.to_str().unwrap(),
+        "--seconds",
+        "1",
+        "--fps",
+        "5",
+        "--size",
+        "200",
+    ]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    assert!(String::from_utf8_lossy(&res.stdout).contains("(5 frames)"));
+    assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
+}
+
 #[test]
 fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
     let res = mm(&["simulate", "--quiet", "scenarios/omni_circle.toml"]);
@@ -58,6 +82,7 @@ fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
         ));
     }
     crate::readme_results::check_block("omni", &block);
+    animates("target/omni-circle/adaptive.csv", "omni_animation");
 
     // The kinematic run follows eta_r exactly (e_z = 0), so the holonomic law's errors decay as
     // exp(-k0 t) for the position and exp(-k1 t) for the heading (k0 = k1 = 2 in the scenario).
@@ -108,6 +133,7 @@ fn a_parked_base_tracks_the_arm_with_the_same_controllers() {
     let out_dir = root().join("target/parked-arm");
     assert!(out_dir.join("fig5_arm_errors.png").exists());
     assert!(!out_dir.join("path.png").exists() && !out_dir.join("fig2_e_x.png").exists());
+    animates("target/parked-arm/adaptive.csv", "parked_animation");
 }
 
 #[test]
