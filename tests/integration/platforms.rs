@@ -162,3 +162,78 @@ fn a_mobile_robot_without_a_trajectory_is_an_error() {
         "{err}"
     );
 }
+
+/// A scenario's `[measured]` data of a short run, identified by `mm identify`: every base
+/// parameter comes back (noise-free data, the plant's exact accelerations).
+fn identifies(scenario: &str, robot: &str, name: &str) {
+    let dir = crate::support::scratch(name);
+    let text = std::fs::read_to_string(root().join(scenario)).unwrap();
+    let out = dir.join("out");
+    let text: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("robot = ") {
+                format!("robot = {:?}", root().join(robot).display().to_string())
+            } else if l.starts_with("output = ") {
+                format!("output = {:?}", out.display().to_string())
+            } else if l.starts_with("t_end = ") {
+                "t_end = 10.0".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = dir.join("s.toml");
+    std::fs::write(&path, format!("{text}\n\n[measured]\nseed = 1\n")).unwrap();
+    let res = mm(&["simulate", "--quiet", path.to_str().unwrap()]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let data = out.join("adaptive.measured.csv");
+    let res = mm(&[
+        "identify",
+        robot,
+        "--data",
+        data.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
+    let floats = |k: &str| -> Vec<f64> {
+        v[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let (nominal, identified) = (floats("base_nominal"), floats("base_identified"));
+    assert!(!nominal.is_empty());
+    for (i, (x, y)) in identified.iter().zip(&nominal).enumerate() {
+        assert!(
+            (x - y).abs() <= 1e-8 * y.abs().max(1e-3),
+            "{}: identified {x}, true {y}",
+            v["base_names"][i]
+        );
+    }
+}
+
+#[test]
+fn identification_recovers_the_base_parameters_of_both_kinds() {
+    identifies(
+        "scenarios/omni_circle.toml",
+        "robots/omni_3_0.json",
+        "omni_identify",
+    );
+    identifies(
+        "scenarios/parked_arm.toml",
+        "robots/rtr_parked.json",
+        "parked_identify",
+    );
+}
