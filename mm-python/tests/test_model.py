@@ -10,7 +10,8 @@ import pytest
 import mobile_manipulators as mm
 from conftest import random_states, rel, robot
 
-ROBOTS = ["rtr_2_0.urdf", "rtr_2_0.json", "tiago_no_hand.urdf", "rtr_2_0_friction.json"]
+ROBOTS = ["rtr_2_0.urdf", "rtr_2_0.json", "tiago_no_hand.urdf", "rtr_2_0_friction.json",
+          "omni_3_0.json", "rtr_parked.json"]
 KEYS = ["G", "Q_star", "C_star", "D_star", "F_star", "B_star", "C_k", "Y_k"]
 
 
@@ -33,6 +34,21 @@ def test_names_and_parameters():
     assert rel(k @ m.standard_param_values, m.base_param_values) < 1e-12
     base = mm.load(robot("rtr_2_0.urdf"), params="base")
     assert base.params == "base" and base.param_names == m.base_param_names
+
+
+def test_platform_kinds():
+    """A (3,0) platform's three wheels span its planar motion; a parked base has the arm only."""
+    omni = mm.load(robot("omni_3_0.json"))
+    assert omni.q_names[:6] == ["x", "y", "theta", "wheel_a_joint", "wheel_b_joint",
+                                "wheel_c_joint"]
+    assert omni.inspect()["platform"] == "omnidirectional"
+    q, z, zd, zdd = random_states(omni, 3, 7)
+    g = omni.eval(q[0], z[0], zd[0], zdd[0])["G"]
+    assert np.linalg.matrix_rank(g[:3, :3]) == 3
+    parked = mm.load(robot("rtr_parked.json"))
+    assert parked.q_names == parked.z_names == ["theta1", "theta2", "theta3"]
+    q, z, zd, zdd = random_states(parked, 1, 7)
+    assert rel(parked.eval(q[0], z[0], zd[0], zdd[0])["G"], np.eye(3)) == 0.0
 
 
 def test_inspect_is_mm_inspect_json(mm_bin):
