@@ -28,11 +28,13 @@ pub struct DynamicGains {
 pub struct Sample {
     /// Time.
     pub t: f64,
-    /// Platform errors of the unicycle point in the world frame: (x_d - x, y_d - y, theta_d - theta).
+    /// Platform errors of the tracked point in the world frame: (x_d - x, y_d - y, theta_d -
+    /// theta) (the axle midpoint of a (2,0) platform, the wheel-centre centroid of a (3,0) one;
+    /// zero for a fixed base).
     pub platform_error: [f64; 3],
     /// Unicycle pose.
     pub pose: [f64; 3],
-    /// Desired unicycle pose.
+    /// Desired pose of the tracked point.
     pub desired: [f64; 3],
     /// Arm errors e = q_r - q_rd.
     pub arm_error: Vec<f64>,

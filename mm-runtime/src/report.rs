@@ -7,7 +7,7 @@ use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
 
-/// The column names of a run's log: time, the unicycle pose and its desired value, the
+/// The column names of a run's log: time, the tracked point's pose and its desired value, the
 /// errors, e_z, u, K, V, a_hat, then the generalized coordinates as `q:<name>` and the
 /// velocities as `z:<name>` (the description's coordinate names).
 pub fn log_header(log: &RunLog) -> Vec<String> {
@@ -90,7 +90,7 @@ pub struct AlgorithmSummary {
     pub v_max_increase: f64,
 }
 
-/// Errors of the platform (unicycle point, world frame) and the arm joints.
+/// Errors of the platform (its tracked point, world frame) and the arm joints.
 #[derive(Clone, Debug, Serialize)]
 pub struct ErrorSet {
     /// x_d - x, m.
@@ -259,7 +259,7 @@ pub fn results_block(runs: &std::collections::BTreeMap<String, AlgorithmSummary>
         let e = &a.initial_abs_error;
         let ez: Vec<String> = a.e_z_initial.iter().map(|v| format!("{v:.2}")).collect();
         s.push_str(&format!(
-            "Initial error of the tracked point (the axle midpoint): |e_x| = {:.3} m, |e_y| = {:.3} m, \
+            "Initial error of the tracked point: |e_x| = {:.3} m, |e_y| = {:.3} m, \
              |e_theta| = {:.3} rad; e_z(0) = ({}) for the dynamic algorithms, 0 for c).\n\n",
             e.x,
             e.y,

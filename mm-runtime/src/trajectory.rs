@@ -1,7 +1,7 @@
 //! Desired trajectories with exact time derivatives by forward-mode automatic differentiation.
 //!
-//! A platform trajectory gives the desired pose (x_d, y_d, theta_d) of the unicycle point (the
-//! axle midpoint) as a function of time, generic over dual numbers; [`desired_platform`]
+//! A platform trajectory gives the desired pose (x_d, y_d, theta_d) of the platform's tracked
+//! point (the axle midpoint of a (2,0) platform, the unicycle point) as a function of time, generic over dual numbers; [`desired_platform`]
 //! differentiates it to get v_d and w_d of the nonholonomic constraint (20),
 //! `xdot_d = cos(theta_d) v_d`, `ydot_d = sin(theta_d) v_d`, `thetadot_d = w_d`, and
 //! [`constraint_violation`] measures how far a trajectory is from satisfying it.

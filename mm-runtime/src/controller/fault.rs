@@ -28,7 +28,8 @@ pub enum Fault {
         /// The length needed.
         need: usize,
     },
-    /// The platform geometry cannot be turned into a unicycle.
+    /// The platform geometry does not fit its kinematic law (the wheel rates do not span the
+    /// unicycle's (v, w), or a (3,0) platform's twist).
     Platform(&'static str),
     /// A desired trajectory is invalid.
     Trajectory(&'static str),

@@ -132,7 +132,7 @@ impl Command {
 pub struct Report<'a> {
     /// Unicycle pose (x, y, theta) of the measurement.
     pub pose: [f64; 3],
-    /// Desired unicycle pose.
+    /// Desired pose of the tracked point.
     pub desired: [f64; 3],
     /// Platform errors in the world frame: desired - pose.
     pub platform_error: [f64; 3],
