@@ -5,6 +5,15 @@
 
 use crate::support::{mm, root};
 
+/// Asserts that an `mm` command succeeded, showing its standard error if not.
+fn succeeded(res: &std::process::Output) {
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+}
+
 /// The rows of `mm simulate`'s summary table: run name and its numbers.
 fn table(out: &str) -> Vec<(String, Vec<f64>)> {
     out.lines()
@@ -44,11 +53,7 @@ fn animates(run_csv: &str, name: &str) {
         "--size",
         "200",
     ]);
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
+    succeeded(&res);
     assert!(String::from_utf8_lossy(&res.stdout).contains("(5 frames)"));
     assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
 }
@@ -57,11 +62,7 @@ fn animates(run_csv: &str, name: &str) {
 fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
     let res = mm(&["simulate", "--quiet", "scenarios/omni_circle.toml"]);
     let out = String::from_utf8_lossy(&res.stdout).to_string();
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
+    succeeded(&res);
     let rows = table(&out);
     assert_eq!(rows.len(), 3, "{out}");
     // run, t_end, |e_x|, |e_y|, |e_theta|, max|e_arm|, max|u|
@@ -105,11 +106,7 @@ fn a_parked_base_tracks_the_arm_with_the_same_controllers() {
     let _ = std::fs::remove_dir_all(root().join("target/parked-arm"));
     let res = mm(&["simulate", "--quiet", "scenarios/parked_arm.toml"]);
     let out = String::from_utf8_lossy(&res.stdout).to_string();
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
+    succeeded(&res);
     let rows = table(&out);
     assert_eq!(rows.len(), 3, "{out}");
     for (name, v) in &rows {
@@ -187,11 +184,7 @@ fn identifies(scenario: &str, robot: &str, name: &str) {
     let path = dir.join("s.toml");
     std::fs::write(&path, format!("{text}\n\n[measured]\nseed = 1\n")).unwrap();
     let res = mm(&["simulate", "--quiet", path.to_str().unwrap()]);
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
+    succeeded(&res);
     let data = out.join("adaptive.measured.csv");
     let res = mm(&[
         "identify",
@@ -200,11 +193,7 @@ fn identifies(scenario: &str, robot: &str, name: &str) {
         data.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
+    succeeded(&res);
     let v: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
     let floats = |k: &str| -> Vec<f64> {
         v[k].as_array()
