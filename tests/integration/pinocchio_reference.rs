@@ -73,13 +73,11 @@ fn compare(
     }
 }
 
-fn check(fixture: &str, description: &str) {
-    let text =
-        std::fs::read_to_string(root().join("tests/fixtures/pinocchio").join(fixture)).unwrap();
-    let fx: Value = serde_json::from_str(&text).unwrap();
-    let model = load_model(root().join(description)).unwrap();
+/// The fixture's coordinates, rates and parameters matched to ours by name (the index of each
+/// of ours in the reference's), with the parameter values, wheel radius, platform kind and
+/// roller angles checked.
+fn matched(model: &mm_codegen::Model, fx: &Value) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
     let m = &model.mechanism;
-    let (n, nz) = (m.n(), m.nz());
     let qp = permutation(&m.coords, &strings(&fx["q_names"]), "q");
     let zp = permutation(&m.z_names(), &strings(&fx["z_names"]), "z");
     let pp = permutation(&model.param_names, &strings(&fx["param_names"]), "params");
@@ -95,6 +93,45 @@ fn check(fixture: &str, description: &str) {
     assert!((m.platform.radius - fx["wheel_radius"].as_f64().unwrap()).abs() < 1e-12);
     assert_eq!(fx["platform"].as_str(), Some(m.platform.kind.name()));
     assert_eq!(floats(&fx["roller_angles"]), m.platform.roller_angles);
+    (qp, zp, pp)
+}
+
+/// A fixture state as our inputs `[q, z, zd, zd_dot, e_z]` (permuted into our order), with z and
+/// zd.
+fn state_inputs(st: &Value, qp: &[usize], zp: &[usize]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let q = floats(&st["q"]);
+    let mut inputs: Vec<f64> = qp.iter().map(|&i| q[i]).collect();
+    let perm_z = |k: &str| -> Vec<f64> {
+        let v = floats(&st[k]);
+        zp.iter().map(|&i| v[i]).collect()
+    };
+    let (z, zd, zdd) = (perm_z("z"), perm_z("zd"), perm_z("zd_dot"));
+    inputs.extend(&z);
+    inputs.extend(&zd);
+    inputs.extend(&zdd);
+    inputs.extend(z.iter().zip(&zd).map(|(a, b)| a - b));
+    (inputs, z, zd)
+}
+
+/// `Y_k a` and `Y_k^T e_z` of a row-major regressor of `nz` rows.
+fn products(yk: &[f64], nz: usize, a: &[f64], ez: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let p = a.len();
+    let ya = (0..nz)
+        .map(|r| (0..p).map(|j| yk[r * p + j] * a[j]).sum())
+        .collect();
+    let yte = (0..p)
+        .map(|j| (0..nz).map(|r| yk[r * p + j] * ez[r]).sum())
+        .collect();
+    (ya, yte)
+}
+
+fn check(fixture: &str, description: &str) {
+    let text =
+        std::fs::read_to_string(root().join("tests/fixtures/pinocchio").join(fixture)).unwrap();
+    let fx: Value = serde_json::from_str(&text).unwrap();
+    let model = load_model(root().join(description)).unwrap();
+    let (n, nz) = (model.mechanism.n(), model.mechanism.nz());
+    let (qp, zp, pp) = matched(&model, &fx);
 
     let eval = model.evaluator(ParamSet::Standard);
     // The recursive forms (what the emitted code computes for larger robots), checked against
@@ -111,19 +148,7 @@ fn check(fixture: &str, description: &str) {
     let evals = fx["evaluations"].as_array().unwrap();
     assert!(states.len() >= 8);
     for (s, (st, ev)) in states.iter().zip(evals).enumerate() {
-        let (q, z, zd, zdd) = (
-            floats(&st["q"]),
-            floats(&st["z"]),
-            floats(&st["zd"]),
-            floats(&st["zd_dot"]),
-        );
-        let mut inputs: Vec<f64> = qp.iter().map(|&i| q[i]).collect();
-        let perm_z = |v: &[f64]| zp.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-        let (z, zd, zdd) = (perm_z(&z), perm_z(&zd), perm_z(&zdd));
-        inputs.extend(&z);
-        inputs.extend(&zd);
-        inputs.extend(&zdd);
-        inputs.extend(z.iter().zip(&zd).map(|(a, b)| a - b));
+        let (inputs, z, zd) = state_inputs(st, &qp, &zp);
         let out = eval.eval(&inputs, &model.param_values);
 
         // Reference matrices permuted into our order, row-major.
@@ -210,25 +235,19 @@ fn check(fixture: &str, description: &str) {
             s,
         );
         // The product forms against the reference regressor: Y_k a and Y_k^T e_z.
-        let p = model.param_values.len();
         let ez: Vec<f64> = z.iter().zip(&zd).map(|(a, b)| a - b).collect();
-        let ya: Vec<f64> = (0..nz)
-            .map(|r| (0..p).map(|j| yk[r * p + j] * model.param_values[j]).sum())
-            .collect();
+        let (ya, yte) = products(&yk, nz, &model.param_values, &ez);
         compare(
             &mut worst,
-            "Y_k a (recursive)",
+            "Y_k a (rec.)",
             &run(Quantity::Ya),
             &ya,
             amax(&ya),
             s,
         );
-        let yte: Vec<f64> = (0..p)
-            .map(|j| (0..nz).map(|r| yk[r * p + j] * ez[r]).sum())
-            .collect();
         compare(
             &mut worst,
-            "Y_k^T e_z (recursive)",
+            "Y_k^T e_z (rec.)",
             &run(Quantity::Yte),
             &yte,
             amax(&yte),
