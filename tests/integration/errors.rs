@@ -17,6 +17,10 @@ const DIR: &str = "tests/fixtures/errors";
 /// (fixture file, the exact line on standard error).
 const CASES: &[(&str, &str)] = &[
     (
+        "omni_four_wheels.json",
+        "error: tests/fixtures/errors/omni_four_wheels.json: platform.drive_wheels: names 4 joint(s); an omnidirectional platform has 3 wheels (platforms of four or more wheels with rollers, such as mecanum bases, are not supported: their wheel rates outnumber the platform's three degrees of freedom)",
+    ),
+    (
         "omni_missing_roller_angle.json",
         "error: tests/fixtures/errors/omni_missing_roller_angle.json: drive wheel 'wheel_c_joint': has no roller angle: set platform.roller_angles.wheel_c_joint (radians; 0 for an omni wheel, 0.7853981633974483 or -0.7853981633974483 for a mecanum wheel)",
     ),
@@ -611,4 +615,14 @@ fn mutated_descriptions_never_panic() {
             check_no_panic(&mutated, &path, &format!("{file} mutation {round}"));
         }
     }
+}
+
+#[test]
+fn the_readme_counts_the_cases() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let quoted = format!(
+        "**Bad input**: {} malformed descriptions with their exact one-line errors",
+        CASES.len()
+    );
+    assert!(readme.contains(&quoted), "the README should say: {quoted}");
 }

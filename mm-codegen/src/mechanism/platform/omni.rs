@@ -15,6 +15,9 @@ use nalgebra::{Matrix3, Vector3};
 /// The number of wheels of a (3,0) platform.
 const WHEELS: usize = 3;
 
+/// What an error about more than three wheels adds.
+const FOUR: &str = " (platforms of four or more wheels with rollers, such as mecanum bases, are not supported: their wheel rates outnumber the platform's three degrees of freedom)";
+
 /// Smallest |cos gamma| accepted: a roller along the wheel axis leaves the wheel free to spin.
 const MIN_COS_GAMMA: f64 = 1e-3;
 
@@ -36,8 +39,9 @@ pub(crate) fn wheels(ctx: &Ctx) -> Result<Vec<usize>> {
                     ctx.path,
                     Element::DriveWheelList,
                     format!(
-                        "names {} joint(s); an omnidirectional platform has {WHEELS} wheels",
-                        list.len()
+                        "names {} joint(s); an omnidirectional platform has {WHEELS} wheels{}",
+                        list.len(),
+                        if list.len() > WHEELS { FOUR } else { "" }
                     ),
                 ));
             }
@@ -80,11 +84,12 @@ pub(crate) fn wheels(ctx: &Ctx) -> Result<Vec<usize>> {
                     ctx.path,
                     Element::Platform,
                     format!(
-                        "an omnidirectional platform has {WHEELS} wheels, but {} continuous joints with horizontal axes are attached to the root link '{}'{}{}; name the wheels in platform.drive_wheels",
+                        "an omnidirectional platform has {WHEELS} wheels, but {} continuous joints with horizontal axes are attached to the root link '{}'{}{}; name the wheels in platform.drive_wheels{}",
                         ks.len(),
                         ctx.desc.links[ctx.root].name,
                         if ks.is_empty() { "" } else { ": " },
-                        names(&ks)
+                        names(&ks),
+                        if ks.len() > WHEELS { FOUR } else { "" }
                     ),
                 ));
             }
