@@ -614,11 +614,17 @@ fn sweep(
         .progress_chars("=> "),
     );
     let start = std::time::Instant::now();
+    let checked = |kind| {
+        prep.check_platform(kind)
+            .map_err(|e| format!("{}: {e}", path.display()))
+    };
     let records = if mm_tool::compiled::is_rtr_2_0(&bytes) {
+        checked(mm_runtime::RobotModel::platform(&mm_tool::compiled::Rtr20).kind)?;
         sweep::execute(&mm_tool::compiled::Rtr20, &prep, &plan, &bar)
     } else {
         let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
         let evaluated = mm_tool::evaluated::EvaluatedModel::new(&model);
+        checked(mm_runtime::RobotModel::platform(&evaluated).kind)?;
         sweep::execute(&evaluated, &prep, &plan, &bar)
     };
     bar.finish_and_clear();

@@ -395,6 +395,43 @@ pub struct Prepared {
     pub measured: Option<MeasuredSpec>,
 }
 
+impl Prepared {
+    /// Checks the scenario against the robot's platform kind: a mobile platform needs a desired
+    /// trajectory, an initial root pose and K(0) of its wheels (for every run that does not set
+    /// its own); a fixed base has no platform trajectory.
+    pub fn check_platform(&self, kind: mm_runtime::PlatformKind) -> Result<(), String> {
+        let s = &self.study;
+        let k = kind.name();
+        if kind == mm_runtime::PlatformKind::Fixed {
+            if self.trajectory_given {
+                return Err(format!(
+                    "trajectory: the robot's base is {k}, so it has no platform trajectory; remove [trajectory]"
+                ));
+            }
+            return Ok(());
+        }
+        if !self.trajectory_given {
+            return Err(format!(
+                "trajectory: missing; the robot's {k} platform needs a desired trajectory ([trajectory] kind = \"circle\", ...)"
+            ));
+        }
+        if s.root_pose0.is_empty() {
+            return Err(format!(
+                "initial.root_pose: missing; the robot's {k} platform needs its initial pose (x, y, theta)"
+            ));
+        }
+        // k0_wheels is positive when given (validated), so 0 means absent.
+        let wheel_gain = |own: Option<f64>| s.k0.is_some() || own.is_some() || s.k0_wheels > 0.0;
+        if let Some(r) = s.runs.iter().find(|r| !wheel_gain(r.k0_wheels)) {
+            return Err(format!(
+                "dynamic.k0_wheels: missing; the robot's {k} platform needs K(0) of its wheels (or dynamic.k0 per entry of z, or k0_wheels in run '{}')",
+                r.name
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A played-back arm motion from a CSV with `t`, `q:<joint>` and `qd:<joint>` columns for some
 /// of the arm joints `names`.
 fn read_table(

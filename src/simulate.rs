@@ -62,22 +62,8 @@ fn run_on<M: RobotModel>(
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<(StudySummary, Vec<RunLog>), String> {
     let (traj, arm, study, out) = (&prep.trajectory, &prep.arm, &prep.study, &prep.output);
-    let kind = model.platform().kind;
-    if kind != mm_runtime::PlatformKind::Fixed {
-        // What a mobile platform needs and a fixed base does without.
-        let missing = if !prep.trajectory_given {
-            Some("trajectory: missing; the robot's {kind} platform needs a desired trajectory ([trajectory] kind = \"circle\", ...)")
-        } else if study.root_pose0.is_empty() {
-            Some("initial.root_pose: missing; the robot's {kind} platform needs its initial pose (x, y, theta)")
-        } else if study.k0.is_none() && study.k0_wheels == 0.0 {
-            Some("dynamic.k0_wheels: missing; the robot's {kind} platform needs K(0) of its wheels (or dynamic.k0 per entry of z)")
-        } else {
-            None
-        };
-        if let Some(m) = missing {
-            return Err(format!("{origin}: {}", m.replace("{kind}", kind.name())));
-        }
-    }
+    prep.check_platform(model.platform().kind)
+        .map_err(|e| format!("{origin}: {e}"))?;
     let (summary, logs) = run_study_with(model, traj, arm, study, out, control, progress)
         .map_err(|e| format!("{origin}: {e}"))?;
     if let Some(spec) = &prep.measured {

@@ -232,7 +232,7 @@ pub fn actuator_params(nz: usize, terms: Terms) -> Vec<ActuatorParam> {
 }
 
 /// The symbolic actuator contributions, parameter `first + k` for the k-th actuator parameter.
-pub struct ActuatorForms {
+pub(crate) struct ActuatorForms {
     /// The armature's part of Q*, NZ x NZ: `sum_j I_a,j b_j b_j^T`.
     pub armature: Vec<Lin>,
     /// F*(z) at the measured rates z, NZ.
@@ -244,7 +244,7 @@ pub struct ActuatorForms {
 /// Builds the actuator contributions for the numeric-symbolic B* (`b_star`, NZ x NZ row-major),
 /// the parameters `params` (the last of the layout's standard parameters) and the Coulomb
 /// smoothing `v_s`, in the input symbols of `layout`.
-pub fn forms(
+pub(crate) fn forms(
     g: &mut Graph,
     b_star: &[Id],
     params: &[ActuatorParam],

@@ -118,12 +118,6 @@ pub struct Symbolic {
     pub layout: Layout,
     /// Gbar(q), N x (m+p).
     pub gbar: Vec<Id>,
-    /// Q(q), N x N.
-    pub mass: Vec<Lin>,
-    /// C(q, qdot) with qdot = Gbar z, N x N.
-    pub coriolis: Vec<Lin>,
-    /// D(q), N.
-    pub gravity: Vec<Lin>,
     /// Q*, (m+p) x (m+p).
     pub q_star: Vec<Lin>,
     /// C*, (m+p) x (m+p).
@@ -132,7 +126,9 @@ pub struct Symbolic {
     pub d_star: Vec<Lin>,
     /// B*, (m+p) x (m+p), numeric.
     pub b_star: Vec<Id>,
-    /// dQ*/dt along qdot = Gbar z, (m+p) x (m+p).
+    /// dQ*/dt along qdot = Gbar z, (m+p) x (m+p) (kept for the tests of the Property 2
+    /// decision; the derivation folds it into `c_k`).
+    #[cfg(test)]
     pub q_star_dot: Vec<Lin>,
     /// C_k = (dQ*/dt - C* - C*^T)/2 as derived, before the zero check.
     pub c_k: Vec<Lin>,
@@ -279,13 +275,11 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
     Symbolic {
         layout,
         gbar: gb,
-        mass,
-        coriolis,
-        gravity,
         q_star,
         c_star,
         d_star,
         b_star,
+        #[cfg(test)]
         q_star_dot,
         c_k,
         armature: act.armature,

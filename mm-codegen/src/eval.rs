@@ -30,7 +30,7 @@ pub struct Tape {
 impl Tape {
     /// Compiles the expressions `roots` of `graph` into a tape. Input symbol `i` is read from
     /// `inputs[i]` at evaluation time.
-    pub fn new(graph: &Graph, roots: &[Id]) -> Tape {
+    pub(crate) fn new(graph: &Graph, roots: &[Id]) -> Tape {
         let order = graph.reachable(roots);
         let mut slot = vec![usize::MAX; graph.len()];
         let mut ops = Vec::with_capacity(order.len());

@@ -131,19 +131,9 @@ impl Graph {
         self.nodes.len()
     }
 
-    /// Whether the arena is empty.
-    pub fn is_empty(&self) -> bool {
-        self.nodes.is_empty()
-    }
-
     /// The node behind an id.
     pub fn node(&self, id: Id) -> &Node {
         &self.nodes[id.index()]
-    }
-
-    /// All nodes, in arena (topological) order.
-    pub fn nodes(&self) -> &[Node] {
-        &self.nodes
     }
 
     fn intern(&mut self, node: Node) -> Id {

@@ -106,7 +106,7 @@ fn rotation(g: &mut Graph, axis: &Vector3<f64>, q: Id) -> M3 {
     r
 }
 
-pub use crate::mechanism::gbar;
+pub(crate) use crate::mechanism::gbar;
 
 /// Builds the symbolic kinematics of every body; coordinate k is the graph symbol k.
 pub fn kinematics(g: &mut Graph, mech: &Mechanism) -> Kinematics {

@@ -54,11 +54,11 @@ pub use description::{Description, PlatformKind};
 pub use dynamics::{origin_inertia, standard_params, Layout, GRAVITY, PARAM_SUFFIXES};
 pub use error::{Element, Error, Result};
 pub use eval::Tape;
-pub use expr::coulomb_value;
+pub use expr::{coulomb_value, OpCount};
 pub use mechanism::Mechanism;
 pub use model::{Model, ParamSet};
 pub use quantity::Quantity;
-pub use strategy::Strategy;
+pub use strategy::{Choice, Strategy};
 
 use std::path::Path;
 

@@ -48,19 +48,6 @@ impl Lin {
         }
         acc.finish(g)
     }
-
-    /// Evaluates `sum_j a_j E_j` from evaluated coefficients (`values[k]` belongs to the k-th
-    /// term) and the parameter vector `a`.
-    pub fn dot<T>(values: &[T], terms: &[(u32, Id)], a: &[f64]) -> T
-    where
-        T: num_dual::DualNum<Primitive = f64>,
-    {
-        let mut s = T::from(0.0);
-        for (v, &(p, _)) in values.iter().zip(terms) {
-            s += v.clone() * a[p as usize];
-        }
-        s
-    }
 }
 
 /// An accumulator of weighted terms `c * e * a_j`, folded into a [`Lin`] at the end.

@@ -236,8 +236,9 @@ pub struct FusedOps {
     pub emitted: OpCount,
 }
 
-/// Tapes of a model's emitted quantities ([`Quantity::ALL`]): the chosen forms (closed or recursive per quantity),
-/// Gbar, B* and C_k, each evaluated over the full input vector `[q, z, zd, zd_dot, e_z, a, u]`
+/// Tapes of a model's quantities ([`Quantity::ALL`]) in one set of forms (the emitted ones of
+/// [`Model::form_tapes`], or all closed or all recursive), with Gbar, B* and C_k as emitted,
+/// each evaluated over the full input vector `[q, z, zd, zd_dot, e_z, a, u]`
 /// ([`Layout::len_all`]).
 pub struct FormTapes {
     layout: Layout,
@@ -271,7 +272,7 @@ impl FormTapes {
 
 impl Model {
     /// The expressions of a quantity, the one of [`Quantity::FORMS`] in its emitted form.
-    pub fn quantity(&self, q: Quantity) -> &[Id] {
+    pub(crate) fn quantity(&self, q: Quantity) -> &[Id] {
         match q {
             Quantity::Gbar => &self.sym.gbar,
             Quantity::BStar => &self.sym.b_star,
@@ -680,7 +681,7 @@ impl LinTape {
 /// through `q_star` along qdot = Gbar(q) z, so the check does not trust the symbolic
 /// derivation it verifies. `derived_c_k` is the derived correction, whose size is reported.
 #[allow(clippy::too_many_arguments)]
-pub fn check_property2(
+pub(crate) fn check_property2(
     g: &Graph,
     mech: &Mechanism,
     layout: Layout,
@@ -749,7 +750,7 @@ pub fn check_property2(
 
 /// Decides the emitted C_k: zero when the derived C_k vanishes and the identity holds without
 /// it, otherwise the derived C_k; returns it with the Property 2 verdict for it.
-pub fn choose_c_k(
+pub(crate) fn choose_c_k(
     g: &Graph,
     mech: &Mechanism,
     s: &Symbolic,

@@ -175,7 +175,7 @@ impl NativeModel {
         set_name(self.set)
     }
 
-    /// Names of q: x, y, theta, then the joints.
+    /// Names of q: x, y, theta (none for a fixed base), then the joints.
     #[getter]
     fn q_names(&self) -> Vec<String> {
         owned(self.robot().q_names())
@@ -224,7 +224,8 @@ impl NativeModel {
         self.robot().platform().radius
     }
 
-    /// The distance between the drive-wheel centres (2 b).
+    /// The largest distance between two wheel centres (2 b on a (2,0) platform, 0 for a fixed
+    /// base).
     #[getter]
     fn track(&self) -> f64 {
         self.robot().platform().track

@@ -152,9 +152,8 @@ impl Animation {
     /// Writes the animation as a looping GIF.
     pub fn write_gif(&self, path: &Path) -> Result<(), OutputError> {
         if self.frames.is_empty() {
-            return Err(OutputError::file(
-                path,
-                "an animation needs at least one frame",
+            return Err(OutputError::Input(
+                "an animation needs at least one frame".into(),
             ));
         }
         let err = |e: &dyn std::fmt::Display| OutputError::file(path, e);

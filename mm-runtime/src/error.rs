@@ -48,6 +48,33 @@ pub enum SimError {
     /// A setting, a checkpoint or another input that does not fit.
     #[error("{0}")]
     Setup(String),
+    /// One of a study's runs stopped: `adaptive: t = 1.250000 s: zdot[3] = NaN`. The run's own
+    /// error is kept, so a caller can still match on it.
+    #[error("{run}: {error}")]
+    InRun {
+        /// The run's name.
+        run: String,
+        /// Why it stopped.
+        error: Box<SimError>,
+    },
+}
+
+impl SimError {
+    /// This error, as the error of the run `run`.
+    pub fn in_run(self, run: &str) -> SimError {
+        SimError::InRun {
+            run: run.to_string(),
+            error: Box::new(self),
+        }
+    }
+
+    /// The error of the run itself (inside any [`SimError::InRun`]).
+    pub fn cause(&self) -> &SimError {
+        match self {
+            SimError::InRun { error, .. } => error.cause(),
+            other => other,
+        }
+    }
 }
 
 impl From<String> for SimError {
@@ -80,9 +107,16 @@ pub enum OutputError {
         /// What the operating system or the encoder said.
         message: String,
     },
-    /// The plotting backend could not draw (or encode) a frame.
+    /// The plotting backend could not draw a frame.
     #[error("{0}")]
     Draw(String),
+    /// A summary could not be encoded (JSON).
+    #[error("{0}")]
+    Encode(String),
+    /// The data given to a figure or an animation does not fit it (such as an empty
+    /// animation, or a run whose estimates do not match the model's parameter set).
+    #[error("{0}")]
+    Input(String),
 }
 
 impl OutputError {
@@ -116,12 +150,6 @@ pub enum StudyError {
     /// An output could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
-}
-
-impl From<String> for StudyError {
-    fn from(s: String) -> StudyError {
-        StudyError::Sim(SimError::Setup(s))
-    }
 }
 
 impl From<StudyError> for String {

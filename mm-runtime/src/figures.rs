@@ -248,7 +248,7 @@ fn parameter_figure<M: RobotModel>(
     let a = model.param_values(set);
     let na = ad.samples[0].a_hat.len();
     if na != a.len() {
-        return Err(OutputError::Draw(format!(
+        return Err(OutputError::Input(format!(
             "the run estimates {na} parameters, the model's set has {}",
             a.len()
         )));

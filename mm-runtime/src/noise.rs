@@ -139,7 +139,7 @@ pub fn run_noise_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
             let mut s = study.clone();
             s.robust = v.robust.clone();
             let log = run_algorithm(model, platform, arm, &s, Algorithm::Adaptive)
-                .map_err(|e| SimError::Setup(format!("{}: {e}", v.name)))?;
+                .map_err(|e| e.in_run(&v.name))?;
             let samples = &log.samples;
             let end = samples.last().expect("samples");
             let at = |frac: f64| {

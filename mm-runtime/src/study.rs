@@ -335,7 +335,7 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     let mut ctl = spec
         .algorithm
         .build(model, platform, arm, spec_c)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| SimError::Controller(e.to_string()))?;
     let mut sim = study.sim;
     if let Some(t) = spec.t_end {
         sim.t_end = t;
@@ -344,7 +344,7 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         sim.log_interval = l;
     }
     let mut log = simulate_with(&mut *ctl, &plant, &q0, &z0, &sim, run, progress)
-        .map_err(|e| format!("{}: {e}", spec.name))?;
+        .map_err(|e| e.in_run(&spec.name))?;
     log.name = spec.name.clone();
     Ok(log)
 }
@@ -428,7 +428,8 @@ pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         write_csv(log, &p).map_err(|e| OutputError::file(&p, e))?;
     }
     crate::figures::write_figures(model, study, &logs, out)?;
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| OutputError::file(out, e))?;
+    let json =
+        serde_json::to_string_pretty(&summary).map_err(|e| OutputError::Encode(e.to_string()))?;
     std::fs::write(out.join("summary.json"), json).map_err(|e| OutputError::file(out, e))?;
     Ok((summary, logs))
 }
@@ -442,6 +443,6 @@ pub fn record_description(out: &Path, description: &Path) -> Result<(), OutputEr
         serde_json::from_str(&text).map_err(|e| OutputError::file(&path, e))?;
     let abs = std::fs::canonicalize(description).unwrap_or_else(|_| description.to_path_buf());
     v["description"] = serde_json::Value::String(abs.display().to_string());
-    let json = serde_json::to_string_pretty(&v).map_err(|e| OutputError::file(&path, e))?;
+    let json = serde_json::to_string_pretty(&v).map_err(|e| OutputError::Encode(e.to_string()))?;
     std::fs::write(&path, json).map_err(|e| OutputError::file(&path, e))
 }

@@ -149,13 +149,34 @@ fn a_mobile_robot_without_a_trajectory_is_an_error() {
     }
     let path = dir.join("s.toml");
     std::fs::write(&path, kept.join("\n")).unwrap();
+    for args in [
+        &["simulate", "--quiet"][..],
+        &["sweep", "--quiet", "--runs", "1"],
+    ] {
+        let mut args = args.to_vec();
+        args.push(path.to_str().unwrap());
+        let res = mm(&args);
+        let err = String::from_utf8_lossy(&res.stderr);
+        assert!(!res.status.success());
+        assert!(
+            err.contains("trajectory: missing; the robot's omnidirectional platform needs a desired trajectory"),
+            "{args:?}: {err}"
+        );
+    }
+    // A fixed base takes no platform trajectory.
+    let text = std::fs::read_to_string(root().join("scenarios/parked_arm.toml")).unwrap();
+    let text = text.replace("\"../robots/", &format!("\"{}/robots/", root().display()));
+    let path = dir.join("parked.toml");
+    std::fs::write(
+        &path,
+        format!("{text}\n[trajectory]\nkind = \"circle\"\nradius = 1.0\nrate = 0.5\n"),
+    )
+    .unwrap();
     let res = mm(&["simulate", "--quiet", path.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&res.stderr);
     assert!(!res.status.success());
     assert!(
-        err.contains(
-            "trajectory: missing; the robot's omnidirectional platform needs a desired trajectory"
-        ),
+        err.contains("trajectory: the robot's base is fixed, so it has no platform trajectory"),
         "{err}"
     );
 }

@@ -1,9 +1,10 @@
 //! From a description to a validated mechanism: the rigid bodies (fixed and locked joints
 //! merged), the generalized coordinates, the drive wheels and the platform's rolling geometry.
 //!
-//! Conventions (the README's Conventions section): q = (x, y, theta, the two drive-wheel angles, right wheel
-//! first, the manipulator joints in depth-first order of the description); (x, y, theta) is the
-//! planar pose of the root link's frame.
+//! Conventions (the README's Conventions section): q = (x, y, theta, the wheel angles, the
+//! manipulator joints in depth-first order of the description), with the two drive wheels of a
+//! (2,0) platform right wheel first and the three of a (3,0) one in z order; (x, y, theta) is the
+//! planar pose of the root link's frame; a fixed base has the manipulator joints only.
 //!
 //! The build runs in steps, one module each: `validate` (links and joints), `tree` (the root,
 //! loops, the depth-first order), `locks` (the lock table, mimic joints, casters), `platform`
@@ -15,7 +16,7 @@ mod bodies;
 mod locks;
 mod platform;
 
-pub use platform::gbar;
+pub(crate) use platform::gbar;
 pub use platform::pose_names;
 mod tree;
 mod validate;

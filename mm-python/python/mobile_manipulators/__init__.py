@@ -1,6 +1,7 @@
 """Mobile-manipulator dynamics and adaptive control, from Python.
 
-The reduced model of a robot arm on a (2,0) wheeled base,
+The reduced model of a robot arm on a wheeled base ((2,0) differential drive, (3,0) omnidirectional
+wheels) or on a fixed base,
 
     Q*(q) zdot + C*(q, z) z + D*(q) = B*(q) u,    qdot = Gbar(q) z,    z = (eta, qdot_r),
 
@@ -91,7 +92,7 @@ class Model:
 
     @property
     def q_names(self) -> list:
-        """Names of q: ``x``, ``y``, ``theta``, then the joints."""
+        """Names of q: ``x``, ``y``, ``theta`` (none for a fixed base), then the joints."""
         return self._m.q_names
 
     @property
@@ -144,12 +145,13 @@ class Model:
 
     @property
     def wheel_radius(self) -> float:
-        """The drive-wheel radius r (m)."""
+        """The wheel radius r (m; 0 for a fixed base)."""
         return self._m.wheel_radius
 
     @property
     def track(self) -> float:
-        """The distance between the drive-wheel centres, 2 b (m)."""
+        """The largest distance between two wheel centres (m): 2 b on a (2,0) platform, 0 for
+        a fixed base."""
         return self._m.track
 
     def inspect(self) -> Dict[str, Any]:
@@ -215,8 +217,8 @@ def load(
     """Loads a robot description (``.urdf``, or ``.json`` in the project's format) and
     derives its reduced model, as ``robot_model!`` does.
 
-    ``drive_wheels`` names the two drive-wheel joints (right wheel first) instead of the
-    detected ones; ``params`` (``"standard"`` or ``"base"``) is the default parameter set.
+    ``drive_wheels`` names the two drive-wheel joints of a (2,0) platform (right wheel first)
+    instead of the detected ones (a (3,0) platform's wheels are named in its JSON description); ``params`` (``"standard"`` or ``"base"``) is the default parameter set.
     Raises ``ValueError`` with the description's one-line error."""
     wheels = None
     if drive_wheels is not None:
