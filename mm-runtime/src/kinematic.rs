@@ -237,39 +237,21 @@ pub struct Holonomic {
 impl Holonomic {
     /// Derives the law's geometry from a (3,0) platform's velocity map.
     pub fn new(p: &PlatformGeometry) -> Result<Holonomic, Fault> {
-        let s = &p.velocity_map;
         // M: column i is wheel i's twist per unit rate.
-        let m = [
-            [s[0][0], s[1][0], s[2][0]],
-            [s[0][1], s[1][1], s[2][1]],
-            [s[0][2], s[1][2], s[2][2]],
-        ];
-        let cof = |r: usize, c: usize| {
-            let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
-            let (c1, c2) = ((c + 1) % 3, (c + 2) % 3);
-            m[r1][c1] * m[r2][c2] - m[r1][c2] * m[r2][c1]
+        let m = nalgebra::Matrix3::from_fn(|r, c| p.velocity_map[c][r]);
+        let scale = m.amax();
+        let det = m.determinant();
+        let singular =
+            Fault::Platform("the wheel rates do not span the platform's twist (v_x, v_y, omega)");
+        if det.is_nan() || libm::fabs(det) <= 1e-12 * scale * scale * scale {
+            return Err(singular);
+        }
+        let Some(inv) = m.try_inverse() else {
+            return Err(singular);
         };
-        let det = m[0][0] * cof(0, 0) + m[0][1] * cof(0, 1) + m[0][2] * cof(0, 2);
-        let scale = s
-            .iter()
-            .flatten()
-            .fold(0.0f64, |a, &x| a.max(libm::fabs(x)));
-        let floor = 1e-12 * scale * scale * scale;
-        if det.is_nan() || libm::fabs(det) <= floor {
-            return Err(Fault::Platform(
-                "the wheel rates do not span the platform's twist (v_x, v_y, omega)",
-            ));
-        }
-        let mut inv = [0.0; 9];
-        for r in 0..3 {
-            for c in 0..3 {
-                // inverse = adjugate / det; adjugate(r, c) = cofactor(c, r).
-                inv[3 * r + c] = cof(c, r) / det;
-            }
-        }
         Ok(Holonomic {
             point: [p.tracked_point[0], p.tracked_point[1]],
-            eta_of_twist: inv,
+            eta_of_twist: core::array::from_fn(|k| inv[(k / 3, k % 3)]),
         })
     }
 

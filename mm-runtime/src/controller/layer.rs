@@ -138,16 +138,15 @@ impl KinematicLayer {
     ) -> Result<([f64; MAX_WHEELS], [f64; MAX_WHEELS], PlatformRef), Fault> {
         let td = Dual64::new(t, 1.0);
         let zero = Dual64::new(0.0, 0.0);
-        let (pose, eta) = match &self.law {
+        // The measured root pose with its rate, and the desired pose with v_d and w_d (a fixed
+        // base has neither).
+        let root = || core::array::from_fn(|k| Dual64::new(q[k], qdot[k]));
+        let desired = || desired_platform(platform, td);
+        let (pose, eta, des) = match &self.law {
             PlatformLaw::Fixed => return Ok(Default::default()),
             PlatformLaw::Unicycle(u) => {
-                let root = [
-                    Dual64::new(q[0], qdot[0]),
-                    Dual64::new(q[1], qdot[1]),
-                    Dual64::new(q[2], qdot[2]),
-                ];
-                let pose = u.pose(root);
-                let des = desired_platform(platform, td);
+                let pose = u.pose(root());
+                let des = desired();
                 let lateral = constraint_violation(platform, t);
                 if libm::fabs(lateral) > NONHOLONOMIC_TOLERANCE * libm::fabs(des.v.re).max(1.0)
                     || !lateral.is_finite()
@@ -162,16 +161,12 @@ impl KinematicLayer {
                     });
                 }
                 let [e0, e1] = u.eta(out.v_r, out.w_r);
-                (pose, [e0, e1, zero])
+                (pose, [e0, e1, zero], des)
             }
             PlatformLaw::Holonomic(h) => {
-                let root = [
-                    Dual64::new(q[0], qdot[0]),
-                    Dual64::new(q[1], qdot[1]),
-                    Dual64::new(q[2], qdot[2]),
-                ];
-                let des = desired_platform(platform, td);
-                (h.pose(root), h.eta(self.llt.k0, self.llt.k1, root, &des))
+                let (root, des) = (root(), desired());
+                let eta = h.eta(self.llt.k0, self.llt.k1, root, &des);
+                (h.pose(root), eta, des)
             }
         };
         for (index, value) in eta
@@ -189,14 +184,13 @@ impl KinematicLayer {
                 });
             }
         }
-        let des = platform.pose(t);
         let r = PlatformRef {
             pose: [pose[0].re, pose[1].re, pose[2].re],
-            desired: des,
+            desired: [des.x.re, des.y.re, des.theta.re],
             error: [
-                des[0] - pose[0].re,
-                des[1] - pose[1].re,
-                des[2] - pose[2].re,
+                des.x.re - pose[0].re,
+                des.y.re - pose[1].re,
+                des.theta.re - pose[2].re,
             ],
         };
         Ok((eta.map(|e| e.re), eta.map(|e| e.eps), r))
