@@ -2,16 +2,12 @@
 //! detected from the geometry), the wheel radius, and the rolling constraints and velocity map.
 
 use super::super::{clean, Ctx, Frame, LockReason, Platform, MAX_WHEEL_CANDIDATES};
+use super::horizontal;
 use crate::description::{JointKind, PlatformKind};
 use crate::error::{Element, Error, Result};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
-
-/// Whether a world-frame axis is horizontal.
-fn horizontal(a: &Vector3<f64>) -> bool {
-    a.z.abs() < 1e-6
-}
 
 /// Whether two (centre, axis) pairs are one line through distinct centres.
 fn coaxial(
@@ -122,12 +118,7 @@ fn detect(ctx: &Ctx, poses: &HashMap<usize, Frame>) -> Result<[usize; 2]> {
             }
         }
     }
-    let names = |ks: &[usize]| -> String {
-        ks.iter()
-            .map(|&k| format!("'{}'", desc.joints[k].name))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let names = |ks: &[usize]| super::quoted(ctx, ks);
     match pairs.as_slice() {
         [pair] => {
             let (ca, cb) = (world_axis(pair[0], poses).0, world_axis(pair[1], poses).0);
@@ -178,12 +169,7 @@ fn no_pair_detail(
     let (order, actuated) = (&ctx.order, &ctx.actuated);
     let on_platform = |k: usize, poses: &HashMap<usize, Frame>| ctx.on_platform(k, poses);
     let world_axis = |k: usize, poses: &HashMap<usize, Frame>| ctx.world_axis(k, poses);
-    let names = |ks: &[usize]| -> String {
-        ks.iter()
-            .map(|&k| format!("'{}'", desc.joints[k].name))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let names = |ks: &[usize]| super::quoted(ctx, ks);
     if cands.is_empty() {
         // Say where the continuous joints are, if there are any.
         let continuous = |f: &dyn Fn(usize) -> bool| -> Vec<usize> {

@@ -71,6 +71,19 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
     }
 }
 
+/// Whether a world-frame axis is horizontal.
+fn horizontal(a: &Vector3<f64>) -> bool {
+    a.z.abs() < 1e-6
+}
+
+/// The names of joints `ks`, quoted and comma-separated: `'a', 'b'`.
+fn quoted(ctx: &Ctx, ks: &[usize]) -> String {
+    ks.iter()
+        .map(|&k| format!("'{}'", ctx.desc.joints[k].name))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The joint of a wheel the description names, checked: a continuous (or revolute) joint, not
 /// locked, on a link rigidly attached to the root.
 fn named_wheel(ctx: &Ctx, name: &str, poses: &HashMap<usize, Frame>) -> Result<usize> {

@@ -25,13 +25,8 @@ const MIN_COS_GAMMA: f64 = 1e-3;
 /// horizontal axes on the platform (in the description's depth-first order).
 pub(crate) fn wheels(ctx: &Ctx) -> Result<Vec<usize>> {
     let poses = ctx.platform_poses();
-    let horizontal = |k: usize| ctx.world_axis(k, &poses).1.z.abs() < 1e-6;
-    let names = |ks: &[usize]| -> String {
-        ks.iter()
-            .map(|&k| format!("'{}'", ctx.desc.joints[k].name))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let horizontal = |k: usize| super::horizontal(&ctx.world_axis(k, &poses).1);
+    let names = |ks: &[usize]| super::quoted(ctx, ks);
     let ks: Vec<usize> = match &ctx.desc.options.drive_wheels {
         Some(list) => {
             if list.len() != WHEELS {
