@@ -525,19 +525,14 @@ fn the_friction_scenario_runs_and_tracks() {
         "{}",
         String::from_utf8_lossy(&res.stderr)
     );
+    let rows = crate::support::summary_rows(&out);
     let worst = |run: &str| -> f64 {
-        let line = out
-            .lines()
-            .find(|l| l.split_whitespace().next() == Some(run))
+        let (_, v) = rows
+            .iter()
+            .find(|(n, _)| n == run)
             .unwrap_or_else(|| panic!("no row {run}: {out}"));
-        // run, t_end, |e_x|, |e_y|, |e_theta|, max|e_arm|, max|u|
-        let cols: Vec<f64> = line
-            .split_whitespace()
-            .skip(2)
-            .take(4)
-            .map(|x| x.parse().unwrap())
-            .collect();
-        cols.into_iter().fold(0.0, f64::max)
+        // t_end, |e_x|, |e_y|, |e_theta|, max|e_arm|, max|u|
+        v[1..5].iter().fold(0.0, |m: f64, x| m.max(*x))
     };
     assert!(worst("adaptive") < 1e-2, "{out}");
     assert!(worst("exact_linearization") < 1e-10, "{out}");

@@ -3,7 +3,7 @@
 //! of Theorem 1; the README's table of it; the law's error dynamics) and
 //! `scenarios/parked_arm.toml` (a fixed base: rtr_2_0 parked, the arm alone in q and z).
 
-use crate::support::{mm, root};
+use crate::support::{mm, root, summary_rows};
 
 /// Asserts that an `mm` command succeeded, showing its standard error if not.
 fn succeeded(res: &std::process::Output) {
@@ -12,20 +12,6 @@ fn succeeded(res: &std::process::Output) {
         "{}",
         String::from_utf8_lossy(&res.stderr)
     );
-}
-
-/// The rows of `mm simulate`'s summary table: run name and its numbers.
-fn table(out: &str) -> Vec<(String, Vec<f64>)> {
-    out.lines()
-        .skip_while(|l| !l.starts_with("run "))
-        .skip(1)
-        .take_while(|l| !l.starts_with("outputs in"))
-        .map(|l| {
-            let mut w = l.split_whitespace();
-            let name = w.next().unwrap().to_string();
-            (name, w.map(|x| x.parse().unwrap()).collect())
-        })
-        .collect()
 }
 
 /// One column of a CSV log by header name.
@@ -63,7 +49,7 @@ fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
     let res = mm(&["simulate", "--quiet", "scenarios/omni_circle.toml"]);
     let out = String::from_utf8_lossy(&res.stdout).to_string();
     succeeded(&res);
-    let rows = table(&out);
+    let rows = summary_rows(&out);
     assert_eq!(rows.len(), 3, "{out}");
     // run, t_end, |e_x|, |e_y|, |e_theta|, max|e_arm|, max|u|
     let worst = |run: &str| -> f64 {
@@ -107,7 +93,7 @@ fn a_parked_base_tracks_the_arm_with_the_same_controllers() {
     let res = mm(&["simulate", "--quiet", "scenarios/parked_arm.toml"]);
     let out = String::from_utf8_lossy(&res.stdout).to_string();
     succeeded(&res);
-    let rows = table(&out);
+    let rows = summary_rows(&out);
     assert_eq!(rows.len(), 3, "{out}");
     for (name, v) in &rows {
         // No platform: its errors are zero; the arm's is the tracking error.

@@ -171,3 +171,18 @@ log_interval = {log_interval:?}
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// The rows of `mm simulate`'s summary table: each run's name and its numbers (t_end, |e_x|,
+/// |e_y|, |e_theta|, max|e_arm|, max|u|).
+pub fn summary_rows(out: &str) -> Vec<(String, Vec<f64>)> {
+    out.lines()
+        .skip_while(|l| !l.starts_with("run "))
+        .skip(1)
+        .take_while(|l| !l.starts_with("outputs in"))
+        .map(|l| {
+            let mut w = l.split_whitespace();
+            let name = w.next().unwrap().to_string();
+            (name, w.map(|x| x.parse().unwrap()).collect())
+        })
+        .collect()
+}
