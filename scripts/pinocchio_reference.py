@@ -56,6 +56,11 @@ ROBOTS = [
     # A fixed base: rtr_2_0 parked, its wheels and caster locked ("platform.kind": "fixed").
     # The root joint stays in the Pinocchio model with zero velocity; q and z are the arm's.
     ("rtr_parked", "robots/rtr_2_0.urdf", "robots/rtr_parked.json", []),
+    # An over-actuated (3,0) platform: four mecanum wheels (rollers at +-pi/4). z holds the first
+    # three wheels' rates; the fourth wheel's rate follows from them, and u has one torque per
+    # wheel, so B* = Gbar^T B has one more column than rows on the platform.
+    ("mecanum_4_0", "robots/mecanum_4_0.urdf", "robots/mecanum_4_0.json",
+     ["wheel_fl_joint", "wheel_fr_joint", "wheel_rl_joint", "wheel_rr_joint"]),
 ]
 # Friction and actuator terms, in the project's parameter order, with their parameter suffixes.
 ACTUATOR_TERMS = [("viscous", "fv"), ("coulomb", "fc"), ("offset", "fo"), ("armature", "Ia")]
@@ -207,7 +212,7 @@ class Robot:
             wheels = []
             self.rollers = []
         elif self.kind == "omnidirectional":
-            assert len(candidates) == 3, [c[0] for c in candidates]
+            assert len(candidates) in (3, 4), [c[0] for c in candidates]
             order = platform.get("drive_wheels", [c[0] for c in candidates])
             wheels = [next(c for c in candidates if c[0] == n) for n in order]
             self.rollers = [float(platform["roller_angles"][n]) for n in order]
@@ -258,12 +263,17 @@ class Robot:
         movable = [model.names[j] for j in range(2, model.njoints)]
         self.manip = [n for n in self.urdf.joint_order if n in movable and n not in self.wheels]
         assert sorted(self.manip + self.wheels) == sorted(movable)
+        # mw wheel angles in q and torques in u; m wheel rates in z (the first three of four
+        # mecanum wheels; all of them otherwise)
         self.q_names = ["x", "y", "theta"] + self.wheels + self.manip
-        self.z_names = self.wheels + self.manip
+        self.mw = len(self.wheels)
+        self.m = min(self.mw, 3)
+        self.z_names = self.wheels[:self.m] + self.manip
+        self.u_names = self.wheels + self.manip
         self.N = len(self.q_names)
-        self.m = len(self.wheels)
         self.p = len(self.manip)
         self.nz = self.m + self.p
+        self.nu = self.mw + self.p
         assert model.nv == self.N
 
         # our coordinate index -> pinocchio velocity index (and q conversion info)
@@ -329,8 +339,12 @@ class Robot:
         # is the planar rotation of the (x, y) rows (checked below by finite differences).
         if self.kind == "fixed":
             self.K = np.zeros((3, 0))
+            self.F = np.zeros((0, 0))
         else:
-            self.K = self.G_numeric(np.zeros(self.N))[:3, :].copy()
+            G0 = self.G_numeric(np.zeros(self.N))
+            self.K = G0[:3, :].copy()
+            # the rates of the wheels after the first m per unit eta (constant)
+            self.F = G0[3 + self.m:, :].copy()
 
     def setup_actuators(self, block):
         """Friction and actuator parameters of the actuated joints (z order, each joint's enabled
@@ -338,7 +352,7 @@ class Robot:
         model.damping / model.friction (its URDF parser's <dynamics>), offsets and armatures
         from the JSON block (which may also replace the first two). The armature goes into
         model.armature, which Pinocchio's CRBA adds to the mass matrix."""
-        self.act = []  # (z index, term)
+        self.act = []  # (u index, term)
         if block is None:
             return
         terms = [t for t, _ in ACTUATOR_TERMS if t in block.get("terms", [])]
@@ -346,7 +360,7 @@ class Robot:
         assert block.get("coulomb_velocity", 0.0) == 0.0, "only sign(v) is referenced"
         per_joint = block.get("joints", {})
         model = self.model
-        for zi, name in enumerate(self.z_names):
+        for zi, name in enumerate(self.u_names):
             iv = model.joints[model.getJointId(name)].idx_v
             given = per_joint.get(name, {})
             values = {
@@ -484,43 +498,49 @@ class Robot:
         return np.array(rows)
 
     def G_numeric(self, q):
+        """The null space of A(q) over (pose, wheel angles), parametrized by the first m wheel
+        rates: (3 + mw) x m, the pose and follower-wheel rows solved from A."""
         A = self.constraint_rows(q)
-        m = self.m
+        m, mw = self.m, self.mw
+        rank = 3 + mw - m  # the platform's coordinates less its degrees of freedom
         sv = np.linalg.svd(A, compute_uv=False)
-        assert sv[2] > 1e-6 * sv[0] and np.all(sv[3:] < 1e-12 * sv[0]), ("rank of A is not 3", sv)
-        assert np.max(np.abs(A[:, 3 + m:])) < 1e-12, "manipulator joints enter the constraint"
-        Ab, Aw = A[:, :3], A[:, 3:3 + m]
-        Gb = -np.linalg.lstsq(Ab, Aw, rcond=None)[0]
-        assert rel_err(Ab @ Gb, -Aw) < TOL_ROUNDOFF
-        return np.vstack([Gb, np.eye(m)])
+        assert sv[rank - 1] > 1e-6 * sv[0] and np.all(sv[rank:] < 1e-12 * sv[0]), \
+            ("rank of A is not %d" % rank, sv)
+        assert np.max(np.abs(A[:, 3 + mw:])) < 1e-12, "manipulator joints enter the constraint"
+        free = list(range(3)) + list(range(3 + m, 3 + mw))
+        Au, Aw = A[:, free], A[:, 3:3 + m]
+        X = -np.linalg.lstsq(Au, Aw, rcond=None)[0]
+        assert rel_err(Au @ X, -Aw) < TOL_ROUNDOFF, "the first m wheel rates do not determine the rest"
+        return np.vstack([X[:3], np.eye(m), X[3:]])
 
     def G(self, q):
         th = q[2]
         R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
-        return np.vstack([R @ self.K[:2, :], self.K[2:3, :], np.eye(self.m)])
+        return np.vstack([R @ self.K[:2, :], self.K[2:3, :], np.eye(self.m), self.F])
 
     def dG_dt(self, q, qdot):
         """dG/dt = sum_k dG/dq_k qdot_k = theta_dot * [Rz'(theta) K_xy; 0; 0]."""
         th = q[2]
         dR = np.array([[-math.sin(th), -math.cos(th)], [math.cos(th), -math.sin(th)]])
-        return np.vstack([qdot[2] * dR @ self.K[:2, :], np.zeros((1 + self.m, self.m))])
+        return np.vstack([qdot[2] * dR @ self.K[:2, :], np.zeros((1 + self.mw, self.m))])
 
     def Gbar(self, q):
-        m = self.m
+        m, mw = self.m, self.mw
         Gb = np.zeros((self.N, self.nz))
-        Gb[:3 + m, :m] = self.G(q)
-        Gb[3 + m:, m:] = np.eye(self.p)
+        Gb[:3 + mw, :m] = self.G(q)
+        Gb[3 + mw:, m:] = np.eye(self.p)
         return Gb
 
     def dGbar_dt(self, q, qdot):
-        m = self.m
+        m, mw = self.m, self.mw
         D = np.zeros((self.N, self.nz))
-        D[:3 + m, :m] = self.dG_dt(q, qdot)
+        D[:3 + mw, :m] = self.dG_dt(q, qdot)
         return D
 
     def Bmat(self):
-        B = np.zeros((self.N, self.nz))
-        B[3:, :] = np.eye(self.nz)
+        """B (N x nu): every coordinate after the pose is actuated (u = wheel torques, arm)."""
+        B = np.zeros((self.N, self.nu))
+        B[3:, :] = np.eye(self.nu)
         return B
 
 
@@ -533,10 +553,10 @@ def sample_states(robot):
         if robot.kind != "fixed":  # a fixed base stays at the origin
             q[0:2] = rng.uniform(-2.0, 2.0, 2)
             q[2] = rng.uniform(-math.pi, math.pi)
-        m = robot.m
-        q[3:3 + m] = rng.uniform(-math.pi, math.pi, m)
+        mw = robot.mw
+        q[3:3 + mw] = rng.uniform(-math.pi, math.pi, mw)
         for i, (lo, hi) in enumerate(robot.ranges):
-            q[3 + m + i] = rng.uniform(lo, hi)
+            q[3 + mw + i] = rng.uniform(lo, hi)
         z = rng.uniform(-1.0, 1.0, robot.nz)
         zd = rng.uniform(-1.0, 1.0, robot.nz)
         zd_dot = rng.uniform(-1.0, 1.0, robot.nz)
@@ -562,7 +582,8 @@ def evaluate(robot, q, z, zd, zd_dot, res):
     if m == 0:
         return evaluate_reduced(robot, q, z, zd, zd_dot, res, Gbar, qdot, dGbar)
     worst("G analytic vs from Jacobians", rel_err(robot.G(q), robot.G_numeric(q)))
-    worst("A(q) G(q)", float(np.max(np.abs(robot.constraint_rows(q)[:, :3 + m] @ robot.G(q)))))
+    mw = robot.mw
+    worst("A(q) G(q)", float(np.max(np.abs(robot.constraint_rows(q)[:, :3 + mw] @ robot.G(q)))))
     # contact point velocity from Pinocchio's forward kinematics (independent of the Jacobian),
     # along the directions it must not slide in
     pin.forwardKinematics(robot.model, robot.data, robot.to_pin(q), robot.to_pin_v(qdot))
@@ -579,7 +600,7 @@ def evaluate(robot, q, z, zd, zd_dot, res):
     dG_fd = richardson(lambda t: robot.Gbar(q + t * qdot), 0.05, 4)
     worst("dGbar/dt analytic vs FD", rel_err(dGbar, dG_fd))
     dGn_fd = richardson(lambda t: robot.G_numeric(q + t * qdot), 0.05, 4)
-    worst("dG/dt analytic vs FD of Jacobian G", rel_err(dGbar[:3 + m, :m], dGn_fd))
+    worst("dG/dt analytic vs FD of Jacobian G", rel_err(dGbar[:3 + mw, :m], dGn_fd))
     return evaluate_reduced(robot, q, z, zd, zd_dot, res, Gbar, qdot, dGbar)
 
 
@@ -619,7 +640,15 @@ def evaluate_reduced(robot, q, z, zd, zd_dot, res, Gbar, qdot, dGbar):
         robot.Gbar(q + t * qdot)), 0.05, 4)
     Ck = 0.5 * (dQ - Cs - Cs.T)
     worst("|C_k| (max abs)", float(np.max(np.abs(Ck))))
-    worst("B* vs identity", rel_err(Bs, np.eye(robot.nz)))
+    # B* is the identity when every wheel has its rate in z; with follower wheels it is
+    # [I F^T] on the platform (each follower's torque acts on eta through its rate's coefficients).
+    expect = np.eye(robot.nz, robot.nu)
+    if robot.mw > robot.m:
+        expect = np.zeros((robot.nz, robot.nu))
+        expect[:robot.m, :robot.m] = np.eye(robot.m)
+        expect[:robot.m, robot.m:robot.mw] = robot.F.T
+        expect[robot.m:, robot.mw:] = np.eye(robot.p)
+    worst("B* vs identity", rel_err(Bs, expect))
     assert rel_err(M, M.T) == 0.0 and np.linalg.eigvalsh(M)[0] > 0.0, "M not SPD"
     assert np.linalg.eigvalsh(0.5 * (Q + Q.T))[0] > 0.0, "Q* not positive definite"
     worst("Q* - Q*^T", rel_err(Q, Q.T))
@@ -741,6 +770,7 @@ def run_robot(spec, out_dir):
         "pinocchio_version": pin.__version__,
         "q_names": robot.q_names[3:] if robot.kind == "fixed" else robot.q_names,
         "z_names": robot.z_names,
+        "u_names": robot.u_names,
         "param_names": robot.param_names,
         "param_values": robot.param_values.tolist(),
         "wheel_radius": robot.r,

@@ -34,6 +34,7 @@ pub struct EvaluatedModel {
     dims: Dims,
     q_names: Vec<&'static str>,
     z_names: Vec<&'static str>,
+    u_names: Vec<&'static str>,
     q_units: Vec<&'static str>,
     std_names: Vec<&'static str>,
     base_names: Vec<&'static str>,
@@ -66,12 +67,18 @@ impl EvaluatedModel {
             dims: Dims {
                 n: layout.n_q,
                 nz: layout.n_z,
+                nu: layout.n_u,
                 p,
                 p_base: pb,
-                layout: mm_runtime::Layout::of(platform_kind(m.platform.kind), m.p()),
+                layout: mm_runtime::Layout::driven(
+                    platform_kind(m.platform.kind),
+                    m.platform.wheels.len(),
+                    m.p(),
+                ),
             },
             q_names: leak(&m.coords),
             z_names: leak(&m.z_names()),
+            u_names: leak(&m.u_names()),
             q_units: m.q_units(),
             std_names: leak(&model.param_names),
             base_names: leak(&model.base_param_names()),
@@ -89,7 +96,7 @@ impl EvaluatedModel {
                 .actuator_params()
                 .iter()
                 .map(|a| ActuatorParam {
-                    z: a.z,
+                    u: a.u,
                     term: actuator_term(a.term),
                 })
                 .collect(),
@@ -119,9 +126,9 @@ impl EvaluatedModel {
     }
 
     /// Every quantity of [`Quantity::EVAL`] at one state in one evaluation, concatenated
-    /// row-major into `out`: Gbar (N x NZ), Q*, C*, D*, F*, B*, C_k, and Y_k (NZ x P) in `set`
-    /// (with e_z), for standard parameters `a`. `out` needs `N NZ + 4 NZ^2 + 2 NZ + NZ P`
-    /// entries.
+    /// row-major into `out`: Gbar (N x NZ), Q*, C*, D*, F*, B* (NZ x NU), C_k, and Y_k (NZ x P)
+    /// in `set` (with e_z), for standard parameters `a`. `out` needs
+    /// `N NZ + 3 NZ^2 + NZ NU + 2 NZ + NZ P` entries.
     #[allow(clippy::too_many_arguments)]
     pub fn eval_all(
         &self,
@@ -202,6 +209,9 @@ impl RobotModel for EvaluatedModel {
     }
     fn z_names(&self) -> &[&str] {
         &self.z_names
+    }
+    fn u_names(&self) -> &[&str] {
+        &self.u_names
     }
     fn q_units(&self) -> &[&str] {
         &self.q_units
@@ -313,7 +323,7 @@ impl RobotModel for EvaluatedModel {
         let (nz, p) = (self.dims.nz, self.dims.p);
         y_a[..nz].copy_from_slice(&v[..nz]);
         self.columns_in(set, &v[nz..nz + p], 1, y_t_e);
-        b_star[..nz * nz].copy_from_slice(&v[nz + p..]);
+        b_star[..nz * self.dims.nu].copy_from_slice(&v[nz + p..]);
     }
     fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]) {
         let l = self.tapes.layout();

@@ -85,7 +85,7 @@ fn parse_header(
     header: &str,
     path: &Path,
     q_names: &[&str],
-    z_names: &[&str],
+    (z_names, u_names): (&[&str], &[&str]),
 ) -> Result<(Vec<Option<(Kind, usize)>>, usize), String> {
     let mut cols: Vec<Option<(Kind, usize)>> = Vec::new();
     let mut t_col = None;
@@ -112,7 +112,7 @@ fn parse_header(
             "q" => (Kind::Q, q_names),
             "qd" => (Kind::Qd, z_names),
             "qdd" => (Kind::Qdd, z_names),
-            "tau" => (Kind::Tau, z_names),
+            "tau" => (Kind::Tau, u_names),
             _ => {
                 return Err(field_error(
                     path,
@@ -182,14 +182,14 @@ pub fn parse_csv<M: RobotModel + ?Sized>(
     let Some((_, header)) = lines.next() else {
         return Err(format!("{}: the file is empty (no header)", path.display()));
     };
-    let (q_names, z_names) = (model.q_names(), model.z_names());
-    let (cols, t_col) = parse_header(header, path, q_names, z_names)?;
-    let (n, nz) = (q_names.len(), z_names.len());
+    let (q_names, z_names, u_names) = (model.q_names(), model.z_names(), model.u_names());
+    let (cols, t_col) = parse_header(header, path, q_names, (z_names, u_names))?;
+    let (n, nz, nu) = (q_names.len(), z_names.len(), u_names.len());
     let mut given = [
         vec![false; n],
         vec![false; nz],
         vec![false; nz],
-        vec![false; nz],
+        vec![false; nu],
     ];
     for &(k, i) in cols.iter().flatten() {
         given[k as usize][i] = true;
@@ -269,7 +269,7 @@ pub fn parse_csv<M: RobotModel + ?Sized>(
         given,
         z: vec![vec![0.0; nz]; m],
         zdot: vec![vec![0.0; nz]; m],
-        tau: vec![vec![0.0; nz]; m],
+        tau: vec![vec![0.0; nu]; m],
         resampled,
     };
     for (c, col) in cols.iter().enumerate() {
@@ -399,10 +399,12 @@ fn derive(
                 data.zdot[k][i] = v;
             }
         }
-        if data.given[3][i] {
-            let f = filtfilt(&series(&data.tau, i), dt, fc);
+    }
+    for j in 0..data.tau[0].len() {
+        if data.given[3][j] {
+            let f = filtfilt(&series(&data.tau, j), dt, fc);
             for (k, v) in f.into_iter().enumerate() {
-                data.tau[k][i] = v;
+                data.tau[k][j] = v;
             }
         }
     }
@@ -483,11 +485,11 @@ fn stack<M: RobotModel + ?Sized>(
     origin: &Path,
 ) -> Result<(DMatrix<f64>, DVector<f64>), String> {
     let d = model.dims();
-    let (nz, pb) = (d.nz, d.p_base);
+    let (nz, nu, pb) = (d.nz, d.nu, d.p_base);
     let rows = used.len() * joints.len();
     let mut w = DMatrix::<f64>::zeros(rows, pb);
     let mut y = DVector::<f64>::zeros(rows);
-    let (mut yk, mut b) = (vec![0.0; nz * pb], vec![0.0; nz * nz]);
+    let (mut yk, mut b) = (vec![0.0; nz * pb], vec![0.0; nz * nu]);
     let zero = vec![0.0; nz];
     for (r, &k) in used.iter().enumerate() {
         let (q, z, zdot, tau) = (&data.q[k], &data.z[k], &data.zdot[k], &data.tau[k]);
@@ -499,16 +501,16 @@ fn stack<M: RobotModel + ?Sized>(
                 w[(row, c)] = yk[i * pb + c];
             }
             let mut bu = 0.0;
-            for c in 0..nz {
-                if b[i * nz + c] != 0.0 && !data.given[3][c] {
+            for c in 0..nu {
+                if b[i * nu + c] != 0.0 && !data.given[3][c] {
                     return Err(format!(
                         "{}: the equation of {} needs tau:{} (B* couples them)",
                         origin.display(),
                         model.z_names()[i],
-                        model.z_names()[c]
+                        model.u_names()[c]
                     ));
                 }
-                bu += b[i * nz + c] * tau[c];
+                bu += b[i * nu + c] * tau[c];
             }
             y[row] = bu;
         }
@@ -557,7 +559,10 @@ fn equations<M: RobotModel + ?Sized>(
     // The q index of each entry of z: the wheel angles then the joints.
     let zq: Vec<usize> = (0..d.nz).map(|i| d.layout.q_of_z(i)).collect();
     let (fc, edge) = derive(data, cutoff, &zq);
-    let joints: Vec<usize> = (0..d.nz).filter(|&i| data.given[3][i]).collect();
+    // One equation per entry of z whose joint's torque is given (B* may couple others in).
+    let joints: Vec<usize> = (0..d.nz)
+        .filter(|&i| data.given[3][d.layout.q_of_z(i) - d.layout.pose])
+        .collect();
     let m = data.t.len();
     if m <= 2 * edge {
         return Err(format!(
@@ -883,10 +888,10 @@ fn actuators_json(
     mechanism: &mm_codegen::Mechanism,
     values: &[f64],
 ) -> Result<serde_json::Value, String> {
-    let z_names = mechanism.z_names();
+    let u_names = mechanism.u_names();
     let mut joints = serde_json::Map::new();
     for (ap, &v) in mechanism.actuator_params().iter().zip(values) {
-        let name = &z_names[ap.z];
+        let name = &u_names[ap.u];
         if ap.term.non_negative() && v < 0.0 {
             return Err(format!(
                 "joint '{name}': the identified {} = {v:.6e} (the {} term) is negative, not physical; use --method consistent",

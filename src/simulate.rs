@@ -89,14 +89,14 @@ pub fn measured_csv<M: RobotModel>(
     spec: &MeasuredSpec,
     a: &[f64],
 ) -> Result<String, String> {
-    let (qn, zn) = (model.q_names(), model.z_names());
+    let (qn, zn, un) = (model.q_names(), model.z_names(), model.u_names());
     let mut head = vec!["t".to_string()];
     head.extend(qn.iter().map(|n| format!("q:{n}")));
     head.extend(zn.iter().map(|n| format!("qd:{n}")));
     if spec.accelerations {
         head.extend(zn.iter().map(|n| format!("qdd:{n}")));
     }
-    head.extend(zn.iter().map(|n| format!("tau:{n}")));
+    head.extend(un.iter().map(|n| format!("tau:{n}")));
     let mut out = head.join(",") + "\n";
     let mut rng = mm_runtime::sim::Gaussian::new(spec.seed);
     let mut zdot = vec![0.0; zn.len()];

@@ -214,20 +214,20 @@ pub struct ActuationOptions {
     pub coulomb_velocity: f64,
 }
 
-/// One actuator parameter: the entry of z (the actuated joint) and the term.
+/// One actuator parameter: the entry of u (the actuated joint) and the term.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct ActuatorParam {
-    /// Index of the joint's entry in z.
-    pub z: usize,
+    /// Index of the actuated joint in u (its entry of z, unless the platform is over-actuated).
+    pub u: usize,
     /// The term.
     pub term: Term,
 }
 
-/// The actuator parameters of a model with `nz` actuated joints and the enabled `terms`:
-/// joint by joint (z order), each joint's enabled terms in [`Term::ALL`] order.
-pub fn actuator_params(nz: usize, terms: Terms) -> Vec<ActuatorParam> {
-    (0..nz)
-        .flat_map(|z| terms.iter().map(move |term| ActuatorParam { z, term }))
+/// The actuator parameters of a model with `nu` actuated joints and the enabled `terms`:
+/// joint by joint (u order), each joint's enabled terms in [`Term::ALL`] order.
+pub fn actuator_params(nu: usize, terms: Terms) -> Vec<ActuatorParam> {
+    (0..nu)
+        .flat_map(|u| terms.iter().map(move |term| ActuatorParam { u, term }))
         .collect()
 }
 
@@ -241,7 +241,7 @@ pub(crate) struct ActuatorForms {
     pub friction_ref: Vec<Lin>,
 }
 
-/// Builds the actuator contributions for the numeric-symbolic B* (`b_star`, NZ x NZ row-major),
+/// Builds the actuator contributions for the numeric-symbolic B* (`b_star`, NZ x NU row-major),
 /// the parameters `params` (the last of the layout's standard parameters) and the Coulomb
 /// smoothing `v_s`, in the input symbols of `layout`.
 pub(crate) fn forms(
@@ -251,9 +251,9 @@ pub(crate) fn forms(
     v_s: f64,
     layout: Layout,
 ) -> ActuatorForms {
-    let nz = layout.n_z;
+    let (nz, nu) = (layout.n_z, layout.n_u);
     let first = layout.n_p - params.len();
-    let b = |r: usize, c: usize| b_star[r * nz + c];
+    let b = |r: usize, c: usize| b_star[r * nu + c];
     let mut armature: Vec<LinAcc> = (0..nz * nz).map(|_| LinAcc::default()).collect();
     for (k, p) in params.iter().enumerate() {
         if p.term != Term::Armature {
@@ -261,10 +261,10 @@ pub(crate) fn forms(
         }
         for r in 0..nz {
             for s in 0..nz {
-                if g.is_zero(b(r, p.z)) || g.is_zero(b(s, p.z)) {
+                if g.is_zero(b(r, p.u)) || g.is_zero(b(s, p.u)) {
                     continue;
                 }
-                let e = g.mul(b(r, p.z), b(s, p.z));
+                let e = g.mul(b(r, p.u), b(s, p.u));
                 armature[r * nz + s].add((first + k) as u32, e, 1.0);
             }
         }
@@ -276,7 +276,7 @@ pub(crate) fn forms(
             return vec![Lin::zero(); nz];
         }
         // v_j = (B*^T vel)_j.
-        let rates: Vec<Id> = (0..nz)
+        let rates: Vec<Id> = (0..nu)
             .map(|j| {
                 let terms: Vec<(Id, f64)> = (0..nz)
                     .map(|r| {
@@ -290,14 +290,14 @@ pub(crate) fn forms(
         let mut acc: Vec<LinAcc> = (0..nz).map(|_| LinAcc::default()).collect();
         for (k, p) in params.iter().enumerate() {
             let shape = match p.term {
-                Term::Viscous => rates[p.z],
-                Term::Coulomb => g.coulomb(rates[p.z], v_s),
+                Term::Viscous => rates[p.u],
+                Term::Coulomb => g.coulomb(rates[p.u], v_s),
                 Term::Offset => g.num(1.0),
                 Term::Armature => continue,
             };
             for (r, a) in acc.iter_mut().enumerate() {
-                if !g.is_zero(b(r, p.z)) {
-                    let e = g.mul(b(r, p.z), shape);
+                if !g.is_zero(b(r, p.u)) {
+                    let e = g.mul(b(r, p.u), shape);
                     a.add((first + k) as u32, e, 1.0);
                 }
             }
@@ -331,19 +331,19 @@ mod tests {
             p,
             [
                 ActuatorParam {
-                    z: 0,
+                    u: 0,
                     term: Term::Viscous
                 },
                 ActuatorParam {
-                    z: 0,
+                    u: 0,
                     term: Term::Armature
                 },
                 ActuatorParam {
-                    z: 1,
+                    u: 1,
                     term: Term::Viscous
                 },
                 ActuatorParam {
-                    z: 1,
+                    u: 1,
                     term: Term::Armature
                 },
             ]

@@ -62,11 +62,13 @@ pub struct Layout {
     pub n_z: usize,
     /// Number of standard parameters P: 10 per body, then the actuator parameters.
     pub n_p: usize,
+    /// Size of u: m + p, or more on an over-actuated platform.
+    pub n_u: usize,
 }
 
 impl Layout {
     /// Number of state and reference inputs: q, z, zd, zd_dot, e_z. The parameter symbols a
-    /// (P) and the input torques u (m + p) follow them.
+    /// (P) and the input torques u (NU) follow them.
     pub fn len(&self) -> usize {
         self.n_q + 4 * self.n_z
     }
@@ -83,7 +85,7 @@ impl Layout {
 
     /// Number of symbols of every input group, parameters and torques included.
     pub fn len_all(&self) -> usize {
-        self.len() + self.n_p + self.n_z
+        self.len() + self.n_p + self.n_u
     }
 
     /// Whether there are no inputs (never, for a valid mechanism).
@@ -124,7 +126,7 @@ pub struct Symbolic {
     pub c_star: Vec<Lin>,
     /// D*, m+p.
     pub d_star: Vec<Lin>,
-    /// B*, (m+p) x (m+p), numeric.
+    /// B*, (m+p) x NU, numeric.
     pub b_star: Vec<Id>,
     /// dQ*/dt along qdot = Gbar z, (m+p) x (m+p) (kept for the tests of the Property 2
     /// decision; the derivation folds it into `c_k`).
@@ -188,11 +190,13 @@ fn transpose_mul(
 pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
     let n = mech.n();
     let nz = mech.nz();
+    let nu = mech.nu();
     let actuators = mech.actuator_params();
     let layout = Layout {
         n_q: n,
         n_z: nz,
         n_p: 10 * mech.bodies.len() + actuators.len(),
+        n_u: nu,
     };
     let kin = kinematics(g, mech);
     let gb = gbar(g, mech);
@@ -202,11 +206,12 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
     let coriolis = coriolis(g, &mass, &qdot);
     let gbar_dot = gbar_dot(g, &gb, &qdot);
 
-    // B selects the actuated coordinates: wheels and manipulator joints (after the pose).
-    let b_star: Vec<Id> = (0..nz * nz)
+    // B selects the actuated coordinates: wheels and manipulator joints (after the pose), so
+    // B* = Gbar^T B is the rows of Gbar of those coordinates, transposed.
+    let b_star: Vec<Id> = (0..nz * nu)
         .map(|rc| {
-            let (r, c) = (rc / nz, rc % nz);
-            gb[mech.q_of_z(c) * nz + r]
+            let (r, c) = (rc / nu, rc % nu);
+            gb[mech.q_of_u(c) * nz + r]
         })
         .collect();
     let act = crate::actuation::forms(

@@ -345,9 +345,9 @@ impl Model {
                 param_values.push(v);
             }
         }
-        let z_names = mechanism.z_names();
+        let u_names = mechanism.u_names();
         for ap in mechanism.actuator_params() {
-            param_names.push(format!("{}.{}", z_names[ap.z], ap.term.suffix()));
+            param_names.push(format!("{}.{}", u_names[ap.u], ap.term.suffix()));
             param_values.push(mechanism.actuator_value(ap));
         }
         let n_params = param_names.len();

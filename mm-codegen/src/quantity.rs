@@ -135,11 +135,12 @@ impl Quantity {
         }
     }
 
-    /// (rows, columns) for N coordinates, m+p velocities and P parameters.
-    pub fn shape(self, n: usize, nz: usize, p: usize) -> (usize, usize) {
+    /// (rows, columns) for N coordinates, m+p velocities, NU actuators and P parameters.
+    pub fn shape(self, n: usize, nz: usize, nu: usize, p: usize) -> (usize, usize) {
         match self {
             Quantity::Gbar => (n, nz),
-            Quantity::QStar | Quantity::CStar | Quantity::BStar | Quantity::Ck => (nz, nz),
+            Quantity::BStar => (nz, nu),
+            Quantity::QStar | Quantity::CStar | Quantity::Ck => (nz, nz),
             Quantity::DStar | Quantity::FStar | Quantity::Ya | Quantity::Zdot => (nz, 1),
             Quantity::Yk => (nz, p),
             Quantity::Yte => (p, 1),
@@ -156,7 +157,7 @@ impl Quantity {
 
     /// [`Quantity::shape`] for a model's layout (P the standard parameters).
     pub fn shape_in(self, l: Layout) -> (usize, usize) {
-        self.shape(l.n_q, l.n_z, l.n_p)
+        self.shape(l.n_q, l.n_z, l.n_u, l.n_p)
     }
 
     /// The doc comment of its emitted function.
@@ -167,7 +168,7 @@ impl Quantity {
             Quantity::CStar => "C*(q, z, a) = Gbar^T (C Gbar + Q dGbar/dt): the reduced Coriolis matrix of model (6), C from Christoffel symbols (with the Q21 dG/dt term of the lower-left block).",
             Quantity::DStar => "D*(q, a) = Gbar^T D: the reduced gravity vector of model (6).",
             Quantity::FStar => "F*(q, z, a) = B* (f_v v + f_c s(v) + f_o), v = B*^T z: the reduced friction and offset forces of the actuated joints (zero without friction terms); model (6) reads Q* zdot + C* z + D* + F* = B* u.",
-            Quantity::BStar => "B*(q) = Gbar^T B: the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r).",
+            Quantity::BStar => "B*(q) = Gbar^T B ((m+p) x NU): the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r; more columns than rows on an over-actuated platform).",
             Quantity::Ck => "C_k(q, z, a): the Property 2 correction, dQ*/dt = (C* + C_k) + (C* + C_k)^T.",
             Quantity::Yk => "Y_k(zd_dot, zd, e_z, z, q) in the standard parameters: Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z (paper section 2.2, with the friction terms at the reference rates).",
             Quantity::Ya => "Y_k(zd_dot, zd, e_z, z, q) a.",

@@ -72,7 +72,6 @@ impl Tree {
     pub fn of(mech: &Mechanism) -> Tree {
         let nz = mech.nz();
         let vm = &mech.platform.velocity_map;
-        let pose = mech.pose_len();
         let mut bodies = Vec::with_capacity(mech.bodies.len());
         for (b, body) in mech.bodies.iter().enumerate() {
             match &body.joint {
@@ -100,20 +99,23 @@ impl Tree {
                 Some(j) => {
                     let parent = body.parent.expect("a jointed body has a parent");
                     assert!(parent < b, "bodies come after their parents");
-                    let zi = j.coord - pose;
-                    let axis = match j.motion {
+                    let axis = |c: f64| match j.motion {
                         Motion::Revolute => Axis6 {
-                            a: j.axis,
+                            a: j.axis * c,
                             l: Vector3::zeros(),
                         },
                         Motion::Prismatic => Axis6 {
                             a: Vector3::zeros(),
-                            l: j.axis,
+                            l: j.axis * c,
                         },
                     };
                     bodies.push(TreeBody {
                         parent: Some(parent),
-                        columns: vec![(zi, axis)],
+                        columns: mech
+                            .rate_in_z(j.coord)
+                            .into_iter()
+                            .map(|(zi, c)| (zi, axis(c)))
+                            .collect(),
                         origin: Some((j.origin.rot, j.origin.pos)),
                         joint: Some((j.motion, j.axis, j.coord)),
                     });

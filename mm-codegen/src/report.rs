@@ -492,7 +492,7 @@ pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> 
             let v = e
                 .get(q)
                 .expect("the evaluator computes every quantity of EVAL");
-            let (_, cols) = q.shape(n, nz, evaluator.y_cols());
+            let (_, cols) = q.shape(n, nz, model.layout().n_u, evaluator.y_cols());
             let value = if q.is_vector() {
                 serde_json::json!(v)
             } else {

@@ -139,11 +139,11 @@ fn minus_mat_vec(g: &mut Graph, x: &[Id], a: &[Id], y: &[Id]) -> Vec<Id> {
 
 /// `B* u` for the numeric B*.
 fn b_times_u(g: &mut Graph, b_star: &[Id], layout: Layout) -> Vec<Id> {
-    let u = syms(g, layout.u(), layout.n_z);
-    let n = layout.n_z;
-    (0..n)
+    let (nz, nu) = (layout.n_z, layout.n_u);
+    let u = syms(g, layout.u(), nu);
+    (0..nz)
         .map(|r| {
-            let t: Vec<Id> = (0..n).map(|c| g.mul(b_star[r * n + c], u[c])).collect();
+            let t: Vec<Id> = (0..nu).map(|c| g.mul(b_star[r * nu + c], u[c])).collect();
             g.sum(t)
         })
         .collect()

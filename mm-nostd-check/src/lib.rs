@@ -178,6 +178,7 @@ pub const RTR_2_0_WORKSPACE: usize =
         Dims {
             n: Rtr20::N,
             nz: Rtr20::NZ,
+            nu: Rtr20::NU,
             p: Rtr20::P,
             p_base: Rtr20::P_BASE,
             layout: mm_runtime::Layout::differential(Rtr20::NZ - 2),

@@ -187,6 +187,13 @@ impl NativeModel {
         owned(self.robot().z_names())
     }
 
+    /// Names of u: the actuated joints (every wheel, then the manipulator joints); more than z
+    /// on an over-actuated platform.
+    #[getter]
+    fn u_names(&self) -> Vec<String> {
+        owned(self.robot().u_names())
+    }
+
     /// Units of q (`m` or `rad`).
     #[getter]
     fn q_units(&self) -> Vec<String> {
@@ -265,7 +272,7 @@ impl NativeModel {
         let outputs: Vec<(&str, Vec<usize>)> = mm_codegen::Quantity::EVAL
             .iter()
             .map(|q| {
-                let (rows, cols) = q.shape(n, nz, p);
+                let (rows, cols) = q.shape(n, nz, d.nu, p);
                 let shape = if q.is_vector() {
                     vec![rows]
                 } else {
@@ -293,7 +300,7 @@ impl NativeModel {
             robot.d_star(qi, a, ds);
             let (fs, out) = out.split_at_mut(nz);
             robot.f_star(qi, zi, a, fs);
-            let (bs, out) = out.split_at_mut(nz * nz);
+            let (bs, out) = out.split_at_mut(nz * d.nu);
             robot.b_star(qi, bs);
             let (ck, yk) = out.split_at_mut(nz * nz);
             robot.c_k(qi, zi, a, ck);
@@ -343,7 +350,7 @@ impl NativeModel {
         let outputs = [
             ("Y_a", vec![nz]),
             ("Y_t_e", vec![p]),
-            ("B_star", vec![nz, nz]),
+            ("B_star", vec![nz, d.nu]),
         ];
         evaluate(py, states, &outputs, |i, out| {
             let (qi, zi, zdi) = (q.row(i), z.row(i), zd.row(i));
@@ -382,7 +389,7 @@ impl NativeModel {
         let d = self.robot().dims();
         let (q, sq) = rows("q", &q, d.n)?;
         let (z, sz) = rows("z", &z, d.nz)?;
-        let (u, su) = rows("u", &u, d.nz)?;
+        let (u, su) = rows("u", &u, d.nu)?;
         let states = common(&[("q", sq), ("z", sz), ("u", su)])?;
         check_finite(states, &[("q", &q), ("z", &z), ("u", &u)])?;
         let a = self.batch_params(a.as_ref(), ParamSet::Standard, states)?;

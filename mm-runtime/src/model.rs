@@ -19,16 +19,24 @@ pub enum ParamSet {
     Base,
 }
 
-/// Where the platform and the manipulator sit in q and z: q = (pose, wheel angles, arm joints),
-/// z = (eta, qdot_r) = (wheel rates, arm rates). The (2,0) platform has a planar pose
-/// (x, y, theta) and m = 2 drive wheels, the (3,0) platform the planar pose and m = 3
-/// omnidirectional wheels, and a fixed base neither (q and z are the arm joints).
+/// Where the platform and the manipulator sit in q, z and u: q = (pose, wheel angles, arm
+/// joints), z = (eta, qdot_r) = (wheel rates, arm rates), u = (wheel torques, arm efforts). The
+/// (2,0) platform has a planar pose (x, y, theta) and m = 2 drive wheels, the (3,0) platform the
+/// planar pose and m = 3 wheels with rollers, and a fixed base neither (q, z and u are the arm
+/// joints).
+///
+/// An over-actuated (3,0) platform (four mecanum wheels) has more wheel angles in q, and wheel
+/// torques in u, than wheel rates in eta: eta holds the first m = 3 wheels' rates and the others
+/// follow from them (`wheel_angles` > `wheels`), so B* is (m+p) x (wheel_angles+p).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Layout {
     /// Entries of the platform pose at the start of q (3 for a planar pose).
     pub pose: usize,
-    /// m: the actuated wheels, in q after the pose and at the start of z.
+    /// m: the wheel rates at the start of z (eta).
     pub wheels: usize,
+    /// The wheel angles in q after the pose, and the wheel torques at the start of u: m, or
+    /// more on an over-actuated platform.
+    pub wheel_angles: usize,
     /// p: the manipulator joints, at the end of q and of z.
     pub arm: usize,
 }
@@ -39,22 +47,41 @@ impl Layout {
         Layout {
             pose: 3,
             wheels: 2,
+            wheel_angles: 2,
             arm: p,
         }
     }
 
-    /// The layout of a platform kind with `p` manipulator joints.
+    /// The layout of a platform kind with `p` manipulator joints (as many wheel angles as wheel
+    /// rates).
     pub const fn of(kind: PlatformKind, p: usize) -> Layout {
         Layout {
             pose: kind.pose_len(),
             wheels: kind.wheels(),
+            wheel_angles: kind.wheels(),
+            arm: p,
+        }
+    }
+
+    /// The layout of a platform kind with `wheel_angles` driven wheels (at least the kind's m;
+    /// more on an over-actuated platform) and `p` manipulator joints.
+    pub const fn driven(kind: PlatformKind, wheel_angles: usize, p: usize) -> Layout {
+        Layout {
+            pose: kind.pose_len(),
+            wheels: kind.wheels(),
+            wheel_angles,
             arm: p,
         }
     }
 
     /// N, the length of q.
     pub const fn n(&self) -> usize {
-        self.pose + self.wheels + self.arm
+        self.pose + self.wheel_angles + self.arm
+    }
+
+    /// The length of u: one entry per actuated joint (the wheels, then the manipulator joints).
+    pub const fn nu(&self) -> usize {
+        self.wheel_angles + self.arm
     }
 
     /// m + p, the length of z.
@@ -69,7 +96,7 @@ impl Layout {
 
     /// The manipulator joints' entries of q.
     pub const fn arm_q(&self) -> core::ops::Range<usize> {
-        self.pose + self.wheels..self.n()
+        self.pose + self.wheel_angles..self.n()
     }
 
     /// The wheels' entries of z (eta).
@@ -84,7 +111,23 @@ impl Layout {
 
     /// The entry of q that entry `i` of z is the rate of (a wheel or a manipulator joint).
     pub const fn q_of_z(&self, i: usize) -> usize {
-        self.pose + i
+        if i < self.wheels {
+            self.pose + i
+        } else {
+            self.pose + self.wheel_angles + (i - self.wheels)
+        }
+    }
+
+    /// The entry of z that holds the rate of actuator `j` of u, `None` for a wheel whose rate
+    /// follows from eta (on an over-actuated platform).
+    pub const fn z_of_u(&self, j: usize) -> Option<usize> {
+        if j < self.wheels {
+            Some(j)
+        } else if j < self.wheel_angles {
+            None
+        } else {
+            Some(j - self.wheel_angles + self.wheels)
+        }
     }
 
     /// One value per entry of z: `wheels` for the wheels, `arm` for the manipulator joints
@@ -117,6 +160,8 @@ pub struct Dims {
     /// Size of z = (eta, qdot_r): m + p (m wheels: 2 on a (2,0) platform, 3 on a (3,0) one, 0
     /// for a fixed base).
     pub nz: usize,
+    /// Size of u: one entry per actuated joint; nz, or more on an over-actuated platform.
+    pub nu: usize,
     /// Number of standard parameters.
     pub p: usize,
     /// Number of base parameters.
@@ -143,7 +188,8 @@ pub const MAX_WHEELS: usize = 3;
 pub enum PlatformKind {
     /// (2,0): two coaxial drive wheels; the platform cannot move sideways.
     Differential,
-    /// (3,0): three omnidirectional (Swedish or omni) wheels; G has full rank 3 on the platform.
+    /// (3,0): three omni or Swedish wheels, or four (a mecanum base, over-actuated); G has full
+    /// rank 3 on the platform.
     Omnidirectional,
     /// A fixed base: an arm alone, or a mobile manipulator with its base parked.
     Fixed,
@@ -218,8 +264,9 @@ impl ActuatorTerm {
 /// One friction or actuator parameter: the actuated joint (its entry of z) and the term.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ActuatorParam {
-    /// Index of the joint in z.
-    pub z: usize,
+    /// Index of the actuated joint in u (its entry of z, unless the platform is
+    /// over-actuated).
+    pub u: usize,
     /// The term.
     pub term: ActuatorTerm,
 }
@@ -227,9 +274,10 @@ pub struct ActuatorParam {
 /// Every model term of one adaptive control step, as the emitted `step_terms` functions compute
 /// them in one evaluation that shares trigonometry and subexpressions across the quantities:
 /// Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), F*(q, z, a), B*(q) and the regressor
-/// Y_k(zd_dot, zd, e_z, z, q) (`PY` columns: the standard or the base parameters).
+/// Y_k(zd_dot, zd, e_z, z, q) (`PY` columns: the standard or the base parameters). `NU` is the
+/// length of u (NZ unless the platform is over-actuated).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StepTerms<const N: usize, const NZ: usize, const PY: usize> {
+pub struct StepTerms<const N: usize, const NZ: usize, const NU: usize, const PY: usize> {
     /// Gbar(q), N x (m+p): qdot = Gbar(q) z.
     pub gbar: SMatrix<f64, N, NZ>,
     /// Q*(q, a): the reduced inertia matrix.
@@ -240,13 +288,15 @@ pub struct StepTerms<const N: usize, const NZ: usize, const PY: usize> {
     pub d_star: SVector<f64, NZ>,
     /// F*(q, z, a): the reduced friction and offset forces (zero without friction terms).
     pub f_star: SVector<f64, NZ>,
-    /// B*(q): the reduced input matrix.
-    pub b_star: SMatrix<f64, NZ, NZ>,
+    /// B*(q): the reduced input matrix, NZ x NU.
+    pub b_star: SMatrix<f64, NZ, NU>,
     /// Y_k(zd_dot, zd, e_z, z, q): Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z.
     pub y_k: SMatrix<f64, NZ, PY>,
 }
 
-impl<const N: usize, const NZ: usize, const PY: usize> Default for StepTerms<N, NZ, PY> {
+impl<const N: usize, const NZ: usize, const NU: usize, const PY: usize> Default
+    for StepTerms<N, NZ, NU, PY>
+{
     fn default() -> Self {
         Self {
             gbar: SMatrix::zeros(),
@@ -263,18 +313,19 @@ impl<const N: usize, const NZ: usize, const PY: usize> Default for StepTerms<N, 
 /// The product forms of one adaptive control step, as the emitted `control_terms` functions
 /// compute them without forming a matrix of NZ x P: `y_a = Y_k a_hat`
 /// (`= Q* zd_dot + C* zd + D* - C_k e_z`), `y_t_e = Y_k^T e_z` (the adaptation law (13) is
-/// `d a_hat/dt = -Gamma^-1 y_t_e`) and B*. `P` is the number of parameters of the set.
+/// `d a_hat/dt = -Gamma^-1 y_t_e`) and B*. `P` is the number of parameters of the set, `NU` the
+/// length of u.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControlTerms<const NZ: usize, const P: usize> {
+pub struct ControlTerms<const NZ: usize, const NU: usize, const P: usize> {
     /// Y_k(zd_dot, zd, e_z, z, q) a_hat.
     pub y_a: SVector<f64, NZ>,
     /// Y_k(zd_dot, zd, e_z, z, q)^T e_z.
     pub y_t_e: SVector<f64, P>,
-    /// B*(q).
-    pub b_star: SMatrix<f64, NZ, NZ>,
+    /// B*(q), NZ x NU.
+    pub b_star: SMatrix<f64, NZ, NU>,
 }
 
-impl<const NZ: usize, const P: usize> Default for ControlTerms<NZ, P> {
+impl<const NZ: usize, const NU: usize, const P: usize> Default for ControlTerms<NZ, NU, P> {
     fn default() -> Self {
         Self {
             y_a: SVector::zeros(),
@@ -284,15 +335,15 @@ impl<const NZ: usize, const P: usize> Default for ControlTerms<NZ, P> {
     }
 }
 
-impl<const NZ: usize, const P: usize> ControlTerms<NZ, P> {
+impl<const NZ: usize, const NU: usize, const P: usize> ControlTerms<NZ, NU, P> {
     /// Copies the terms into slices (B* row-major), as [`RobotModel::control_terms`] returns
     /// them.
     pub fn write_into(&self, y_a: &mut [f64], y_t_e: &mut [f64], b_star: &mut [f64]) {
         y_a[..NZ].copy_from_slice(self.y_a.as_slice());
         y_t_e[..P].copy_from_slice(self.y_t_e.as_slice());
         for r in 0..NZ {
-            for c in 0..NZ {
-                b_star[r * NZ + c] = self.b_star[(r, c)];
+            for c in 0..NU {
+                b_star[r * NU + c] = self.b_star[(r, c)];
             }
         }
     }
@@ -301,7 +352,8 @@ impl<const NZ: usize, const P: usize> ControlTerms<NZ, P> {
 /// A mobile manipulator's reduced dynamics, model (6)-(7) of the paper:
 /// `Q*(q) zdot + C*(q, z) z + D*(q) + F*(q, z) = B*(q) u`, `qdot = Gbar(q) z`, where F* holds
 /// the friction and offset forces of the actuated joints when the model has those terms (and is
-/// zero otherwise).
+/// zero otherwise). u has one entry per actuated joint ([`Dims::nu`]): as many as z, or more on
+/// an over-actuated platform, where B* has more columns than rows.
 ///
 /// All matrices are row-major. `a` is a standard parameter vector: 10 inertial parameters per
 /// body, then the friction and actuator parameters ([`RobotModel::actuator_params`]).
@@ -314,6 +366,9 @@ pub trait RobotModel {
     fn q_names(&self) -> &[&str];
     /// Names of z: the drive-wheel and manipulator joint names.
     fn z_names(&self) -> &[&str];
+    /// Names of u: the actuated joints (every drive wheel, then the manipulator joints); the
+    /// same as [`RobotModel::z_names`] unless the platform is over-actuated.
+    fn u_names(&self) -> &[&str];
     /// Units of q: `m` for x, y and prismatic joints, `rad` for theta and revolute joints (z is
     /// in the same units per second).
     fn q_units(&self) -> &[&str];
@@ -335,7 +390,7 @@ pub trait RobotModel {
     fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]);
     /// F*(q, z, a), m+p: the reduced friction and offset forces.
     fn f_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]);
-    /// B*(q), (m+p) x (m+p).
+    /// B*(q), (m+p) x NU.
     fn b_star(&self, q: &[f64], out: &mut [f64]);
     /// C_k(q, z, a), (m+p) x (m+p): dQ*/dt = (C* + C_k) + (C* + C_k)^T.
     fn c_k(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]);
@@ -353,7 +408,7 @@ pub trait RobotModel {
         out: &mut [f64],
     );
     /// The product forms of one control step in a parameter set: `y_a = Y_k a` (NZ),
-    /// `y_t_e = Y_k^T e_z` (the set's parameter count) and B* (NZ x NZ, row-major); `a` is in
+    /// `y_t_e = Y_k^T e_z` (the set's parameter count) and B* (NZ x NU, row-major); `a` is in
     /// the same set.
     #[allow(clippy::too_many_arguments)]
     fn control_terms(
@@ -370,9 +425,9 @@ pub trait RobotModel {
         b_star: &mut [f64],
     );
     /// The reduced forward dynamics `zdot = Q*^-1 (B* u - C* z - D* - F*)` for standard parameters
-    /// `a` and torques `u` (NZ).
+    /// `a` and torques `u` (NU).
     fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]);
-    /// The largest |u_i| per entry of z (N m or N), from the description's effort limits;
+    /// The largest |u_j| per entry of u (N m or N), from the description's effort limits;
     /// infinite where it gives none. Empty: no limits known.
     fn effort_limits(&self) -> &[f64] {
         &[]

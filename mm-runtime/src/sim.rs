@@ -258,17 +258,32 @@ struct PlantScratch {
 }
 
 impl PlantScratch {
-    fn new(n: usize, nz: usize) -> Self {
+    fn new(d: crate::Dims) -> Self {
         PlantScratch {
-            gbar: vec![0.0; n * nz],
-            b_star: vec![0.0; nz * nz],
-            zdot: vec![0.0; nz],
+            gbar: vec![0.0; d.n * d.nz],
+            b_star: vec![0.0; d.nz * d.nu],
+            zdot: vec![0.0; d.nz],
         }
     }
 }
 
+/// The torques u (NU) with `B* u = tau` for B* (NZ x NU, row-major): `B*^-1 tau`, or the
+/// minimum-norm `B*^T (B* B*^T)^-1 tau` on an over-actuated platform; `None` when singular.
+fn allocate(b_star: &[f64], nz: usize, tau: Vec<f64>) -> Option<Vec<f64>> {
+    let nu = b_star.len() / nz.max(1);
+    let b = nalgebra::DMatrix::from_row_slice(nz, nu, b_star);
+    let tau = nalgebra::DVector::from_vec(tau);
+    let u = if nu == nz {
+        b.lu().solve(&tau)?
+    } else {
+        b.transpose() * (&b * b.transpose()).lu().solve(&tau)?
+    };
+    Some(u.iter().copied().collect())
+}
+
 /// The plant's rates at (t, x) under the command `cmd`: `qdot = Gbar z` and, for torques,
-/// `Q* zdot = B* (u + B*^-1 d) - C* z - D*`; for a velocity command z is the command.
+/// `Q* zdot = B* (u + B*^+ d) - C* z - D*` (B*^+ = B*^-1, or the minimum-norm allocation on an
+/// over-actuated platform); for a velocity command z is the command.
 fn plant_rhs<M: RobotModel>(
     plant: &Plant<'_, M>,
     s: &mut PlantScratch,
@@ -292,15 +307,11 @@ fn plant_rhs<M: RobotModel>(
     }
     let mut u = cmd.to_vec();
     if let Some(dist) = &plant.disturbance {
-        // The disturbance enters as torques B*^-1 d added to u.
+        // The disturbance enters as torques B*^+ d added to u.
         let mut dv = dist(t);
         dv.resize(nz, 0.0);
         model.b_star(q, &mut s.b_star);
-        let b = nalgebra::DMatrix::from_row_slice(nz, nz, &s.b_star);
-        let sol = b
-            .lu()
-            .solve(&nalgebra::DVector::from_vec(dv))
-            .ok_or(SimError::Singular { t, what: "B*" })?;
+        let sol = allocate(&s.b_star, nz, dv).ok_or(SimError::Singular { t, what: "B*" })?;
         for (ui, v) in u.iter_mut().zip(sol.iter()) {
             *ui += v;
         }
@@ -346,10 +357,10 @@ impl<'p, 'a, M: RobotModel> PlantStepper<'p, 'a, M> {
         check(0.0, &x)?;
         Ok(PlantStepper {
             plant,
-            scratch: PlantScratch::new(d.n, d.nz),
+            scratch: PlantScratch::new(d),
             out: vec![0.0; x.len()],
             x,
-            u: vec![0.0; d.nz],
+            u: vec![0.0; d.nu],
             t: 0.0,
         })
     }
@@ -359,7 +370,7 @@ impl<'p, 'a, M: RobotModel> PlantStepper<'p, 'a, M> {
     pub fn step(&mut self, u: &[f64], period: f64, dt: f64) -> Result<(), SimError> {
         if u.len() != self.u.len() {
             return Err(SimError::Setup(format!(
-                "u has {} entries, z has {}",
+                "u has {} entries, the model's actuators {}",
                 u.len(),
                 self.u.len()
             )));
@@ -494,6 +505,7 @@ fn log_sample<M: RobotModel>(
 ) -> Result<Sample, SimError> {
     let model = plant.model;
     let nz = z.len();
+    let nu = model.dims().nu;
     let r = ctl.report();
     let mut q_star = vec![0.0; nz * nz];
     model.q_star(q, &plant.a_true, &mut q_star);
@@ -503,7 +515,7 @@ fn log_sample<M: RobotModel>(
         let (mut tau, mut yte, mut b) = (
             vec![0.0; nz],
             vec![0.0; plant.a_true.len()],
-            vec![0.0; nz * nz],
+            vec![0.0; nz * nu],
         );
         let zeros = vec![0.0; nz];
         model.control_terms(
@@ -518,19 +530,12 @@ fn log_sample<M: RobotModel>(
             &mut yte,
             &mut b,
         );
-        let bm = nalgebra::DMatrix::from_row_slice(nz, nz, &b);
-        u = bm
-            .lu()
-            .solve(&nalgebra::DVector::from_vec(tau))
-            .ok_or(SimError::Singular { t, what: "B*" })?
-            .iter()
-            .copied()
-            .collect();
+        u = allocate(&b, nz, tau).ok_or(SimError::Singular { t, what: "B*" })?;
     }
-    let mut b = vec![0.0; nz * nz];
+    let mut b = vec![0.0; nz * nu];
     model.b_star(q, &mut b);
     let bu: Vec<f64> = (0..nz)
-        .map(|i| (0..nz).map(|j| b[i * nz + j] * u[j]).sum())
+        .map(|i| (0..nu).map(|j| b[i * nu + j] * u[j]).sum())
         .collect();
     let mut d_star = vec![0.0; nz];
     model.d_star(q, &plant.a_true, &mut d_star);
@@ -642,8 +647,9 @@ pub fn simulate_with<M: RobotModel>(
         velocity,
         n: d.n,
         nz: d.nz,
-        scratch: PlantScratch::new(d.n, d.nz),
-        force: vec![0.0; d.nz],
+        scratch: PlantScratch::new(d),
+        // A torque command per actuator, a velocity command per entry of z.
+        force: vec![0.0; if velocity { d.nz } else { d.nu }],
     };
     let mut x = q0.to_vec();
     if !velocity {

@@ -15,6 +15,8 @@ impl Rtr20 {
     pub const N: usize = 8;
     /// Size of z = (eta, qdot_r): m + p.
     pub const NZ: usize = 5;
+    /// Size of u: one entry per actuated joint (NZ unless the platform is over-actuated).
+    pub const NU: usize = 5;
     /// Number of standard parameters.
     pub const P: usize = 60;
     /// Number of base parameters.
@@ -34,6 +36,14 @@ impl Rtr20 {
     ];
     /// Names of z.
     pub const Z_NAMES: [&'static str; 5] = [
+        "wheel_right_joint",
+        "wheel_left_joint",
+        "theta1",
+        "theta2",
+        "theta3",
+    ];
+    /// Names of u (the actuated joints).
+    pub const U_NAMES: [&'static str; 5] = [
         "wheel_right_joint",
         "wheel_left_joint",
         "theta1",
@@ -1878,7 +1888,7 @@ impl Rtr20 {
         ],
         tracked_point: [0.3_f64, 0.0_f64, 0.0_f64],
     };
-    /// The actuator's largest |u_i| per entry of z (N m or N; infinite: not given).
+    /// The actuator's largest |u_j| per entry of u (N m or N; infinite: not given).
     pub const EFFORT_LIMITS: [f64; 5] = [
         f64::INFINITY,
         f64::INFINITY,
@@ -1905,7 +1915,7 @@ impl Rtr20 {
         [0.0_f64, 1.5_f64],
         [(-3.14159_f64), 3.14159_f64],
     ];
-    /// The friction and actuator parameters, the last 0 of a: (entry of z, term).
+    /// The friction and actuator parameters, the last 0 of a: (entry of u, term).
     pub const ACTUATOR_PARAMS: [::mm_runtime::ActuatorParam; 0] = [];
     /// Smoothing velocity v_s of the Coulomb term (0: sign(v), else tanh(v / v_s)).
     pub const COULOMB_VELOCITY: f64 = 0.0_f64;
@@ -3033,7 +3043,7 @@ impl Rtr20 {
         out[3] = 0.0_f64;
         out[4] = 0.0_f64;
     }
-    /// B*(q) = Gbar^T B: the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r).
+    /// B*(q) = Gbar^T B ((m+p) x NU): the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r; more columns than rows on an over-actuated platform).
     #[inline]
     pub fn b_star(
         q: &::mm_runtime::nalgebra::SVector<f64, 8>,
@@ -3042,7 +3052,7 @@ impl Rtr20 {
         Self::b_star_into(&q.data.0[0], &mut out);
         <::mm_runtime::nalgebra::SMatrix<f64, 5, 5>>::from_row_slice(&out)
     }
-    /// B*(q) = Gbar^T B: the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r). Row-major output.
+    /// B*(q) = Gbar^T B ((m+p) x NU): the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r; more columns than rows on an over-actuated platform). Row-major output.
     pub fn b_star_into(q: &[f64; 8], out: &mut [f64; 25]) {
         out[0] = 1.0_f64;
         out[1] = 0.0_f64;
@@ -4373,8 +4383,8 @@ impl Rtr20 {
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 5>,
         e_z: &::mm_runtime::nalgebra::SVector<f64, 5>,
         a: &::mm_runtime::nalgebra::SVector<f64, 60>,
-    ) -> ::mm_runtime::StepTerms<8, 5, 60> {
-        let mut out = <::mm_runtime::StepTerms<8, 5, 60>>::default();
+    ) -> ::mm_runtime::StepTerms<8, 5, 5, 60> {
+        let mut out = <::mm_runtime::StepTerms<8, 5, 5, 60>>::default();
         Self::step_terms_into(
             &q.data.0[0],
             &z.data.0[0],
@@ -4394,7 +4404,7 @@ impl Rtr20 {
         zd_dot: &[f64; 5],
         e_z: &[f64; 5],
         a: &[f64; 60],
-        out: &mut ::mm_runtime::StepTerms<8, 5, 60>,
+        out: &mut ::mm_runtime::StepTerms<8, 5, 5, 60>,
     ) {
         use ::mm_runtime::math::*;
         let (t4, t3) = sin_cos(q[2]);
@@ -6172,8 +6182,8 @@ impl Rtr20 {
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 5>,
         e_z: &::mm_runtime::nalgebra::SVector<f64, 5>,
         a: &::mm_runtime::nalgebra::SVector<f64, 60>,
-    ) -> ::mm_runtime::ControlTerms<5, 60> {
-        let mut out = <::mm_runtime::ControlTerms<5, 60>>::default();
+    ) -> ::mm_runtime::ControlTerms<5, 5, 60> {
+        let mut out = <::mm_runtime::ControlTerms<5, 5, 60>>::default();
         Self::control_terms_into(
             &q.data.0[0],
             &z.data.0[0],
@@ -6193,7 +6203,7 @@ impl Rtr20 {
         zd_dot: &[f64; 5],
         e_z: &[f64; 5],
         a: &[f64; 60],
-        out: &mut ::mm_runtime::ControlTerms<5, 60>,
+        out: &mut ::mm_runtime::ControlTerms<5, 5, 60>,
     ) {
         use ::mm_runtime::math::*;
         let (t10, t9) = sin_cos(q[3]);
@@ -7326,8 +7336,8 @@ impl Rtr20 {
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 5>,
         e_z: &::mm_runtime::nalgebra::SVector<f64, 5>,
         a: &::mm_runtime::nalgebra::SVector<f64, 60>,
-    ) -> ::mm_runtime::StepTerms<8, 5, 27> {
-        let mut out = <::mm_runtime::StepTerms<8, 5, 27>>::default();
+    ) -> ::mm_runtime::StepTerms<8, 5, 5, 27> {
+        let mut out = <::mm_runtime::StepTerms<8, 5, 5, 27>>::default();
         Self::step_terms_base_into(
             &q.data.0[0],
             &z.data.0[0],
@@ -7347,9 +7357,9 @@ impl Rtr20 {
         zd_dot: &[f64; 5],
         e_z: &[f64; 5],
         a: &[f64; 60],
-        out: &mut ::mm_runtime::StepTerms<8, 5, 27>,
+        out: &mut ::mm_runtime::StepTerms<8, 5, 5, 27>,
     ) {
-        let mut full = <::mm_runtime::StepTerms<8, 5, 60>>::default();
+        let mut full = <::mm_runtime::StepTerms<8, 5, 5, 60>>::default();
         Self::step_terms_into(q, z, zd, zd_dot, e_z, a, &mut full);
         out.gbar = full.gbar;
         out.q_star = full.q_star;
@@ -7371,8 +7381,8 @@ impl Rtr20 {
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 5>,
         e_z: &::mm_runtime::nalgebra::SVector<f64, 5>,
         a_base: &::mm_runtime::nalgebra::SVector<f64, 27>,
-    ) -> ::mm_runtime::ControlTerms<5, 27> {
-        let mut out = <::mm_runtime::ControlTerms<5, 27>>::default();
+    ) -> ::mm_runtime::ControlTerms<5, 5, 27> {
+        let mut out = <::mm_runtime::ControlTerms<5, 5, 27>>::default();
         Self::control_terms_base_into(
             &q.data.0[0],
             &z.data.0[0],
@@ -7392,13 +7402,13 @@ impl Rtr20 {
         zd_dot: &[f64; 5],
         e_z: &[f64; 5],
         a_base: &[f64; 27],
-        out: &mut ::mm_runtime::ControlTerms<5, 27>,
+        out: &mut ::mm_runtime::ControlTerms<5, 5, 27>,
     ) {
         let mut a = [0.0_f64; 60];
         for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {
             a[c] = a_base[j];
         }
-        let mut full = <::mm_runtime::ControlTerms<5, 60>>::default();
+        let mut full = <::mm_runtime::ControlTerms<5, 5, 60>>::default();
         Self::control_terms_into(q, z, zd, zd_dot, e_z, &a, &mut full);
         out.y_a = full.y_a;
         out.b_star = full.b_star;
@@ -7415,6 +7425,7 @@ impl ::mm_runtime::RobotModel for Rtr20 {
         ::mm_runtime::Dims {
             n: 8,
             nz: 5,
+            nu: 5,
             p: 60,
             p_base: 27,
             layout: ::mm_runtime::Layout::differential(3),
@@ -7425,6 +7436,9 @@ impl ::mm_runtime::RobotModel for Rtr20 {
     }
     fn z_names(&self) -> &[&str] {
         &Self::Z_NAMES
+    }
+    fn u_names(&self) -> &[&str] {
+        &Self::U_NAMES
     }
     fn q_units(&self) -> &[&str] {
         &Self::Q_UNITS
@@ -7561,7 +7575,7 @@ impl ::mm_runtime::RobotModel for Rtr20 {
     ) {
         match set {
             ::mm_runtime::ParamSet::Standard => {
-                let mut o = <::mm_runtime::ControlTerms<5, 60>>::default();
+                let mut o = <::mm_runtime::ControlTerms<5, 5, 60>>::default();
                 Self::control_terms_into(
                     ::mm_runtime::fixed(q),
                     ::mm_runtime::fixed(z),
@@ -7574,7 +7588,7 @@ impl ::mm_runtime::RobotModel for Rtr20 {
                 o.write_into(y_a, y_t_e, b_star);
             }
             ::mm_runtime::ParamSet::Base => {
-                let mut o = <::mm_runtime::ControlTerms<5, 27>>::default();
+                let mut o = <::mm_runtime::ControlTerms<5, 5, 27>>::default();
                 Self::control_terms_base_into(
                     ::mm_runtime::fixed(q),
                     ::mm_runtime::fixed(z),

@@ -15,6 +15,8 @@ impl Toy20 {
     pub const N: usize = 7;
     /// Size of z = (eta, qdot_r): m + p.
     pub const NZ: usize = 4;
+    /// Size of u: one entry per actuated joint (NZ unless the platform is over-actuated).
+    pub const NU: usize = 4;
     /// Number of standard parameters.
     pub const P: usize = 50;
     /// Number of base parameters.
@@ -33,6 +35,13 @@ impl Toy20 {
     ];
     /// Names of z.
     pub const Z_NAMES: [&'static str; 4] = [
+        "wheel_right_joint",
+        "wheel_left_joint",
+        "turret_joint",
+        "arm_joint",
+    ];
+    /// Names of u (the actuated joints).
+    pub const U_NAMES: [&'static str; 4] = [
         "wheel_right_joint",
         "wheel_left_joint",
         "turret_joint",
@@ -1525,7 +1534,7 @@ impl Toy20 {
         ],
         tracked_point: [0.0_f64, 0.0_f64, 0.0_f64],
     };
-    /// The actuator's largest |u_i| per entry of z (N m or N; infinite: not given).
+    /// The actuator's largest |u_j| per entry of u (N m or N; infinite: not given).
     pub const EFFORT_LIMITS: [f64; 4] = [
         f64::INFINITY,
         f64::INFINITY,
@@ -1549,7 +1558,7 @@ impl Toy20 {
         [(-3.14_f64), 3.14_f64],
         [(-1.5_f64), 1.5_f64],
     ];
-    /// The friction and actuator parameters, the last 0 of a: (entry of z, term).
+    /// The friction and actuator parameters, the last 0 of a: (entry of u, term).
     pub const ACTUATOR_PARAMS: [::mm_runtime::ActuatorParam; 0] = [];
     /// Smoothing velocity v_s of the Coulomb term (0: sign(v), else tanh(v / v_s)).
     pub const COULOMB_VELOCITY: f64 = 0.0_f64;
@@ -2457,7 +2466,7 @@ impl Toy20 {
         out[2] = 0.0_f64;
         out[3] = 0.0_f64;
     }
-    /// B*(q) = Gbar^T B: the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r).
+    /// B*(q) = Gbar^T B ((m+p) x NU): the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r; more columns than rows on an over-actuated platform).
     #[inline]
     pub fn b_star(
         q: &::mm_runtime::nalgebra::SVector<f64, 7>,
@@ -2466,7 +2475,7 @@ impl Toy20 {
         Self::b_star_into(&q.data.0[0], &mut out);
         <::mm_runtime::nalgebra::SMatrix<f64, 4, 4>>::from_row_slice(&out)
     }
-    /// B*(q) = Gbar^T B: the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r). Row-major output.
+    /// B*(q) = Gbar^T B ((m+p) x NU): the reduced input matrix of model (6) (wheel torques u_m, joint torques u_r; more columns than rows on an over-actuated platform). Row-major output.
     pub fn b_star_into(q: &[f64; 7], out: &mut [f64; 16]) {
         out[0] = 1.0_f64;
         out[1] = 0.0_f64;
@@ -3495,8 +3504,8 @@ impl Toy20 {
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 4>,
         e_z: &::mm_runtime::nalgebra::SVector<f64, 4>,
         a: &::mm_runtime::nalgebra::SVector<f64, 50>,
-    ) -> ::mm_runtime::StepTerms<7, 4, 50> {
-        let mut out = <::mm_runtime::StepTerms<7, 4, 50>>::default();
+    ) -> ::mm_runtime::StepTerms<7, 4, 4, 50> {
+        let mut out = <::mm_runtime::StepTerms<7, 4, 4, 50>>::default();
         Self::step_terms_into(
             &q.data.0[0],
             &z.data.0[0],
@@ -3516,7 +3525,7 @@ impl Toy20 {
         zd_dot: &[f64; 4],
         e_z: &[f64; 4],
         a: &[f64; 50],
-        out: &mut ::mm_runtime::StepTerms<7, 4, 50>,
+        out: &mut ::mm_runtime::StepTerms<7, 4, 4, 50>,
     ) {
         use ::mm_runtime::math::*;
         let (t4, t3) = sin_cos(q[2]);
@@ -4857,8 +4866,8 @@ impl Toy20 {
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 4>,
         e_z: &::mm_runtime::nalgebra::SVector<f64, 4>,
         a: &::mm_runtime::nalgebra::SVector<f64, 50>,
-    ) -> ::mm_runtime::ControlTerms<4, 50> {
-        let mut out = <::mm_runtime::ControlTerms<4, 50>>::default();
+    ) -> ::mm_runtime::ControlTerms<4, 4, 50> {
+        let mut out = <::mm_runtime::ControlTerms<4, 4, 50>>::default();
         Self::control_terms_into(
             &q.data.0[0],
             &z.data.0[0],
@@ -4878,7 +4887,7 @@ impl Toy20 {
         zd_dot: &[f64; 4],
         e_z: &[f64; 4],
         a: &[f64; 50],
-        out: &mut ::mm_runtime::ControlTerms<4, 50>,
+        out: &mut ::mm_runtime::ControlTerms<4, 4, 50>,
     ) {
         use ::mm_runtime::math::*;
         let (t9, t8) = sin_cos(q[3]);
@@ -5860,8 +5869,8 @@ impl Toy20 {
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 4>,
         e_z: &::mm_runtime::nalgebra::SVector<f64, 4>,
         a: &::mm_runtime::nalgebra::SVector<f64, 50>,
-    ) -> ::mm_runtime::StepTerms<7, 4, 26> {
-        let mut out = <::mm_runtime::StepTerms<7, 4, 26>>::default();
+    ) -> ::mm_runtime::StepTerms<7, 4, 4, 26> {
+        let mut out = <::mm_runtime::StepTerms<7, 4, 4, 26>>::default();
         Self::step_terms_base_into(
             &q.data.0[0],
             &z.data.0[0],
@@ -5881,9 +5890,9 @@ impl Toy20 {
         zd_dot: &[f64; 4],
         e_z: &[f64; 4],
         a: &[f64; 50],
-        out: &mut ::mm_runtime::StepTerms<7, 4, 26>,
+        out: &mut ::mm_runtime::StepTerms<7, 4, 4, 26>,
     ) {
-        let mut full = <::mm_runtime::StepTerms<7, 4, 50>>::default();
+        let mut full = <::mm_runtime::StepTerms<7, 4, 4, 50>>::default();
         Self::step_terms_into(q, z, zd, zd_dot, e_z, a, &mut full);
         out.gbar = full.gbar;
         out.q_star = full.q_star;
@@ -5905,8 +5914,8 @@ impl Toy20 {
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 4>,
         e_z: &::mm_runtime::nalgebra::SVector<f64, 4>,
         a_base: &::mm_runtime::nalgebra::SVector<f64, 26>,
-    ) -> ::mm_runtime::ControlTerms<4, 26> {
-        let mut out = <::mm_runtime::ControlTerms<4, 26>>::default();
+    ) -> ::mm_runtime::ControlTerms<4, 4, 26> {
+        let mut out = <::mm_runtime::ControlTerms<4, 4, 26>>::default();
         Self::control_terms_base_into(
             &q.data.0[0],
             &z.data.0[0],
@@ -5926,13 +5935,13 @@ impl Toy20 {
         zd_dot: &[f64; 4],
         e_z: &[f64; 4],
         a_base: &[f64; 26],
-        out: &mut ::mm_runtime::ControlTerms<4, 26>,
+        out: &mut ::mm_runtime::ControlTerms<4, 4, 26>,
     ) {
         let mut a = [0.0_f64; 50];
         for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {
             a[c] = a_base[j];
         }
-        let mut full = <::mm_runtime::ControlTerms<4, 50>>::default();
+        let mut full = <::mm_runtime::ControlTerms<4, 4, 50>>::default();
         Self::control_terms_into(q, z, zd, zd_dot, e_z, &a, &mut full);
         out.y_a = full.y_a;
         out.b_star = full.b_star;
@@ -5949,6 +5958,7 @@ impl ::mm_runtime::RobotModel for Toy20 {
         ::mm_runtime::Dims {
             n: 7,
             nz: 4,
+            nu: 4,
             p: 50,
             p_base: 26,
             layout: ::mm_runtime::Layout::differential(2),
@@ -5959,6 +5969,9 @@ impl ::mm_runtime::RobotModel for Toy20 {
     }
     fn z_names(&self) -> &[&str] {
         &Self::Z_NAMES
+    }
+    fn u_names(&self) -> &[&str] {
+        &Self::U_NAMES
     }
     fn q_units(&self) -> &[&str] {
         &Self::Q_UNITS
@@ -6095,7 +6108,7 @@ impl ::mm_runtime::RobotModel for Toy20 {
     ) {
         match set {
             ::mm_runtime::ParamSet::Standard => {
-                let mut o = <::mm_runtime::ControlTerms<4, 50>>::default();
+                let mut o = <::mm_runtime::ControlTerms<4, 4, 50>>::default();
                 Self::control_terms_into(
                     ::mm_runtime::fixed(q),
                     ::mm_runtime::fixed(z),
@@ -6108,7 +6121,7 @@ impl ::mm_runtime::RobotModel for Toy20 {
                 o.write_into(y_a, y_t_e, b_star);
             }
             ::mm_runtime::ParamSet::Base => {
-                let mut o = <::mm_runtime::ControlTerms<4, 26>>::default();
+                let mut o = <::mm_runtime::ControlTerms<4, 4, 26>>::default();
                 Self::control_terms_base_into(
                     ::mm_runtime::fixed(q),
                     ::mm_runtime::fixed(z),

@@ -1,7 +1,7 @@
 //! The code `robot_model!` emits equals the generator's evaluator, to 1e-12 relative, at random
 //! states and random parameter vectors, for rtr_2_0 and a public 15-coordinate robot.
 
-use crate::support::{root, Omni30, Rtr20, RtrFriction, Tiago};
+use crate::support::{root, Mecanum40, Omni30, Rtr20, RtrFriction, Tiago};
 use mm_codegen::model::{random_inputs, SplitMix};
 use mm_codegen::{load_model, ParamSet};
 use mm_runtime::RobotModel;
@@ -57,8 +57,9 @@ fn check<M: RobotModel>(model: &M, file: &str) {
         worst = worst.max(close("Q*", &out, &r.q_star));
         model.c_star(q, z, &a, &mut out);
         worst = worst.max(close("C*", &out, &r.c_star));
-        model.b_star(q, &mut out);
-        worst = worst.max(close("B*", &out, &r.b_star));
+        let mut bs = vec![0.0; d.nz * d.nu];
+        model.b_star(q, &mut bs);
+        worst = worst.max(close("B*", &bs, &r.b_star));
         model.c_k(q, z, &a, &mut out);
         worst = worst.max(close("C_k", &out, &r.c_k));
         let mut out = vec![0.0; d.nz];
@@ -88,7 +89,7 @@ fn check<M: RobotModel>(model: &M, file: &str) {
             (mm_runtime::ParamSet::Base, &rb.y_k, &a_base, d.p_base),
         ] {
             let (mut ya, mut yte, mut bs) =
-                (vec![0.0; d.nz], vec![0.0; np], vec![0.0; d.nz * d.nz]);
+                (vec![0.0; d.nz], vec![0.0; np], vec![0.0; d.nz * d.nu]);
             model.control_terms(set, q, z, zd, zd_dot, e_z, aa, &mut ya, &mut yte, &mut bs);
             let ya_ref: Vec<f64> = (0..d.nz)
                 .map(|i| (0..np).map(|j| y[i * np + j] * aa[j]).sum())
@@ -108,14 +109,17 @@ fn check<M: RobotModel>(model: &M, file: &str) {
             .iter()
             .map(|v| v * rng.uniform(0.8, 1.2))
             .collect();
-        let u: Vec<f64> = (0..d.nz).map(|_| rng.uniform(-5.0, 5.0)).collect();
+        let u: Vec<f64> = (0..d.nu).map(|_| rng.uniform(-5.0, 5.0)).collect();
         let rp = std_eval.eval(&x, &ap);
         let qm = mm_runtime::nalgebra::DMatrix::from_row_slice(d.nz, d.nz, &rp.q_star);
         let rhs: Vec<f64> = (0..d.nz)
             .map(|i| {
-                (0..d.nz)
-                    .map(|j| rp.b_star[i * d.nz + j] * u[j] - rp.c_star[i * d.nz + j] * z[j])
+                (0..d.nu)
+                    .map(|j| rp.b_star[i * d.nu + j] * u[j])
                     .sum::<f64>()
+                    - (0..d.nz)
+                        .map(|j| rp.c_star[i * d.nz + j] * z[j])
+                        .sum::<f64>()
                     - rp.d_star[i]
                     - rp.f_star[i]
             })
@@ -162,6 +166,21 @@ fn omni_3_0_emitted_equals_evaluator() {
 }
 
 #[test]
+fn mecanum_4_0_emitted_equals_evaluator() {
+    // Over-actuated: four wheel torques, three wheel rates in z; B* is 6 x 7.
+    check(&Mecanum40, "robots/mecanum_4_0.json");
+    let d = Mecanum40.dims();
+    assert_eq!((d.n, d.nz, d.nu), (10, 6, 7));
+    assert_eq!(
+        d.layout,
+        mm_runtime::Layout::driven(mm_runtime::PlatformKind::Omnidirectional, 4, 3)
+    );
+    assert_eq!(Mecanum40.u_names()[3], "wheel_rr_joint");
+    assert!(!Mecanum40.z_names().contains(&"wheel_rr_joint"));
+    assert_eq!(Mecanum40.effort_limits().len(), 7);
+}
+
+#[test]
 fn tiago_emitted_equals_evaluator() {
     check(&Tiago, "robots/tiago_no_hand.urdf");
 }
@@ -193,12 +212,13 @@ macro_rules! fused_equals_separate {
             use mm_runtime::nalgebra::SVector;
             const N: usize = $ty::N;
             const NZ: usize = $ty::NZ;
+            const NU: usize = $ty::NU;
             const P: usize = $ty::P;
             let reference = load_model(root().join($file)).unwrap();
             let layout = reference.layout();
             let mut rng = SplitMix::new(7);
-            let mut terms = mm_runtime::StepTerms::<N, NZ, P>::default();
-            let mut terms_base = mm_runtime::StepTerms::<N, NZ, { $ty::P_BASE }>::default();
+            let mut terms = mm_runtime::StepTerms::<N, NZ, NU, P>::default();
+            let mut terms_base = mm_runtime::StepTerms::<N, NZ, NU, { $ty::P_BASE }>::default();
             for _ in 0..10 {
                 let x = random_inputs(&reference.mechanism, layout, &mut rng);
                 let q = SVector::<f64, N>::from_column_slice(&x[..N]);

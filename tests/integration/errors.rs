@@ -17,8 +17,12 @@ const DIR: &str = "tests/fixtures/errors";
 /// (fixture file, the exact line on standard error).
 const CASES: &[(&str, &str)] = &[
     (
-        "omni_four_wheels.json",
-        "error: tests/fixtures/errors/omni_four_wheels.json: platform.drive_wheels: names 4 joint(s); an omnidirectional platform has 3 wheels (platforms of four or more wheels with rollers, such as mecanum bases, are not supported: their wheel rates outnumber the platform's three degrees of freedom)",
+        "omni_five_wheels.json",
+        "error: tests/fixtures/errors/omni_five_wheels.json: platform.drive_wheels: names 5 joint(s); an omnidirectional platform has 3 or 4 wheels (a platform with rollers has three wheels, or four like a mecanum base)",
+    ),
+    (
+        "mecanum_degenerate.json",
+        "error: tests/fixtures/errors/mecanum_degenerate.json: platform: the rolling constraints of the first three wheels are degenerate: their rollers' directions do not determine the platform's motion (v_x, v_y, omega); if three other wheels do, list those first in platform.drive_wheels",
     ),
     (
         "omni_missing_roller_angle.json",
@@ -34,7 +38,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "omni_two_wheels.json",
-        "error: tests/fixtures/errors/omni_two_wheels.json: platform.drive_wheels: names 2 joint(s); an omnidirectional platform has 3 wheels",
+        "error: tests/fixtures/errors/omni_two_wheels.json: platform.drive_wheels: names 2 joint(s); an omnidirectional platform has 3 or 4 wheels",
     ),
     (
         "omni_unknown_kind.json",

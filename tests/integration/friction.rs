@@ -33,7 +33,7 @@ fn rtr_friction_values() -> Vec<[f64; 4]> {
             ActuatorTerm::Offset => 2,
             ActuatorTerm::Armature => 3,
         };
-        v[ap.z][slot] = a[first + k];
+        v[ap.u][slot] = a[first + k];
     }
     v
 }

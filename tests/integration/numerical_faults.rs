@@ -95,6 +95,9 @@ impl RobotModel for BadInput {
     fn z_names(&self) -> &[&str] {
         Rtr20.z_names()
     }
+    fn u_names(&self) -> &[&str] {
+        Rtr20.u_names()
+    }
     fn q_units(&self) -> &[&str] {
         Rtr20.q_units()
     }

@@ -76,10 +76,14 @@ fn compare(
 /// The fixture's coordinates, rates and parameters matched to ours by name (the index of each
 /// of ours in the reference's), with the parameter values, wheel radius, platform kind and
 /// roller angles checked.
-fn matched(model: &mm_codegen::Model, fx: &Value) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+/// The permutations of the fixture's q, z, parameters and u into ours.
+type Perms = (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>);
+
+fn matched(model: &mm_codegen::Model, fx: &Value) -> Perms {
     let m = &model.mechanism;
     let qp = permutation(&m.coords, &strings(&fx["q_names"]), "q");
     let zp = permutation(&m.z_names(), &strings(&fx["z_names"]), "z");
+    let up = permutation(&m.u_names(), &strings(&fx["u_names"]), "u");
     let pp = permutation(&model.param_names, &strings(&fx["param_names"]), "params");
     let ref_values = floats(&fx["param_values"]);
     let ours_values: Vec<f64> = pp.iter().map(|&i| ref_values[i]).collect();
@@ -93,7 +97,7 @@ fn matched(model: &mm_codegen::Model, fx: &Value) -> (Vec<usize>, Vec<usize>, Ve
     assert!((m.platform.radius - fx["wheel_radius"].as_f64().unwrap()).abs() < 1e-12);
     assert_eq!(fx["platform"].as_str(), Some(m.platform.kind.name()));
     assert_eq!(floats(&fx["roller_angles"]), m.platform.roller_angles);
-    (qp, zp, pp)
+    (qp, zp, pp, up)
 }
 
 /// A fixture state as our inputs `[q, z, zd, zd_dot, e_z]` (permuted into our order), with z and
@@ -131,7 +135,7 @@ fn check(fixture: &str, description: &str) {
     let fx: Value = serde_json::from_str(&text).unwrap();
     let model = load_model(root().join(description)).unwrap();
     let (n, nz) = (model.mechanism.n(), model.mechanism.nz());
-    let (qp, zp, pp) = matched(&model, &fx);
+    let (qp, zp, pp, up) = matched(&model, &fx);
 
     let eval = model.evaluator(ParamSet::Standard);
     // The recursive forms (what the emitted code computes for larger robots), checked against
@@ -174,7 +178,7 @@ fn check(fixture: &str, description: &str) {
         compare(&mut worst, "D*", &out.d_star, &ds, amax(&ds), s);
         let fs = pv(&ev["F_star"], &zp);
         compare(&mut worst, "F*", &out.f_star, &fs, amax(&fs), s);
-        let bs = pm(&ev["B_star"], &zp, &zp);
+        let bs = pm(&ev["B_star"], &zp, &up);
         compare(&mut worst, "B*", &out.b_star, &bs, amax(&bs), s);
         let ck = pm(&ev["C_k"], &zp, &zp);
         // C_k is zero analytically; the reference computes it by finite differences.
@@ -302,6 +306,13 @@ fn omni_3_0_matches_pinocchio() {
 fn omni_3_0_with_swedish_wheels_matches_pinocchio() {
     // (3,0) with roller angles pi/4, -0.3 and 0.5: G changes, the bodies do not.
     check("omni_3_0_swedish.json", "robots/omni_3_0_swedish.json");
+}
+
+#[test]
+fn a_mecanum_base_matches_pinocchio() {
+    // (3,0) over-actuated: four mecanum wheels; z holds the first three wheels' rates, the
+    // fourth follows, and B* is 6 x 7.
+    check("mecanum_4_0.json", "robots/mecanum_4_0.json");
 }
 
 #[test]

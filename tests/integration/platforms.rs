@@ -1,7 +1,9 @@
 //! The platform kinds beyond (2,0) in closed loop: `scenarios/omni_circle.toml` (omni_3_0, a
 //! (3,0) platform, follows the circle with the holonomic pose-tracking law and the adaptive law
-//! of Theorem 1; the README's table of it; the law's error dynamics) and
-//! `scenarios/parked_arm.toml` (a fixed base: rtr_2_0 parked, the arm alone in q and z).
+//! of Theorem 1; the README's table of it; the law's error dynamics),
+//! `scenarios/mecanum_circle.toml` (mecanum_4_0, four mecanum wheels: the same laws with the
+//! minimum-norm torque allocation) and `scenarios/parked_arm.toml` (a fixed base: rtr_2_0
+//! parked, the arm alone in q and z).
 
 use crate::support::{mm, root, summary_rows};
 
@@ -44,9 +46,10 @@ fn animates(run_csv: &str, name: &str) {
     assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
 }
 
-#[test]
-fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
-    let res = mm(&["simulate", "--quiet", "scenarios/omni_circle.toml"]);
+/// Runs a circle scenario, checks that every run converges, and returns its summary rows in the
+/// README's table format.
+fn circle_block(scenario: &str) -> String {
+    let res = mm(&["simulate", "--quiet", scenario]);
     let out = String::from_utf8_lossy(&res.stdout).to_string();
     succeeded(&res);
     let rows = summary_rows(&out);
@@ -68,6 +71,12 @@ fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
             v[0], v[1], v[2], v[3], v[4], v[5]
         ));
     }
+    block
+}
+
+#[test]
+fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
+    let block = circle_block("scenarios/omni_circle.toml");
     crate::readme_results::check_block("omni", &block);
     animates("target/omni-circle/adaptive.csv", "omni_animation");
 
@@ -85,6 +94,34 @@ fn the_omni_circle_scenario_tracks_and_matches_the_readme() {
             );
         }
     }
+}
+
+#[test]
+fn the_mecanum_circle_scenario_tracks_with_the_minimum_norm_allocation() {
+    let block = circle_block("scenarios/mecanum_circle.toml");
+    crate::readme_results::check_block("mecanum", &block);
+    // The rollers at +-pi/4 in the X pattern give wheel rates (per unit of the rows of J)
+    // fl = (1, -1, -l), fr = (1, 1, l), rl = (1, 1, -l), rr = (1, -1, l) with l = 0.55 m, so
+    // phidot_rr = phidot_fl + phidot_fr - phidot_rl, and B* u is unchanged along the wheel
+    // torques (-1, -1, 1, 1) (with the arm's zero). The minimum-norm allocation is orthogonal
+    // to that direction at every sample, and the four torques are all used.
+    let csv = std::fs::read_to_string(root().join("target/mecanum-circle/adaptive.csv")).unwrap();
+    let u: Vec<Vec<f64>> = (1..=7).map(|j| column(&csv, &format!("u{j}"))).collect();
+    let peak = u[..4].iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(peak > 1.0, "wheel torques {peak}");
+    for (k, ((fl, fr), (rl, rr))) in u[0]
+        .iter()
+        .zip(&u[1])
+        .zip(u[2].iter().zip(&u[3]))
+        .enumerate()
+    {
+        let along = -fl - fr + rl + rr;
+        assert!(along.abs() < 1e-9 * peak, "sample {k}: {along}");
+    }
+    for w in &u[..4] {
+        assert!(w.iter().any(|x| x.abs() > 0.02 * peak));
+    }
+    animates("target/mecanum-circle/adaptive.csv", "mecanum_animation");
 }
 
 #[test]
@@ -231,5 +268,11 @@ fn identification_recovers_the_base_parameters_of_both_kinds() {
         "scenarios/parked_arm.toml",
         "robots/rtr_parked.json",
         "parked_identify",
+    );
+    // Four wheel torques in the data, three wheel rates in z.
+    identifies(
+        "scenarios/mecanum_circle.toml",
+        "robots/mecanum_4_0.json",
+        "mecanum_identify",
     );
 }

@@ -9,6 +9,7 @@ mm_macros::robot_model!("robots/tiago_no_hand.urdf", name = Tiago);
 // rtr_2_0 with every friction and actuator term (tanh Coulomb, v_s = 0.05).
 mm_macros::robot_model!("robots/rtr_2_0_friction.json", name = RtrFriction);
 mm_macros::robot_model!("robots/omni_3_0.json", name = Omni30);
+mm_macros::robot_model!("robots/mecanum_4_0.json", name = Mecanum40);
 
 /// The repository root (the root package's directory).
 pub fn root() -> &'static Path {

@@ -49,7 +49,7 @@ fn strategy_doc(model: &Model) -> String {
 pub(super) fn header(model: &Model, opts: &EmitOptions) -> String {
     let m = &model.mechanism;
     let l = model.layout();
-    let (n, nz, p) = (l.n_q, l.n_z, l.n_p);
+    let (n, nz, nu, p) = (l.n_q, l.n_z, l.n_u, l.n_p);
     let pb = model.base.independent.len();
     let ty = &opts.type_name;
     let map: Vec<f64> = (0..pb)
@@ -84,6 +84,8 @@ impl {ty} {{
     pub const N: usize = {n};
     /// Size of z = (eta, qdot_r): m + p.
     pub const NZ: usize = {nz};
+    /// Size of u: one entry per actuated joint (NZ unless the platform is over-actuated).
+    pub const NU: usize = {nu};
     /// Number of standard parameters.
     pub const P: usize = {p};
     /// Number of base parameters.
@@ -94,6 +96,8 @@ impl {ty} {{
     pub const Q_NAMES: [&'static str; {n}] = [{qnames}];
     /// Names of z.
     pub const Z_NAMES: [&'static str; {nz}] = [{znames}];
+    /// Names of u (the actuated joints).
+    pub const U_NAMES: [&'static str; {nu}] = [{unames}];
     /// Units of q (`m` or `rad`; z is in the same units per second).
     pub const Q_UNITS: [&'static str; {n}] = [{qunits}];
     /// Names of the standard parameters a.
@@ -111,13 +115,13 @@ impl {ty} {{
     pub const BASE_COLUMNS: [usize; {pb}] = [{columns}];
     /// The platform: {kind_doc}
     pub const PLATFORM: {rt}::PlatformGeometry = {rt}::PlatformGeometry {{ kind: {rt}::PlatformKind::{kind}, radius: {r}, track: {track}, velocity_map: [{vmap}], tracked_point: [{tracked}] }};
-    /// The actuator's largest |u_i| per entry of z (N m or N; infinite: not given).
-    pub const EFFORT_LIMITS: [f64; {nz}] = [{effort}];
+    /// The actuator's largest |u_j| per entry of u (N m or N; infinite: not given).
+    pub const EFFORT_LIMITS: [f64; {nu}] = [{effort}];
     /// The largest |z_i| per entry of z (infinite: not given).
     pub const VELOCITY_LIMITS: [f64; {nz}] = [{velocity}];
     /// `[lower, upper]` per entry of q (infinite: not limited).
     pub const POSITION_LIMITS: [[f64; 2]; {n}] = [{position}];
-    /// The friction and actuator parameters, the last {na} of a: (entry of z, term).
+    /// The friction and actuator parameters, the last {na} of a: (entry of u, term).
     pub const ACTUATOR_PARAMS: [{rt}::ActuatorParam; {na}] = [{actuators}];
     /// Smoothing velocity v_s of the Coulomb term (0: sign(v), else tanh(v / v_s)).
     pub const COULOMB_VELOCITY: f64 = {v_s};
@@ -127,8 +131,8 @@ impl {ty} {{
         actuators = actuators
             .iter()
             .map(|a| format!(
-                "{}::ActuatorParam {{ z: {}, term: {}::ActuatorTerm::{:?} }}",
-                opts.runtime, a.z, opts.runtime, a.term
+                "{}::ActuatorParam {{ u: {}, term: {}::ActuatorTerm::{:?} }}",
+                opts.runtime, a.u, opts.runtime, a.term
             ))
             .collect::<Vec<_>>()
             .join(", "),
@@ -149,6 +153,7 @@ impl {ty} {{
         zn = m.z_names().join(", "),
         qnames = strs(&m.coords),
         znames = strs(&m.z_names()),
+        unames = strs(&m.u_names()),
         qunits = strs(&units),
         pnames = strs(&model.param_names),
         pvalues = floats(&model.param_values),
@@ -162,7 +167,7 @@ impl {ty} {{
         kind = kind_name,
         kind_doc = match pl.kind {
             PlatformKind::Differential => "(2,0), two drive wheels of radius r, `track` (2 b) between their centres; the root-frame (v_x, v_y, omega) per unit rate of each wheel; the axle midpoint in the root frame (the unicycle point).",
-            PlatformKind::Omnidirectional => "(3,0), three omnidirectional wheels of radius r, `track` the largest distance between their centres; the root-frame (v_x, v_y, omega) per unit rate of each wheel; the centroid of the wheel centres in the root frame (the tracked point).",
+            PlatformKind::Omnidirectional => "(3,0), three or four wheels with rollers, of radius r, `track` the largest distance between their centres; the root-frame (v_x, v_y, omega) per unit rate of each wheel of eta; the centroid of the wheel centres in the root frame (the tracked point).",
             PlatformKind::Fixed => "a fixed base, without wheels.",
         },
         vmap = (0..3)

@@ -125,7 +125,7 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
     let gr = Groups::new(model);
     let specs = specs(model, &gr);
     let l = model.layout();
-    let (n, nz, p) = (l.n_q, l.n_z, l.n_p);
+    let (n, nz, nu, p) = (l.n_q, l.n_z, l.n_u, l.n_p);
     let pb = model.base.independent.len();
     let rt = &opts.runtime;
     let mut out = header::header(model, opts);
@@ -161,7 +161,7 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
         name: "step_terms",
         doc: "Every model term of one adaptive control step in one evaluation, the regressor in the standard parameters: Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), F*(q, z, a), B*(q) and Y_k(zd_dot, zd, e_z, z, q) (model (6)-(7), section 2.2). Equal to the separate functions; faster, because trigonometry and subexpressions shared by the quantities are computed once.",
         inputs: gr.pick(&["q", "z", "zd", "zd_dot", "e_z", "a"]),
-        ty: format!("{rt}::StepTerms<{n}, {nz}, {p}>"),
+        ty: format!("{rt}::StepTerms<{n}, {nz}, {nu}, {p}>"),
         parts: step_parts.iter().map(|s| (s.name, s)).collect(),
     };
     emit_fused(&mut out, &mut helpers, model, &step, opts);
@@ -169,7 +169,7 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
         name: "control_terms",
         doc: "The product forms of one adaptive control step (Theorem 1), without forming a matrix of NZ x P: y_a = Y_k(zd_dot, zd, e_z, z, q) a_hat = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z, y_t_e = Y_k^T e_z (the adaptation law (13) is -Gamma^-1 y_t_e) in the standard parameters, and B*(q).",
         inputs: gr.pick(&["q", "z", "zd", "zd_dot", "e_z", "a"]),
-        ty: format!("{rt}::ControlTerms<{nz}, {p}>"),
+        ty: format!("{rt}::ControlTerms<{nz}, {nu}, {p}>"),
         parts: control_parts.iter().map(|s| (s.name, s)).collect(),
     };
     emit_fused(&mut out, &mut helpers, model, &control, opts);
@@ -181,15 +181,15 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
         format!("{rt}::Layout::differential({})", mech.p())
     } else {
         format!(
-            "{rt}::Layout {{ pose: {}, wheels: {}, arm: {} }}",
+            "{rt}::Layout {{ pose: {}, wheels: {}, wheel_angles: {}, arm: {} }}",
             mech.pose_len(),
+            mech.m(),
             mech.platform.wheels.len(),
             mech.p()
         )
     };
     out.push_str(&trait_impl::trait_impl(
-        n,
-        nz,
+        (n, nz, nu),
         &layout,
         p,
         pb,

@@ -66,7 +66,7 @@ impl Groups {
                 mk("zd_dot", l.zd_dot(), l.n_z),
                 mk("e_z", l.e_z(), l.n_z),
                 mk("a", l.a(), l.n_p),
-                mk("u", l.u(), l.n_z),
+                mk("u", l.u(), l.n_u),
             ]
             .into_iter()
             .collect(),

@@ -84,7 +84,7 @@ pub(super) fn emit_fused(
 /// and Y_base a_base = Y_std a with a_base placed at BASE_COLUMNS.
 pub(super) fn emit_base_variants(out: &mut String, model: &Model, rt: &str) {
     let l = model.layout();
-    let (n, nz, p) = (l.n_q, l.n_z, l.n_p);
+    let (n, nz, nu, p) = (l.n_q, l.n_z, l.n_u, l.n_p);
     let pb = model.base.independent.len();
     let v = |k| vec_ty(rt, k);
     let _ = writeln!(
@@ -110,14 +110,14 @@ pub(super) fn emit_base_variants(out: &mut String, model: &Model, rt: &str) {
     /// (`a` holds the standard parameters of Q*, C*, D*): [`Self::step_terms`] with Y_k's columns
     /// [`Self::BASE_COLUMNS`].
     #[inline]
-    pub fn step_terms_base(q: &{vq}, z: &{vz}, zd: &{vz}, zd_dot: &{vz}, e_z: &{vz}, a: &{vp}) -> {rt}::StepTerms<{n}, {nz}, {pb}> {{
-        let mut out = <{rt}::StepTerms<{n}, {nz}, {pb}>>::default();
+    pub fn step_terms_base(q: &{vq}, z: &{vz}, zd: &{vz}, zd_dot: &{vz}, e_z: &{vz}, a: &{vp}) -> {rt}::StepTerms<{n}, {nz}, {nu}, {pb}> {{
+        let mut out = <{rt}::StepTerms<{n}, {nz}, {nu}, {pb}>>::default();
         Self::step_terms_base_into(&q.data.0[0], &z.data.0[0], &zd.data.0[0], &zd_dot.data.0[0], &e_z.data.0[0], &a.data.0[0], &mut out);
         out
     }}
     /// [`Self::step_terms_base`] over fixed-size arrays.
-    pub fn step_terms_base_into(q: &[f64; {n}], z: &[f64; {nz}], zd: &[f64; {nz}], zd_dot: &[f64; {nz}], e_z: &[f64; {nz}], a: &[f64; {p}], out: &mut {rt}::StepTerms<{n}, {nz}, {pb}>) {{
-        let mut full = <{rt}::StepTerms<{n}, {nz}, {p}>>::default();
+    pub fn step_terms_base_into(q: &[f64; {n}], z: &[f64; {nz}], zd: &[f64; {nz}], zd_dot: &[f64; {nz}], e_z: &[f64; {nz}], a: &[f64; {p}], out: &mut {rt}::StepTerms<{n}, {nz}, {nu}, {pb}>) {{
+        let mut full = <{rt}::StepTerms<{n}, {nz}, {nu}, {p}>>::default();
         Self::step_terms_into(q, z, zd, zd_dot, e_z, a, &mut full);
         out.gbar = full.gbar;
         out.q_star = full.q_star;
@@ -132,18 +132,18 @@ pub(super) fn emit_base_variants(out: &mut String, model: &Model, rt: &str) {
     /// The product forms of one adaptive control step in the base parameters: Y_k_base a_base
     /// (= Y_k a with a_base placed at [`Self::BASE_COLUMNS`]), Y_k_base^T e_z and B*.
     #[inline]
-    pub fn control_terms_base(q: &{vq}, z: &{vz}, zd: &{vz}, zd_dot: &{vz}, e_z: &{vz}, a_base: &{vpb}) -> {rt}::ControlTerms<{nz}, {pb}> {{
-        let mut out = <{rt}::ControlTerms<{nz}, {pb}>>::default();
+    pub fn control_terms_base(q: &{vq}, z: &{vz}, zd: &{vz}, zd_dot: &{vz}, e_z: &{vz}, a_base: &{vpb}) -> {rt}::ControlTerms<{nz}, {nu}, {pb}> {{
+        let mut out = <{rt}::ControlTerms<{nz}, {nu}, {pb}>>::default();
         Self::control_terms_base_into(&q.data.0[0], &z.data.0[0], &zd.data.0[0], &zd_dot.data.0[0], &e_z.data.0[0], &a_base.data.0[0], &mut out);
         out
     }}
     /// [`Self::control_terms_base`] over fixed-size arrays.
-    pub fn control_terms_base_into(q: &[f64; {n}], z: &[f64; {nz}], zd: &[f64; {nz}], zd_dot: &[f64; {nz}], e_z: &[f64; {nz}], a_base: &[f64; {pb}], out: &mut {rt}::ControlTerms<{nz}, {pb}>) {{
+    pub fn control_terms_base_into(q: &[f64; {n}], z: &[f64; {nz}], zd: &[f64; {nz}], zd_dot: &[f64; {nz}], e_z: &[f64; {nz}], a_base: &[f64; {pb}], out: &mut {rt}::ControlTerms<{nz}, {nu}, {pb}>) {{
         let mut a = [0.0_f64; {p}];
         for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {{
             a[c] = a_base[j];
         }}
-        let mut full = <{rt}::ControlTerms<{nz}, {p}>>::default();
+        let mut full = <{rt}::ControlTerms<{nz}, {nu}, {p}>>::default();
         Self::control_terms_into(q, z, zd, zd_dot, e_z, &a, &mut full);
         out.y_a = full.y_a;
         out.b_star = full.b_star;
@@ -156,6 +156,7 @@ pub(super) fn emit_base_variants(out: &mut String, model: &Model, rt: &str) {
         vp = v(p),
         vpb = v(pb),
         nzpb = nz * pb,
+        nu = nu,
         nzp = nz * p,
     );
 }

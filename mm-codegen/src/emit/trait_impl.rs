@@ -5,8 +5,7 @@
 /// `layout` is the (pose, wheels, arm) split of q as the runtime's `Layout` literal.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn trait_impl(
-    n: usize,
-    nz: usize,
+    (n, nz, nu): (usize, usize, usize),
     layout: &str,
     p: usize,
     pb: usize,
@@ -17,9 +16,10 @@ pub(super) fn trait_impl(
         r#"
 impl {rt}::RobotModel for {ty} {{
     fn name(&self) -> &str {{ Self::NAME }}
-    fn dims(&self) -> {rt}::Dims {{ {rt}::Dims {{ n: {n}, nz: {nz}, p: {p}, p_base: {pb}, layout: {layout} }} }}
+    fn dims(&self) -> {rt}::Dims {{ {rt}::Dims {{ n: {n}, nz: {nz}, nu: {nu}, p: {p}, p_base: {pb}, layout: {layout} }} }}
     fn q_names(&self) -> &[&str] {{ &Self::Q_NAMES }}
     fn z_names(&self) -> &[&str] {{ &Self::Z_NAMES }}
+    fn u_names(&self) -> &[&str] {{ &Self::U_NAMES }}
     fn q_units(&self) -> &[&str] {{ &Self::Q_UNITS }}
     fn param_names(&self, set: {rt}::ParamSet) -> &[&str] {{
         match set {{ {rt}::ParamSet::Standard => &Self::PARAM_NAMES, {rt}::ParamSet::Base => &Self::BASE_PARAM_NAMES }}
@@ -61,9 +61,9 @@ impl {rt}::RobotModel for {ty} {{
         out[..{nz}].copy_from_slice(&o);
     }}
     fn b_star(&self, q: &[f64], out: &mut [f64]) {{
-        let mut o = [0.0_f64; {nn}];
+        let mut o = [0.0_f64; {bn}];
         Self::b_star_into({rt}::fixed(q), &mut o);
-        out[..{nn}].copy_from_slice(&o);
+        out[..{bn}].copy_from_slice(&o);
     }}
     fn c_k(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {{
         let mut o = [0.0_f64; {nn}];
@@ -87,12 +87,12 @@ impl {rt}::RobotModel for {ty} {{
     fn control_terms(&self, set: {rt}::ParamSet, q: &[f64], z: &[f64], zd: &[f64], zd_dot: &[f64], e_z: &[f64], a: &[f64], y_a: &mut [f64], y_t_e: &mut [f64], b_star: &mut [f64]) {{
         match set {{
             {rt}::ParamSet::Standard => {{
-                let mut o = <{rt}::ControlTerms<{nz}, {p}>>::default();
+                let mut o = <{rt}::ControlTerms<{nz}, {nu}, {p}>>::default();
                 Self::control_terms_into({rt}::fixed(q), {rt}::fixed(z), {rt}::fixed(zd), {rt}::fixed(zd_dot), {rt}::fixed(e_z), {rt}::fixed(a), &mut o);
                 o.write_into(y_a, y_t_e, b_star);
             }}
             {rt}::ParamSet::Base => {{
-                let mut o = <{rt}::ControlTerms<{nz}, {pb}>>::default();
+                let mut o = <{rt}::ControlTerms<{nz}, {nu}, {pb}>>::default();
                 Self::control_terms_base_into({rt}::fixed(q), {rt}::fixed(z), {rt}::fixed(zd), {rt}::fixed(zd_dot), {rt}::fixed(e_z), {rt}::fixed(a), &mut o);
                 o.write_into(y_a, y_t_e, b_star);
             }}
@@ -107,6 +107,7 @@ impl {rt}::RobotModel for {ty} {{
 "#,
         gn = n * nz,
         nn = nz * nz,
+        bn = nz * nu,
         yn = nz * p,
         ybn = nz * pb,
     )

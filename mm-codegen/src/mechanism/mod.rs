@@ -193,8 +193,10 @@ pub struct LockedJoint {
 pub struct Platform {
     /// The drive kind.
     pub kind: PlatformKind,
-    /// The wheel joints in z order: the two drive wheels of a (2,0) platform (right wheel
-    /// first), the three wheels of a (3,0) one; none for a fixed base.
+    /// The wheel joints in q and u order: the two drive wheels of a (2,0) platform (right wheel
+    /// first), the three or four wheels of a (3,0) one; none for a fixed base. The first m
+    /// (`velocity_map.len()`) have their rates in z (eta); the rates of the others follow from
+    /// them ([`Platform::followers`]).
     pub wheels: Vec<String>,
     /// Wheel radius r (0 for a fixed base).
     pub radius: f64,
@@ -209,6 +211,10 @@ pub struct Platform {
     pub track: f64,
     /// Root-frame velocity `(v_x, v_y, omega)` per unit wheel rate: entry i belongs to eta_i.
     pub velocity_map: Vec<[f64; 3]>,
+    /// The wheels after the first m on an over-actuated platform (the fourth wheel of a
+    /// mecanum base): each one's rate per unit rate of each entry of eta (m entries). Empty
+    /// otherwise.
+    pub followers: Vec<Vec<f64>>,
     /// The rolling constraints in the root frame, rows over `(v_x, v_y, omega, phidot_1, ...)`:
     /// on a (2,0) platform the rolling rows of both wheels and one lateral row, on a (3,0) one
     /// each wheel's no-slip row along its roller axis.
@@ -230,6 +236,7 @@ impl Platform {
             roller_angles: vec![],
             track: 0.0,
             velocity_map: vec![],
+            followers: vec![],
             constraint_rows: vec![],
             tracked_point: Vector3::zeros(),
         }
@@ -272,37 +279,78 @@ impl Mechanism {
         pose_names(self.platform.kind).len()
     }
 
-    /// Size m + p of z: one rate per body after the platform (the wheels, then the
+    /// Size of u: one actuated joint per body after the platform (the wheels, then the
     /// manipulator joints).
-    pub fn nz(&self) -> usize {
+    pub fn nu(&self) -> usize {
         self.bodies.len() - 1
+    }
+
+    /// Size m + p of z: the actuated joints less the wheels whose rates follow from eta.
+    pub fn nz(&self) -> usize {
+        self.nu() - self.platform.followers.len()
+    }
+
+    /// m, the wheel rates in z (eta).
+    pub fn m(&self) -> usize {
+        self.platform.wheels.len() - self.platform.followers.len()
     }
 
     /// Number of manipulator joints p.
     pub fn p(&self) -> usize {
-        self.nz() - self.platform.wheels.len()
+        self.nu() - self.platform.wheels.len()
     }
 
     /// The entry of q that entry `i` of z is the rate of (after the platform pose).
     pub fn q_of_z(&self, i: usize) -> usize {
-        self.n() - self.nz() + i
+        let skip = if i < self.m() {
+            0
+        } else {
+            self.platform.followers.len()
+        };
+        self.pose_len() + i + skip
     }
 
-    /// The actuator effort limit (N m or N) per entry of z, infinite where the description
+    /// The rate of coordinate `k` of q (after the pose) as a combination of entries of z:
+    /// `(entry, coefficient)` pairs (one pair with coefficient 1, except for a wheel whose
+    /// rate follows from eta).
+    pub fn rate_in_z(&self, k: usize) -> Vec<(usize, f64)> {
+        let (pose, m) = (self.pose_len(), self.m());
+        let f = self.platform.followers.len();
+        let j = k - pose;
+        if j < m {
+            vec![(j, 1.0)]
+        } else if j < m + f {
+            self.platform.followers[j - m]
+                .iter()
+                .copied()
+                .enumerate()
+                .filter(|&(_, c)| c != 0.0)
+                .collect()
+        } else {
+            vec![(j - f, 1.0)]
+        }
+    }
+
+    /// The entry of q that actuator `j` of u drives.
+    pub fn q_of_u(&self, j: usize) -> usize {
+        self.pose_len() + j
+    }
+
+    /// The actuator effort limit (N m or N) per entry of u, infinite where the description
     /// gives none.
     pub fn effort_limits(&self) -> Vec<f64> {
-        self.z_limit(|j| j.effort)
+        self.u_limit(|j| j.effort)
     }
 
     /// The actuator parameters (friction and armature), in the order they follow the inertial
-    /// parameters: joint by joint in z order, each joint's enabled terms in order.
+    /// parameters: joint by joint in u order, each joint's enabled terms in order.
     pub fn actuator_params(&self) -> Vec<ActuatorParam> {
-        actuator_params(self.nz(), self.actuation.terms)
+        actuator_params(self.nu(), self.actuation.terms)
     }
 
     /// The description's value of an actuator parameter.
     pub fn actuator_value(&self, p: ActuatorParam) -> f64 {
-        self.bodies[1 + p.z]
+        self.bodies[1 + p.u]
             .joint
             .as_ref()
             .map_or(0.0, |j| j.actuation.value(p.term))
@@ -310,10 +358,13 @@ impl Mechanism {
 
     /// The velocity limit per entry of z, infinite where the description gives none.
     pub fn velocity_limits(&self) -> Vec<f64> {
-        self.z_limit(|j| j.velocity)
+        let per_u = self.u_limit(|j| j.velocity);
+        (0..self.nz())
+            .map(|i| per_u[self.q_of_z(i) - self.pose_len()])
+            .collect()
     }
 
-    fn z_limit(&self, f: impl Fn(&BodyJoint) -> Option<f64>) -> Vec<f64> {
+    fn u_limit(&self, f: impl Fn(&BodyJoint) -> Option<f64>) -> Vec<f64> {
         self.bodies[1..]
             .iter()
             .map(|b| b.joint.as_ref().and_then(&f).unwrap_or(f64::INFINITY))
@@ -335,11 +386,18 @@ impl Mechanism {
 
     /// Names of the manipulator joints (qdot_r, after the wheels in z).
     pub fn arm_names(&self) -> Vec<String> {
-        self.z_names()[self.platform.wheels.len()..].to_vec()
+        self.z_names()[self.m()..].to_vec()
     }
 
     /// Names of z = (eta, qdot_r): the drive-wheel and manipulator joint names.
     pub fn z_names(&self) -> Vec<String> {
+        (0..self.nz())
+            .map(|i| self.coords[self.q_of_z(i)].clone())
+            .collect()
+    }
+
+    /// Names of u: every actuated joint (all the wheels, then the manipulator joints).
+    pub fn u_names(&self) -> Vec<String> {
         self.coords[self.pose_len()..].to_vec()
     }
 

@@ -79,6 +79,7 @@ struct Parts<'w> {
     y_t_e: &'w mut [f64],
     b_star: &'w mut [f64],
     lu: &'w mut [f64],
+    tau: &'w mut [f64],
 }
 
 fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
@@ -91,8 +92,9 @@ fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
         a_hat_dot: c.take(p),
         r: RefParts::carve(&mut c, d),
         y_t_e: c.take(p),
-        b_star: c.take(nz * nz),
+        b_star: c.take(nz * d.nu),
         lu: c.take(nz * nz),
+        tau: c.take(nz),
     }
 }
 
@@ -166,7 +168,7 @@ where
             ParamSet::Standard => d.p,
             ParamSet::Base => d.p_base,
         };
-        2 * d.nz + 3 * p + RefParts::len(d) + 2 * d.nz * d.nz
+        2 * d.nz + 3 * p + RefParts::len(d) + d.nz * d.nu + d.nz * d.nz + d.nz
     }
 
     /// A controller on `model` following `platform` and `arm`, its state in `workspace` (at
@@ -203,7 +205,7 @@ where
             p,
             ws: workspace,
             t_last: None,
-            cmd: Command::new(CommandKind::Torque, d.nz),
+            cmd: Command::new(CommandKind::Torque, d.nu),
             plat: PlatformRef::default(),
         })
     }
@@ -331,7 +333,6 @@ where
             &mut w.r,
         )?;
         // Y_k a_hat - K e_z and Y_k^T e_z, without forming Y_k.
-        let u = self.cmd.values_mut();
         self.model.control_terms(
             self.cfg.params,
             meas.q,
@@ -340,14 +341,15 @@ where
             w.r.zd_dot,
             w.r.e_z,
             w.a_hat,
-            u,
+            w.tau,
             w.y_t_e,
             w.b_star,
         );
-        for ((u, k), e) in u.iter_mut().zip(w.k.iter()).zip(w.r.e_z.iter()) {
-            *u -= k * e;
+        for ((tau, k), e) in w.tau.iter_mut().zip(w.k.iter()).zip(w.r.e_z.iter()) {
+            *tau -= k * e;
         }
-        solve_b_star(t, w.b_star, w.lu, d.nz, u)?;
+        let u = self.cmd.values_mut();
+        solve_b_star(t, w.b_star, w.lu, (d.nz, d.nu), w.tau, u)?;
         check_finite(t, "u", u)?;
         let saturated = self.cfg.limits.saturate(&mut self.cmd);
         Self::rates(&self.cfg, &mut w, saturated);

@@ -1,5 +1,6 @@
 //! Computed torque with the description's parameters (the paper's exact-linearization
-//! baseline): `u = B*^-1 (Q* (zd_dot - K e_z) + C* z + D* + F*(z))`, so that `de_z/dt = -K e_z`.
+//! baseline): `u = B*^-1 (Q* (zd_dot - K e_z) + C* z + D* + F*(z))` (the minimum-norm
+//! allocation on an over-actuated platform), so that `de_z/dt = -K e_z`.
 
 use super::adaptive::positive_gain;
 use super::layer::{KinematicLayer, PlatformRef, RefParts};
@@ -48,6 +49,7 @@ struct Parts<'w> {
     y_t_e: &'w mut [f64],
     b_star: &'w mut [f64],
     lu: &'w mut [f64],
+    tau: &'w mut [f64],
 }
 
 fn parts(ws: &mut [f64], d: Dims) -> Parts<'_> {
@@ -58,8 +60,9 @@ fn parts(ws: &mut [f64], d: Dims) -> Parts<'_> {
         accel: c.take(nz),
         zeros: c.take(nz),
         y_t_e: c.take(d.p),
-        b_star: c.take(nz * nz),
+        b_star: c.take(nz * d.nu),
         lu: c.take(nz * nz),
+        tau: c.take(nz),
     }
 }
 
@@ -69,7 +72,7 @@ where
 {
     /// Length of the workspace for a model's dimensions.
     pub const fn workspace_len(d: Dims) -> usize {
-        RefParts::len(d) + 2 * d.nz + d.p + 2 * d.nz * d.nz
+        RefParts::len(d) + 2 * d.nz + d.p + d.nz * d.nu + d.nz * d.nz + d.nz
     }
 
     /// A controller on `model` following `platform` and `arm`, its scratch in `workspace` (at
@@ -96,7 +99,7 @@ where
             dims: d,
             ws: workspace,
             t_last: None,
-            cmd: Command::new(CommandKind::Torque, d.nz),
+            cmd: Command::new(CommandKind::Torque, d.nu),
             plat: PlatformRef::default(),
         })
     }
@@ -171,7 +174,6 @@ where
             w.accel[i] = w.r.zd_dot[i] - self.cfg.k[i] * w.r.e_z[i];
         }
         w.zeros.fill(0.0);
-        let u = self.cmd.values_mut();
         self.model.control_terms(
             ParamSet::Standard,
             meas.q,
@@ -180,11 +182,12 @@ where
             w.accel,
             w.zeros,
             self.cfg.a,
-            u,
+            w.tau,
             w.y_t_e,
             w.b_star,
         );
-        solve_b_star(t, w.b_star, w.lu, d.nz, u)?;
+        let u = self.cmd.values_mut();
+        solve_b_star(t, w.b_star, w.lu, (d.nz, d.nu), w.tau, u)?;
         check_finite(t, "u", u)?;
         self.cfg.limits.saturate(&mut self.cmd);
         Ok(&self.cmd)

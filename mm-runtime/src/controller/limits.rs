@@ -21,7 +21,7 @@ pub enum AntiWindup {
 /// The limits a controller enforces. Empty slices mean no limit of that kind.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Limits<'a> {
-    /// `|u_i| <= effort[i]` (N m or N), one per entry of z; infinite for none.
+    /// `|u_j| <= effort[j]` (N m or N), one per entry of u; infinite for none.
     pub effort: &'a [f64],
     /// `|z_i| <= velocity[i]`, one per entry of z: a larger measured rate is a fault.
     pub velocity: &'a [f64],
@@ -63,13 +63,13 @@ impl<'a> Limits<'a> {
     }
 
     /// Checks the slices' lengths and values.
-    pub(crate) fn validate(&self, n: usize, nz: usize) -> Result<(), Fault> {
-        for (what, v) in [
-            ("effort limits", self.effort),
-            ("velocity limits", self.velocity),
+    pub(crate) fn validate(&self, n: usize, nz: usize, nu: usize) -> Result<(), Fault> {
+        for (what, v, len) in [
+            ("effort limits", self.effort, nu),
+            ("velocity limits", self.velocity, nz),
         ] {
             if !v.is_empty() {
-                super::check_len(what, v.len(), nz)?;
+                super::check_len(what, v.len(), len)?;
                 if let Some(index) = v.iter().position(|x| x.is_nan() || *x <= 0.0) {
                     return Err(Fault::Gain {
                         name: what,

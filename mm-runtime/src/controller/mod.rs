@@ -283,7 +283,7 @@ pub(crate) fn hash_bytes(h: u64, bytes: &[u8]) -> u64 {
 /// The FNV-1a offset basis (the start of [`hash_floats`]).
 pub const HASH_START: u64 = 0xcbf2_9ce4_8422_2325;
 
-/// What every controller's `new` checks: z within [`MAX_Z`] (and as the layout says), the
+/// What every controller's `new` checks: u within [`MAX_Z`] (z and u as the layout says), the
 /// arm trajectory and Lambda one per joint, Lambda > 0, and the limits.
 pub(crate) fn check_setup<A: crate::trajectory::ArmTrajectory>(
     d: crate::Dims,
@@ -293,16 +293,16 @@ pub(crate) fn check_setup<A: crate::trajectory::ArmTrajectory>(
 ) -> Result<(), Fault> {
     arm.check().map_err(Fault::Trajectory)?;
     let arm_len = arm.len();
-    if d.nz > MAX_Z {
+    if d.nu > MAX_Z {
         return Err(Fault::Dimension {
-            what: "z (at most MAX_Z)",
-            got: d.nz,
+            what: "u (at most MAX_Z)",
+            got: d.nu,
             need: MAX_Z,
         });
     }
-    if d.layout.nz() != d.nz || d.layout.n() != d.n {
+    if d.layout.nz() != d.nz || d.layout.n() != d.n || d.layout.nu() != d.nu {
         return Err(Fault::Dimension {
-            what: "z (the layout's wheels and arm joints)",
+            what: "z and u (the layout's wheels and arm joints)",
             got: d.nz,
             need: d.layout.nz(),
         });
@@ -310,7 +310,7 @@ pub(crate) fn check_setup<A: crate::trajectory::ArmTrajectory>(
     check_len("the arm trajectory", arm_len, d.layout.arm)?;
     check_len("Lambda", lambda.len(), d.layout.arm)?;
     adaptive::positive_gain("Lambda", lambda)?;
-    limits.validate(d.n, d.nz)
+    limits.validate(d.n, d.nz, d.nu)
 }
 
 /// The caller's workspace holds at least `need` entries.

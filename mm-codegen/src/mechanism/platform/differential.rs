@@ -326,6 +326,7 @@ fn platform_geometry(
         roller_angles: vec![0.0; 2],
         track,
         velocity_map,
+        followers: vec![],
         constraint_rows: rows.iter().map(|r| r.to_vec()).collect(),
         tracked_point: (centres[0] + centres[1]) / 2.0,
     })

@@ -188,7 +188,8 @@ fn wheel_radius(ctx: &Ctx, wheels: &[usize]) -> Result<f64> {
 ///
 /// The platform rows rotate the root-frame velocity map of the wheel geometry by theta:
 /// `(xdot, ydot) = Rot(Z, theta) (v_x, v_y)`, `thetadot = omega`; the wheel and manipulator rows
-/// are the identity (all of Gbar for a fixed base).
+/// are the identity (all of Gbar for a fixed base), except that the row of a wheel whose rate
+/// follows from eta (on an over-actuated platform) holds that combination.
 pub fn gbar(g: &mut Graph, mech: &Mechanism) -> Vec<Id> {
     let n = mech.n();
     let nz = mech.nz();
@@ -206,8 +207,10 @@ pub fn gbar(g: &mut Graph, mech: &Mechanism) -> Vec<Id> {
     } else {
         out = vec![g.num(0.0); n * nz];
     }
-    for k in 0..nz {
-        out[mech.q_of_z(k) * nz + k] = g.num(1.0);
+    for k in mech.pose_len()..n {
+        for (i, c) in mech.rate_in_z(k) {
+            out[k * nz + i] = g.num(c);
+        }
     }
     out
 }

@@ -1,6 +1,10 @@
-//! The (3,0) platform: three omnidirectional wheels on the root link (named in the description
-//! or detected), each with a roller angle, their radius, and the rolling constraints and
-//! velocity map.
+//! The (3,0) platform: three or four wheels with rollers on the root link (named in the
+//! description or detected), each with a roller angle, their radius, and the rolling
+//! constraints and velocity map.
+//!
+//! Four wheels (a mecanum base) over-actuate the platform's three degrees of freedom: eta holds
+//! the first three wheels' rates, the fourth wheel's rate follows from them, and its torque is a
+//! fourth platform column of B* (the controllers allocate with the minimum-norm solution).
 //!
 //! A wheel with rollers (an omni or Swedish wheel) keeps one no-slip condition: its contact
 //! point does not slide along the axis of the roller in contact, which makes the angle gamma with
@@ -12,11 +16,14 @@ use crate::description::{JointKind, PlatformKind};
 use crate::error::{Element, Error, Result};
 use nalgebra::{Matrix3, Vector3};
 
-/// The number of wheels of a (3,0) platform.
+/// The wheel rates in eta of a (3,0) platform: one per degree of freedom.
 const WHEELS: usize = 3;
 
-/// What an error about more than three wheels adds.
-const FOUR: &str = " (platforms of four or more wheels with rollers, such as mecanum bases, are not supported: their wheel rates outnumber the platform's three degrees of freedom)";
+/// The most wheels of a (3,0) platform (a mecanum base).
+const MAX_WHEELS: usize = 4;
+
+/// What an error about more than four wheels adds.
+const FIVE: &str = " (a platform with rollers has three wheels, or four like a mecanum base)";
 
 /// Smallest |cos gamma| accepted: a roller along the wheel axis leaves the wheel free to spin.
 const MIN_COS_GAMMA: f64 = 1e-3;
@@ -29,18 +36,18 @@ pub(crate) fn wheels(ctx: &Ctx) -> Result<Vec<usize>> {
     let names = |ks: &[usize]| super::quoted(ctx, ks);
     let ks: Vec<usize> = match &ctx.desc.options.drive_wheels {
         Some(list) => {
-            if list.len() != WHEELS {
+            if !(WHEELS..=MAX_WHEELS).contains(&list.len()) {
                 return Err(Error::invalid(
                     ctx.path,
                     Element::DriveWheelList,
                     format!(
-                        "names {} joint(s); an omnidirectional platform has {WHEELS} wheels{}",
+                        "names {} joint(s); an omnidirectional platform has {WHEELS} or {MAX_WHEELS} wheels{}",
                         list.len(),
-                        if list.len() > WHEELS { FOUR } else { "" }
+                        if list.len() > MAX_WHEELS { FIVE } else { "" }
                     ),
                 ));
             }
-            let mut ks = Vec::with_capacity(WHEELS);
+            let mut ks = Vec::with_capacity(list.len());
             for n in list {
                 let k = super::named_wheel(ctx, n, &poses)?;
                 if ks.contains(&k) {
@@ -74,17 +81,17 @@ pub(crate) fn wheels(ctx: &Ctx) -> Result<Vec<usize>> {
                         && horizontal(k)
                 })
                 .collect();
-            if ks.len() != WHEELS {
+            if !(WHEELS..=MAX_WHEELS).contains(&ks.len()) {
                 return Err(Error::invalid(
                     ctx.path,
                     Element::Platform,
                     format!(
-                        "an omnidirectional platform has {WHEELS} wheels, but {} continuous joints with horizontal axes are attached to the root link '{}'{}{}; name the wheels in platform.drive_wheels{}",
+                        "an omnidirectional platform has {WHEELS} or {MAX_WHEELS} wheels, but {} continuous joints with horizontal axes are attached to the root link '{}'{}{}; name the wheels in platform.drive_wheels{}",
                         ks.len(),
                         ctx.desc.links[ctx.root].name,
                         if ks.is_empty() { "" } else { ": " },
                         names(&ks),
-                        if ks.len() > WHEELS { FOUR } else { "" }
+                        if ks.len() > MAX_WHEELS { FIVE } else { "" }
                     ),
                 ));
             }
@@ -147,21 +154,23 @@ fn roller_angles(ctx: &Ctx, wheels: &[usize]) -> Result<Vec<f64>> {
 /// roller in contact has the axis d_i = cos(gamma_i) n_i + sin(gamma_i) a_i. The wheel's
 /// material point at the contact moves with `v + omega e_z x c_i - r phidot_i n_i`, and its
 /// component along d_i must vanish (the roller turns freely about d_i):
-/// `d_i . v + (d_i . (e_z x c_i)) omega - r cos(gamma_i) phidot_i = 0`. The three rows give
-/// phidot = J (v_x, v_y, omega); the velocity map is J^-1.
+/// `d_i . v + (d_i . (e_z x c_i)) omega - r cos(gamma_i) phidot_i = 0`. The rows give
+/// phidot = J (v_x, v_y, omega); eta is the first three wheels' rates, so the velocity map is
+/// J_3^-1 (J_3 the first three rows), and a fourth wheel's rate is `J_4 J_3^-1 eta`.
 pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
     let poses = ctx.platform_poses();
     let radius = super::wheel_radius(ctx, wheels)?;
     let gammas = roller_angles(ctx, wheels)?;
     let ez = Vector3::z();
     let (mut centres, mut axes, mut rows) = (vec![], vec![], vec![]);
-    let mut jac = Matrix3::zeros();
+    let mut jac = nalgebra::DMatrix::zeros(wheels.len(), 3);
     for (i, (&k, &gamma)) in wheels.iter().zip(&gammas).enumerate() {
         let (c, a) = ctx.world_axis(k, &poses);
         let n = a.cross(&ez).normalize();
         let d = n * gamma.cos() + a * gamma.sin();
         let lever = d.dot(&ez.cross(&c));
-        let mut row = vec![d.x, d.y, lever, 0.0, 0.0, 0.0];
+        let mut row = vec![d.x, d.y, lever];
+        row.resize(3 + wheels.len(), 0.0);
         row[3 + i] = -radius * gamma.cos();
         for col in 0..3 {
             jac[(i, col)] = row[col] / (radius * gamma.cos());
@@ -170,17 +179,22 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
         centres.push(c);
         axes.push(a);
     }
+    let jac3: Matrix3<f64> = jac.fixed_view::<3, 3>(0, 0).into_owned();
     let scale = jac.abs().max();
     let singular = Error::invalid(
         ctx.path,
         Element::Platform,
-        "the rolling constraints of the wheels are degenerate: their rollers' directions do not determine the platform's motion (v_x, v_y, omega)",
+        if wheels.len() > WHEELS {
+            "the rolling constraints of the first three wheels are degenerate: their rollers' directions do not determine the platform's motion (v_x, v_y, omega); if three other wheels do, list those first in platform.drive_wheels"
+        } else {
+            "the rolling constraints of the wheels are degenerate: their rollers' directions do not determine the platform's motion (v_x, v_y, omega)"
+        },
     );
-    let det = jac.determinant();
+    let det = jac3.determinant();
     if det.is_nan() || det.abs() <= 1e-9 * scale * scale * scale {
         return Err(singular);
     }
-    let Some(inv) = jac.try_inverse() else {
+    let Some(inv) = jac3.try_inverse() else {
         return Err(singular);
     };
     if inv.iter().chain(jac.iter()).any(|x| !x.is_finite()) {
@@ -193,13 +207,19 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
     let velocity_map = (0..WHEELS)
         .map(|i| std::array::from_fn(|r| clean(inv[(r, i)])))
         .collect();
+    let followers = (WHEELS..wheels.len())
+        .map(|w| {
+            let row = jac.fixed_view::<1, 3>(w, 0) * inv;
+            row.iter().map(|&c| clean(c)).collect()
+        })
+        .collect();
     let mut track = 0.0f64;
     for a in &centres {
         for b in &centres {
             track = track.max((a - b).norm());
         }
     }
-    let tracked_point = (centres.iter().sum::<Vector3<f64>>() / WHEELS as f64).map(clean);
+    let tracked_point = (centres.iter().sum::<Vector3<f64>>() / wheels.len() as f64).map(clean);
     Ok(Platform {
         kind: PlatformKind::Omnidirectional,
         wheels: wheels
@@ -212,6 +232,7 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
         roller_angles: gammas,
         track,
         velocity_map,
+        followers,
         constraint_rows: rows,
         tracked_point,
     })
