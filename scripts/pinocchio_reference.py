@@ -61,6 +61,10 @@ ROBOTS = [
     # wheel, so B* = Gbar^T B has one more column than rows on the platform.
     ("mecanum_4_0", "robots/mecanum_4_0.urdf", "robots/mecanum_4_0.json",
      ["wheel_fl_joint", "wheel_fr_joint", "wheel_rl_joint", "wheel_rr_joint"]),
+    # The same with every friction and actuator term on every actuated joint, the fourth wheel
+    # included (its rate is its row of G times eta).
+    ("mecanum_friction", "robots/mecanum_4_0.urdf", "robots/mecanum_friction.json",
+     ["wheel_fl_joint", "wheel_fr_joint", "wheel_rl_joint", "wheel_rr_joint"]),
 ]
 # Friction and actuator terms, in the project's parameter order, with their parameter suffixes.
 ACTUATOR_TERMS = [("viscous", "fv"), ("coulomb", "fc"), ("offset", "fo"), ("armature", "Ia")]

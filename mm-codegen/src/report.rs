@@ -53,10 +53,17 @@ pub struct Inspection {
     pub coordinates: Vec<String>,
     /// z = (eta, qdot_r).
     pub z: Vec<String>,
+    /// Names of u: the actuated joints (z's joints, plus the wheels whose rates follow from eta
+    /// on an over-actuated platform).
+    pub u: Vec<String>,
     /// The drive kind: `differential`, `omnidirectional` or `fixed`.
     pub platform: &'static str,
-    /// The wheel joints in z order (right first on a (2,0) platform).
+    /// The wheel joints in q and u order (right first on a (2,0) platform); the first m are
+    /// eta.
     pub drive_wheels: Vec<String>,
+    /// The rate of each wheel after the first m per unit rate of each entry of eta (a mecanum
+    /// base's fourth wheel); empty unless the platform is over-actuated.
+    pub dependent_wheel_rates: Vec<Vec<f64>>,
     /// Wheel radius r.
     pub wheel_radius: f64,
     /// The largest distance between two wheel centres (2 b on a (2,0) platform).
@@ -113,8 +120,10 @@ pub fn inspect(model: &Model) -> Inspection {
         root_link: m.root_link.clone(),
         coordinates: m.coords.clone(),
         z: m.z_names(),
+        u: m.u_names(),
         platform: m.platform.kind.name(),
         drive_wheels: m.platform.wheels.to_vec(),
+        dependent_wheel_rates: m.platform.followers.clone(),
         wheel_radius: m.platform.radius,
         track: m.platform.track,
         tracked_point: m.platform.tracked_point.into(),
@@ -238,6 +247,22 @@ impl Inspection {
             row(1),
             row(2)
         );
+        let m = self.drive_wheels.len() - self.dependent_wheel_rates.len();
+        for (name, rates) in self.drive_wheels[m..]
+            .iter()
+            .zip(&self.dependent_wheel_rates)
+        {
+            let combo: Vec<String> = rates
+                .iter()
+                .enumerate()
+                .map(|(i, v)| format!("{v} eta_{}", i + 1))
+                .collect();
+            let _ = writeln!(
+                s,
+                "over-actuated: the rate of {name} is {}; its torque is in u, and the controllers allocate the wheel torques by minimum norm",
+                combo.join(" + ")
+            );
+        }
     }
 
     /// The line that says which friction and actuator terms the model has.
@@ -273,6 +298,14 @@ impl Inspection {
             self.z.len(),
             self.z.join(", ")
         );
+        if self.u != self.z {
+            let _ = writeln!(
+                s,
+                "torques u (NU = {}): {}",
+                self.u.len(),
+                self.u.join(", ")
+            );
+        }
         self.platform_lines(&mut s);
         if self.locked_joints.is_empty() {
             let _ = writeln!(s, "locked joints: none");

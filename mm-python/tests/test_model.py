@@ -11,7 +11,7 @@ import mobile_manipulators as mm
 from conftest import random_states, rel, robot
 
 ROBOTS = ["rtr_2_0.urdf", "rtr_2_0.json", "tiago_no_hand.urdf", "rtr_2_0_friction.json",
-          "omni_3_0.json", "rtr_parked.json"]
+          "omni_3_0.json", "rtr_parked.json", "mecanum_4_0.json"]
 KEYS = ["G", "Q_star", "C_star", "D_star", "F_star", "B_star", "C_k", "Y_k"]
 
 
@@ -45,8 +45,18 @@ def test_platform_kinds():
     q, z, zd, zdd = random_states(omni, 3, 7)
     g = omni.eval(q[0], z[0], zd[0], zdd[0])["G"]
     assert np.linalg.matrix_rank(g[:3, :3]) == 3
+    # Four mecanum wheels: four angles in q and torques in u, three rates in z; B* is 6 x 7 and
+    # its fourth wheel column is the fourth wheel's row of G (rate per unit eta).
+    mec = mm.load(robot("mecanum_4_0.json"))
+    assert len(mec.q_names) == 10 and len(mec.z_names) == 6 and len(mec.u_names) == 7
+    assert mec.u_names[3] == "wheel_rr_joint" and "wheel_rr_joint" not in mec.z_names
+    q, z, zd, zdd = random_states(mec, 2, 7)
+    e = mec.eval(q, z, zd, zdd)
+    assert e["B_star"].shape == (2, 6, 7)
+    assert rel(e["B_star"][:, :, 3], e["G"][:, 6, :]) == 0.0
+    assert rel(e["G"][0, 6, :3], np.array([1.0, 1.0, -1.0])) < 1e-12
     parked = mm.load(robot("rtr_parked.json"))
-    assert parked.q_names == parked.z_names == ["theta1", "theta2", "theta3"]
+    assert parked.q_names == parked.z_names == parked.u_names == ["theta1", "theta2", "theta3"]
     q, z, zd, zdd = random_states(parked, 1, 7)
     assert rel(parked.eval(q[0], z[0], zd[0], zdd[0])["G"], np.eye(3)) == 0.0
 
@@ -144,7 +154,7 @@ def test_control_terms_are_the_products(model, params):
 def test_plant_terms_solve_the_model(model):
     """Q* zdot + C* z + D* + F* = B* u."""
     q, z, _, _ = random_states(model, 6, seed=9)
-    u = np.random.default_rng(2).uniform(-5, 5, z.shape)
+    u = np.random.default_rng(2).uniform(-5, 5, (z.shape[0], len(model.u_names)))
     zdot = model.plant_terms(q, z, u)
     e = model.eval(q, z, z, np.zeros_like(z))
     lhs = np.einsum("kij,kj->ki", e["Q_star"], zdot) + np.einsum("kij,kj->ki", e["C_star"], z) \

@@ -313,6 +313,8 @@ fn a_mecanum_base_matches_pinocchio() {
     // (3,0) over-actuated: four mecanum wheels; z holds the first three wheels' rates, the
     // fourth follows, and B* is 6 x 7.
     check("mecanum_4_0.json", "robots/mecanum_4_0.json");
+    // Friction, offset and armature on every actuated joint, the fourth wheel's included.
+    check("mecanum_friction.json", "robots/mecanum_friction.json");
 }
 
 #[test]

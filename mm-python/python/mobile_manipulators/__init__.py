@@ -70,6 +70,7 @@ class Model:
     def __repr__(self) -> str:
         return (
             f"Model({self.name!r}, N={len(self.q_names)}, NZ={len(self.z_names)}, "
+            f"NU={len(self.u_names)}, "
             f"params={self.params!r}, compiled={self.compiled})"
         )
 
@@ -99,6 +100,12 @@ class Model:
     def z_names(self) -> list:
         """Names of z: the drive wheels (right first), then the manipulator joints."""
         return self._m.z_names
+
+    @property
+    def u_names(self) -> list:
+        """Names of u: the actuated joints (every wheel, then the manipulator joints); one more
+        than z on a four-wheel mecanum base, whose fourth wheel's rate follows from the others."""
+        return self._m.u_names
 
     @property
     def q_units(self) -> list:
@@ -205,7 +212,7 @@ class Model:
         self, q: ArrayLike, z: ArrayLike, u: ArrayLike, a: Optional[ArrayLike] = None
     ) -> np.ndarray:
         """The reduced forward dynamics ``zdot = Q*^-1 (B* u - C* z - D* - F*)`` for torques
-        ``u`` (NZ) and standard parameters ``a`` (the description's unless given)."""
+        ``u`` (NU, one per entry of ``u_names``) and standard parameters ``a`` (the description's unless given)."""
         return self._m.plant_terms(
             _array("q", q), _array("z", z), _array("u", u), _optional("a", a)
         )
