@@ -1,6 +1,6 @@
 //! Models compiled into the tool with `robot_model!`: the paper's robot. A description whose
 //! bytes equal the compiled one runs the emitted code; any other runs the generator's evaluator
-//! ([`crate::evaluated::EvaluatedModel`]).
+//! ([`mm_codegen::Evaluator`]).
 
 mm_macros::robot_model!("robots/rtr_2_0.urdf");
 

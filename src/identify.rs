@@ -1084,12 +1084,12 @@ pub fn run(req: &Request<'_>) -> Result<Identified, String> {
     let m: &dyn RobotModel = if compiled {
         &crate::compiled::Rtr20
     } else {
-        evaluated = crate::evaluated::EvaluatedModel::new(&model);
+        evaluated = model.evaluator();
         &evaluated
     };
     let data = read_csv(req.data, m)?;
     if let Some(other) = &other {
-        let other = crate::evaluated::EvaluatedModel::new(other);
+        let other = other.evaluator();
         return validate(m, &other, data, req.cutoff, req.data);
     }
     let r = identify(m, data, req.method, req.cutoff, req.data)?;

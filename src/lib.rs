@@ -1,5 +1,5 @@
 //! The `mm` tool's library: scenarios for `mm simulate` and running them, the compiled-in
-//! paper's robot and a run-time evaluated model for robots that are not compiled in, Monte Carlo
+//! paper's robot (other robots run on `mm_codegen::Evaluator`), Monte Carlo
 //! sweeps for `mm sweep`, animations for `mm animate`, and parameter identification from
 //! measured data for `mm identify`.
 #![warn(missing_docs)]
@@ -7,7 +7,6 @@
 pub mod animate;
 pub mod compiled;
 pub mod consistent;
-pub mod evaluated;
 pub mod excite;
 pub mod identify;
 pub mod initial_estimate;

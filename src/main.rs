@@ -496,7 +496,7 @@ fn excite(
         return Err(format!("--rate {rate}: must be a number > 0 (Hz)"));
     }
     let model = mm_codegen::load_model(robot).map_err(|e| e.to_string())?;
-    let m = mm_tool::evaluated::EvaluatedModel::new(&model);
+    let m = model.evaluator();
     let z_names = mm_runtime::RobotModel::z_names(&m);
     let joints = joints
         .iter()
@@ -623,7 +623,7 @@ fn sweep(
         sweep::execute(&mm_tool::compiled::Rtr20, &prep, &plan, &bar)
     } else {
         let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
-        let evaluated = mm_tool::evaluated::EvaluatedModel::new(&model);
+        let evaluated = model.evaluator();
         checked(mm_runtime::RobotModel::platform(&evaluated).kind)?;
         sweep::execute(&evaluated, &prep, &plan, &bar)
     };

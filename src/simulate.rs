@@ -2,7 +2,7 @@
 //! the description is compiled in, the generator's evaluator otherwise.
 
 use crate::compiled::{is_rtr_2_0, Rtr20};
-use crate::evaluated::EvaluatedModel;
+
 use crate::scenario::{MeasuredSpec, Prepared};
 use mm_runtime::sim::{Checkpoint, RunControl, RunLog};
 use mm_runtime::study::{record_description, run_study_with, StudySummary};
@@ -37,13 +37,7 @@ pub fn run(
         run_on(&Rtr20, prep, origin, control, progress)?
     } else {
         let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
-        run_on(
-            &EvaluatedModel::new(&model),
-            prep,
-            origin,
-            control,
-            progress,
-        )?
+        run_on(&model.evaluator(), prep, origin, control, progress)?
     };
     record_description(&prep.output, &prep.robot)?;
     Ok(Outcome {

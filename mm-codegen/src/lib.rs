@@ -16,15 +16,16 @@
 //! let model = mm_codegen::load_model("../robots/rtr_2_0.urdf").unwrap();
 //! assert_eq!(model.mechanism.coords.len(), 8);
 //! assert!(model.property2.c_k_is_zero);
-//! let eval = model.evaluator(mm_codegen::ParamSet::Standard);
+//! // The emitted forms, evaluated at run time (also a `mm_runtime::RobotModel`).
+//! let eval = model.evaluator();
 //! let inputs = vec![0.1; model.layout().len()];
-//! let out = eval.eval(&inputs, &model.param_values);
+//! let out = eval.eval(mm_codegen::ParamSet::Standard, &inputs, &model.param_values);
 //! assert_eq!(out.q_star.len(), 5 * 5);
 //! ```
 #![warn(missing_docs)]
 
 // The public modules are what a user of the generator needs: the description and its formats'
-// errors, the mechanism, the model (its quantities, parameters, evaluator and tapes), the
+// errors, the mechanism, the model (its quantities and parameters), its one evaluator, the
 // friction terms, the emitter and the reports. The symbolic engine (expressions, parameter-linear
 // forms, tapes), the dynamics derivation, the base-parameter reduction, the strategy's forms,
 // the kinematic, recursive and spatial algebra and the URDF reader are internal; the few of
@@ -36,6 +37,7 @@ pub(crate) mod dynamics;
 pub mod emit;
 pub mod error;
 pub(crate) mod eval;
+pub mod evaluator;
 pub(crate) mod expr;
 pub mod json;
 pub(crate) mod kinematics;
@@ -54,6 +56,7 @@ pub use description::{Description, PlatformKind};
 pub use dynamics::{origin_inertia, standard_params, Layout, GRAVITY, PARAM_SUFFIXES};
 pub use error::{Element, Error, Result};
 pub use eval::Tape;
+pub use evaluator::{Evaluator, Form};
 pub use expr::{coulomb_value, OpCount};
 pub use mechanism::Mechanism;
 pub use model::{Model, ParamSet};

@@ -4,6 +4,7 @@
 use crate::base_params::{base_parameters, BaseParams};
 use crate::dynamics::{derive, regressor, Layout, Symbolic, PARAM_SUFFIXES};
 use crate::eval::Tape;
+use crate::evaluator::{Evaluator, Form};
 use crate::expr::{Graph, Id, OpCount};
 use crate::linear::Lin;
 use crate::mechanism::Mechanism;
@@ -13,15 +14,8 @@ use nalgebra::{DMatrix, DVector};
 use num_dual::DualNum;
 use std::time::{Duration, Instant};
 
-/// Which parameter vector a regressor is expressed in.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum ParamSet {
-    /// The standard parameters: 10 inertial per body, then the friction and actuator ones.
-    #[default]
-    Standard,
-    /// The base (minimal) parameters.
-    Base,
-}
+/// Which parameter vector a regressor is expressed in (the runtime's).
+pub use mm_runtime::ParamSet;
 
 /// The outcome of the Property 2 check.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -77,12 +71,9 @@ pub struct Model {
     pub(crate) graph: Graph,
     /// The symbolic quantities.
     pub(crate) sym: Symbolic,
-    /// The emitted C_k: the derived one, or all zero when it vanishes identically.
-    pub(crate) c_k: Vec<Lin>,
-    /// The emitted C_k as expressions in the parameter symbols.
+    /// The emitted C_k (the derived one, or all zero when it vanishes identically) as
+    /// expressions in the parameter symbols.
     pub(crate) c_k_expr: Vec<Id>,
-    /// Y_k in the standard parameters ((m+p) x P, row-major).
-    pub(crate) y_k: Vec<Id>,
     /// Names of the standard parameters (`body.m`, `body.mx`, ..., `body.Izz`, then the
     /// actuator parameters `joint.fv`, `joint.fc`, `joint.fo`, `joint.Ia`).
     pub param_names: Vec<String>,
@@ -152,18 +143,6 @@ pub struct Evaluation<T> {
     pub y_k: Vec<T>,
 }
 
-/// A compiled evaluator of a model's quantities.
-pub struct Evaluator {
-    tape: Tape,
-    layout: Layout,
-    // Output ranges of each quantity in the tape's outputs, with the parameter of each output.
-    gbar: Vec<usize>,
-    lin: [Vec<Vec<(u32, usize)>>; 5],
-    b_star: Vec<usize>,
-    y_k: Vec<usize>,
-    y_cols: usize,
-}
-
 impl<T> Evaluation<T> {
     /// The values of a quantity of [`Quantity::EVAL`] (row-major); `None` for the product forms
     /// and the forward dynamics, which the evaluator does not compute.
@@ -182,47 +161,6 @@ impl<T> Evaluation<T> {
     }
 }
 
-impl Evaluator {
-    /// Evaluates all quantities for inputs `[q, z, zd, zd_dot, e_z]` and parameters `a`.
-    pub fn eval<T: DualNum<Primitive = f64>>(&self, inputs: &[T], a: &[f64]) -> Evaluation<T> {
-        assert_eq!(inputs.len(), self.layout.len(), "wrong number of inputs");
-        let out = self.tape.eval(inputs);
-        let pick = |ix: &[usize]| ix.iter().map(|&i| out[i].clone()).collect::<Vec<T>>();
-        let lin = |k: usize| -> Vec<T> {
-            self.lin[k]
-                .iter()
-                .map(|terms| {
-                    let mut s = T::from(0.0);
-                    for &(p, i) in terms {
-                        s += out[i].clone() * a[p as usize];
-                    }
-                    s
-                })
-                .collect()
-        };
-        Evaluation {
-            gbar: pick(&self.gbar),
-            q_star: lin(0),
-            c_star: lin(1),
-            d_star: lin(2),
-            c_k: lin(3),
-            f_star: lin(4),
-            b_star: pick(&self.b_star),
-            y_k: pick(&self.y_k),
-        }
-    }
-
-    /// Number of columns of the Y_k this evaluator returns.
-    pub fn y_cols(&self) -> usize {
-        self.y_cols
-    }
-
-    /// The input layout.
-    pub fn layout(&self) -> Layout {
-        self.layout
-    }
-}
-
 /// Operation counts of one fused function in each form.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct FusedOps {
@@ -236,23 +174,17 @@ pub struct FusedOps {
     pub emitted: OpCount,
 }
 
-/// Tapes of a model's quantities ([`Quantity::ALL`]) in one set of forms (the emitted ones of
-/// [`Model::form_tapes`], or all closed or all recursive), with Gbar, B* and C_k as emitted,
-/// each evaluated over the full input vector `[q, z, zd, zd_dot, e_z, a, u]`
+/// Tapes of a model's quantities ([`Quantity::ALL`]) in one [`Form`], with Gbar, B* and C_k as
+/// emitted, each evaluated over the full input vector `[q, z, zd, zd_dot, e_z, a, u]`
 /// ([`Layout::len_all`]).
-pub struct FormTapes {
+pub(crate) struct FormTapes {
     layout: Layout,
     tapes: Vec<(Quantity, Tape)>,
 }
 
 impl FormTapes {
-    /// The evaluable quantities: every one of [`Quantity::ALL`].
-    pub fn quantities(&self) -> Vec<Quantity> {
-        self.tapes.iter().map(|(q, _)| *q).collect()
-    }
-
     /// The input layout.
-    pub fn layout(&self) -> Layout {
+    pub(crate) fn layout(&self) -> Layout {
         self.layout
     }
 
@@ -260,7 +192,7 @@ impl FormTapes {
     ///
     /// # Panics
     /// On short inputs (a programming error).
-    pub fn eval<T: DualNum<Primitive = f64>>(&self, q: Quantity, inputs: &[T]) -> Vec<T> {
+    pub(crate) fn eval<T: DualNum<Primitive = f64>>(&self, q: Quantity, inputs: &[T]) -> Vec<T> {
         let (_, tape) = self
             .tapes
             .iter()
@@ -281,47 +213,53 @@ impl Model {
         }
     }
 
-    /// Tapes of the emitted quantities (what the emitted code computes, for run-time use).
-    pub fn form_tapes(&self) -> FormTapes {
-        self.tapes_of(&self.forms)
-    }
-
-    /// Tapes of the recursive forms of the quantities of [`Quantity::FORMS`] (Gbar, B* and C_k
-    /// as emitted), `None` when the recursion does not apply (C_k not zero): what the emitted
-    /// code computes for robots where the recursion is the cheaper form, whatever this one
-    /// emits.
-    pub fn recursive_tapes(&self) -> Option<FormTapes> {
-        self.recursive.as_ref().map(|f| self.tapes_of(f))
-    }
-
-    /// Tapes of the closed forms of the quantities of [`Quantity::FORMS`] (Gbar, B* and C_k as
-    /// emitted).
-    pub fn closed_tapes(&self) -> FormTapes {
-        self.tapes_of(&self.closed)
-    }
-
-    fn tapes_of(&self, forms: &Forms) -> FormTapes {
-        let tapes = Quantity::ALL
-            .into_iter()
-            .map(|q| {
-                let ids = forms.get(q).unwrap_or_else(|| self.quantity(q));
-                (q, Tape::new(&self.graph, ids))
-            })
-            .collect();
-        FormTapes {
-            layout: self.layout(),
-            tapes,
+    /// The forms of a [`Form`]; `None` for the recursive ones when the recursion does not apply
+    /// (C_k not zero).
+    fn forms_of(&self, form: Form) -> Option<&Forms> {
+        match form {
+            Form::Emitted => Some(&self.forms),
+            Form::Closed => Some(&self.closed),
+            Form::Recursive => self.recursive.as_ref(),
         }
     }
 
-    /// One tape of several quantities, their outputs concatenated in order: subexpressions they
-    /// share (the kinematics, the trigonometry) are evaluated once.
-    pub fn fused_tape(&self, quantities: &[Quantity]) -> Tape {
+    /// The expressions of a quantity in a set of forms (Gbar, B* and C_k as emitted).
+    fn quantity_in<'a>(&'a self, forms: &'a Forms, q: Quantity) -> &'a [Id] {
+        forms.get(q).unwrap_or_else(|| self.quantity(q))
+    }
+
+    /// Tapes of every quantity in `form` (what [`Evaluator`] evaluates one by one).
+    pub(crate) fn tapes_of(&self, form: Form) -> Option<FormTapes> {
+        let forms = self.forms_of(form)?;
+        let tapes = Quantity::ALL
+            .into_iter()
+            .map(|q| (q, Tape::new(&self.graph, self.quantity_in(forms, q))))
+            .collect();
+        Some(FormTapes {
+            layout: self.layout(),
+            tapes,
+        })
+    }
+
+    /// One tape of several quantities in `form`, their outputs concatenated in order:
+    /// subexpressions they share (the kinematics, the trigonometry) are evaluated once.
+    pub(crate) fn fused_tape(&self, form: Form, quantities: &[Quantity]) -> Option<Tape> {
+        let forms = self.forms_of(form)?;
         let roots: Vec<Id> = quantities
             .iter()
-            .flat_map(|&q| self.quantity(q).iter().copied())
+            .flat_map(|&q| self.quantity_in(forms, q).iter().copied())
             .collect();
-        Tape::new(&self.graph, &roots)
+        Some(Tape::new(&self.graph, &roots))
+    }
+
+    /// The evaluator of the emitted forms: what the emitted code computes, at run time.
+    pub fn evaluator(&self) -> Evaluator {
+        Evaluator::new(self, Form::Emitted).expect("the emitted forms always exist")
+    }
+
+    /// The evaluator of the closed forms (the derivation's expressions for every quantity).
+    pub fn closed_evaluator(&self) -> Evaluator {
+        Evaluator::new(self, Form::Closed).expect("the closed forms always exist")
     }
 
     /// Derives the model of a mechanism, choosing each quantity's form by operation count.
@@ -400,9 +338,7 @@ impl Model {
             mechanism,
             graph,
             sym,
-            c_k,
             c_k_expr,
-            y_k,
             param_names,
             param_values,
             property2,
@@ -488,71 +424,6 @@ impl Model {
         match set {
             ParamSet::Standard => (self.param_names.clone(), self.param_values.clone()),
             ParamSet::Base => (self.base_param_names(), self.base_param_values()),
-        }
-    }
-
-    /// Compiles an evaluator of every quantity, with Y_k in the given parameter set.
-    pub fn evaluator(&self, set: ParamSet) -> Evaluator {
-        let mut roots: Vec<Id> = Vec::new();
-        let push = |id: Id, roots: &mut Vec<Id>| {
-            roots.push(id);
-            roots.len() - 1
-        };
-        let gbar = self
-            .sym
-            .gbar
-            .iter()
-            .map(|&id| push(id, &mut roots))
-            .collect();
-        let mut lin: [Vec<Vec<(u32, usize)>>; 5] = Default::default();
-        for (k, q) in [
-            &self.sym.q_star,
-            &self.sym.c_star,
-            &self.sym.d_star,
-            &self.c_k,
-            &self.sym.friction,
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            lin[k] = q
-                .iter()
-                .map(|l| {
-                    l.0.iter()
-                        .map(|&(p, id)| (p, push(id, &mut roots)))
-                        .collect()
-                })
-                .collect();
-        }
-        let b_star = self
-            .sym
-            .b_star
-            .iter()
-            .map(|&id| push(id, &mut roots))
-            .collect();
-        let p = self.param_names.len();
-        let nz = self.sym.layout.n_z;
-        let (y_k, y_cols): (Vec<usize>, usize) = match set {
-            ParamSet::Standard => (self.y_k.iter().map(|&id| push(id, &mut roots)).collect(), p),
-            ParamSet::Base => {
-                let cols = &self.base.independent;
-                let mut v = Vec::with_capacity(nz * cols.len());
-                for r in 0..nz {
-                    for &c in cols {
-                        v.push(push(self.y_k[r * p + c], &mut roots));
-                    }
-                }
-                (v, cols.len())
-            }
-        };
-        Evaluator {
-            tape: Tape::new(&self.graph, &roots),
-            layout: self.sym.layout,
-            gbar,
-            lin,
-            b_star,
-            y_k,
-            y_cols,
         }
     }
 

@@ -497,7 +497,7 @@ pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> 
     let m = &model.mechanism;
     let (n, nz) = (m.n(), m.nz());
     let (param_names, param_values) = model.params(set);
-    let evaluator = model.evaluator(set);
+    let evaluator = model.closed_evaluator();
     let mut evaluations = Vec::with_capacity(states.len());
     for (i, s) in states.iter().enumerate() {
         check_state(
@@ -519,13 +519,13 @@ pub fn evaluate(model: &Model, states: &[State], set: ParamSet, path: &Path) -> 
         inputs.extend_from_slice(&s.zd);
         inputs.extend_from_slice(&s.zd_dot);
         inputs.extend(s.z.iter().zip(&s.zd).map(|(z, zd)| z - zd));
-        let e = evaluator.eval(&inputs, &model.param_values);
+        let e = evaluator.eval(set, &inputs, &model.param_values);
         let mut out = EvalOut::new();
         for q in Quantity::EVAL {
             let v = e
                 .get(q)
                 .expect("the evaluator computes every quantity of EVAL");
-            let (_, cols) = q.shape(n, nz, model.layout().n_u, evaluator.y_cols());
+            let (_, cols) = q.shape(n, nz, model.layout().n_u, evaluator.y_cols(set));
             let value = if q.is_vector() {
                 serde_json::json!(v)
             } else {

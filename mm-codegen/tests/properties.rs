@@ -15,8 +15,7 @@
 //! States: (x, y) in [-5, 5], theta and the wheel angles in [-2 pi, 2 pi], manipulator joints
 //! inside their limits, every velocity and acceleration in [-2, 2].
 
-use mm_codegen::model::Evaluator;
-use mm_codegen::{load_model, Model, ParamSet};
+use mm_codegen::{load_model, Evaluator, Model, ParamSet};
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 use num_dual::Dual64;
 use proptest::prelude::*;
@@ -29,8 +28,8 @@ const CASES: u32 = 64;
 
 struct Robot {
     model: Model,
-    standard: Evaluator,
-    base: Evaluator,
+    /// The closed forms' evaluator.
+    eval: Evaluator,
     /// K: a_base = K a.
     k: DMatrix<f64>,
     /// Sampling range of each coordinate.
@@ -55,8 +54,7 @@ impl Robot {
             });
         }
         Robot {
-            standard: model.evaluator(ParamSet::Standard),
-            base: model.evaluator(ParamSet::Base),
+            eval: model.closed_evaluator(),
             k: model.base.map.clone(),
             q_ranges,
             model,
@@ -163,7 +161,7 @@ fn max_abs<'a>(v: impl IntoIterator<Item = &'a f64>) -> f64 {
 /// qdot = Gbar(q) z at the inputs.
 fn qdot(robot: &Robot, inputs: &[f64], a: &[f64]) -> DVector<f64> {
     let (nq, nz) = (robot.n_q(), robot.n_z());
-    let out = robot.standard.eval(inputs, a);
+    let out = robot.eval.eval(ParamSet::Standard, inputs, a);
     mat(&out.gbar, nq, nz) * DVector::from_column_slice(&inputs[nq..nq + nz])
 }
 
@@ -173,7 +171,11 @@ fn qdot(robot: &Robot, inputs: &[f64], a: &[f64]) -> DVector<f64> {
 /// 1. Q* symmetric positive definite.
 fn check_q_star_spd(robot: &Robot, inputs: &[f64], a: &[f64]) -> Result<(), TestCaseError> {
     let nz = robot.n_z();
-    let q = mat(&robot.standard.eval(inputs, a).q_star, nz, nz);
+    let q = mat(
+        &robot.eval.eval(ParamSet::Standard, inputs, a).q_star,
+        nz,
+        nz,
+    );
     let scale = max_abs(q.iter());
     prop_assert!(scale > 0.0);
     let asym = max_abs((&q - q.transpose()).iter());
@@ -206,9 +208,9 @@ fn check_property2(robot: &Robot, inputs: &[f64], a: &[f64]) -> Result<(), TestC
             }
         })
         .collect();
-    let d = robot.standard.eval(&dual, a);
+    let d = robot.eval.eval(ParamSet::Standard, &dual, a);
     let q_star_dot = DMatrix::from_row_iterator(nz, nz, d.q_star.iter().map(|x| x.eps));
-    let out = robot.standard.eval(inputs, a);
+    let out = robot.eval.eval(ParamSet::Standard, inputs, a);
     // The dual evaluation's values are the plain ones.
     for (x, y) in d.c_star.iter().zip(&out.c_star) {
         prop_assert!((x.re - y).abs() <= 1e-12 * y.abs().max(1.0));
@@ -233,9 +235,9 @@ fn check_regressor(robot: &Robot, inputs: &[f64], a: &[f64]) -> Result<(), TestC
     let layout = robot.model.layout();
     let part = |start: usize| DVector::from_column_slice(&inputs[start..start + nz]);
     let (zd, zd_dot, e_z) = (part(layout.zd()), part(layout.zd_dot()), part(layout.e_z()));
-    let out = robot.standard.eval(inputs, a);
+    let out = robot.eval.eval(ParamSet::Standard, inputs, a);
     let p = robot.n_params();
-    prop_assert_eq!(robot.standard.y_cols(), p);
+    prop_assert_eq!(robot.eval.y_cols(ParamSet::Standard), p);
     let y = mat(&out.y_k, nz, p);
     let av = DVector::from_column_slice(a);
     let lhs = &y * &av;
@@ -274,10 +276,10 @@ fn check_regressor(robot: &Robot, inputs: &[f64], a: &[f64]) -> Result<(), TestC
 fn check_base(robot: &Robot, inputs: &[f64], a: &[f64]) -> Result<(), TestCaseError> {
     let nz = robot.n_z();
     let p = robot.n_params();
-    let nb = robot.base.y_cols();
+    let nb = robot.eval.y_cols(ParamSet::Base);
     prop_assert_eq!(robot.k.shape(), (nb, p));
-    let y = mat(&robot.standard.eval(inputs, a).y_k, nz, p);
-    let yb = mat(&robot.base.eval(inputs, a).y_k, nz, nb);
+    let y = mat(&robot.eval.eval(ParamSet::Standard, inputs, a).y_k, nz, p);
+    let yb = mat(&robot.eval.eval(ParamSet::Base, inputs, a).y_k, nz, nb);
     let av = DVector::from_column_slice(a);
     let ab = &robot.k * &av;
     let (tau, tau_b) = (&y * &av, &yb * &ab);

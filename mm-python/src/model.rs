@@ -3,10 +3,10 @@
 
 use crate::batch::{check_finite, common, evaluate, rows, Rows, States};
 use crate::value_error;
+use mm_codegen::Evaluator;
 use mm_codegen::{report, GenerateOptions};
 use mm_runtime::{ParamSet, RobotModel};
 use mm_tool::compiled::{is_rtr_2_0, Rtr20};
-use mm_tool::evaluated::EvaluatedModel;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
@@ -55,7 +55,7 @@ impl Params<'_> {
 /// generator's tapes of the same expressions.
 enum Backend {
     Compiled(Rtr20),
-    Evaluated(Box<EvaluatedModel>),
+    Evaluated(Box<Evaluator>),
 }
 
 /// A robot's reduced model, loaded from a description (the Python `Model` wraps it).
@@ -103,7 +103,7 @@ pub fn load(
         let backend = if compiled {
             Backend::Compiled(Rtr20)
         } else {
-            Backend::Evaluated(Box::new(EvaluatedModel::new(&model)))
+            Backend::Evaluated(Box::new(model.evaluator()))
         };
         Ok(NativeModel {
             backend,

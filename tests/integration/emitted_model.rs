@@ -32,19 +32,19 @@ fn check<M: RobotModel>(model: &M, file: &str) {
             .collect::<Vec<_>>()
     );
     assert_eq!(
-        model.param_values(ParamSet::Standard.into_rt()),
+        model.param_values(ParamSet::Standard),
         reference.param_values.as_slice()
     );
-    let std_eval = reference.evaluator(ParamSet::Standard);
-    let base_eval = reference.evaluator(ParamSet::Base);
+    // The closed forms: the derivation's expressions, whatever form the code emits.
+    let eval = reference.closed_evaluator();
     let layout = reference.layout();
     let mut rng = SplitMix::new(42);
     let mut worst: f64 = 0.0;
     for _ in 0..20 {
         let x = random_inputs(&reference.mechanism, layout, &mut rng);
         let a: Vec<f64> = (0..d.p).map(|_| rng.uniform(-2.0, 2.0)).collect();
-        let r = std_eval.eval(&x, &a);
-        let rb = base_eval.eval(&x, &a);
+        let r = eval.eval(ParamSet::Standard, &x, &a);
+        let rb = eval.eval(ParamSet::Base, &x, &a);
         let (q, rest) = x.split_at(d.n);
         let (z, rest) = rest.split_at(d.nz);
         let (zd, rest) = rest.split_at(d.nz);
@@ -68,25 +68,17 @@ fn check<M: RobotModel>(model: &M, file: &str) {
         model.f_star(q, z, &a, &mut out);
         worst = worst.max(close("F*", &out, &r.f_star));
         let mut out = vec![0.0; d.nz * d.p];
-        model.y_k(
-            mm_runtime::ParamSet::Standard,
-            zd_dot,
-            zd,
-            e_z,
-            z,
-            q,
-            &mut out,
-        );
+        model.y_k(ParamSet::Standard, zd_dot, zd, e_z, z, q, &mut out);
         worst = worst.max(close("Y_k", &out, &r.y_k));
         let mut out = vec![0.0; d.nz * d.p_base];
-        model.y_k(mm_runtime::ParamSet::Base, zd_dot, zd, e_z, z, q, &mut out);
+        model.y_k(ParamSet::Base, zd_dot, zd, e_z, z, q, &mut out);
         worst = worst.max(close("Y_k base", &out, &rb.y_k));
 
         // The product forms: Y_k a and Y_k^T e_z, in both parameter sets, and B*.
         let a_base: Vec<f64> = (0..d.p_base).map(|_| rng.uniform(-2.0, 2.0)).collect();
         for (set, y, aa, np) in [
-            (mm_runtime::ParamSet::Standard, &r.y_k, &a, d.p),
-            (mm_runtime::ParamSet::Base, &rb.y_k, &a_base, d.p_base),
+            (ParamSet::Standard, &r.y_k, &a, d.p),
+            (ParamSet::Base, &rb.y_k, &a_base, d.p_base),
         ] {
             let (mut ya, mut yte, mut bs) =
                 (vec![0.0; d.nz], vec![0.0; np], vec![0.0; d.nz * d.nu]);
@@ -110,7 +102,7 @@ fn check<M: RobotModel>(model: &M, file: &str) {
             .map(|v| v * rng.uniform(0.8, 1.2))
             .collect();
         let u: Vec<f64> = (0..d.nu).map(|_| rng.uniform(-5.0, 5.0)).collect();
-        let rp = std_eval.eval(&x, &ap);
+        let rp = eval.eval(ParamSet::Standard, &x, &ap);
         let qm = mm_runtime::nalgebra::DMatrix::from_row_slice(d.nz, d.nz, &rp.q_star);
         let rhs: Vec<f64> = (0..d.nz)
             .map(|i| {
@@ -133,18 +125,6 @@ fn check<M: RobotModel>(model: &M, file: &str) {
         worst = worst.max(close("zdot (plant)", &zdot, sol.as_slice()));
     }
     eprintln!("{file}: worst relative difference {worst:e}");
-}
-
-trait IntoRt {
-    fn into_rt(self) -> mm_runtime::ParamSet;
-}
-impl IntoRt for ParamSet {
-    fn into_rt(self) -> mm_runtime::ParamSet {
-        match self {
-            ParamSet::Standard => mm_runtime::ParamSet::Standard,
-            ParamSet::Base => mm_runtime::ParamSet::Base,
-        }
-    }
 }
 
 #[test]

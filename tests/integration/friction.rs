@@ -8,13 +8,13 @@
 
 use crate::identify::{assert_recovered, rtr_csv_of};
 use crate::support::{mm, scratch, Rtr20, RtrFriction};
+use mm_codegen::Evaluator;
 use mm_runtime::control::Algorithm;
 use mm_runtime::integrate::Integrator;
 use mm_runtime::sim::{RunControl, SimOptions};
 use mm_runtime::study::{run_spec, CircleStudy, RunSpec};
 use mm_runtime::trajectory::{paper_arm, Circle};
 use mm_runtime::{ActuatorTerm, ParamSet, RobotModel};
-use mm_tool::evaluated::EvaluatedModel;
 use mm_tool::identify::{identify, parse_csv, Method};
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
@@ -142,16 +142,16 @@ fn the_model_adds_the_hand_derived_armature_and_friction() {
 
 /// rtr_2_0 with the friction and armature values of rtr_2_0_friction.json and the Coulomb term
 /// as sign(v) (what `mm identify robots/rtr_2_0.urdf --friction ...` models), evaluated.
-fn rtr_sign_friction() -> EvaluatedModel {
+fn rtr_sign_friction() -> Evaluator {
     let mut desc = mm_codegen::load_description("robots/rtr_2_0_friction.json").unwrap();
     desc.options.actuation.coulomb_velocity = 0.0;
     let mech = mm_codegen::mechanism::build(&desc).unwrap();
-    EvaluatedModel::new(&mm_codegen::Model::build(mech))
+    mm_codegen::Model::build(mech).evaluator()
 }
 
 /// Noise-free data of the robot with friction (sign Coulomb): the model, its base parameters and
 /// the CSV.
-fn noise_free_friction_data() -> (EvaluatedModel, Vec<f64>, String) {
+fn noise_free_friction_data() -> (Evaluator, Vec<f64>, String) {
     let truth = rtr_sign_friction();
     let a = truth.param_values(ParamSet::Base).to_vec();
     let csv = rtr_csv_of(&truth, &a, 4000, 200.0, 0.0, true, 1);

@@ -337,7 +337,7 @@ fn tiago_arm_and_torso_identified_with_the_base_parked() {
 #[test]
 fn tiago_with_friction_identified_with_the_base_parked() {
     let model = mm_codegen::load_model("robots/tiago_friction.json").unwrap();
-    let evaluated = mm_tool::evaluated::EvaluatedModel::new(&model);
+    let evaluated = model.evaluator();
     let r = tiago_parked(&evaluated, "TIAGo with friction");
     let mut friction = 0;
     for (i, name) in r.base_names.iter().enumerate() {

@@ -65,7 +65,9 @@ fn random_inputs(model: &Model, rng: &mut SplitMix) -> Vec<f64> {
 }
 
 fn eval(model: &Model, set: ParamSet, inputs: &[f64]) -> Evaluation<f64> {
-    model.evaluator(set).eval(inputs, &model.param_values)
+    model
+        .closed_evaluator()
+        .eval(set, inputs, &model.param_values)
 }
 
 /// Everything the two models must share: names, parameters, platform, locked joints, and the

@@ -137,11 +137,10 @@ fn check(fixture: &str, description: &str) {
     let (n, nz) = (model.mechanism.n(), model.mechanism.nz());
     let (qp, zp, pp, up) = matched(&model, &fx);
 
-    let eval = model.evaluator(ParamSet::Standard);
+    let eval = model.closed_evaluator();
     // The recursive forms (what the emitted code computes for larger robots), checked against
     // the same references.
-    let rec = model
-        .recursive_tapes()
+    let rec = mm_codegen::Evaluator::new(&model, mm_codegen::Form::Recursive)
         .expect("the recursion applies (C_k = 0)");
     let l = model.layout();
     let mut worst = Worst {
@@ -153,7 +152,7 @@ fn check(fixture: &str, description: &str) {
     assert!(states.len() >= 8);
     for (s, (st, ev)) in states.iter().zip(evals).enumerate() {
         let (inputs, z, zd) = state_inputs(st, &qp, &zp);
-        let out = eval.eval(&inputs, &model.param_values);
+        let out = eval.eval(ParamSet::Standard, &inputs, &model.param_values);
 
         // Reference matrices permuted into our order, row-major.
         let pm = |v: &Value, rows: &[usize], cols: &[usize]| -> Vec<f64> {
@@ -197,7 +196,7 @@ fn check(fixture: &str, description: &str) {
         full.extend(&model.param_values);
         full.resize(l.len_all(), 0.0);
         use mm_codegen::Quantity;
-        let run = |q: Quantity| -> Vec<f64> { rec.eval(q, &full) };
+        let run = |q: Quantity| -> Vec<f64> { rec.eval_quantity(q, &full) };
         compare(
             &mut worst,
             "Q* (recursive)",

@@ -1,15 +1,32 @@
-//! A [`RobotModel`] evaluated at run time from a description, for robots that are not compiled
-//! in with `robot_model!` (used by `mm simulate` and `mm sweep`).
+//! The generator's one evaluator of a model's quantities, in a chosen set of forms: a
+//! [`RobotModel`] evaluated at run time from a description (what `mm simulate`, `mm sweep`,
+//! `mm identify` and Python's `mm.load` run for a robot that is not compiled in), and the
+//! reference the tests compare the emitted code and Pinocchio's values with.
 //!
-//! It evaluates the generator's tapes of the same quantities the emitted code computes
-//! ([`mm_codegen::model::FormTapes`]: the closed or recursive form per quantity): slower than
-//! emitted code, but without a compilation step.
+//! It evaluates tapes of the model's expressions ([`Form::Emitted`]: the closed or recursive
+//! form per quantity, as `robot_model!` emits them; [`Form::Closed`] or [`Form::Recursive`]
+//! for every quantity of [`Quantity::FORMS`]): slower than emitted code, but without a
+//! compilation step, and over any dual-number scalar ([`Evaluator::eval`]).
 
-use mm_codegen::actuation::Term;
-use mm_codegen::model::FormTapes;
-use mm_codegen::Tape;
-use mm_codegen::{Model, Quantity};
+use crate::actuation::Term;
+use crate::dynamics::Layout;
+use crate::eval::Tape;
+use crate::model::{Evaluation, FormTapes, Model};
+use crate::Quantity;
 use mm_runtime::{ActuatorParam, ActuatorTerm, Dims, ParamSet, PlatformGeometry, RobotModel};
+use num_dual::DualNum;
+
+/// Which forms of the quantities of [`Quantity::FORMS`] an evaluator computes (Gbar, B* and C_k
+/// have one form).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Form {
+    /// The forms the emitted code computes (the strategy's choice per quantity).
+    Emitted,
+    /// Every quantity in closed form (the derivation's expressions).
+    Closed,
+    /// Every quantity by the recursion (when Property 2 lets it apply: C_k = 0).
+    Recursive,
+}
 
 /// The runtime's name of a generator's friction term.
 pub fn actuator_term(t: Term) -> ActuatorTerm {
@@ -21,6 +38,15 @@ pub fn actuator_term(t: Term) -> ActuatorTerm {
     }
 }
 
+/// The runtime's name for a description's platform kind.
+pub fn platform_kind(k: crate::PlatformKind) -> mm_runtime::PlatformKind {
+    match k {
+        crate::PlatformKind::Differential => mm_runtime::PlatformKind::Differential,
+        crate::PlatformKind::Omnidirectional => mm_runtime::PlatformKind::Omnidirectional,
+        crate::PlatformKind::Fixed => mm_runtime::PlatformKind::Fixed,
+    }
+}
+
 fn leak(names: &[String]) -> Vec<&'static str> {
     names
         .iter()
@@ -28,8 +54,9 @@ fn leak(names: &[String]) -> Vec<&'static str> {
         .collect()
 }
 
-/// A model evaluated from the generator's expression DAG.
-pub struct EvaluatedModel {
+/// A compiled evaluator of a model's quantities in one set of forms.
+pub struct Evaluator {
+    form: Form,
     name: &'static str,
     dims: Dims,
     q_names: Vec<&'static str>,
@@ -54,15 +81,18 @@ pub struct EvaluatedModel {
     control: Tape,
 }
 
-impl EvaluatedModel {
-    /// Compiles the tapes of a generated model.
-    pub fn new(model: &Model) -> EvaluatedModel {
+impl Evaluator {
+    /// Compiles the tapes of a model's quantities in `form`; `None` for [`Form::Recursive`]
+    /// when the recursion does not apply (C_k not zero).
+    pub fn new(model: &Model, form: Form) -> Option<Evaluator> {
         let m = &model.mechanism;
         let layout = model.layout();
         let p = model.param_names.len();
         let pb = model.base.independent.len();
         let pl = &m.platform;
-        EvaluatedModel {
+        let tapes = model.tapes_of(form)?;
+        Some(Evaluator {
+            form,
             name: Box::leak(m.name.clone().into_boxed_str()),
             dims: Dims {
                 n: layout.n_q,
@@ -70,11 +100,7 @@ impl EvaluatedModel {
                 nu: layout.n_u,
                 p,
                 p_base: pb,
-                layout: mm_runtime::Layout::driven(
-                    platform_kind(m.platform.kind),
-                    m.platform.wheels.len(),
-                    m.p(),
-                ),
+                layout: mm_runtime::Layout::driven(platform_kind(pl.kind), pl.wheels.len(), m.p()),
             },
             q_names: leak(&m.coords),
             z_names: leak(&m.z_names()),
@@ -109,16 +135,85 @@ impl EvaluatedModel {
                 }),
                 tracked_point: pl.tracked_point.into(),
             },
-            tapes: model.form_tapes(),
-            all: model.fused_tape(&Quantity::EVAL),
-            control: model.fused_tape(&[Quantity::Ya, Quantity::Yte, Quantity::BStar]),
+            all: model.fused_tape(form, &Quantity::EVAL)?,
+            control: model.fused_tape(form, &[Quantity::Ya, Quantity::Yte, Quantity::BStar])?,
+            tapes,
+        })
+    }
+
+    /// The forms it evaluates.
+    pub fn form(&self) -> Form {
+        self.form
+    }
+
+    /// The input layout of the tapes: `[q, z, zd, zd_dot, e_z, a, u]`.
+    pub fn layout(&self) -> Layout {
+        self.tapes.layout()
+    }
+
+    /// Number of columns of Y_k in a parameter set.
+    pub fn y_cols(&self, set: ParamSet) -> usize {
+        self.dims.params(set)
+    }
+
+    /// Every quantity of [`Quantity::EVAL`] at the state inputs `[q, z, zd, zd_dot, e_z]`
+    /// ([`Layout::len`] values, any dual-number scalar) and standard parameters `a`, with Y_k
+    /// in `set`.
+    ///
+    /// # Panics
+    /// On inputs of the wrong length (a programming error).
+    pub fn eval<T: DualNum<Primitive = f64>>(
+        &self,
+        set: ParamSet,
+        inputs: &[T],
+        a: &[f64],
+    ) -> Evaluation<T> {
+        let l = self.layout();
+        assert_eq!(inputs.len(), l.len(), "wrong number of inputs");
+        let mut x = inputs.to_vec();
+        x.extend(a[..l.n_p].iter().map(|&v| T::from(v)));
+        x.resize(l.len_all(), T::from(0.0));
+        let v = self.all.eval(&x);
+        let (n, nz, nu) = (l.n_q, l.n_z, l.n_u);
+        let mut rest = &v[..];
+        let mut take = |len: usize| {
+            let (head, tail) = rest.split_at(len);
+            rest = tail;
+            head.to_vec()
+        };
+        let (gbar, q_star, c_star, d_star, f_star) = (
+            take(n * nz),
+            take(nz * nz),
+            take(nz * nz),
+            take(nz),
+            take(nz),
+        );
+        let (b_star, c_k) = (take(nz * nu), take(nz * nz));
+        let full = take(nz * l.n_p);
+        let mut y_k = vec![T::from(0.0); nz * self.y_cols(set)];
+        self.columns_in(set, &full, nz, &mut y_k);
+        Evaluation {
+            gbar,
+            q_star,
+            c_star,
+            d_star,
+            f_star,
+            b_star,
+            c_k,
+            y_k,
         }
     }
 
-    /// The full input vector of the tapes: `[q, z, zd, zd_dot, e_z, a, u]` from groups
-    /// (symbol offset, values); every other input is zero.
+    /// One quantity (row-major) at the full inputs `[q, z, zd, zd_dot, e_z, a, u]` (at least
+    /// [`Layout::len_all`] values), any dual-number scalar.
+    pub fn eval_quantity<T: DualNum<Primitive = f64>>(&self, q: Quantity, inputs: &[T]) -> Vec<T> {
+        self.tapes.eval(q, inputs)
+    }
+
+    /// The full input vector of the tapes from groups (symbol offset, values); every other
+    /// input is zero.
     fn inputs(&self, parts: &[(usize, &[f64])]) -> Vec<f64> {
-        let mut x = vec![0.0; self.tapes.layout().len_all()];
+        let mut x = vec![0.0; self.layout().len_all()];
         for &(start, v) in parts {
             x[start..start + v.len()].copy_from_slice(v);
         }
@@ -141,7 +236,7 @@ impl EvaluatedModel {
         a: &[f64],
         out: &mut [f64],
     ) {
-        let l = self.tapes.layout();
+        let l = self.layout();
         let x = self.inputs(&[
             (0, q),
             (l.z(), z),
@@ -159,24 +254,24 @@ impl EvaluatedModel {
 
     /// Copies `rows` rows of a row-major matrix over the standard parameters (`full`) into
     /// `out` in `set`: as they are, or only the base parameters' columns.
-    fn columns_in(&self, set: ParamSet, full: &[f64], rows: usize, out: &mut [f64]) {
+    fn columns_in<T: Clone>(&self, set: ParamSet, full: &[T], rows: usize, out: &mut [T]) {
         let p = self.dims.p;
         match set {
-            ParamSet::Standard => out[..rows * p].copy_from_slice(&full[..rows * p]),
+            ParamSet::Standard => out[..rows * p].clone_from_slice(&full[..rows * p]),
             ParamSet::Base => {
                 let pb = self.base_columns.len();
                 for r in 0..rows {
                     for (j, &c) in self.base_columns.iter().enumerate() {
-                        out[r * pb + j] = full[r * p + c];
+                        out[r * pb + j] = full[r * p + c].clone();
                     }
                 }
             }
         }
     }
 
-    /// Evaluates quantity `name` with the input groups `parts` (symbol offset, values); every
+    /// Evaluates quantity `q` with the input groups `parts` (symbol offset, values); every
     /// other input is zero.
-    fn eval(&self, q: Quantity, parts: &[(usize, &[f64])], out: &mut [f64]) {
+    fn eval_into(&self, q: Quantity, parts: &[(usize, &[f64])], out: &mut [f64]) {
         let x = self.inputs(parts);
         let v: Vec<f64> = self.tapes.eval(q, &x);
         out[..v.len()].copy_from_slice(&v);
@@ -197,7 +292,7 @@ impl EvaluatedModel {
     }
 }
 
-impl RobotModel for EvaluatedModel {
+impl RobotModel for Evaluator {
     fn name(&self) -> &str {
         self.name
     }
@@ -247,30 +342,30 @@ impl RobotModel for EvaluatedModel {
         self.platform
     }
     fn gbar(&self, q: &[f64], out: &mut [f64]) {
-        self.eval(Quantity::Gbar, &[(0, q)], out);
+        self.eval_into(Quantity::Gbar, &[(0, q)], out);
     }
     fn q_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
-        let l = self.tapes.layout();
-        self.eval(Quantity::QStar, &[(0, q), (l.a(), a)], out);
+        let l = self.layout();
+        self.eval_into(Quantity::QStar, &[(0, q), (l.a(), a)], out);
     }
     fn c_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
-        let l = self.tapes.layout();
-        self.eval(Quantity::CStar, &[(0, q), (l.z(), z), (l.a(), a)], out);
+        let l = self.layout();
+        self.eval_into(Quantity::CStar, &[(0, q), (l.z(), z), (l.a(), a)], out);
     }
     fn d_star(&self, q: &[f64], a: &[f64], out: &mut [f64]) {
-        let l = self.tapes.layout();
-        self.eval(Quantity::DStar, &[(0, q), (l.a(), a)], out);
+        let l = self.layout();
+        self.eval_into(Quantity::DStar, &[(0, q), (l.a(), a)], out);
     }
     fn f_star(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
-        let l = self.tapes.layout();
-        self.eval(Quantity::FStar, &[(0, q), (l.z(), z), (l.a(), a)], out);
+        let l = self.layout();
+        self.eval_into(Quantity::FStar, &[(0, q), (l.z(), z), (l.a(), a)], out);
     }
     fn b_star(&self, q: &[f64], out: &mut [f64]) {
-        self.eval(Quantity::BStar, &[(0, q)], out);
+        self.eval_into(Quantity::BStar, &[(0, q)], out);
     }
     fn c_k(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]) {
-        let l = self.tapes.layout();
-        self.eval(Quantity::Ck, &[(0, q), (l.z(), z), (l.a(), a)], out);
+        let l = self.layout();
+        self.eval_into(Quantity::Ck, &[(0, q), (l.z(), z), (l.a(), a)], out);
     }
     fn y_k(
         &self,
@@ -282,7 +377,7 @@ impl RobotModel for EvaluatedModel {
         q: &[f64],
         out: &mut [f64],
     ) {
-        let l = self.tapes.layout();
+        let l = self.layout();
         let (nz, p) = (self.dims.nz, self.dims.p);
         let parts = [
             (0, q),
@@ -292,7 +387,7 @@ impl RobotModel for EvaluatedModel {
             (l.e_z(), e_z),
         ];
         let mut full = vec![0.0; nz * p];
-        self.eval(Quantity::Yk, &parts, &mut full);
+        self.eval_into(Quantity::Yk, &parts, &mut full);
         self.columns_in(set, &full, nz, out);
     }
     fn control_terms(
@@ -308,7 +403,7 @@ impl RobotModel for EvaluatedModel {
         y_t_e: &mut [f64],
         b_star: &mut [f64],
     ) {
-        let l = self.tapes.layout();
+        let l = self.layout();
         let a_std = self.standard(set, a);
         let parts = [
             (0, q),
@@ -326,20 +421,11 @@ impl RobotModel for EvaluatedModel {
         b_star[..nz * self.dims.nu].copy_from_slice(&v[nz + p..]);
     }
     fn plant_terms(&self, q: &[f64], z: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]) {
-        let l = self.tapes.layout();
-        self.eval(
+        let l = self.layout();
+        self.eval_into(
             Quantity::Zdot,
             &[(0, q), (l.z(), z), (l.a(), a), (l.u(), u)],
             zdot,
         );
-    }
-}
-
-/// The runtime's name for a description's platform kind.
-pub fn platform_kind(k: mm_codegen::PlatformKind) -> mm_runtime::PlatformKind {
-    match k {
-        mm_codegen::PlatformKind::Differential => mm_runtime::PlatformKind::Differential,
-        mm_codegen::PlatformKind::Omnidirectional => mm_runtime::PlatformKind::Omnidirectional,
-        mm_codegen::PlatformKind::Fixed => mm_runtime::PlatformKind::Fixed,
     }
 }
