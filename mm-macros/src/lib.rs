@@ -49,8 +49,8 @@ struct Args {
     path: LitStr,
     /// The options for the generator.
     options: mm_codegen::GenerateOptions,
-    /// The `drive_wheels` argument: its span and its two names, for errors about them.
-    wheels: Option<(Span, [LitStr; 2])>,
+    /// The `drive_wheels` argument: its span and its names, for errors about them.
+    wheels: Option<(Span, Vec<LitStr>)>,
 }
 
 const USAGE: &str = "robot_model!(\"robots/rtr_2_0.urdf\", name = Type, drive_wheels = [\"right\", \"left\"], params = base|standard, strategy = auto|closed|recursive, friction = \"viscous,coulomb,offset,armature\")";
@@ -90,7 +90,7 @@ impl Parse for Args {
                     options.type_name = Some(v.to_string());
                 }
                 "drive_wheels" => {
-                    let take_two = "`drive_wheels` takes the two drive-wheel joint names, right wheel first, such as `drive_wheels = [\"wheel_right_joint\", \"wheel_left_joint\"]`";
+                    let take_two = "`drive_wheels` takes the platform's wheel joint names: the two drive wheels of a (2,0) platform, right wheel first, such as `drive_wheels = [\"wheel_right_joint\", \"wheel_left_joint\"]`, or the three or four wheels of a (3,0) one in z order";
                     if !input.peek(syn::token::Bracket) {
                         return Err(syn::Error::new(input.span(), take_two));
                     }
@@ -100,21 +100,17 @@ impl Parse for Args {
                         .parse_terminated(|p| p.parse::<LitStr>(), Token![,])
                         .map_err(|e| syn::Error::new(e.span(), take_two))?;
                     let names: Vec<LitStr> = names.into_iter().collect();
-                    let [r, l] = names.as_slice() else {
+                    if names.len() < 2 {
                         return Err(syn::Error::new(
                             bracket.span.join(),
                             format!(
                                 "{take_two}; got {}",
-                                match names.len() {
-                                    0 => "none".to_string(),
-                                    1 => "one".to_string(),
-                                    n => format!("{n}"),
-                                }
+                                if names.is_empty() { "none" } else { "one" }
                             ),
                         ));
-                    };
-                    options.drive_wheels = Some(vec![r.value(), l.value()]);
-                    wheels = Some((bracket.span.join(), [r.clone(), l.clone()]));
+                    }
+                    options.drive_wheels = Some(names.iter().map(LitStr::value).collect());
+                    wheels = Some((bracket.span.join(), names));
                 }
                 "params" => {
                     let v: Ident = input.parse().map_err(|e| {

@@ -68,7 +68,8 @@ pub struct NativeModel {
 }
 
 /// Loads a description (URDF or JSON) and derives its model, as `robot_model!` does:
-/// `drive_wheels` overrides the detected drive-wheel joints (right wheel first); `params` is
+/// `drive_wheels` overrides the detected or described wheel joints (right wheel first on a (2,0)
+/// platform, z order on a (3,0) one); `params` is
 /// the parameter set of `param_names`, `param_values` and Y_k by default.
 #[pyfunction]
 #[pyo3(signature = (path, drive_wheels=None, params="standard"))]
@@ -81,10 +82,10 @@ pub fn load(
     let set = param_set(params)?;
     let drive_wheels = match drive_wheels {
         None => None,
-        Some(w) if w.len() == 2 => Some(w),
+        Some(w) if w.len() >= 2 => Some(w),
         Some(w) => {
             return Err(value_error(format!(
-                "drive_wheels: give two joint names, right wheel first (got {} names)",
+                "drive_wheels: give the platform's wheel joint names: two on a (2,0) platform, right wheel first, three or four on a (3,0) one in z order (got {} names)",
                 w.len()
             )))
         }

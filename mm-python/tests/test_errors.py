@@ -46,7 +46,7 @@ def test_load_arguments():
     with pytest.raises(ValueError, match=r"^params: unknown parameter set 'minimal' \(standard, base\)$"):
         mm.load(robot("rtr_2_0.urdf"), params="minimal")
     for wheels in (["wheel_right_joint"], "wheel_right_joint", [1, 2], 5):
-        with pytest.raises(ValueError, match=r"^drive_wheels: give two joint names"):
+        with pytest.raises(ValueError, match=r"^drive_wheels: give the platform's wheel joint names"):
             mm.load(robot("rtr_2_0.urdf"), drive_wheels=wheels)
     with pytest.raises(ValueError, match=r"drive wheel 'nope'"):
         mm.load(robot("rtr_2_0.urdf"), drive_wheels=["nope", "wheel_left_joint"])

@@ -171,6 +171,22 @@ def test_drive_wheels_override():
         assert rel(v, ref.eval(q, z, zd, zdd)[key]) < 1e-12, key
 
 
+def test_drive_wheels_override_on_an_omnidirectional_platform():
+    """Naming a (3,0) platform's wheels in another order reorders eta (and nothing else)."""
+    ref = mm.load(robot("omni_3_0.json"))
+    m = mm.load(robot("omni_3_0.json"),
+                drive_wheels=["wheel_c_joint", "wheel_a_joint", "wheel_b_joint"])
+    assert m.z_names[:3] == ["wheel_c_joint", "wheel_a_joint", "wheel_b_joint"]
+    perm = [ref.z_names.index(n) for n in m.z_names]
+    qperm = [ref.q_names.index(n) for n in m.q_names]
+    q, z, zd, zdd = random_states(ref, 3, seed=5)
+    a, b = ref.eval(q, z, zd, zdd), m.eval(q[:, qperm], z[:, perm], zd[:, perm], zdd[:, perm])
+    assert rel(b["Q_star"], a["Q_star"][:, perm][:, :, perm]) < 1e-12
+    assert rel(b["D_star"], a["D_star"][:, perm]) < 1e-12
+    with pytest.raises(ValueError, match=r"names 5 joint\(s\); an omnidirectional platform has 3 or 4"):
+        mm.load(robot("omni_3_0.json"), drive_wheels=["wheel_a_joint"] * 5)
+
+
 def test_parallel_batches_match_serial():
     """A large batch (split over threads) equals its states one by one."""
     m = mm.load(robot("rtr_2_0.urdf"))

@@ -145,6 +145,26 @@ fn omni_3_0_emitted_equals_evaluator() {
     assert_eq!(Omni30.dims().layout, mm_runtime::Layout::of(p.kind, 3));
 }
 
+// omni_3_0 with its wheels named in another order by the macro's override.
+mm_macros::robot_model!(
+    "robots/omni_3_0.json",
+    name = Omni30Reordered,
+    drive_wheels = ["wheel_c_joint", "wheel_a_joint", "wheel_b_joint"]
+);
+
+#[test]
+fn the_macro_names_a_three_wheel_platforms_wheels() {
+    // eta follows the override's order; the platform's geometry permutes with it.
+    assert_eq!(
+        Omni30Reordered::Z_NAMES[..3],
+        ["wheel_c_joint", "wheel_a_joint", "wheel_b_joint"]
+    );
+    let (a, b) = (Omni30.platform(), Omni30Reordered.platform());
+    assert_eq!(b.velocity_map[0], a.velocity_map[2]);
+    assert_eq!(b.velocity_map[1], a.velocity_map[0]);
+    assert_eq!(b.tracked_point, a.tracked_point);
+}
+
 #[test]
 fn mecanum_4_0_emitted_equals_evaluator() {
     // Over-actuated: four wheel torques, three wheel rates in z; B* is 6 x 7.

@@ -224,8 +224,9 @@ def load(
     """Loads a robot description (``.urdf``, or ``.json`` in the project's format) and
     derives its reduced model, as ``robot_model!`` does.
 
-    ``drive_wheels`` names the two drive-wheel joints of a (2,0) platform (right wheel first)
-    instead of the detected ones (a (3,0) platform's wheels are named in its JSON description); ``params`` (``"standard"`` or ``"base"``) is the default parameter set.
+    ``drive_wheels`` names the wheel joints instead of the detected or described ones: the two
+    drive wheels of a (2,0) platform (right wheel first), or the three or four wheels of a (3,0)
+    one in z order (the kind itself is set in the JSON description); ``params`` (``"standard"`` or ``"base"``) is the default parameter set.
     Raises ``ValueError`` with the description's one-line error."""
     wheels = None
     if drive_wheels is not None:
@@ -235,7 +236,8 @@ def load(
             wheels = None
         if wheels is None or not all(isinstance(w, str) for w in wheels):
             raise ValueError(
-                "drive_wheels: give two joint names, right wheel first "
+                "drive_wheels: give the platform's wheel joint names (two, right wheel first, "
+                "on a (2,0) platform; three or four on a (3,0) one) "
                 f"(got {type(drive_wheels).__name__})"
             )
     return Model(_native.load(os.fspath(path), wheels, params))
