@@ -335,6 +335,15 @@ pub enum AnyTrajectory {
     FigureEight(FigureEight),
     /// Waypoints.
     Waypoints(Waypoints<Vec<Segment>>),
+    /// None given: the platform stands at the origin (what a fixed base follows).
+    Standing,
+}
+
+impl AnyTrajectory {
+    /// Whether the scenario gave a platform trajectory (a mobile platform needs one).
+    pub fn is_given(&self) -> bool {
+        !matches!(self, AnyTrajectory::Standing)
+    }
 }
 
 /// An arm trajectory of any supported kind.
@@ -354,6 +363,7 @@ impl PlatformTrajectory for AnyTrajectory {
             AnyTrajectory::Line(l) => l.pose(t),
             AnyTrajectory::FigureEight(e) => e.pose(t),
             AnyTrajectory::Waypoints(w) => w.pose(t),
+            AnyTrajectory::Standing => [t * D::from(0.0); 3],
         }
     }
 }
@@ -383,10 +393,8 @@ pub struct Prepared {
     pub output: PathBuf,
     /// The study settings, with its runs.
     pub study: CircleStudy,
-    /// Platform trajectory (a standing pose at the origin when the scenario gives none).
+    /// Platform trajectory ([`AnyTrajectory::Standing`] when the scenario gives none).
     pub trajectory: AnyTrajectory,
-    /// Whether the scenario gives a platform trajectory (a mobile platform needs one).
-    pub trajectory_given: bool,
     /// Arm trajectory.
     pub arm: AnyArm,
     /// The `[sweep]` table, if any.
@@ -403,14 +411,14 @@ impl Prepared {
         let s = &self.study;
         let k = kind.name();
         if kind == mm_runtime::PlatformKind::Fixed {
-            if self.trajectory_given {
+            if self.trajectory.is_given() {
                 return Err(format!(
                     "trajectory: the robot's base is {k}, so it has no platform trajectory; remove [trajectory]"
                 ));
             }
             return Ok(());
         }
-        if !self.trajectory_given {
+        if !self.trajectory.is_given() {
             return Err(format!(
                 "trajectory: missing; the robot's {k} platform needs a desired trajectory ([trajectory] kind = \"circle\", ...)"
             ));
@@ -795,13 +803,8 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         .llt
         .validate()
         .map_err(|e| here(format!("kinematic: {e}")))?;
-    let trajectory_given = s.trajectory.is_some();
     let trajectory = match s.trajectory {
-        None => AnyTrajectory::Line(Line {
-            start: [0.0, 0.0],
-            heading: 0.0,
-            speed: 0.0,
-        }),
+        None => AnyTrajectory::Standing,
         Some(TrajectorySpec::Circle { radius, rate }) => {
             AnyTrajectory::Circle(Circle { radius, rate })
         }
@@ -854,7 +857,6 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
             .unwrap_or_else(|| PathBuf::from("target").join(stem)),
         study,
         trajectory,
-        trajectory_given,
         arm,
         sweep: s.sweep,
         measured: s.measured,
