@@ -180,6 +180,57 @@ fn mecanum_4_0_emitted_equals_evaluator() {
     assert_eq!(Mecanum40.effort_limits().len(), 7);
 }
 
+/// The roller model against the textbook inverse kinematics of the two wheel layouts (an
+/// independent statement of the same physics): `phidot = J (v_x, v_y, omega)` in the root
+/// frame, so the emitted velocity map (eta per column) must invert J's rows of the wheels of
+/// eta, and a fourth wheel's row of Gbar must be its row of J through that inverse.
+#[test]
+fn the_roller_model_is_the_textbook_wheel_kinematics() {
+    let check = |j: &[[f64; 3]], vmap: &[[f64; 3]; 3]| {
+        for (r, row) in j.iter().enumerate().take(3) {
+            for (c, col) in vmap.iter().enumerate() {
+                let v: f64 = (0..3).map(|k| row[k] * col[k]).sum();
+                let want = if r == c { 1.0 } else { 0.0 };
+                assert!((v - want).abs() < 1e-12, "J V [{r}][{c}] = {v}");
+            }
+        }
+    };
+    // Mecanum, X pattern (the usual four-wheel layout, e.g. Taheri et al. 2015): wheels at
+    // (+-l_x, +-l_y) with axes along +y, r phidot = v_x -+ v_y -+ (l_x + l_y) omega:
+    // fl (-, -), fr (+, +), rl (+, -), rr (-, +).
+    let (lx, ly, r) = (0.3, 0.25, 0.1);
+    let l = lx + ly;
+    let j = [
+        [1.0 / r, -1.0 / r, -l / r],
+        [1.0 / r, 1.0 / r, l / r],
+        [1.0 / r, 1.0 / r, -l / r],
+        [1.0 / r, -1.0 / r, l / r],
+    ];
+    let p = Mecanum40.platform();
+    assert_eq!(p.radius, r);
+    check(&j, &p.velocity_map);
+    let mut g = vec![0.0; Mecanum40::N * Mecanum40::NZ];
+    Mecanum40.gbar(&[0.0; Mecanum40::N], &mut g);
+    for (k, col) in p.velocity_map.iter().enumerate() {
+        let want: f64 = (0..3).map(|i| j[3][i] * col[i]).sum();
+        let got = g[6 * Mecanum40::NZ + k];
+        assert!(
+            (got - want).abs() < 1e-12,
+            "rr rate per eta_{k}: {got} vs {want}"
+        );
+    }
+    // Three omni wheels 120 degrees apart at radius L, each axis pointing radially out (so the
+    // wheel rolls along -tangent): r phidot_i = sin(a_i) v_x - cos(a_i) v_y - L omega.
+    let (big_l, r) = (0.4, 0.1);
+    let j: Vec<[f64; 3]> = (0..3)
+        .map(|i| {
+            let a = 2.0 * std::f64::consts::PI * i as f64 / 3.0;
+            [a.sin() / r, -a.cos() / r, -big_l / r]
+        })
+        .collect();
+    check(&j, &Omni30.platform().velocity_map);
+}
+
 #[test]
 fn tiago_emitted_equals_evaluator() {
     check(&Tiago, "robots/tiago_no_hand.urdf");
