@@ -220,6 +220,20 @@ impl Evaluator {
         x
     }
 
+    /// The full input vector of a state `[q, z, zd, zd_dot, e_z]` and standard parameters `a`
+    /// (empty: zero), with zero torques.
+    fn state(&self, [q, z, zd, zd_dot, e_z]: [&[f64]; 5], a: &[f64]) -> Vec<f64> {
+        let l = self.layout();
+        self.inputs(&[
+            (0, q),
+            (l.z(), z),
+            (l.zd(), zd),
+            (l.zd_dot(), zd_dot),
+            (l.e_z(), e_z),
+            (l.a(), a),
+        ])
+    }
+
     /// Every quantity of [`Quantity::EVAL`] at one state in one evaluation, concatenated
     /// row-major into `out`: Gbar (N x NZ), Q*, C*, D*, F*, B* (NZ x NU), C_k, and Y_k (NZ x P)
     /// in `set` (with e_z), for standard parameters `a`. `out` needs
@@ -236,15 +250,7 @@ impl Evaluator {
         a: &[f64],
         out: &mut [f64],
     ) {
-        let l = self.layout();
-        let x = self.inputs(&[
-            (0, q),
-            (l.z(), z),
-            (l.zd(), zd),
-            (l.zd_dot(), zd_dot),
-            (l.e_z(), e_z),
-            (l.a(), a),
-        ]);
+        let x = self.state([q, z, zd, zd_dot, e_z], a);
         let v: Vec<f64> = self.all.eval(&x);
         let (nz, p) = (self.dims.nz, self.dims.p);
         let head = v.len() - nz * p;
@@ -377,18 +383,10 @@ impl RobotModel for Evaluator {
         q: &[f64],
         out: &mut [f64],
     ) {
-        let l = self.layout();
         let (nz, p) = (self.dims.nz, self.dims.p);
-        let parts = [
-            (0, q),
-            (l.z(), z),
-            (l.zd(), zd),
-            (l.zd_dot(), zd_dot),
-            (l.e_z(), e_z),
-        ];
-        let mut full = vec![0.0; nz * p];
-        self.eval_into(Quantity::Yk, &parts, &mut full);
-        self.columns_in(set, &full, nz, out);
+        let x = self.state([q, z, zd, zd_dot, e_z], &[]);
+        let full: Vec<f64> = self.tapes.eval(Quantity::Yk, &x);
+        self.columns_in(set, &full[..nz * p], nz, out);
     }
     fn control_terms(
         &self,
@@ -403,17 +401,7 @@ impl RobotModel for Evaluator {
         y_t_e: &mut [f64],
         b_star: &mut [f64],
     ) {
-        let l = self.layout();
-        let a_std = self.standard(set, a);
-        let parts = [
-            (0, q),
-            (l.z(), z),
-            (l.zd(), zd),
-            (l.zd_dot(), zd_dot),
-            (l.e_z(), e_z),
-            (l.a(), &a_std[..]),
-        ];
-        let x = self.inputs(&parts);
+        let x = self.state([q, z, zd, zd_dot, e_z], &self.standard(set, a));
         let v: Vec<f64> = self.control.eval(&x);
         let (nz, p) = (self.dims.nz, self.dims.p);
         y_a[..nz].copy_from_slice(&v[..nz]);
