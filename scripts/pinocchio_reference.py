@@ -351,7 +351,7 @@ class Robot:
             self.F = G0[3 + self.m:, :].copy()
 
     def setup_actuators(self, block):
-        """Friction and actuator parameters of the actuated joints (z order, each joint's enabled
+        """Friction and actuator parameters of the actuated joints (u order, each joint's enabled
         terms in ACTUATOR_TERMS order): viscous and Coulomb values from Pinocchio's
         model.damping / model.friction (its URDF parser's <dynamics>), offsets and armatures
         from the JSON block (which may also replace the first two). The armature goes into

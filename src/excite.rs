@@ -123,7 +123,7 @@ fn limits<M: RobotModel + ?Sized>(model: &M, joints: &[usize]) -> Vec<(f64, f64,
     joints
         .iter()
         .map(|&i| {
-            let qi = d.n - d.nz + i;
+            let qi = d.layout.q_of_z(i);
             let (c, r) = match pos.get(qi) {
                 Some(&[lo, hi]) if lo.is_finite() && hi.is_finite() => {
                     (0.5 * (lo + hi), 0.5 * (hi - lo))

@@ -67,7 +67,7 @@ pub struct Data {
     q: Vec<Vec<f64>>,
     /// Which entries of q, z, zdot and tau the file gave.
     given: [Vec<bool>; 4],
-    /// z, zdot and tau per sample (NZ entries each).
+    /// z and zdot per sample (NZ entries each), tau (NU entries, one per actuated joint).
     z: Vec<Vec<f64>>,
     zdot: Vec<Vec<f64>>,
     tau: Vec<Vec<f64>>,
@@ -124,6 +124,14 @@ fn parse_header(
                 ))
             }
         };
+        if matches!(kind, Kind::Qd | Kind::Qdd)
+            && !z_names.contains(&joint)
+            && u_names.contains(&joint)
+        {
+            // The fourth wheel of a mecanum base: its rates follow from eta; not used.
+            cols.push(None);
+            continue;
+        }
         let Some(i) = names.iter().position(|n| *n == joint) else {
             let what = if kind != Kind::Q && ["x", "y", "theta"].contains(&joint) {
                 "the platform pose has positions only (q:x, q:y, q:theta); its rates follow from the wheels'".to_string()

@@ -156,8 +156,8 @@ fn metrics(
         name,
         relative_error: err,
         settle,
-        peak_wheels: peak(layout.wheels_z()),
-        peak_arm: peak(layout.arm_z()),
+        peak_wheels: peak(layout.wheels_u()),
+        peak_arm: peak(layout.arm_u()),
     }
 }
 

@@ -131,7 +131,8 @@ pub enum PlatformKind {
     /// (2,0): two coaxial drive wheels (the default).
     #[default]
     Differential,
-    /// (3,0): three omnidirectional wheels, each with a roller angle.
+    /// (3,0): three or four wheels with rollers (omni, Swedish, mecanum), each with a roller
+    /// angle.
     Omnidirectional,
     /// A fixed base: the root link does not move, the wheels (if any) are locked.
     Fixed,

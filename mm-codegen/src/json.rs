@@ -46,10 +46,10 @@
 //! `limits` (`[lower, upper]`), `effort` (the actuator's largest |torque| in N m, or |force|
 //! in N), `velocity` (the largest |rate|) and `mimic` (`joint`, `multiplier`, `offset`).
 //! `platform.kind` is the drive kind: `differential` ((2,0), the default), `omnidirectional`
-//! ((3,0): three omni or Swedish wheels) or `fixed` (the root link does not move: an arm alone,
+//! ((3,0): three omni or Swedish wheels, or four mecanum wheels) or `fixed` (the root link does not move: an arm alone,
 //! or a base parked with its wheels locked); `platform.drive_wheels` names the drive-wheel
-//! joints (the two of a (2,0) platform, right wheel first; the three of a (3,0) one, in the
-//! order they take in z); `platform.roller_angles` maps each wheel of a (3,0) platform to its
+//! joints (the two of a (2,0) platform, right wheel first; the three or four of a (3,0) one, in
+//! the order they take in q, the first three being eta); `platform.roller_angles` maps each wheel of a (3,0) platform to its
 //! roller angle gamma in radians (the angle from the wheel's rolling direction to the axis of
 //! the roller in contact with the ground: 0 for an omni wheel, +-pi/4 for a mecanum wheel; every
 //! wheel must have one); `platform.wheel_radius` overrides the radius read from the collision

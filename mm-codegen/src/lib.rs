@@ -115,7 +115,7 @@ pub struct GenerateOptions {
     /// Name of the model type; from the robot's name when `None` (`rtr_2_0` -> `Rtr20`).
     pub type_name: Option<String>,
     /// The drive-wheel joints, overriding the detection (right wheel first on a (2,0)
-    /// platform; the three wheels in z order on a (3,0) one).
+    /// platform; the three or four wheels in q order on a (3,0) one, eta's first).
     pub drive_wheels: Option<Vec<String>>,
     /// The parameter set the type names as its default (`PARAM_SET`).
     pub param_set: ParamSet,

@@ -135,7 +135,7 @@ pub struct Evaluation<T> {
     pub d_star: Vec<T>,
     /// F*(z): the reduced friction and offset forces, m+p.
     pub f_star: Vec<T>,
-    /// B*, (m+p) x (m+p).
+    /// B*, (m+p) x NU.
     pub b_star: Vec<T>,
     /// C_k, (m+p) x (m+p).
     pub c_k: Vec<T>,

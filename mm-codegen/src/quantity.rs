@@ -17,7 +17,7 @@ pub enum Quantity {
     DStar,
     /// F*(q, z, a), m+p: the friction and offset forces.
     FStar,
-    /// B*(q), (m+p) x (m+p).
+    /// B*(q), (m+p) x NU.
     BStar,
     /// C_k(q, z, a), (m+p) x (m+p): the Property 2 correction.
     Ck,

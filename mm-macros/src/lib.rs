@@ -90,7 +90,7 @@ impl Parse for Args {
                     options.type_name = Some(v.to_string());
                 }
                 "drive_wheels" => {
-                    let take_two = "`drive_wheels` takes the platform's wheel joint names: the two drive wheels of a (2,0) platform, right wheel first, such as `drive_wheels = [\"wheel_right_joint\", \"wheel_left_joint\"]`, or the three or four wheels of a (3,0) one in z order";
+                    let take_two = "`drive_wheels` takes the platform's wheel joint names: the two drive wheels of a (2,0) platform, right wheel first, such as `drive_wheels = [\"wheel_right_joint\", \"wheel_left_joint\"]`, or the three or four wheels of a (3,0) one in q order (the three of eta first)";
                     if !input.peek(syn::token::Bracket) {
                         return Err(syn::Error::new(input.span(), take_two));
                     }

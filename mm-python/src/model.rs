@@ -69,7 +69,7 @@ pub struct NativeModel {
 
 /// Loads a description (URDF or JSON) and derives its model, as `robot_model!` does:
 /// `drive_wheels` overrides the detected or described wheel joints (right wheel first on a (2,0)
-/// platform, z order on a (3,0) one); `params` is
+/// platform, q order on a (3,0) one, eta's first); `params` is
 /// the parameter set of `param_names`, `param_values` and Y_k by default.
 #[pyfunction]
 #[pyo3(signature = (path, drive_wheels=None, params="standard"))]
@@ -85,7 +85,7 @@ pub fn load(
         Some(w) if w.len() >= 2 => Some(w),
         Some(w) => {
             return Err(value_error(format!(
-                "drive_wheels: give the platform's wheel joint names: two on a (2,0) platform, right wheel first, three or four on a (3,0) one in z order (got {} names)",
+                "drive_wheels: give the platform's wheel joint names: two on a (2,0) platform, right wheel first, three or four on a (3,0) one in q order, eta's first (got {} names)",
                 w.len()
             )))
         }

@@ -109,6 +109,16 @@ impl Layout {
         self.wheels..self.nz()
     }
 
+    /// The wheels' entries of u (every driven wheel).
+    pub const fn wheels_u(&self) -> core::ops::Range<usize> {
+        0..self.wheel_angles
+    }
+
+    /// The manipulator joints' entries of u.
+    pub const fn arm_u(&self) -> core::ops::Range<usize> {
+        self.wheel_angles..self.nu()
+    }
+
     /// The entry of q that entry `i` of z is the rate of (a wheel or a manipulator joint).
     pub const fn q_of_z(&self, i: usize) -> usize {
         if i < self.wheels {
@@ -166,7 +176,7 @@ pub struct Dims {
     pub p: usize,
     /// Number of base parameters.
     pub p_base: usize,
-    /// Where the platform and the manipulator sit in q and z.
+    /// Where the platform and the manipulator sit in q, z and u.
     pub layout: Layout,
 }
 
@@ -367,8 +377,11 @@ pub trait RobotModel {
     /// Names of z: the drive-wheel and manipulator joint names.
     fn z_names(&self) -> &[&str];
     /// Names of u: the actuated joints (every drive wheel, then the manipulator joints); the
-    /// same as [`RobotModel::z_names`] unless the platform is over-actuated.
-    fn u_names(&self) -> &[&str];
+    /// same as [`RobotModel::z_names`] (the default) unless the platform is over-actuated, where
+    /// an implementation must list every wheel.
+    fn u_names(&self) -> &[&str] {
+        self.z_names()
+    }
     /// Units of q: `m` for x, y and prismatic joints, `rad` for theta and revolute joints (z is
     /// in the same units per second).
     fn q_units(&self) -> &[&str];

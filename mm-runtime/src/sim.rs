@@ -281,6 +281,17 @@ fn allocate(b_star: &[f64], nz: usize, tau: Vec<f64>) -> Option<Vec<f64>> {
     Some(u.iter().copied().collect())
 }
 
+/// The rates z of a velocity command: the command itself, or, on an over-actuated platform (one
+/// rate per actuated joint), its entries of z.
+fn command_z<'c>(d: &crate::Dims, cmd: &'c [f64]) -> std::borrow::Cow<'c, [f64]> {
+    if d.nu == d.nz || cmd.len() != d.nu {
+        std::borrow::Cow::Borrowed(cmd)
+    } else {
+        let l = d.layout;
+        std::borrow::Cow::Owned((0..d.nz).map(|i| cmd[l.q_of_z(i) - l.pose]).collect())
+    }
+}
+
 /// The plant's rates at (t, x) under the command `cmd`: `qdot = Gbar z` and, for torques,
 /// `Q* zdot = B* (u + B*^+ d) - C* z - D*` (B*^+ = B*^-1, or the minimum-norm allocation on an
 /// over-actuated platform); for a velocity command z is the command.
@@ -298,7 +309,8 @@ fn plant_rhs<M: RobotModel>(
     let (n, nz) = (d.n, d.nz);
     let q = &x[..n];
     model.gbar(q, &mut s.gbar);
-    let z: &[f64] = if velocity { cmd } else { &x[n..n + nz] };
+    let zc = command_z(&d, cmd);
+    let z: &[f64] = if velocity { &zc } else { &x[n..n + nz] };
     for (r, d) in dx.iter_mut().enumerate().take(n) {
         *d = (0..nz).map(|c| s.gbar[r * nz + c] * z[c]).sum();
     }
@@ -648,8 +660,8 @@ pub fn simulate_with<M: RobotModel>(
         n: d.n,
         nz: d.nz,
         scratch: PlantScratch::new(d),
-        // A torque command per actuator, a velocity command per entry of z.
-        force: vec![0.0; if velocity { d.nz } else { d.nu }],
+        // A torque or a velocity command per actuator.
+        force: vec![0.0; d.nu],
     };
     let mut x = q0.to_vec();
     if !velocity {
@@ -812,7 +824,8 @@ fn sampled<M: RobotModel>(
                 .evaluate(t, &Measurement { q, z })
                 .map_err(|e| SimError::Controller(fault_text(plant.model, &e)))?;
             let u = c.values().to_vec();
-            let zl = if lp.velocity { &u[..] } else { z };
+            let zc = command_z(&plant.model.dims(), &u);
+            let zl = if lp.velocity { &zc[..] } else { z };
             log.samples.push(log_sample(&*lp.ctl, plant, t, q, zl, &u)?);
             progress(t);
         }
@@ -839,7 +852,8 @@ fn sampled<M: RobotModel>(
             .map_err(|e| SimError::Controller(fault_text(plant.model, &e)))?;
         let u = cmd.values().to_vec();
         if logged && plant.noise.is_none() {
-            let zl = if lp.velocity { &u[..] } else { z };
+            let zc = command_z(&plant.model.dims(), &u);
+            let zl = if lp.velocity { &zc[..] } else { z };
             log.samples.push(log_sample(&*lp.ctl, plant, t, q, zl, &u)?);
             progress(t);
         }
@@ -890,7 +904,8 @@ fn continuous<M: RobotModel>(
             .evaluate(t, &Measurement { q, z })
             .map_err(|e| SimError::Controller(fault_text(model, &e)))?;
         let u = c.values().to_vec();
-        let zl = if lp.velocity { &u[..] } else { z };
+        let zc = command_z(&model.dims(), &u);
+        let zl = if lp.velocity { &zc[..] } else { z };
         log_sample(&*lp.ctl, lp.plant, t, q, zl, &u)
     };
     let s0 = sample_at(lp, 0.0, &x)?;

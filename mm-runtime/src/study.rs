@@ -300,7 +300,7 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     q0[lay.pose_q()].copy_from_slice(&study.root_pose0);
     if !study.eta0.is_empty() && study.eta0.len() != lay.wheels {
         return Err(SimError::Setup(format!(
-            "the initial wheel rates have {} entries, and the model's platform has {} wheels",
+            "the initial wheel rates have {} entries, and the model's eta has {} wheel rates",
             study.eta0.len(),
             lay.wheels
         )));

@@ -124,6 +124,55 @@ fn the_mecanum_circle_scenario_tracks_with_the_minimum_norm_allocation() {
     animates("target/mecanum-circle/adaptive.csv", "mecanum_animation");
 }
 
+/// The kinematic controller on a mecanum base commands every actuated joint's rate: the fourth
+/// wheel's is `phidot_fl + phidot_fr - phidot_rl` (the X layout), the others are z_d.
+#[test]
+fn a_velocity_command_on_a_mecanum_base_drives_every_wheel() {
+    use crate::support::Mecanum40;
+    use mm_runtime::controller::{
+        Controller, KinematicLayer, KinematicOnly, KinematicOnlyConfig, Limits, Measurement,
+    };
+    use mm_runtime::kinematic::LltGains;
+    use mm_runtime::trajectory::{Circle, ConstantArm};
+    use mm_runtime::RobotModel;
+    type K<'a> = KinematicOnly<'a, Mecanum40, Circle, ConstantArm<[f64; 3]>, Vec<f64>>;
+    let d = Mecanum40.dims();
+    let (circle, arm) = (
+        Circle {
+            radius: 2.0,
+            rate: 0.25,
+        },
+        ConstantArm([1.0, 0.3, 1.0]),
+    );
+    let cfg = KinematicOnlyConfig {
+        layer: KinematicLayer::new(LltGains::default(), &Mecanum40.platform()).unwrap(),
+        lambda: &[2.0; 3],
+        limits: Limits::none(),
+    };
+    let mut ctl = K::new(
+        &Mecanum40,
+        &circle,
+        &arm,
+        cfg,
+        vec![0.0; K::workspace_len(d)],
+    )
+    .unwrap();
+    let q = [0.1, -1.9, 0.2, 0.0, 0.5, -0.3, 0.2, 0.9, 0.2, 1.1];
+    let v = ctl
+        .update(0.0, &Measurement { q: &q, z: &[] })
+        .unwrap()
+        .values()
+        .to_vec();
+    assert_eq!(v.len(), 7);
+    let zd = ctl.report().z_d.to_vec();
+    assert_eq!(zd.len(), 6);
+    assert!(v[..3].iter().any(|x| x.abs() > 0.1), "{v:?}");
+    for (a, b) in v[..3].iter().chain(&v[4..]).zip(&zd) {
+        assert!((a - b).abs() < 1e-12, "{v:?} vs {zd:?}");
+    }
+    assert!((v[3] - (v[0] + v[1] - v[2])).abs() < 1e-12, "{v:?}");
+}
+
 #[test]
 fn a_parked_base_tracks_the_arm_with_the_same_controllers() {
     let _ = std::fs::remove_dir_all(root().join("target/parked-arm"));

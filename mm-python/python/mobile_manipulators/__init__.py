@@ -195,7 +195,7 @@ class Model:
         params: Optional[str] = None,
     ) -> Dict[str, np.ndarray]:
         """The product forms of one adaptive control step, without forming Y_k:
-        ``Y_a = Y_k a`` (NZ), ``Y_t_e = Y_k^T e_z`` (P) and ``B_star`` (NZ x NZ). ``e_z``
+        ``Y_a = Y_k a`` (NZ), ``Y_t_e = Y_k^T e_z`` (P) and ``B_star`` (NZ x NU). ``e_z``
         defaults to z - zd; ``a`` (in ``params``) to the description's values, and may be one
         vector for every state or one per state."""
         return self._m.control_terms(
@@ -226,7 +226,7 @@ def load(
 
     ``drive_wheels`` names the wheel joints instead of the detected or described ones: the two
     drive wheels of a (2,0) platform (right wheel first), or the three or four wheels of a (3,0)
-    one in z order (the kind itself is set in the JSON description); ``params`` (``"standard"`` or ``"base"``) is the default parameter set.
+    one in q order, the three of eta first (the kind itself is set in the JSON description); ``params`` (``"standard"`` or ``"base"``) is the default parameter set.
     Raises ``ValueError`` with the description's one-line error."""
     wheels = None
     if drive_wheels is not None:

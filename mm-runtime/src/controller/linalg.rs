@@ -1,6 +1,7 @@
 //! Small dense linear algebra without allocation.
 
-/// Largest pivot ratio of B* accepted before it counts as ill-conditioned.
+/// Largest pivot ratio of B* accepted before it counts as ill-conditioned (on an over-actuated
+/// platform, the square root of the pivot ratio of B* B*^T).
 pub const MAX_B_STAR_CONDITION: f64 = 1e12;
 
 /// Solves `A x = b` in place by LU with partial pivoting (A row-major n x n, overwritten).
@@ -83,7 +84,9 @@ pub(crate) fn solve_b_star(
                 lu[r * nz + c] = s;
             }
         }
-        let ratio = lu_solve(lu, nz, tau);
+        // The pivots of B* B*^T scale as the squares of B*'s: their ratio's square root is
+        // comparable with the square case's.
+        let ratio = libm::sqrt(lu_solve(lu, nz, tau));
         for (j, uj) in u.iter_mut().enumerate().take(nu) {
             let mut s = 0.0;
             for r in 0..nz {

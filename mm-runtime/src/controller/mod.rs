@@ -51,7 +51,8 @@ pub use velocity::{KinematicOnly, KinematicOnlyConfig};
 
 use crate::ParamSet;
 
-/// The largest z (drive wheels and manipulator joints) a [`Command`] holds.
+/// The largest command (one entry per actuated joint: the wheels and the manipulator joints) a
+/// [`Command`] holds.
 pub const MAX_Z: usize = 64;
 
 /// What a controller measures at one instant.
@@ -68,13 +69,15 @@ pub struct Measurement<'a> {
 /// What a command drives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CommandKind {
-    /// Torques (N m) and forces (N) on z.
+    /// Torques (N m) and forces (N) of the actuated joints (u, [`crate::Dims::nu`] entries).
     Torque,
-    /// Velocities z_cmd (rad/s, m/s) for wheels and joints that take velocity commands.
+    /// Velocities (rad/s, m/s) for wheels and joints that take velocity commands: z_cmd, or
+    /// on an over-actuated platform the rate of every actuated joint, `B*^T z_cmd`.
     Velocity,
 }
 
-/// One command: NZ values of the kind the controller produces, with the entries the
+/// One command: one value per actuated joint ([`crate::Dims::nu`], which is NZ unless the
+/// platform is over-actuated) of the kind the controller produces, with the entries the
 /// saturation clipped.
 #[derive(Clone, Copy, Debug)]
 pub struct Command {
@@ -101,7 +104,8 @@ impl Command {
         self.kind
     }
 
-    /// The command: u (torques) or z_cmd (velocities), one per entry of z.
+    /// The command: u (torques) or the joint rates (velocities), one per actuated joint in
+    /// [`crate::RobotModel::u_names`] order.
     pub fn values(&self) -> &[f64] {
         &self.values[..self.len]
     }
@@ -300,11 +304,18 @@ pub(crate) fn check_setup<A: crate::trajectory::ArmTrajectory>(
             need: MAX_Z,
         });
     }
-    if d.layout.nz() != d.nz || d.layout.n() != d.n || d.layout.nu() != d.nu {
+    if d.layout.nz() != d.nz || d.layout.n() != d.n {
         return Err(Fault::Dimension {
-            what: "z and u (the layout's wheels and arm joints)",
+            what: "z (the layout's wheels and arm joints)",
             got: d.nz,
             need: d.layout.nz(),
+        });
+    }
+    if d.layout.nu() != d.nu || d.nu < d.nz {
+        return Err(Fault::Dimension {
+            what: "u (the layout's driven wheels and arm joints)",
+            got: d.nu,
+            need: d.layout.nu(),
         });
     }
     check_len("the arm trajectory", arm_len, d.layout.arm)?;

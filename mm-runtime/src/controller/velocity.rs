@@ -1,7 +1,8 @@
 //! The kinematic controller alone: Lee-Lee-Teng's eta_r for the drive wheels and
 //! `qdot_ref = qdot_rd - Lambda e` for the joints, returned as a velocity command z_cmd for
 //! robots whose wheels and joints take velocity commands (the paper's baseline c, where the
-//! platform follows eta_r exactly).
+//! platform follows eta_r exactly). On an over-actuated platform the command holds the rate of
+//! every actuated joint, `B*^T z_cmd` (the fourth wheel of a mecanum base included).
 
 use super::computed_torque::{advance_time, restore_time};
 use super::layer::{KinematicLayer, PlatformRef, RefParts};
@@ -39,6 +40,18 @@ pub struct KinematicOnly<'a, M, T, A, S> {
     plat: PlatformRef,
 }
 
+/// Clips each entry to its velocity limit; returns the mask of the clipped entries.
+fn clip(values: &mut [f64], limits: &[f64]) -> u64 {
+    let mut mask = 0u64;
+    for (i, (v, &lim)) in values.iter_mut().zip(limits).enumerate() {
+        if libm::fabs(*v) > lim {
+            *v = v.clamp(-lim, lim);
+            mask |= 1 << i;
+        }
+    }
+    mask
+}
+
 fn parts(ws: &mut [f64], d: Dims) -> RefParts<'_> {
     RefParts::carve(&mut Carver::new(ws), d)
 }
@@ -49,7 +62,7 @@ where
 {
     /// Length of the workspace for a model's dimensions.
     pub const fn workspace_len(d: Dims) -> usize {
-        RefParts::len(d)
+        RefParts::len(d) + if d.nu > d.nz { d.nz * d.nu + d.nz } else { 0 }
     }
 
     /// A controller on `model` following `platform` and `arm`, its scratch in `workspace` (at
@@ -72,7 +85,7 @@ where
             dims: d,
             ws: workspace,
             t_last: None,
-            cmd: Command::new(CommandKind::Velocity, d.nz),
+            cmd: Command::new(CommandKind::Velocity, d.nu),
             plat: PlatformRef::default(),
         })
     }
@@ -98,7 +111,8 @@ where
     fn evaluate(&mut self, t: f64, meas: &Measurement<'_>) -> Result<&Command, Fault> {
         let d = self.dims;
         check_measurement(d, t, meas, &self.cfg.limits, false)?;
-        let mut w = parts(self.ws.as_mut(), d);
+        let (refs, rest) = self.ws.as_mut().split_at_mut(RefParts::len(d));
+        let mut w = parts(refs, d);
         self.plat = self.cfg.layer.reference(
             self.model,
             self.platform,
@@ -109,19 +123,25 @@ where
             None,
             &mut w,
         )?;
-        self.cmd.values_mut().copy_from_slice(w.zd);
-        let mut mask = 0u64;
-        for (i, (v, &lim)) in self
-            .cmd
-            .values_mut()
-            .iter_mut()
-            .zip(self.cfg.limits.velocity)
-            .enumerate()
-        {
-            if libm::fabs(*v) > lim {
-                *v = v.clamp(-lim, lim);
-                mask |= 1 << i;
+        let mut mask;
+        if d.nu > d.nz {
+            let (b_star, z_cmd) = rest.split_at_mut(d.nz * d.nu);
+            let z_cmd = &mut z_cmd[..d.nz];
+            z_cmd.copy_from_slice(w.zd);
+            let clipped = clip(z_cmd, self.cfg.limits.velocity);
+            // The rate of every actuated joint: (B*^T z_cmd)_j; the clipped entries of z move
+            // to their joints' entries of u.
+            self.model.b_star(meas.q, b_star);
+            for (j, c) in self.cmd.values_mut().iter_mut().enumerate() {
+                *c = (0..d.nz).map(|r| b_star[r * d.nu + j] * z_cmd[r]).sum();
             }
+            mask = 0;
+            for i in (0..d.nz).filter(|i| clipped & (1 << i) != 0) {
+                mask |= 1 << (d.layout.q_of_z(i) - d.layout.pose);
+            }
+        } else {
+            self.cmd.values_mut().copy_from_slice(w.zd);
+            mask = clip(self.cmd.values_mut(), self.cfg.limits.velocity);
         }
         self.cmd.set_saturated(mask);
         Ok(&self.cmd)
