@@ -569,7 +569,7 @@ fn equations<M: RobotModel + ?Sized>(
     let (fc, edge) = derive(data, cutoff, &zq);
     // One equation per entry of z whose joint's torque is given (B* may couple others in).
     let joints: Vec<usize> = (0..d.nz)
-        .filter(|&i| data.given[3][d.layout.q_of_z(i) - d.layout.pose])
+        .filter(|&i| data.given[3][d.layout.u_of_z(i)])
         .collect();
     let m = data.t.len();
     if m <= 2 * edge {

@@ -109,6 +109,15 @@ pub struct Inspection {
     pub dag_nodes: usize,
 }
 
+/// `c_1 eta_1 + c_2 eta_2 + ...`: a combination of the wheel rates eta.
+fn eta_combination(c: &[f64]) -> String {
+    c.iter()
+        .enumerate()
+        .map(|(i, v)| format!("{v} eta_{}", i + 1))
+        .collect::<Vec<_>>()
+        .join(" + ")
+}
+
 /// Builds the inspection report of a model.
 pub fn inspect(model: &Model) -> Inspection {
     let m = &model.mechanism;
@@ -232,14 +241,7 @@ impl Inspection {
                 );
             }
         }
-        let row = |r: usize| {
-            self.platform_velocity_map[r]
-                .iter()
-                .enumerate()
-                .map(|(i, v)| format!("{v} eta_{}", i + 1))
-                .collect::<Vec<_>>()
-                .join(" + ")
-        };
+        let row = |r: usize| eta_combination(&self.platform_velocity_map[r]);
         let _ = writeln!(
             s,
             "platform velocity per wheel rate: v_x = {}, v_y = {}, omega = {}",
@@ -252,15 +254,10 @@ impl Inspection {
             .iter()
             .zip(&self.dependent_wheel_rates)
         {
-            let combo: Vec<String> = rates
-                .iter()
-                .enumerate()
-                .map(|(i, v)| format!("{v} eta_{}", i + 1))
-                .collect();
             let _ = writeln!(
                 s,
                 "over-actuated: the rate of {name} is {}; its torque is in u, and the controllers allocate the wheel torques by minimum norm",
-                combo.join(" + ")
+                eta_combination(rates)
             );
         }
     }

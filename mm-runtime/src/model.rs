@@ -128,6 +128,11 @@ impl Layout {
         }
     }
 
+    /// The entry of u that drives the joint of entry `i` of z.
+    pub const fn u_of_z(&self, i: usize) -> usize {
+        self.q_of_z(i) - self.pose
+    }
+
     /// The entry of z that holds the rate of actuator `j` of u, `None` for a wheel whose rate
     /// follows from eta (on an over-actuated platform).
     pub const fn z_of_u(&self, j: usize) -> Option<usize> {

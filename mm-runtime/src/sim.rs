@@ -281,14 +281,13 @@ fn allocate(b_star: &[f64], nz: usize, tau: Vec<f64>) -> Option<Vec<f64>> {
     Some(u.iter().copied().collect())
 }
 
-/// The rates z of a velocity command: the command itself, or, on an over-actuated platform (one
-/// rate per actuated joint), its entries of z.
+/// The rates z of a velocity command: the command itself (one rate per entry of z), or, for a
+/// command of one rate per actuated joint on an over-actuated platform, its entries of z.
 fn command_z<'c>(d: &crate::Dims, cmd: &'c [f64]) -> std::borrow::Cow<'c, [f64]> {
     if d.nu == d.nz || cmd.len() != d.nu {
         std::borrow::Cow::Borrowed(cmd)
     } else {
-        let l = d.layout;
-        std::borrow::Cow::Owned((0..d.nz).map(|i| cmd[l.q_of_z(i) - l.pose]).collect())
+        std::borrow::Cow::Owned((0..d.nz).map(|i| cmd[d.layout.u_of_z(i)]).collect())
     }
 }
 

@@ -28,22 +28,7 @@ fn column(csv: &str, name: &str) -> Vec<f64> {
 
 /// `mm animate` draws a run of the scenario's output: a GIF of 5 frames.
 fn animates(run_csv: &str, name: &str) {
-    let gif = crate::support::scratch(name).join("run.gif");
-    let res = mm(&[
-        "animate",
-        run_csv,
-        "-o",
-        gif.to_str().unwrap(),
-        "--seconds",
-        "1",
-        "--fps",
-        "5",
-        "--size",
-        "200",
-    ]);
-    succeeded(&res);
-    assert!(String::from_utf8_lossy(&res.stdout).contains("(5 frames)"));
-    assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
+    crate::support::animate_gif(run_csv, &crate::support::scratch(name).join("run.gif"));
 }
 
 /// Runs a circle scenario, checks that every run converges, and returns its summary rows in the

@@ -212,32 +212,8 @@ fn animate_writes_a_gif_of_a_run_and_refuses_bad_input() {
         .ends_with("rtr_2_0.urdf"));
     let csv = dir.join("anim/adaptive.csv");
     let gif = dir.join("anim.gif");
-    let mm = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_mm"))
-            .args(args)
-            .output()
-            .unwrap()
-    };
-    let out = mm(&[
-        "animate",
-        csv.to_str().unwrap(),
-        "-o",
-        gif.to_str().unwrap(),
-        "--seconds",
-        "1",
-        "--fps",
-        "5",
-        "--size",
-        "200",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("(5 frames)"));
-    let bytes = std::fs::read(&gif).unwrap();
-    assert_eq!(&bytes[..6], b"GIF89a");
+    let mm = crate::support::mm;
+    let bytes = crate::support::animate_gif(csv.to_str().unwrap(), &gif);
     assert_eq!(u16::from_le_bytes([bytes[6], bytes[7]]), 200);
     // A log without the coordinates' columns, and a bad option.
     let bad = dir.join("bad.csv");

@@ -31,6 +31,32 @@ pub fn mm(args: &[&str]) -> Output {
         .expect("the mm binary runs")
 }
 
+/// `mm animate` of a run's CSV log into `gif` (1 s at 5 frames per second, 200 pixels wide):
+/// asserts that it succeeds with 5 frames and writes a GIF, and returns the file's bytes.
+pub fn animate_gif(run_csv: &str, gif: &Path) -> Vec<u8> {
+    let out = mm(&[
+        "animate",
+        run_csv,
+        "-o",
+        gif.to_str().expect("a UTF-8 path"),
+        "--seconds",
+        "1",
+        "--fps",
+        "5",
+        "--size",
+        "200",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("(5 frames)"));
+    let bytes = std::fs::read(gif).expect("the GIF was written");
+    assert_eq!(&bytes[..6], b"GIF89a");
+    bytes
+}
+
 /// An empty scratch directory for one test, under cargo's temporary directory for tests.
 pub fn scratch(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);

@@ -137,7 +137,7 @@ where
             }
             mask = 0;
             for i in (0..d.nz).filter(|i| clipped & (1 << i) != 0) {
-                mask |= 1 << (d.layout.q_of_z(i) - d.layout.pose);
+                mask |= 1 << d.layout.u_of_z(i);
             }
         } else {
             self.cmd.values_mut().copy_from_slice(w.zd);
