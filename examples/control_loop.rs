@@ -22,6 +22,7 @@
 
 use mm_runtime::controller::{
     Adaptive, AdaptiveConfig, Controller, KinematicLayer, Limits, Measurement, RobustOptions,
+    SampledStep,
 };
 use mm_runtime::plot::{log_histogram, Figure, Panel, Series};
 use mm_runtime::sim::{Plant, PlantStepper};
@@ -274,6 +275,7 @@ fn controller_process(seconds: f64, out: PathBuf) -> Result<String, String> {
         robust: RobustOptions::default(),
         limits: Limits::of_model(&Rtr20),
         adapt: true,
+        step: SampledStep::Normalized,
     };
     type Ctl<'a> =
         Adaptive<'a, Rtr20, Circle, mm_runtime::trajectory::ConstantArm<[f64; 3]>, Vec<f64>>;

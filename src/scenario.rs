@@ -280,12 +280,22 @@ pub struct DynamicSpec {
     pub lambda: f64,
     /// K(0) of the wheels (not needed for a fixed base, which has none).
     pub k0_wheels: Option<f64>,
-    /// K(0) of the arm.
-    pub k0_arm: f64,
+    /// K(0) of the arm (needed unless `k0` or `gains = "model"` gives it).
+    pub k0_arm: Option<f64>,
     /// K(0) per entry of z (wheels first), instead of `k0_wheels` and `k0_arm`.
     pub k0: Option<Vec<f64>>,
-    /// Gamma.
-    pub gamma: f64,
+    /// Gamma (one value for every parameter; needed unless `gains = "model"` gives it).
+    pub gamma: Option<f64>,
+    /// `"model"`: K(0), the bound on K (sampled timing) and Gamma from the model
+    /// ([`mm_runtime::gains`]), each unless given here; `"given"` (the default): as written.
+    #[serde(default)]
+    pub gains: Option<String>,
+    /// The gain rule's bandwidth omega, rad/s (default 100).
+    pub bandwidth: Option<f64>,
+    /// The gain rule's adaptation rate omega_a, 1/s (default 1).
+    pub adaptation_rate: Option<f64>,
+    /// The bound on K per entry of z (`K_i <= k_max[i]`), instead of the gain rule's.
+    pub k_max: Option<Vec<f64>>,
     /// "standard" or "base".
     #[serde(default = "base")]
     pub params: String,
@@ -401,9 +411,47 @@ pub struct Prepared {
     pub sweep: Option<crate::sweep::SweepSpec>,
     /// The `[measured]` table, if any.
     pub measured: Option<MeasuredSpec>,
+    /// The gain rule, when `gains = "model"` (applied by [`Prepared::study_for`]).
+    pub gain_rule: Option<GainRuleUse>,
+}
+
+/// What the gain rule of a scenario gives: the rule's settings, and which gains the scenario
+/// leaves to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GainRuleUse {
+    /// The rule's settings.
+    pub rule: mm_runtime::gains::GainRule,
+    /// K(0) from the rule (the scenario gives neither `k0` nor `k0_arm`).
+    pub k0: bool,
+    /// Gamma from the rule (the scenario gives no `gamma`).
+    pub gamma: bool,
+    /// The bound on K from the rule (the scenario gives no `k_max`; sampled timing only).
+    pub k_max: bool,
 }
 
 impl Prepared {
+    /// The study's settings on `model`: as written, with the gain rule's K(0), bound on K and
+    /// Gamma where the scenario leaves them to it (`gains = "model"`).
+    pub fn study_for<M: mm_runtime::RobotModel>(&self, model: &M) -> Result<CircleStudy, String> {
+        let mut study = self.study.clone();
+        let Some(g) = &self.gain_rule else {
+            return Ok(study);
+        };
+        let (traj, arm) = (&self.trajectory, &self.arm);
+        let gains = mm_runtime::gains::model_gains(model, traj, arm, &study, &g.rule)
+            .map_err(|e| format!("dynamic.gains = \"model\": {e}"))?;
+        if g.k0 {
+            study.k0 = Some(gains.k0);
+        }
+        if g.gamma {
+            study.gamma_entries = Some(gains.gamma);
+        }
+        if g.k_max {
+            study.robust.gain_bound = gains.k_max;
+        }
+        Ok(study)
+    }
+
     /// Checks the scenario against the robot's platform kind: a mobile platform needs a desired
     /// trajectory, an initial root pose and K(0) of its wheels (for every run that does not set
     /// its own); a fixed base has no platform trajectory.
@@ -429,7 +477,9 @@ impl Prepared {
             ));
         }
         // k0_wheels is positive when given (validated), so 0 means absent.
-        let wheel_gain = |own: Option<f64>| s.k0.is_some() || own.is_some() || s.k0_wheels > 0.0;
+        let from_rule = self.gain_rule.is_some_and(|g| g.k0);
+        let wheel_gain =
+            |own: Option<f64>| from_rule || s.k0.is_some() || own.is_some() || s.k0_wheels > 0.0;
         if let Some(r) = s.runs.iter().find(|r| !wheel_gain(r.k0_wheels)) {
             return Err(format!(
                 "dynamic.k0_wheels: missing; the robot's {k} platform needs K(0) of its wheels (or dynamic.k0 per entry of z, or k0_wheels in run '{}')",
@@ -610,11 +660,49 @@ fn validate(s: &Scenario) -> Result<(), String> {
     if let Some(k) = d.k0_wheels {
         check("dynamic.k0_wheels", k, Positive)?;
     }
-    check("dynamic.k0_arm", d.k0_arm, Positive)?;
+    let from_model = match d.gains.as_deref() {
+        None | Some("given") => false,
+        Some("model") => true,
+        Some(other) => {
+            return Err(format!(
+                "dynamic.gains: unknown gains '{other}' (given, model)"
+            ))
+        }
+    };
+    if let Some(k) = d.k0_arm {
+        check("dynamic.k0_arm", k, Positive)?;
+    } else if d.k0.is_none() && !from_model {
+        return Err(
+            "dynamic.k0_arm: missing (give k0_arm, a list k0 = [..], or gains = \"model\")".into(),
+        );
+    }
     if let Some(k) = &d.k0 {
         check_all("dynamic.k0", k, Positive)?;
     }
-    check("dynamic.gamma", d.gamma, Positive)?;
+    if let Some(k) = &d.k_max {
+        check_all("dynamic.k_max", k, Positive)?;
+    }
+    match d.gamma {
+        Some(g) => check("dynamic.gamma", g, Positive)?,
+        None if !from_model => {
+            return Err("dynamic.gamma: missing (give gamma, or gains = \"model\")".into())
+        }
+        None => {}
+    }
+    for (key, v) in [
+        ("dynamic.bandwidth", d.bandwidth),
+        ("dynamic.adaptation_rate", d.adaptation_rate),
+    ] {
+        match v {
+            Some(v) if !from_model => {
+                return Err(format!(
+                    "{key} = {v}: only the gain rule takes it (set gains = \"model\")"
+                ))
+            }
+            Some(v) => check(key, v, Positive)?,
+            None => {}
+        }
+    }
     check("dynamic.guess_factor", d.guess_factor, NonNegative)?;
     let m = &s.simulation;
     check("simulation.t_end", m.t_end, Positive)?;
@@ -779,10 +867,11 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         lambda: s.dynamic.lambda,
         // A fixed base has no wheel entries; on a mobile one the controllers refuse K(0) = 0.
         k0_wheels: s.dynamic.k0_wheels.unwrap_or(0.0),
-        k0_arm: s.dynamic.k0_arm,
+        k0_arm: s.dynamic.k0_arm.unwrap_or(0.0),
         k0: s.dynamic.k0.clone(),
         eta0: s.initial.eta.clone(),
-        gamma: s.dynamic.gamma,
+        gamma: s.dynamic.gamma.unwrap_or(1.0),
+        gamma_entries: None,
         params,
         guess_factor: s.dynamic.guess_factor,
         a_true: None,
@@ -793,7 +882,10 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
             control_rate,
             log_interval: sim.log_interval,
         },
-        robust: Default::default(),
+        robust: mm_runtime::control::Robust {
+            gain_bound: s.dynamic.k_max.clone(),
+            ..Default::default()
+        },
         limits: sim.limits.unwrap_or(false),
         noise: None,
         disturbance: Vec::new(),
@@ -849,6 +941,20 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
             AnyArm::Table(read_table(&dir.join(&file), &names, position).map_err(here)?)
         }
     };
+    let d = &s.dynamic;
+    let gain_rule = (d.gains.as_deref() == Some("model")).then(|| {
+        let default = mm_runtime::gains::GainRule::default();
+        GainRuleUse {
+            rule: mm_runtime::gains::GainRule {
+                bandwidth: d.bandwidth.unwrap_or(default.bandwidth),
+                adaptation_rate: d.adaptation_rate.unwrap_or(default.adaptation_rate),
+                horizon: default.horizon,
+            },
+            k0: d.k0.is_none() && d.k0_arm.is_none(),
+            gamma: d.gamma.is_none(),
+            k_max: d.k_max.is_none(),
+        }
+    });
     Ok(Prepared {
         robot: dir.join(&s.robot),
         output: s
@@ -860,5 +966,6 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         arm,
         sweep: s.sweep,
         measured: s.measured,
+        gain_rule,
     })
 }

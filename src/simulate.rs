@@ -55,8 +55,11 @@ fn run_on<M: RobotModel>(
     control: &RunControl,
     progress: &mut dyn FnMut(usize, f64),
 ) -> Result<(StudySummary, Vec<RunLog>), String> {
-    let (traj, arm, study, out) = (&prep.trajectory, &prep.arm, &prep.study, &prep.output);
+    let (traj, arm, out) = (&prep.trajectory, &prep.arm, &prep.output);
     prep.check_platform(model.platform().kind)
+        .map_err(|e| format!("{origin}: {e}"))?;
+    let study = &prep
+        .study_for(model)
         .map_err(|e| format!("{origin}: {e}"))?;
     let (summary, logs) = run_study_with(model, traj, arm, study, out, control, progress)
         .map_err(|e| format!("{origin}: {e}"))?;

@@ -20,6 +20,7 @@ use std::time::Instant;
 use criterion::{criterion_group, criterion_main, Criterion};
 use mm_runtime::controller::{
     Adaptive, AdaptiveConfig, Controller, KinematicLayer, Limits, Measurement, RobustOptions,
+    SampledStep,
 };
 use mm_runtime::trajectory::{Circle, ConstantArm, PlatformTrajectory};
 use mm_runtime::{ParamSet, RobotModel};
@@ -107,6 +108,7 @@ fn controller<'a, M: RobotModel>(
         robust: RobustOptions::default(),
         limits: Limits::of_model(model),
         adapt: true,
+        step: SampledStep::Normalized,
     };
     let len = Adaptive::<M, Circle, ConstantArm<Vec<f64>>, Vec<f64>>::workspace_len(
         model.dims(),

@@ -28,7 +28,8 @@
 pub use mm_runtime::{Dims, ParamSet, RobotModel};
 
 use mm_runtime::controller::{
-    Adaptive, AdaptiveConfig, Controller, Fault, KinematicLayer, Limits, Measurement, RobustOptions,
+    Adaptive, AdaptiveConfig, Controller, Fault, KinematicLayer, Limits, Measurement,
+    RobustOptions, SampledStep,
 };
 use mm_runtime::kinematic::LltGains;
 use mm_runtime::nalgebra::SMatrix;
@@ -221,6 +222,7 @@ pub fn rtr_2_0_adaptive(
         robust: RobustOptions::default(),
         limits: Limits::of_model(&Rtr20),
         adapt: true,
+        step: SampledStep::Normalized,
     };
     let mut ctl: Rtr20Adaptive<'_> =
         Adaptive::new(&Rtr20, &circle, &arm, cfg, [0.0; RTR_2_0_WORKSPACE])?;

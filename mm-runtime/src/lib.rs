@@ -27,6 +27,8 @@ pub mod error;
 #[cfg(feature = "std")]
 pub mod figures;
 #[cfg(feature = "std")]
+pub mod gains;
+#[cfg(feature = "std")]
 pub mod integrate;
 #[cfg(feature = "std")]
 pub mod noise;

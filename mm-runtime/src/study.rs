@@ -42,6 +42,9 @@ pub struct CircleStudy {
     pub eta0: Vec<f64>,
     /// Gamma (one value for every parameter).
     pub gamma: f64,
+    /// Gamma per parameter of `params`, instead of `gamma` (for example from
+    /// [`crate::gains::model_gains`]).
+    pub gamma_entries: Option<Vec<f64>>,
     /// The parameter set of the adaptive law.
     pub params: ParamSet,
     /// The controller's initial estimate is `guess_factor` times the true parameter vector
@@ -162,6 +165,7 @@ impl CircleStudy {
             eta0: vec![5.5, 4.5],
             // Gamma = 1: with 0.2 the errors still swing by 1e-3 after 300 s.
             gamma: 1.0,
+            gamma_entries: None,
             params: ParamSet::Base,
             guess_factor: 0.6,
             a_true: None,
@@ -218,6 +222,45 @@ pub fn run_algorithm<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     )
 }
 
+/// The study's initial state q(0), z(0) on `model`: the root pose, the arm posture and the
+/// wheel rates of the study, the wheel angles 0 and the arm at rest; the lengths are checked.
+pub fn initial_state<M: RobotModel>(
+    model: &M,
+    study: &CircleStudy,
+) -> Result<(Vec<f64>, Vec<f64>), SimError> {
+    let d = model.dims();
+    let mut q0 = vec![0.0; d.n];
+    let lay = d.layout;
+    if study.root_pose0.len() != lay.pose {
+        return Err(SimError::Setup(format!(
+            "the initial root pose has {} entries, the model's platform pose {}",
+            study.root_pose0.len(),
+            lay.pose
+        )));
+    }
+    q0[lay.pose_q()].copy_from_slice(&study.root_pose0);
+    if !study.eta0.is_empty() && study.eta0.len() != lay.wheels {
+        return Err(SimError::Setup(format!(
+            "the initial wheel rates have {} entries, and the model's eta has {} wheel rates",
+            study.eta0.len(),
+            lay.wheels
+        )));
+    }
+    if study.arm0.len() != lay.arm {
+        return Err(SimError::Setup(format!(
+            "the initial arm posture has {} joints, the model {}",
+            study.arm0.len(),
+            lay.arm
+        )));
+    }
+    q0[lay.arm_q()].copy_from_slice(&study.arm0);
+    let mut z0 = vec![0.0; d.nz];
+    if !study.eta0.is_empty() {
+        z0[lay.wheels_z()].copy_from_slice(&study.eta0);
+    }
+    Ok((q0, z0))
+}
+
 /// Runs one run of a study, reporting the simulated time to `progress`.
 pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     model: &M,
@@ -247,10 +290,20 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         }
         _ => d.layout.per_z(kw, ka).collect(),
     };
+    let gamma = match &study.gamma_entries {
+        Some(g) if g.len() != p => {
+            return Err(SimError::Setup(format!(
+                "Gamma has {} entries, the parameter set {p}",
+                g.len()
+            )))
+        }
+        Some(g) => g.clone(),
+        None => vec![study.gamma; p],
+    };
     let gains = DynamicGains {
         lambda: vec![study.lambda; d.layout.arm],
         k0,
-        gamma: vec![study.gamma; p],
+        gamma,
         params: study.params,
     };
     let mut plant = match &study.a_true {
@@ -288,35 +341,7 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
             .map(|a| a * study.guess_factor)
             .collect(),
     };
-    let mut q0 = vec![0.0; d.n];
-    let lay = d.layout;
-    if study.root_pose0.len() != lay.pose {
-        return Err(SimError::Setup(format!(
-            "the initial root pose has {} entries, the model's platform pose {}",
-            study.root_pose0.len(),
-            lay.pose
-        )));
-    }
-    q0[lay.pose_q()].copy_from_slice(&study.root_pose0);
-    if !study.eta0.is_empty() && study.eta0.len() != lay.wheels {
-        return Err(SimError::Setup(format!(
-            "the initial wheel rates have {} entries, and the model's eta has {} wheel rates",
-            study.eta0.len(),
-            lay.wheels
-        )));
-    }
-    if study.arm0.len() != lay.arm {
-        return Err(SimError::Setup(format!(
-            "the initial arm posture has {} joints, the model {}",
-            study.arm0.len(),
-            lay.arm
-        )));
-    }
-    q0[lay.arm_q()].copy_from_slice(&study.arm0);
-    let mut z0 = vec![0.0; d.nz];
-    if !study.eta0.is_empty() {
-        z0[lay.wheels_z()].copy_from_slice(&study.eta0);
-    }
+    let (q0, z0) = initial_state(model, study)?;
     let limits = if study.limits {
         Limits::of_model(model)
     } else {

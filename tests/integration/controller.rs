@@ -674,6 +674,7 @@ impl Controller for ArmPd {
             a_hat_dot: &[],
             gamma: &[],
             params: ParamSet::Standard,
+            norm: &[],
         }
     }
     fn state(&self) -> mm_runtime::controller::ControllerState<'_> {
@@ -827,7 +828,9 @@ fn a_resumed_run_equals_the_uninterrupted_one_exactly() {
 /// Settings that would make an update panic are refused when the controller is built.
 #[test]
 fn bad_settings_are_refused_at_construction() {
-    use mm_runtime::controller::{Adaptive, AdaptiveConfig, KinematicLayer, RobustOptions};
+    use mm_runtime::controller::{
+        Adaptive, AdaptiveConfig, KinematicLayer, RobustOptions, SampledStep,
+    };
     use mm_runtime::trajectory::SineArm;
     let d = Rtr20.dims();
     let (lambda, k0, gamma) = ([2.0; 3], [5.0; 5], vec![1.0; d.p_base]);
@@ -845,6 +848,7 @@ fn bad_settings_are_refused_at_construction() {
             robust,
             limits: Limits::none(),
             adapt: true,
+            step: SampledStep::Normalized,
         };
         let len = Adaptive::<Rtr20, Circle, SineArm<Vec<f64>>, Vec<f64>>::workspace_len(
             d,

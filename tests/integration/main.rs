@@ -19,5 +19,6 @@ mod pinocchio_reference;
 mod platforms;
 mod readme_results;
 mod robust_adaptation;
+mod sampled_adaptation;
 mod simulate_cli;
 mod sweep_cli;

@@ -3,6 +3,12 @@
 //! `d a_hat/dt = -Gamma^-1 Y_k^T e_z`, with the opt-in robust modifications, torque saturation
 //! and anti-windup. With adaptation off it is Slotine-Li with known parameters (constant K,
 //! a_hat fixed at the value given).
+//!
+//! Sampled at a period h, the estimate takes the normalized gradient step
+//! `a_hat_j += h / (1 + h s_j) d a_hat_j/dt` ([`SampledStep::Normalized`], the default), with s
+//! from the regressor's columns weighted by K and Gamma; it becomes Theorem 1's law as h -> 0;
+//! [`SampledStep::Explicit`] is forward Euler of the held rates, which diverges once
+//! `h y^2 / Gamma > K`. docs/controller.md derives both.
 
 use super::layer::{KinematicLayer, PlatformRef, RefParts};
 use super::limits::{AntiWindup, Limits};
@@ -32,6 +38,26 @@ pub struct RobustOptions<'a> {
     pub gain_bound: Option<&'a [f64]>,
 }
 
+/// How a sampled controller integrates the estimate over the period h since its last update.
+/// K takes the forward Euler step `K += h dK/dt` in both; under continuous timing the simulator
+/// integrates the rates themselves and both are Theorem 1's law.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SampledStep {
+    /// The normalized gradient step `a_hat_j += h / (1 + h s_j) d a_hat_j/dt` with
+    /// `s_j = sqrt(c_j) sum_l sqrt(c_l)` and `c_j = sum_i Y_ij^2 / (K_i Gamma_j)` (the squared
+    /// norm of column j of `K^-1/2 Y_k Gamma^-1/2`) at the last update. It is the explicit step
+    /// with the effective gains `Gamma_j (1 + h s_j)`, for which
+    /// `h ||K^-1/2 Y_k Gamma_eff^-1/2||_F^2 < 1`: the condition `h y^2 / Gamma < K` of one
+    /// coordinate, met for every Gamma and h (docs/controller.md). A parameter whose column is
+    /// small keeps its rate. The controller's name is `adaptive`.
+    #[default]
+    Normalized,
+    /// Forward Euler of the held rates, `a_hat += h d a_hat/dt`: on one coordinate with
+    /// regressor entry y it is unstable once `h y^2 / Gamma > K` (docs/controller.md). The
+    /// controller's name is `adaptive_explicit`.
+    Explicit,
+}
+
 /// Settings of an [`Adaptive`] controller.
 #[derive(Clone, Copy, Debug)]
 pub struct AdaptiveConfig<'a> {
@@ -53,6 +79,8 @@ pub struct AdaptiveConfig<'a> {
     pub limits: Limits<'a>,
     /// Whether K and a_hat adapt; `false` is Slotine-Li with known parameters.
     pub adapt: bool,
+    /// The sampled step of the estimate.
+    pub step: SampledStep,
 }
 
 /// The adaptive controller of Theorem 1 (see the module docs of [`crate::controller`]).
@@ -80,6 +108,10 @@ struct Parts<'w> {
     b_star: &'w mut [f64],
     lu: &'w mut [f64],
     tau: &'w mut [f64],
+    /// Y_k of the last evaluation (NZ x P, row-major; the normalized step only).
+    y: &'w mut [f64],
+    /// The normalization s of the last evaluation (P; zeros for the explicit step).
+    norm: &'w mut [f64],
 }
 
 fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
@@ -95,6 +127,27 @@ fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
         b_star: c.take(nz * d.nu),
         lu: c.take(nz * nz),
         tau: c.take(nz),
+        y: c.take(nz * p),
+        norm: c.take(p),
+    }
+}
+
+/// The normalization `s_j = sqrt(c_j) sum_l sqrt(c_l)`, `c_j = sum_i Y_ij^2 / (K_i Gamma_j)`,
+/// into `norm` (P) for Y (NZ x P, row-major). With it `sum_j c_j / (1 + h s_j) < 1 / h` for every
+/// h > 0: each term is below `sqrt(c_j) / (h sum_l sqrt(c_l))`.
+fn normalization(y: &[f64], k: &[f64], gamma: &[f64], norm: &mut [f64]) {
+    let p = gamma.len();
+    for (j, s) in norm.iter_mut().enumerate() {
+        let c: f64 = k
+            .iter()
+            .enumerate()
+            .map(|(i, ki)| y[i * p + j] * y[i * p + j] / ki)
+            .sum();
+        *s = libm::sqrt(c / gamma[j]);
+    }
+    let total: f64 = norm.iter().sum();
+    for s in norm.iter_mut() {
+        *s *= total;
     }
 }
 
@@ -168,7 +221,7 @@ where
             ParamSet::Standard => d.p,
             ParamSet::Base => d.p_base,
         };
-        2 * d.nz + 3 * p + RefParts::len(d) + d.nz * d.nu + d.nz * d.nz + d.nz
+        2 * d.nz + 3 * p + RefParts::len(d) + d.nz * d.nu + d.nz * d.nz + d.nz + d.nz * p + p
     }
 
     /// A controller on `model` following `platform` and `arm`, its state in `workspace` (at
@@ -196,6 +249,7 @@ where
         w.a_hat.copy_from_slice(cfg.a_hat0);
         w.k_dot.fill(0.0);
         w.a_hat_dot.fill(0.0);
+        w.norm.fill(0.0);
         Ok(Adaptive {
             model,
             platform,
@@ -265,10 +319,10 @@ where
     S: AsRef<[f64]> + AsMut<[f64]>,
 {
     fn name(&self) -> &'static str {
-        if self.cfg.adapt {
-            "adaptive"
-        } else {
-            "slotine_li_known"
+        match (self.cfg.adapt, self.cfg.step) {
+            (false, _) => "slotine_li_known",
+            (true, SampledStep::Normalized) => "adaptive",
+            (true, SampledStep::Explicit) => "adaptive_explicit",
         }
     }
 
@@ -301,8 +355,14 @@ where
         for (k, r) in w.k.iter_mut().zip(w.k_dot.iter()) {
             *k += h * r;
         }
-        for (a, r) in w.a_hat.iter_mut().zip(w.a_hat_dot.iter()) {
-            *a += h * r;
+        // The normalized step h / (1 + h s_j); s is 0 for the explicit step.
+        for ((a, r), s) in w
+            .a_hat
+            .iter_mut()
+            .zip(w.a_hat_dot.iter())
+            .zip(w.norm.iter())
+        {
+            *a += h / (1.0 + h * s) * r;
         }
         if let Some((lo, hi)) = self.cfg.robust.projection {
             for j in 0..w.a_hat.len() {
@@ -353,6 +413,14 @@ where
         check_finite(t, "u", u)?;
         let saturated = self.cfg.limits.saturate(&mut self.cmd);
         Self::rates(&self.cfg, &mut w, saturated);
+        // The normalized step needs Y_k itself (its columns' norms in K and Gamma).
+        w.norm.fill(0.0);
+        if self.cfg.step == SampledStep::Normalized && w.a_hat_dot.iter().any(|r| *r != 0.0) {
+            let (zd, zd_dot, e_z) = (&*w.r.zd, &*w.r.zd_dot, &*w.r.e_z);
+            self.model
+                .y_k(self.cfg.params, zd_dot, zd, e_z, meas.z, meas.q, w.y);
+            normalization(w.y, w.k, self.cfg.gamma, w.norm);
+        }
         Ok(&self.cmd)
     }
 
@@ -378,6 +446,10 @@ where
             a_hat_dot,
             gamma: if self.cfg.adapt { self.cfg.gamma } else { &[] },
             params: self.cfg.params,
+            norm: {
+                let len = Self::workspace_len(d, self.cfg.params);
+                &ws[len - p..len]
+            },
         }
     }
 
@@ -430,6 +502,7 @@ where
             a_hat: r.a_hat,
             k_dot: r.k_dot,
             a_hat_dot: r.a_hat_dot,
+            norm: r.norm,
         }
     }
 
@@ -441,6 +514,15 @@ where
         check_len("the restored d a_hat/dt", s.a_hat_dot.len(), p)?;
         let t = s.t.unwrap_or(0.0);
         check_finite(t, "the restored time", &[t])?;
+        check_len("the restored normalization", s.norm.len(), p)?;
+        if let Some(j) = s.norm.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(Fault::NonFinite {
+                t,
+                what: "the restored normalization (finite and >= 0)",
+                index: j,
+                value: s.norm[j],
+            });
+        }
         for (what, v) in [
             ("the restored K", s.k),
             ("the restored a_hat", s.a_hat),
@@ -454,6 +536,7 @@ where
         w.a_hat.copy_from_slice(s.a_hat);
         w.k_dot.copy_from_slice(s.k_dot);
         w.a_hat_dot.copy_from_slice(s.a_hat_dot);
+        w.norm.copy_from_slice(s.norm);
         self.t_last = s.t;
         Ok(())
     }

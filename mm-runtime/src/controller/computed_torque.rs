@@ -209,6 +209,7 @@ where
             a_hat_dot: &[],
             gamma: &[],
             params: ParamSet::Standard,
+            norm: &[],
         }
     }
 

@@ -37,7 +37,7 @@ pub mod registry;
 #[cfg(feature = "std")]
 mod snapshot;
 
-pub use adaptive::{Adaptive, AdaptiveConfig, RobustOptions};
+pub use adaptive::{Adaptive, AdaptiveConfig, RobustOptions, SampledStep};
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
 pub use fault::Fault;
 pub use layer::{KinematicLayer, MIN_ALPHA, NONHOLONOMIC_TOLERANCE};
@@ -160,6 +160,10 @@ pub struct Report<'a> {
     pub gamma: &'a [f64],
     /// The parameter set of a_hat.
     pub params: ParamSet,
+    /// The normalization s of the sampled step ([`SampledStep::Normalized`]), one per
+    /// parameter: over the next period h, `a_hat_j += h / (1 + h s_j) d a_hat_j/dt` (empty, or
+    /// zeros, for the explicit step and the other controllers).
+    pub norm: &'a [f64],
 }
 
 /// The adaptive state of a controller at one instant: what [`Controller::state`] returns and
@@ -177,6 +181,8 @@ pub struct ControllerState<'a> {
     pub k_dot: &'a [f64],
     /// d a_hat/dt held from the last update.
     pub a_hat_dot: &'a [f64],
+    /// The normalization held from the last update ([`Report::norm`]).
+    pub norm: &'a [f64],
 }
 
 impl ControllerState<'static> {
@@ -188,6 +194,7 @@ impl ControllerState<'static> {
             a_hat: &[],
             k_dot: &[],
             a_hat_dot: &[],
+            norm: &[],
         }
     }
 }

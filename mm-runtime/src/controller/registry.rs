@@ -5,7 +5,7 @@
 
 use super::{
     Adaptive, AdaptiveConfig, ComputedTorque, ComputedTorqueConfig, Controller, Fault,
-    KinematicLayer, KinematicOnly, KinematicOnlyConfig, Limits,
+    KinematicLayer, KinematicOnly, KinematicOnlyConfig, Limits, SampledStep,
 };
 use crate::control::{DynamicGains, Robust};
 use crate::error::UnknownAlgorithm;
@@ -16,8 +16,13 @@ use crate::RobotModel;
 /// A registered controller.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Algorithm {
-    /// The adaptive law of Theorem 1 ([`Adaptive`]).
+    /// The adaptive law of Theorem 1 ([`Adaptive`]); sampled, the normalized gradient step of
+    /// the estimate ([`SampledStep::Normalized`]).
     Adaptive,
+    /// The same law sampled with forward Euler of the held rates ([`SampledStep::Explicit`]),
+    /// for comparison: it diverges once `h y^2 / Gamma > K`. Under continuous timing it is
+    /// [`Algorithm::Adaptive`].
+    AdaptiveExplicit,
     /// Exact linearization: computed torque with the true parameters ([`ComputedTorque`]).
     ExactLinearization,
     /// Theorem 1's law with the true parameters and constant K, without adaptation
@@ -49,18 +54,21 @@ pub struct ControllerSpec<'a> {
 }
 
 impl Algorithm {
-    /// Every algorithm, in the order of the paper's figures (then the extra Slotine-Li variant).
-    pub const ALL: [Algorithm; 4] = [
+    /// Every algorithm, in the order of the paper's figures (then the Slotine-Li and the
+    /// explicit-step variants).
+    pub const ALL: [Algorithm; 5] = [
         Algorithm::Adaptive,
         Algorithm::ExactLinearization,
         Algorithm::Kinematic,
         Algorithm::SlotineLiKnown,
+        Algorithm::AdaptiveExplicit,
     ];
 
     /// The algorithm's name in logs, summaries and scenario files.
     pub fn name(self) -> &'static str {
         match self {
             Algorithm::Adaptive => "adaptive",
+            Algorithm::AdaptiveExplicit => "adaptive_explicit",
             Algorithm::ExactLinearization => "exact_linearization",
             Algorithm::SlotineLiKnown => "slotine_li_known",
             Algorithm::Kinematic => "kinematic",
@@ -71,6 +79,7 @@ impl Algorithm {
     pub fn label(self) -> &'static str {
         match self {
             Algorithm::Adaptive => "a) new adaptive control",
+            Algorithm::AdaptiveExplicit => "a) adaptive, explicit sampled step",
             Algorithm::ExactLinearization => "b) exact linearization",
             Algorithm::Kinematic => "c) Lee, Lee & Teng without the dynamics (e_z = 0)",
             Algorithm::SlotineLiKnown => "Slotine-Li with the true parameters",
@@ -95,6 +104,7 @@ impl Algorithm {
     pub fn table_label(self) -> &'static str {
         match self {
             Algorithm::Adaptive => "a) adaptive (Theorem 1)",
+            Algorithm::AdaptiveExplicit => "a) adaptive, explicit step",
             Algorithm::ExactLinearization => "b) exact linearization",
             Algorithm::Kinematic => "c) Lee-Lee-Teng alone",
             Algorithm::SlotineLiKnown => "Slotine-Li, true parameters",
@@ -127,8 +137,8 @@ impl Algorithm {
         let d = model.dims();
         let g = spec.gains;
         Ok(match self {
-            Algorithm::Adaptive | Algorithm::SlotineLiKnown => {
-                let adapt = self == Algorithm::Adaptive;
+            Algorithm::Adaptive | Algorithm::AdaptiveExplicit | Algorithm::SlotineLiKnown => {
+                let adapt = self != Algorithm::SlotineLiKnown;
                 let cfg = AdaptiveConfig {
                     layer,
                     lambda: &g.lambda,
@@ -139,6 +149,11 @@ impl Algorithm {
                     robust: spec.robust.options(),
                     limits: spec.limits,
                     adapt,
+                    step: if self == Algorithm::AdaptiveExplicit {
+                        SampledStep::Explicit
+                    } else {
+                        SampledStep::Normalized
+                    },
                 };
                 type C<'a, M, T, A> = Adaptive<'a, M, T, A, Vec<f64>>;
                 let ws = vec![0.0; C::<M, T, A>::workspace_len(d, g.params)];

@@ -6,7 +6,7 @@ use super::{Controller, ControllerState, Fault};
 use crate::{ParamSet, RobotModel};
 
 /// The format version written into every snapshot.
-pub const SNAPSHOT_FORMAT: u32 = 1;
+pub const SNAPSHOT_FORMAT: u32 = 2;
 
 /// What restoring a snapshot can refuse.
 #[derive(Debug, thiserror::Error)]
@@ -62,6 +62,10 @@ pub struct Snapshot {
     pub k_dot: Vec<f64>,
     /// d a_hat/dt held from the last update.
     pub a_hat_dot: Vec<f64>,
+    /// The normalization s of the sampled step held from the last update, one per parameter
+    /// (zeros for the explicit step, empty for the other controllers): the next step of a_hat_j
+    /// is `h / (1 + h s_j)` times `a_hat_dot_j`.
+    pub norm: Vec<f64>,
     /// FNV-1a hash of every field above ([`Snapshot::compute_checksum`]): a value changed or
     /// damaged on disk is refused.
     pub checksum: String,
@@ -130,6 +134,7 @@ impl Snapshot {
             a_hat: s.a_hat.to_vec(),
             k_dot: s.k_dot.to_vec(),
             a_hat_dot: s.a_hat_dot.to_vec(),
+            norm: s.norm.to_vec(),
             checksum: String::new(),
         };
         snap.checksum = snap.compute_checksum();
@@ -151,7 +156,13 @@ impl Snapshot {
             h.eat(s.as_bytes());
         }
         h.floats(self.t.as_slice());
-        for v in [&self.k, &self.a_hat, &self.k_dot, &self.a_hat_dot] {
+        for v in [
+            &self.k,
+            &self.a_hat,
+            &self.k_dot,
+            &self.a_hat_dot,
+            &self.norm,
+        ] {
             h.floats(v);
         }
         h.hex()
@@ -222,6 +233,7 @@ impl Snapshot {
             a_hat: &self.a_hat,
             k_dot: &self.k_dot,
             a_hat_dot: &self.a_hat_dot,
+            norm: &self.norm,
         })?;
         Ok(())
     }

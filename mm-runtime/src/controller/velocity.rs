@@ -163,6 +163,7 @@ where
             a_hat_dot: &[],
             gamma: &[],
             params: ParamSet::Standard,
+            norm: &[],
         }
     }
 

@@ -1,0 +1,247 @@
+//! The adaptive law sampled the way a robot runs it: the explicit step's stability boundary on
+//! one coordinate (h y^2 / Gamma = K), the normalized step stable on both sides of it and
+//! wherever the non-adaptive loop is, and the sampled V's increments on rtr_2_0 and TIAGo
+//! within the bound docs/controller.md derives.
+
+use mm_runtime::controller::{
+    Adaptive, AdaptiveConfig, KinematicLayer, Limits, RobustOptions, SampledStep,
+};
+use mm_runtime::integrate::Integrator;
+use mm_runtime::kinematic::LltGains;
+use mm_runtime::sim::{simulate, Plant, SimOptions};
+use mm_runtime::trajectory::{Circle, ConstantArm};
+use mm_runtime::{Dims, Layout, ParamSet, PlatformGeometry, PlatformKind, RobotModel};
+
+/// One coordinate with a known inertia m and one unknown load parameter a whose regressor is
+/// the constant y: `m zdot = u - y a`. The regressor is frozen by construction, so the sampled
+/// loop is the linear map of docs/controller.md exactly (up to Lambda's small in-period motion
+/// of the reference): `Y_k a_hat = m zd_dot + y a_hat`.
+struct OneCoordinate {
+    m: f64,
+    y: f64,
+    a: [f64; 1],
+}
+
+const ONE: [f64; 1] = [1.0];
+
+impl RobotModel for OneCoordinate {
+    fn name(&self) -> &str {
+        "one_coordinate"
+    }
+    fn dims(&self) -> Dims {
+        Dims {
+            n: 1,
+            nz: 1,
+            nu: 1,
+            p: 1,
+            p_base: 1,
+            layout: Layout::of(PlatformKind::Fixed, 1),
+        }
+    }
+    fn q_names(&self) -> &[&str] {
+        &["joint"]
+    }
+    fn z_names(&self) -> &[&str] {
+        &["joint"]
+    }
+    fn q_units(&self) -> &[&str] {
+        &["rad"]
+    }
+    fn param_names(&self, _: ParamSet) -> &[&str] {
+        &["load"]
+    }
+    fn param_values(&self, _: ParamSet) -> &[f64] {
+        &self.a
+    }
+    fn base_map(&self) -> &[f64] {
+        &ONE
+    }
+    fn platform(&self) -> PlatformGeometry {
+        PlatformGeometry {
+            kind: PlatformKind::Fixed,
+            radius: 0.0,
+            track: 0.0,
+            velocity_map: [[0.0; 3]; 3],
+            tracked_point: [0.0; 3],
+        }
+    }
+    fn gbar(&self, _: &[f64], out: &mut [f64]) {
+        out[0] = 1.0;
+    }
+    fn q_star(&self, _: &[f64], _: &[f64], out: &mut [f64]) {
+        out[0] = self.m;
+    }
+    fn c_star(&self, _: &[f64], _: &[f64], _: &[f64], out: &mut [f64]) {
+        out[0] = 0.0;
+    }
+    fn d_star(&self, _: &[f64], a: &[f64], out: &mut [f64]) {
+        out[0] = self.y * a[0];
+    }
+    fn f_star(&self, _: &[f64], _: &[f64], _: &[f64], out: &mut [f64]) {
+        out[0] = 0.0;
+    }
+    fn b_star(&self, _: &[f64], out: &mut [f64]) {
+        out[0] = 1.0;
+    }
+    fn c_k(&self, _: &[f64], _: &[f64], _: &[f64], out: &mut [f64]) {
+        out[0] = 0.0;
+    }
+    /// The column of the unknown parameter (the known inertia is not a parameter here).
+    fn y_k(
+        &self,
+        _: ParamSet,
+        _: &[f64],
+        _: &[f64],
+        _: &[f64],
+        _: &[f64],
+        _: &[f64],
+        out: &mut [f64],
+    ) {
+        out[0] = self.y;
+    }
+    fn control_terms(
+        &self,
+        _: ParamSet,
+        _: &[f64],
+        _: &[f64],
+        _: &[f64],
+        zd_dot: &[f64],
+        e_z: &[f64],
+        a: &[f64],
+        y_a: &mut [f64],
+        y_t_e: &mut [f64],
+        b_star: &mut [f64],
+    ) {
+        y_a[0] = self.m * zd_dot[0] + self.y * a[0];
+        y_t_e[0] = self.y * e_z[0];
+        b_star[0] = 1.0;
+    }
+    fn plant_terms(&self, _: &[f64], _: &[f64], a: &[f64], u: &[f64], zdot: &mut [f64]) {
+        zdot[0] = (u[0] - self.y * a[0]) / self.m;
+    }
+}
+
+/// How a sampled run of the one-coordinate loop ended.
+#[derive(Debug)]
+enum Outcome {
+    /// The largest |e_z| and |a_hat - a| over the last 10 % of the run, relative to their
+    /// largest values over the first 10 %.
+    Ratio(f64),
+    /// The simulator stopped the run as diverged (state above its limit).
+    Diverged(String),
+}
+
+/// Runs the adaptive law on the one-coordinate plant at `rate` Hz for `t_end` s: K held at
+/// `k` (the gain bound), Gamma = `gamma`, from a_hat(0) = 1.5 a.
+fn one_coordinate(step: SampledStep, m: f64, k: f64, gamma: f64, rate: f64, t_end: f64) -> Outcome {
+    let model = OneCoordinate {
+        m,
+        y: 1.0,
+        a: [1.0],
+    };
+    let layer = KinematicLayer::new(LltGains::default(), &model.platform()).unwrap();
+    let arm = ConstantArm([0.0]);
+    let standing = Circle::default();
+    let cfg = AdaptiveConfig {
+        layer,
+        lambda: &[1e-2],
+        k0: &[k],
+        gamma: &[gamma],
+        a_hat0: &[1.5],
+        params: ParamSet::Base,
+        robust: RobustOptions {
+            gain_bound: Some(&[k]),
+            ..Default::default()
+        },
+        limits: Limits::none(),
+        adapt: true,
+        step,
+    };
+    let ws = vec![
+        0.0;
+        Adaptive::<OneCoordinate, Circle, ConstantArm<[f64; 1]>, Vec<f64>>::workspace_len(
+            model.dims(),
+            ParamSet::Base
+        )
+    ];
+    let mut ctl = Adaptive::new(&model, &standing, &arm, cfg, ws).unwrap();
+    let plant = Plant::nominal(&model, ParamSet::Base);
+    let opts = SimOptions {
+        t_end,
+        integrator: Integrator::Rk4 { dt: 1.0 / rate },
+        control_rate: Some(rate),
+        log_interval: 1.0 / rate,
+    };
+    match simulate(&mut ctl, &plant, &[0.0], &[0.0], &opts) {
+        Err(e) => Outcome::Diverged(e.to_string()),
+        Ok(log) => {
+            let n = log.samples.len();
+            let size =
+                |s: &mm_runtime::control::Sample| s.e_z[0].abs().max((s.a_hat[0] - 1.0).abs());
+            let first = log.samples[..n / 10].iter().map(size).fold(0.0, f64::max);
+            let last = log.samples[n - n / 10..]
+                .iter()
+                .map(size)
+                .fold(0.0, f64::max);
+            Outcome::Ratio(last / first)
+        }
+    }
+}
+
+fn diverged(o: &Outcome) -> bool {
+    match o {
+        Outcome::Diverged(e) => e.contains("diverged") || e.contains("state["),
+        Outcome::Ratio(r) => *r > 1e2,
+    }
+}
+
+fn converged(o: &Outcome) -> bool {
+    matches!(o, Outcome::Ratio(r) if *r < 1e-2)
+}
+
+/// The explicit step diverges at 0.9 times the critical Gamma = h y^2 / K and converges at 1.1
+/// times; the normalized step converges at both (here at 1 kHz, m = 1, K = 20, y = 1:
+/// h K / m = 0.02, Gamma_c = 5e-5). With Gamma far below Gamma_c the normalized loop still
+/// contracts, at the rate its linear map predicts: |lambda|^2 = det = 1 - (h K / m) / (1 + x),
+/// x = h y^2 / (K Gamma) (docs/controller.md): the margin shrinks as Gamma -> 0.
+#[test]
+fn the_explicit_step_has_the_boundary_h_y2_over_gamma_equal_k_and_the_normalized_none() {
+    let (m, k, rate, t_end) = (1.0, 20.0, 1000.0, 20.0);
+    let h = 1.0 / rate;
+    let critical = h * 1.0 / k;
+    let run = |step, factor: f64| one_coordinate(step, m, k, factor * critical, rate, t_end);
+    let below = run(SampledStep::Explicit, 0.9);
+    let above = run(SampledStep::Explicit, 1.1);
+    assert!(diverged(&below), "explicit at 0.9 Gamma_c: {below:?}");
+    assert!(converged(&above), "explicit at 1.1 Gamma_c: {above:?}");
+    for factor in [0.9, 1.1] {
+        let o = run(SampledStep::Normalized, factor);
+        assert!(converged(&o), "normalized at {factor} Gamma_c: {o:?}");
+    }
+    // Gamma = Gamma_c / 1000: x = 1000, so the envelope decays by sqrt(det) per sample; the
+    // largest values of the first and last 10 % of the run are about 0.9 t_end apart.
+    let factor = 1e-3;
+    let x = 1.0 / factor;
+    let det: f64 = 1.0 - (h * k / m) / (1.0 + x);
+    let predicted = det.sqrt().powf(0.9 * t_end / h);
+    match run(SampledStep::Normalized, factor) {
+        Outcome::Ratio(r) => assert!(
+            r < 1.0 && (r / predicted - 1.0).abs() < 0.1,
+            "normalized at 1e-3 Gamma_c: the error envelope shrank by {r}, the linear map predicts {predicted}"
+        ),
+        o => panic!("normalized at 1e-3 Gamma_c: {o:?}"),
+    }
+}
+
+/// Stable wherever the non-adaptive loop is: with h K / m = 1.5 (Slotine-Li with the true
+/// parameters contracts e_z by |1 - 1.5| per sample) and Gamma a thousandth of the explicit
+/// step's critical value, the normalized step converges and the explicit one does not.
+#[test]
+fn the_normalized_step_is_stable_wherever_the_non_adaptive_loop_is() {
+    let (m, k, rate) = (1.0, 1500.0, 1000.0);
+    let critical = (1.0 / rate) / k;
+    let normalized = one_coordinate(SampledStep::Normalized, m, k, 1e-3 * critical, rate, 20.0);
+    assert!(converged(&normalized), "{normalized:?}");
+    let explicit = one_coordinate(SampledStep::Explicit, m, k, 1e-3 * critical, rate, 20.0);
+    assert!(diverged(&explicit), "{explicit:?}");
+}
