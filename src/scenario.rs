@@ -296,6 +296,9 @@ pub struct DynamicSpec {
     pub adaptation_rate: Option<f64>,
     /// The bound on K per entry of z (`K_i <= k_max[i]`), instead of the gain rule's.
     pub k_max: Option<Vec<f64>>,
+    /// Projection of a_hat onto the box `a +- projection |a|` around the description's values
+    /// in the parameter set (a relative half-width > 0; none when absent).
+    pub projection: Option<f64>,
     /// "standard" or "base".
     #[serde(default = "base")]
     pub params: String,
@@ -413,6 +416,9 @@ pub struct Prepared {
     pub measured: Option<MeasuredSpec>,
     /// The gain rule, when `gains = "model"` (applied by [`Prepared::study_for`]).
     pub gain_rule: Option<GainRuleUse>,
+    /// The relative half-width of the box a_hat is projected onto (applied by
+    /// [`Prepared::study_for`]).
+    pub projection: Option<f64>,
 }
 
 /// What the gain rule of a scenario gives: the rule's settings, and which gains the scenario
@@ -434,6 +440,12 @@ impl Prepared {
     /// Gamma where the scenario leaves them to it (`gains = "model"`).
     pub fn study_for<M: mm_runtime::RobotModel>(&self, model: &M) -> Result<CircleStudy, String> {
         let mut study = self.study.clone();
+        if let Some(w) = self.projection {
+            let a = model.param_values(study.params);
+            let lo = a.iter().map(|v| v - w * v.abs()).collect();
+            let hi = a.iter().map(|v| v + w * v.abs()).collect();
+            study.robust.projection = Some((lo, hi));
+        }
         let Some(g) = &self.gain_rule else {
             return Ok(study);
         };
@@ -681,6 +693,9 @@ fn validate(s: &Scenario) -> Result<(), String> {
     }
     if let Some(k) = &d.k_max {
         check_all("dynamic.k_max", k, Positive)?;
+    }
+    if let Some(w) = d.projection {
+        check("dynamic.projection", w, Positive)?;
     }
     match d.gamma {
         Some(g) => check("dynamic.gamma", g, Positive)?,
@@ -967,5 +982,6 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         sweep: s.sweep,
         measured: s.measured,
         gain_rule,
+        projection: d.projection,
     })
 }

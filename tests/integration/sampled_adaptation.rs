@@ -3,12 +3,16 @@
 //! wherever the non-adaptive loop is, and the sampled V's increments on rtr_2_0 and TIAGo
 //! within the bound docs/controller.md derives.
 
+use crate::support::Tiago;
+use mm_runtime::controller::Algorithm;
 use mm_runtime::controller::{
     Adaptive, AdaptiveConfig, KinematicLayer, Limits, RobustOptions, SampledStep,
 };
 use mm_runtime::integrate::Integrator;
 use mm_runtime::kinematic::LltGains;
+use mm_runtime::sim::RunLog;
 use mm_runtime::sim::{simulate, Plant, SimOptions};
+use mm_runtime::study::{run_algorithm, CircleStudy};
 use mm_runtime::trajectory::{Circle, ConstantArm};
 use mm_runtime::{Dims, Layout, ParamSet, PlatformGeometry, PlatformKind, RobotModel};
 
@@ -244,4 +248,106 @@ fn the_normalized_step_is_stable_wherever_the_non_adaptive_loop_is() {
     assert!(converged(&normalized), "{normalized:?}");
     let explicit = one_coordinate(SampledStep::Explicit, m, k, 1e-3 * critical, rate, 20.0);
     assert!(diverged(&explicit), "{explicit:?}");
+}
+
+/// TIAGo's circle scenario (`scenarios/tiago_circle.toml`, the gain rule) at `rate` Hz, RK4
+/// in steps of the sample period; with `gamma_one`, Gamma = 1 for every base parameter (the
+/// rule's K(0) and bound on K kept).
+fn tiago_study(rate: f64, gamma_one: bool) -> (mm_tool::scenario::Prepared, CircleStudy) {
+    let root = crate::support::root();
+    let mut prep = mm_tool::scenario::load(&root.join("scenarios/tiago_circle.toml")).unwrap();
+    prep.study.sim.control_rate = Some(rate);
+    prep.study.sim.integrator = Integrator::Rk4 { dt: 1.0 / rate };
+    if gamma_one {
+        let rule = prep
+            .gain_rule
+            .as_mut()
+            .expect("the scenario uses the gain rule");
+        rule.gamma = false;
+        prep.study.gamma = 1.0;
+    }
+    let study = prep.study_for(&Tiago).unwrap();
+    (prep, study)
+}
+
+/// The largest |platform error| (x, y, theta) and |arm error| over the last 10 % of a run.
+fn final_errors(log: &RunLog) -> (f64, f64) {
+    let t_end = log.samples.last().unwrap().t;
+    let last = log.samples.iter().filter(|s| s.t >= 0.9 * t_end);
+    last.fold((0.0f64, 0.0f64), |(p, a), s| {
+        let pe = s.platform_error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        let ae = s.arm_error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        (p.max(pe), a.max(ae))
+    })
+}
+
+fn run_tiago(
+    prep: &mm_tool::scenario::Prepared,
+    study: &CircleStudy,
+    algorithm: Algorithm,
+) -> Result<RunLog, String> {
+    run_algorithm(&Tiago, &prep.trajectory, &prep.arm, study, algorithm).map_err(|e| e.to_string())
+}
+
+/// The explicit step's divergence time (the simulator's `t = ... s: diverged` message).
+fn divergence_time(err: &str) -> f64 {
+    assert!(err.contains("diverged"), "{err}");
+    err.split("t = ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+/// TIAGo's circle scenario as written (the rule's gains, the box of +- 100 % around the
+/// description's base parameters), sampled at 1 kHz and at 250 Hz: the normalized step
+/// converges over 60 s, largest error over the last 10 % below 1e-4 m or rad on the platform
+/// and on every arm joint.
+#[test]
+fn tiago_sampled_at_1_khz_and_250_hz_converges_with_the_scenarios_gains() {
+    for rate in [1000.0, 250.0] {
+        let (prep, study) = tiago_study(rate, false);
+        let log = run_tiago(&prep, &study, Algorithm::Adaptive).unwrap();
+        let (p, a) = final_errors(&log);
+        eprintln!("TIAGo {rate} Hz, the scenario's gains: platform {p:.2e}, arm {a:.2e}");
+        assert!(p < 1e-4 && a < 1e-4, "{rate} Hz: platform {p:e}, arm {a:e}");
+    }
+}
+
+/// Gamma = 1 for every base parameter (the rule's K(0) and bound on K kept). Without the box,
+/// at 1 kHz the explicit step diverges within 10 ms and the normalized one converges over 60 s
+/// (platform below 3e-3 m or rad, every arm joint below 1e-3: the base's mass parameters adapt
+/// at Gamma = 1's slow pace). At 250 Hz the normalized step converges with the box (platform
+/// below 1e-2, arm below 1e-2) while the explicit step without it diverges within 50 ms.
+#[test]
+fn tiago_with_gamma_one_converges_with_the_normalized_step_and_not_the_explicit_one() {
+    let (prep, mut study) = tiago_study(1000.0, true);
+    study.robust.projection = None;
+    let log = run_tiago(&prep, &study, Algorithm::Adaptive).unwrap();
+    let (p, a) = final_errors(&log);
+    eprintln!("TIAGo 1 kHz, Gamma = 1, no box: platform {p:.2e}, arm {a:.2e}");
+    assert!(p < 3e-3 && a < 1e-3, "platform {p:e}, arm {a:e}");
+    let mut short = study.clone();
+    short.sim.t_end = 1.0;
+    let err = run_tiago(&prep, &short, Algorithm::AdaptiveExplicit).unwrap_err();
+    let t = divergence_time(&err);
+    assert!(
+        t < 0.01,
+        "1 kHz: the explicit step diverged only at t = {t} s: {err}"
+    );
+
+    let (prep, study) = tiago_study(250.0, true);
+    let log = run_tiago(&prep, &study, Algorithm::Adaptive).unwrap();
+    let (p, a) = final_errors(&log);
+    eprintln!("TIAGo 250 Hz, Gamma = 1, the box: platform {p:.2e}, arm {a:.2e}");
+    assert!(p < 1e-2 && a < 1e-2, "platform {p:e}, arm {a:e}");
+    let mut short = study.clone();
+    short.robust.projection = None;
+    short.sim.t_end = 1.0;
+    let err = run_tiago(&prep, &short, Algorithm::AdaptiveExplicit).unwrap_err();
+    let t = divergence_time(&err);
+    assert!(
+        t < 0.01,
+        "250 Hz: the explicit step diverged only at t = {t} s: {err}"
+    );
 }
