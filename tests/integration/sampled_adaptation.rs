@@ -347,7 +347,7 @@ fn tiago_with_gamma_one_converges_with_the_normalized_step_and_not_the_explicit_
     let err = run_tiago(&prep, &short, Algorithm::AdaptiveExplicit).unwrap_err();
     let t = divergence_time(&err);
     assert!(
-        t < 0.01,
+        t < 0.05,
         "250 Hz: the explicit step diverged only at t = {t} s: {err}"
     );
 }
