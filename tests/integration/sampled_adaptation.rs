@@ -3,7 +3,7 @@
 //! wherever the non-adaptive loop is, and the sampled V's increments on rtr_2_0 and TIAGo
 //! within the bound docs/controller.md derives.
 
-use crate::support::Tiago;
+use crate::support::{Rtr20, Tiago};
 use mm_runtime::controller::Algorithm;
 use mm_runtime::controller::{
     Adaptive, AdaptiveConfig, KinematicLayer, Limits, RobustOptions, SampledStep,
@@ -350,4 +350,153 @@ fn tiago_with_gamma_one_converges_with_the_normalized_step_and_not_the_explicit_
         t < 0.05,
         "250 Hz: the explicit step diverged only at t = {t} s: {err}"
     );
+}
+
+/// The sampled V's increments, measured the way docs/controller.md derives them: over one
+/// period h with the torque held and the normalized step,
+/// `V_{k+1} - V_k <= -1/2 h e'K e + h^2 A_k + R_k`, where `A_k = sum_j s_j |a~_j (Y_k' e)_j|`
+/// (s the step's normalization, a~ = a_hat - a) and `R_k = int (r(t) - r(t_k)) dt` with
+/// `r(t) = e(t)' (tau_k - Y(t) a)` is the plant's motion within the period, `|R_k| <= 1/2 h^2
+/// max |dr/dt|`. So `V_{k+1} - V_k <= c h^2` with `c = max_k (A_k + 1/2 |dr/dt|_k)`, the slope
+/// measured from r at both ends of each period. Returns the largest increment over h^2 and c.
+fn v_increments<
+    M: RobotModel,
+    T: mm_runtime::trajectory::PlatformTrajectory,
+    A: mm_runtime::trajectory::ArmTrajectory,
+>(
+    model: &M,
+    platform: &T,
+    arm: &A,
+    study: &CircleStudy,
+    t_end: f64,
+) -> (f64, f64) {
+    use mm_runtime::control::DynamicGains;
+    use mm_runtime::controller::{ControllerSpec, Measurement};
+    use mm_runtime::sim::PlantStepper;
+    let d = model.dims();
+    let p = d.params(study.params);
+    let h = 1.0 / study.sim.control_rate.unwrap();
+    let plant = Plant::nominal(model, study.params);
+    let gains = DynamicGains {
+        lambda: vec![study.lambda; d.layout.arm],
+        k0: study
+            .k0
+            .clone()
+            .unwrap_or_else(|| d.layout.per_z(study.k0_wheels, study.k0_arm).collect()),
+        gamma: study.gamma_entries.clone().unwrap_or(vec![study.gamma; p]),
+        params: study.params,
+    };
+    let a_hat0: Vec<f64> = plant
+        .a_true_set
+        .iter()
+        .map(|a| a * study.guess_factor)
+        .collect();
+    let spec = ControllerSpec {
+        algorithm: Algorithm::Adaptive,
+        llt: study.llt,
+        gains: &gains,
+        robust: &study.robust,
+        a_true: &plant.a_true,
+        a_true_set: &plant.a_true_set,
+        a_hat0: &a_hat0,
+        limits: Limits::none(),
+    };
+    let mut ctl = Algorithm::Adaptive
+        .build(model, platform, arm, spec)
+        .unwrap();
+    let (q0, z0) = mm_runtime::study::initial_state(model, study).unwrap();
+    let mut stepper = PlantStepper::new(&plant, &q0, &z0).unwrap();
+    let a = &plant.a_true_set;
+    let (mut y_a, mut y_t_e, mut b) = (vec![0.0; d.nz], vec![0.0; p], vec![0.0; d.nz * d.nu]);
+    let mut q_star = vec![0.0; d.nz * d.nz];
+    // V, e'Ke, A_k, r_k, tau_k of the previous sample.
+    let mut prev: Option<(f64, f64, f64, f64, Vec<f64>)> = None;
+    let (mut worst, mut c) = (f64::NEG_INFINITY, 0.0f64);
+    let steps = (t_end / h).round() as usize;
+    for k in 0..=steps {
+        let t = k as f64 * h;
+        let (q, z) = (stepper.q().to_vec(), stepper.z().to_vec());
+        let u = ctl
+            .update(t, &Measurement { q: &q, z: &z })
+            .unwrap()
+            .values()
+            .to_vec();
+        let r = ctl.report();
+        let e = r.e_z.to_vec();
+        // Y_k a (the true parameters), B*.
+        model.control_terms(
+            study.params,
+            &q,
+            &z,
+            r.z_d,
+            r.z_d_dot,
+            &e,
+            a,
+            &mut y_a,
+            &mut y_t_e,
+            &mut b,
+        );
+        let tau: Vec<f64> = (0..d.nz)
+            .map(|i| (0..d.nu).map(|j| b[i * d.nu + j] * u[j]).sum())
+            .collect();
+        model.q_star(&q, &plant.a_true, &mut q_star);
+        let quad: f64 = (0..d.nz)
+            .map(|i| e[i] * (0..d.nz).map(|j| q_star[i * d.nz + j] * e[j]).sum::<f64>())
+            .sum();
+        let v = 0.5 * quad
+            + 0.5
+                * (0..p)
+                    .map(|j| r.gamma[j] * (r.a_hat[j] - a[j]).powi(2))
+                    .sum::<f64>();
+        let kappa: f64 = (0..d.nz).map(|i| r.k[i] * e[i] * e[i]).sum();
+        // (Y'e)_j = -Gamma_j d a_hat_j/dt (no robust options on the rate).
+        let a_k: f64 = (0..p)
+            .map(|j| r.norm[j] * ((r.a_hat[j] - a[j]) * r.gamma[j] * r.a_hat_dot[j]).abs())
+            .sum();
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        let r_k = dot(&e, &tau) - dot(&e, &y_a);
+        if let Some((v0, kappa0, a0, r0, tau0)) = &prev {
+            // r at the end of the period, with the held torque.
+            let r_end = dot(&e, tau0) - dot(&e, &y_a);
+            let slope = (r_end - r0).abs() / h;
+            let ck = a0 + 0.5 * slope;
+            c = c.max(ck);
+            let dv = v - v0;
+            worst = worst.max(dv / (h * h));
+            assert!(
+                dv <= -0.5 * h * kappa0 + h * h * ck * 1.5 + 1e-12 * v0.abs(),
+                "t = {t}: V rose by {dv:e}, the bound -h e'Ke / 2 + h^2 c_k is {:e} (c_k = {ck:e})",
+                -0.5 * h * kappa0 + h * h * ck
+            );
+        }
+        prev = Some((v, kappa, a_k, r_k, tau));
+        if k < steps {
+            stepper.step(&u, h, h / 4.0).unwrap();
+        }
+    }
+    assert!(
+        worst <= c,
+        "the largest increment is {worst:e} h^2, c = {c:e}"
+    );
+    (worst, c)
+}
+
+/// On rtr_2_0 (the paper's study sampled at 1 kHz) and on TIAGo (its scenario at 1 kHz), every
+/// increment of the sampled V stays within `-1/2 h e'K e + h^2 c_k` (with 50 % for the
+/// trapezoidal estimate of the plant's term), hence below `c h^2`.
+#[test]
+fn the_sampled_v_rises_at_most_by_c_h_squared_per_period() {
+    let mut study = CircleStudy::paper();
+    study.sim.control_rate = Some(1000.0);
+    let (worst, c) = v_increments(
+        &Rtr20,
+        &Circle::default(),
+        &mm_runtime::trajectory::paper_arm(),
+        &study,
+        5.0,
+    );
+    eprintln!("rtr_2_0 at 1 kHz: largest V increment {worst:.3e} h^2, c = {c:.3e}");
+    let (prep, study) = tiago_study(1000.0, false);
+    let (worst, c) = v_increments(&Tiago, &prep.trajectory, &prep.arm, &study, 5.0);
+    eprintln!("TIAGo at 1 kHz: largest V increment {worst:.3e} h^2, c = {c:.3e}");
 }
