@@ -404,6 +404,12 @@ pub fn plan(
 ) -> Result<Plan, String> {
     let scenario_bytes =
         std::fs::read(path).map_err(|e| format!("{}: cannot read file: {e}", path.display()))?;
+    if prep.gain_rule.is_some() || prep.projection.is_some() {
+        return Err(format!(
+            "{}: dynamic.gains = \"model\" and dynamic.projection are not taken by mm sweep yet: give K(0) and Gamma in the scenario (`mm simulate` prints the rule's in summary.json, K_initial)",
+            path.display()
+        ));
+    }
     let mut spec = prep.sweep.clone().unwrap_or_default();
     if let Some(t) = opts.tolerance {
         spec.tolerance = t;

@@ -29,7 +29,8 @@ use nalgebra::{DMatrix, SymmetricEigen};
 /// limit of the non-adaptive loop is 2).
 pub const KAPPA_START: f64 = 0.25;
 
-/// `h lambda_max(Q*^-1 K_max)`: the bound on the universal gains, half the stability limit.
+/// `h lambda_max(Q*^-1 K_max)`: the bound on the universal gains, a quarter of the stability
+/// limit (room for the error of the description's parameters and for the estimates' own feedback).
 pub const KAPPA_MAX: f64 = 0.5;
 
 /// The rule's settings.

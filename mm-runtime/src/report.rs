@@ -88,6 +88,25 @@ pub struct AlgorithmSummary {
     /// The largest increase of V between consecutive logged samples.
     #[serde(rename = "V_max_increase")]
     pub v_max_increase: f64,
+    /// Theorem 1's certificates of an adaptive run (none for the other algorithms).
+    pub certificate: Option<Certificate>,
+}
+
+/// Theorem 1's bound (19) along a run of the adaptive law: with dK_i/dt = e_z,i^2 the gains
+/// grow by exactly the integral of |e_z|^2 (less where a bound, a dead zone or anti-windup
+/// holds them), and since dV/dt = -e_z' K e_z with K non-decreasing that integral is at most
+/// V(0) / lambda_min(K(0)). Sampled with the normalized step, the discrete V gives 1.82 times
+/// that bound up to O(h) (docs/controller.md).
+#[derive(Clone, Debug, Serialize)]
+pub struct Certificate {
+    /// sum_i (K_i(T) - K_i(0)).
+    pub gain_growth: f64,
+    /// The integral of |e_z|^2 over the run ([`RunLog::e_z_integral`]).
+    pub e_z_integral: f64,
+    /// V(0) / lambda_min(K(0)).
+    pub bound: f64,
+    /// `e_z_integral / bound` (at most 1 under continuous timing).
+    pub ratio: f64,
 }
 
 /// Errors of the platform (its tracked point, world frame) and the arm joints.
@@ -173,7 +192,25 @@ pub fn summarize(log: &RunLog, v_tol: f64) -> AlgorithmSummary {
         k_final: last.k.clone(),
         v_nonincreasing: inc <= v_tol * s[0].v.abs().max(1e-300),
         v_max_increase: inc,
+        certificate: certificate(log),
     }
+}
+
+/// The bound (19) of an adaptive run ([`Certificate`]); none for the other algorithms.
+fn certificate(log: &RunLog) -> Option<Certificate> {
+    if !log.controller.starts_with("adaptive") {
+        return None;
+    }
+    let (first, last) = (log.samples.first()?, log.samples.last()?);
+    let gain_growth = last.k.iter().zip(&first.k).map(|(a, b)| a - b).sum();
+    let k_min = first.k.iter().copied().fold(f64::INFINITY, f64::min);
+    let bound = first.v / k_min;
+    Some(Certificate {
+        gain_growth,
+        e_z_integral: log.e_z_integral,
+        bound,
+        ratio: log.e_z_integral / bound,
+    })
 }
 
 /// The paper's label of a run name in tables (the study's four runs; other names as they are).

@@ -187,6 +187,11 @@ pub struct RunLog {
     pub steps: usize,
     /// Where a run stopped early by [`RunControl::stop_at`] stands.
     pub checkpoint: Option<Checkpoint>,
+    /// The integral of |e_z|^2 over the run: integrated with the loop under continuous
+    /// timing, the sum of `h |e_z(t_k)|^2` over the samples under sampled timing (what
+    /// `K += h dK/dt` adds up). Zero for a velocity command (e_z = 0); a run resumed from a
+    /// checkpoint counts from the checkpoint.
+    pub e_z_integral: f64,
 }
 
 /// A small deterministic Gaussian generator (SplitMix64 + Box-Muller): the measurement noise
@@ -463,6 +468,9 @@ impl<M: RobotModel> Ode for Loop<'_, '_, M> {
                     .map_err(|e| SimError::Controller(fault_text(model, &e)))?;
                 self.force.copy_from_slice(c.values());
                 self.ctl.adaptive_rates(&mut dx[pl..]);
+                // The last state is the integral of |e_z|^2.
+                let e2: f64 = self.ctl.report().e_z.iter().map(|e| e * e).sum();
+                dx[x.len() - 1] = e2;
                 &self.force
             }
         };
@@ -694,6 +702,7 @@ pub fn simulate_with<M: RobotModel>(
         final_state: Vec::new(),
         steps: 0,
         checkpoint: None,
+        e_z_integral: 0.0,
     };
     match opts.control_rate {
         Some(rate) => sampled(
@@ -872,6 +881,8 @@ fn sampled<M: RobotModel>(
         }
         lp.held = Some(u);
         let t1 = ((k + 1) as f64 * period).min(opts.t_end);
+        let e2: f64 = lp.ctl.report().e_z.iter().map(|e| e * e).sum();
+        log.e_z_integral += (t1 - t) * e2;
         log.steps += integrate(lp, x, t, t1, opts.integrator, step)?;
         lp.held = None;
     }
@@ -891,6 +902,8 @@ fn continuous<M: RobotModel>(
     let mut a = vec![0.0; lp.ctl.adaptive_len()];
     lp.ctl.read_adaptive(&mut a);
     x.extend_from_slice(&a);
+    // The integral of |e_z|^2, integrated with the loop.
+    x.push(0.0);
     check(0.0, &x)?;
     let seg = opts.log_interval;
     let nseg = (opts.t_end / seg - 1e-9).ceil() as usize;
@@ -918,6 +931,7 @@ fn continuous<M: RobotModel>(
         progress(t1);
     }
     lp.ctl.write_adaptive(&x[pl..]);
+    log.e_z_integral = x[x.len() - 1];
     x.truncate(pl);
     log.final_state = x;
     Ok(())

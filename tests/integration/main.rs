@@ -3,6 +3,7 @@
 
 mod support;
 
+mod certificates;
 mod closed_loop;
 mod controller;
 mod emitted_model;

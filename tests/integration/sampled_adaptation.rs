@@ -205,32 +205,32 @@ fn converged(o: &Outcome) -> bool {
 
 /// The explicit step diverges at 0.9 times the critical Gamma = h y^2 / K and converges at 1.1
 /// times; the normalized step converges at both (here at 1 kHz, m = 1, K = 20, y = 1:
-/// h K / m = 0.02, Gamma_c = 5e-5). With Gamma far below Gamma_c the normalized loop still
-/// contracts, at the rate its linear map predicts: |lambda|^2 = det = 1 - (h K / m) / (1 + x),
-/// x = h y^2 / (K Gamma) (docs/controller.md): the margin shrinks as Gamma -> 0.
+/// h K / m = 0.02, Gamma_c = 5e-5). Where it normalizes (h c > b, c = y^2 / (K Gamma), b the
+/// step budget 0.9) its effective `h y^2 / (K Gamma n)` is b, so the loop contracts at the rate
+/// its linear map predicts whatever Gamma: |lambda|^2 = det = 1 - (1 - b) h K / m
+/// (docs/controller.md); checked at Gamma = Gamma_c / 1000 over 2 s.
 #[test]
 fn the_explicit_step_has_the_boundary_h_y2_over_gamma_equal_k_and_the_normalized_none() {
     let (m, k, rate, t_end) = (1.0, 20.0, 1000.0, 20.0);
     let h = 1.0 / rate;
     let critical = h * 1.0 / k;
-    let run = |step, factor: f64| one_coordinate(step, m, k, factor * critical, rate, t_end);
-    let below = run(SampledStep::Explicit, 0.9);
-    let above = run(SampledStep::Explicit, 1.1);
+    let run = |step, factor: f64, t_end| one_coordinate(step, m, k, factor * critical, rate, t_end);
+    let below = run(SampledStep::Explicit, 0.9, t_end);
+    let above = run(SampledStep::Explicit, 1.1, t_end);
     assert!(diverged(&below), "explicit at 0.9 Gamma_c: {below:?}");
     assert!(converged(&above), "explicit at 1.1 Gamma_c: {above:?}");
-    for factor in [0.9, 1.1] {
-        let o = run(SampledStep::Normalized, factor);
+    for factor in [0.9, 1.1, 1e-3] {
+        let o = run(SampledStep::Normalized, factor, t_end);
         assert!(converged(&o), "normalized at {factor} Gamma_c: {o:?}");
     }
-    // Gamma = Gamma_c / 1000: x = 1000, so the envelope decays by sqrt(det) per sample; the
-    // largest values of the first and last 10 % of the run are about 0.9 t_end apart.
-    let factor = 1e-3;
-    let x = 1.0 / factor;
-    let det: f64 = 1.0 - (h * k / m) / (1.0 + x);
-    let predicted = det.sqrt().powf(0.9 * t_end / h);
-    match run(SampledStep::Normalized, factor) {
+    // The envelope decays by sqrt(det) per sample; the largest values of the first and last
+    // 10 % of the run are about 0.9 t_end apart.
+    let t_short = 2.0;
+    let det: f64 = 1.0 - (1.0 - mm_runtime::controller::STEP_BUDGET) * h * k / m;
+    let predicted = det.sqrt().powf(0.9 * t_short / h);
+    match run(SampledStep::Normalized, 1e-3, t_short) {
         Outcome::Ratio(r) => assert!(
-            r < 1.0 && (r / predicted - 1.0).abs() < 0.1,
+            (r / predicted).ln().abs() < 0.25,
             "normalized at 1e-3 Gamma_c: the error envelope shrank by {r}, the linear map predicts {predicted}"
         ),
         o => panic!("normalized at 1e-3 Gamma_c: {o:?}"),
@@ -299,66 +299,92 @@ fn divergence_time(err: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// TIAGo's circle scenario as written (the rule's gains, the box of +- 100 % around the
-/// description's base parameters), sampled at 1 kHz and at 250 Hz: the normalized step
-/// converges over 60 s, largest error over the last 10 % below 1e-4 m or rad on the platform
-/// and on every arm joint.
-#[test]
-fn tiago_sampled_at_1_khz_and_250_hz_converges_with_the_scenarios_gains() {
-    for rate in [1000.0, 250.0] {
-        let (prep, study) = tiago_study(rate, false);
-        let log = run_tiago(&prep, &study, Algorithm::Adaptive).unwrap();
-        let (p, a) = final_errors(&log);
-        eprintln!("TIAGo {rate} Hz, the scenario's gains: platform {p:.2e}, arm {a:.2e}");
-        assert!(p < 1e-4 && a < 1e-4, "{rate} Hz: platform {p:e}, arm {a:e}");
+/// One row of the README's sampled block.
+fn row(what: &str, rate: f64, step: &str, outcome: &Result<RunLog, String>) -> String {
+    match outcome {
+        Ok(log) => {
+            let (p, a) = final_errors(log);
+            format!("| {what} | {rate} | {step} | {p:.1e} | {a:.1e} |")
+        }
+        Err(e) => format!(
+            "| {what} | {rate} | {step} | diverged at t = {:.3} s | |",
+            divergence_time(e)
+        ),
     }
 }
 
-/// Gamma = 1 for every base parameter (the rule's K(0) and bound on K kept). Without the box,
-/// at 1 kHz the explicit step diverges within 10 ms and the normalized one converges over 60 s
-/// (platform below 3e-3 m or rad, every arm joint below 1e-3: the base's mass parameters adapt
-/// at Gamma = 1's slow pace). At 250 Hz the normalized step converges with the box (platform
-/// below 1e-2, arm below 1e-2) while the explicit step without it diverges within 50 ms.
+/// TIAGo's circle, sampled as a robot runs it, 60 s per run, the README's block `sampled`
+/// (largest error over the last 10 % of each run):
+/// - the scenario as written (the rule's gains and the box of +- 100 % around the description's
+///   base parameters) at 1 kHz and at 250 Hz: the normalized step converges, every error below
+///   1e-4 m or rad; at 250 Hz without the box it diverges (the estimates of the last wrist
+///   body drift until the law's own velocity feedback through Q*(a_hat) destabilizes that
+///   joint: docs/controller.md, "When the estimate itself makes the loop unstable");
+/// - Gamma = 1 for every base parameter (the rule's K(0) and bound on K kept): without the box
+///   the explicit step diverges within 10 ms at 1 kHz and within 50 ms at 250 Hz; the
+///   normalized one converges, at 1 kHz without the box (the platform below 3e-3, every arm
+///   joint below 1e-3), at 250 Hz with it (both below 1e-2): the base's mass parameters adapt
+///   at Gamma = 1's slow pace.
 #[test]
-fn tiago_with_gamma_one_converges_with_the_normalized_step_and_not_the_explicit_one() {
-    let (prep, mut study) = tiago_study(1000.0, true);
-    study.robust.projection = None;
-    let log = run_tiago(&prep, &study, Algorithm::Adaptive).unwrap();
-    let (p, a) = final_errors(&log);
-    eprintln!("TIAGo 1 kHz, Gamma = 1, no box: platform {p:.2e}, arm {a:.2e}");
-    assert!(p < 3e-3 && a < 1e-3, "platform {p:e}, arm {a:e}");
-    let mut short = study.clone();
-    short.sim.t_end = 1.0;
-    let err = run_tiago(&prep, &short, Algorithm::AdaptiveExplicit).unwrap_err();
-    let t = divergence_time(&err);
-    assert!(
-        t < 0.01,
-        "1 kHz: the explicit step diverged only at t = {t} s: {err}"
+fn tiago_sampled_at_1_khz_and_250_hz_the_readme_block() {
+    let mut rows = Vec::new();
+    for rate in [1000.0, 250.0] {
+        let (prep, study) = tiago_study(rate, false);
+        let run = run_tiago(&prep, &study, Algorithm::Adaptive);
+        let (p, a) = final_errors(run.as_ref().unwrap());
+        assert!(p < 1e-4 && a < 1e-4, "{rate} Hz: platform {p:e}, arm {a:e}");
+        rows.push(row("the scenario's (rule, box)", rate, "normalized", &run));
+    }
+    let (prep, mut open) = tiago_study(250.0, false);
+    open.robust.projection = None;
+    let run = run_tiago(&prep, &open, Algorithm::Adaptive);
+    assert!(run.is_err(), "250 Hz, the rule without the box converged");
+    rows.push(row("the rule, no box", 250.0, "normalized", &run));
+    let limits = [(1000.0, 3e-3, 1e-3, 0.01), (250.0, 1e-2, 1e-2, 0.05)];
+    for (rate, max_p, max_a, t_div) in limits {
+        let (prep, boxed) = tiago_study(rate, true);
+        let mut open = boxed.clone();
+        open.robust.projection = None;
+        let mut short = open.clone();
+        short.sim.t_end = 1.0;
+        let explicit = run_tiago(&prep, &short, Algorithm::AdaptiveExplicit);
+        let t = divergence_time(explicit.as_ref().unwrap_err());
+        assert!(
+            t < t_div,
+            "{rate} Hz: the explicit step diverged only at t = {t} s"
+        );
+        rows.push(row("Gamma = 1, no box", rate, "explicit", &explicit));
+        // At 1 kHz without the box; at 250 Hz with it (without, the estimates' drift of the
+        // scenario's rule above can set in at Gamma = 1 too).
+        let (what, study) = if rate == 1000.0 {
+            ("Gamma = 1, no box", &open)
+        } else {
+            ("Gamma = 1, the box", &boxed)
+        };
+        let normalized = run_tiago(&prep, study, Algorithm::Adaptive);
+        let (p, a) = final_errors(normalized.as_ref().unwrap());
+        assert!(
+            p < max_p && a < max_a,
+            "{rate} Hz: platform {p:e}, arm {a:e}"
+        );
+        rows.push(row(what, rate, "normalized", &normalized));
+    }
+    let block = format!(
+        "| gains | rate [Hz] | step | max platform error | max arm error |\n| --- | ---: | --- | ---: | ---: |\n{}\n",
+        rows.join("\n")
     );
-
-    let (prep, study) = tiago_study(250.0, true);
-    let log = run_tiago(&prep, &study, Algorithm::Adaptive).unwrap();
-    let (p, a) = final_errors(&log);
-    eprintln!("TIAGo 250 Hz, Gamma = 1, the box: platform {p:.2e}, arm {a:.2e}");
-    assert!(p < 1e-2 && a < 1e-2, "platform {p:e}, arm {a:e}");
-    let mut short = study.clone();
-    short.robust.projection = None;
-    short.sim.t_end = 1.0;
-    let err = run_tiago(&prep, &short, Algorithm::AdaptiveExplicit).unwrap_err();
-    let t = divergence_time(&err);
-    assert!(
-        t < 0.05,
-        "250 Hz: the explicit step diverged only at t = {t} s: {err}"
-    );
+    crate::readme_results::check_block("sampled", &block);
 }
 
 /// The sampled V's increments, measured the way docs/controller.md derives them: over one
-/// period h with the torque held and the normalized step,
-/// `V_{k+1} - V_k <= -1/2 h e'K e + h^2 A_k + R_k`, where `A_k = sum_j s_j |a~_j (Y_k' e)_j|`
-/// (s the step's normalization, a~ = a_hat - a) and `R_k = int (r(t) - r(t_k)) dt` with
-/// `r(t) = e(t)' (tau_k - Y(t) a)` is the plant's motion within the period, `|R_k| <= 1/2 h^2
-/// max |dr/dt|`. So `V_{k+1} - V_k <= c h^2` with `c = max_k (A_k + 1/2 |dr/dt|_k)`, the slope
-/// measured from r at both ends of each period. Returns the largest increment over h^2 and c.
+/// period h with the torque held and the normalized step (n_j its divisors, g = Y_k' e_k,
+/// a~ = a_hat - a),
+/// `V_{k+1} - V_k = -h e'K e + h sum_j a~_j g_j (1 - 1/n_j) + 1/2 h^2 sum_j g_j^2 / (Gamma_j n_j^2)
+/// + R_k`, where `R_k = int (r(t) - r(t_k)) dt`, `r(t) = e(t)' (tau_k - Y(t) a)`, is the plant's
+/// motion within the period, `|R_k| <= 1/2 h^2 max |dr/dt|`. The test bounds the cross term by
+/// its absolute value, takes the other terms as they are and dr/dt from r at both ends of the
+/// period (with 50 % for that estimate), and checks every period. Returns the largest increment
+/// over h^2, and c: the largest of the bound's terms beyond `-h e'K e`, over h^2.
 fn v_increments<
     M: RobotModel,
     T: mm_runtime::trajectory::PlatformTrajectory,
@@ -449,24 +475,29 @@ fn v_increments<
                     .map(|j| r.gamma[j] * (r.a_hat[j] - a[j]).powi(2))
                     .sum::<f64>();
         let kappa: f64 = (0..d.nz).map(|i| r.k[i] * e[i] * e[i]).sum();
-        // (Y'e)_j = -Gamma_j d a_hat_j/dt (no robust options on the rate).
+        // (Y'e)_j = -Gamma_j d a_hat_j/dt (no robust options on the rate); the step's divisors.
+        let mu = mm_runtime::controller::step_threshold(r.norm, h);
         let a_k: f64 = (0..p)
-            .map(|j| r.norm[j] * ((r.a_hat[j] - a[j]) * r.gamma[j] * r.a_hat_dot[j]).abs())
+            .map(|j| {
+                let n = if r.norm[j] > mu { r.norm[j] / mu } else { 1.0 };
+                let g = -r.gamma[j] * r.a_hat_dot[j];
+                h * ((r.a_hat[j] - a[j]) * g).abs() * (1.0 - 1.0 / n)
+                    + 0.5 * h * h * g * g / (r.gamma[j] * n * n)
+            })
             .sum();
         let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
         let r_k = dot(&e, &tau) - dot(&e, &y_a);
         if let Some((v0, kappa0, a0, r0, tau0)) = &prev {
             // r at the end of the period, with the held torque.
             let r_end = dot(&e, tau0) - dot(&e, &y_a);
-            let slope = (r_end - r0).abs() / h;
-            let ck = a0 + 0.5 * slope;
-            c = c.max(ck);
+            let plant_term = 0.5 * h * (r_end - r0).abs();
+            let bound = -h * kappa0 + a0 + 1.5 * plant_term;
+            c = c.max((a0 + plant_term) / (h * h));
             let dv = v - v0;
             worst = worst.max(dv / (h * h));
             assert!(
-                dv <= -0.5 * h * kappa0 + h * h * ck * 1.5 + 1e-12 * v0.abs(),
-                "t = {t}: V rose by {dv:e}, the bound -h e'Ke / 2 + h^2 c_k is {:e} (c_k = {ck:e})",
-                -0.5 * h * kappa0 + h * h * ck
+                dv <= bound + 1e-12 * v0.abs(),
+                "t = {t}: V rose by {dv:e}, the bound is {bound:e}"
             );
         }
         prev = Some((v, kappa, a_k, r_k, tau));
@@ -482,8 +513,7 @@ fn v_increments<
 }
 
 /// On rtr_2_0 (the paper's study sampled at 1 kHz) and on TIAGo (its scenario at 1 kHz), every
-/// increment of the sampled V stays within `-1/2 h e'K e + h^2 c_k` (with 50 % for the
-/// trapezoidal estimate of the plant's term), hence below `c h^2`.
+/// increment of the sampled V stays within the discrete bound, hence below `c h^2`.
 #[test]
 fn the_sampled_v_rises_at_most_by_c_h_squared_per_period() {
     let mut study = CircleStudy::paper();

@@ -5,8 +5,9 @@
 //! a_hat fixed at the value given).
 //!
 //! Sampled at a period h, the estimate takes the normalized gradient step
-//! `a_hat_j += h / (1 + h s_j) d a_hat_j/dt` ([`SampledStep::Normalized`], the default), with s
-//! from the regressor's columns weighted by K and Gamma; it becomes Theorem 1's law as h -> 0;
+//! `a_hat_j += h / n_j d a_hat_j/dt` ([`SampledStep::Normalized`], the default), with n_j >= 1
+//! from the regressor's columns weighted by K and Gamma, 1 wherever forward Euler is safe; it
+//! becomes Theorem 1's law as h -> 0;
 //! [`SampledStep::Explicit`] is forward Euler of the held rates, which diverges once
 //! `h y^2 / Gamma > K`. docs/controller.md derives both.
 
@@ -43,13 +44,15 @@ pub struct RobustOptions<'a> {
 /// integrates the rates themselves and both are Theorem 1's law.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum SampledStep {
-    /// The normalized gradient step `a_hat_j += h / (1 + h s_j) d a_hat_j/dt` with
-    /// `s_j = sqrt(c_j) sum_l sqrt(c_l)` and `c_j = sum_i Y_ij^2 / (K_i Gamma_j)` (the squared
-    /// norm of column j of `K^-1/2 Y_k Gamma^-1/2`) at the last update. It is the explicit step
-    /// with the effective gains `Gamma_j (1 + h s_j)`, for which
-    /// `h ||K^-1/2 Y_k Gamma_eff^-1/2||_F^2 < 1`: the condition `h y^2 / Gamma < K` of one
-    /// coordinate, met for every Gamma and h (docs/controller.md). A parameter whose column is
-    /// small keeps its rate. The controller's name is `adaptive`.
+    /// The normalized gradient step `a_hat_j += h / n_j d a_hat_j/dt`, with
+    /// `c_j = sum_i Y_ij^2 / (K_i Gamma_j)` (column j of `K^-1/2 Y_k Gamma^-1/2`, squared) at the
+    /// last update, `n_j = max(1, sqrt(c_j) / mu)` and mu the largest threshold with
+    /// `h sum_j c_j / n_j <= STEP_BUDGET = 0.9`. Where `h sum_j c_j` is within the budget
+    /// already, every n_j = 1: the explicit step. Else the largest columns are slowed just
+    /// enough: it is the explicit step with the effective gains `Gamma_j n_j`, for which
+    /// `h ||K^-1/2 Y_k Gamma_eff^-1/2||_F^2 <= 0.9`, the one-coordinate condition
+    /// `h y^2 / Gamma < K`, for every Gamma and h (docs/controller.md). The controller's name is
+    /// `adaptive`.
     #[default]
     Normalized,
     /// Forward Euler of the held rates, `a_hat += h d a_hat/dt`: on one coordinate with
@@ -132,10 +135,9 @@ fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
     }
 }
 
-/// The normalization `s_j = sqrt(c_j) sum_l sqrt(c_l)`, `c_j = sum_i Y_ij^2 / (K_i Gamma_j)`,
-/// into `norm` (P) for Y (NZ x P, row-major). With it `sum_j c_j / (1 + h s_j) < 1 / h` for every
-/// h > 0: each term is below `sqrt(c_j) / (h sum_l sqrt(c_l))`.
-fn normalization(y: &[f64], k: &[f64], gamma: &[f64], norm: &mut [f64]) {
+/// The column norms `s_j = sqrt(c_j)`, `c_j = sum_i Y_ij^2 / (K_i Gamma_j)` (column j of
+/// `K^-1/2 Y Gamma^-1/2`), into `norm` (P) for Y (NZ x P, row-major).
+fn column_norms(y: &[f64], k: &[f64], gamma: &[f64], norm: &mut [f64]) {
     let p = gamma.len();
     for (j, s) in norm.iter_mut().enumerate() {
         let c: f64 = k
@@ -145,10 +147,33 @@ fn normalization(y: &[f64], k: &[f64], gamma: &[f64], norm: &mut [f64]) {
             .sum();
         *s = libm::sqrt(c / gamma[j]);
     }
-    let total: f64 = norm.iter().sum();
-    for s in norm.iter_mut() {
-        *s *= total;
+}
+
+/// `h sum_j c_j / n_j` of the normalized step may not exceed this: the one-coordinate
+/// condition `h y^2 / Gamma < K` with a margin, and the step's own energy at most `b/2 h e'K e`.
+pub const STEP_BUDGET: f64 = 0.9;
+
+/// The normalized step's threshold mu over a period h for the column norms s (what
+/// [`crate::controller::Report::norm`] holds): the steps are `h / n_j` with
+/// `n_j = max(1, s_j / mu)`, and mu the largest value (to 2^-40 of the largest s_j, from below)
+/// with `h sum_j min(s_j^2, mu s_j) <= STEP_BUDGET`; infinite (every n_j = 1, the explicit step)
+/// when `h sum_j s_j^2` is within the budget already.
+pub fn step_threshold(s: &[f64], h: f64) -> f64 {
+    let load = |mu: f64| h * s.iter().map(|sj| (sj * sj).min(mu * sj)).sum::<f64>();
+    let top = s.iter().copied().fold(0.0, f64::max);
+    if load(top) <= STEP_BUDGET {
+        return f64::INFINITY;
     }
+    let (mut lo, mut hi) = (0.0, top);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if load(mid) > STEP_BUDGET {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
 }
 
 /// Checks that every entry of a gain is positive and finite.
@@ -355,14 +380,16 @@ where
         for (k, r) in w.k.iter_mut().zip(w.k_dot.iter()) {
             *k += h * r;
         }
-        // The normalized step h / (1 + h s_j); s is 0 for the explicit step.
+        // The normalized step h / max(1, s_j / mu); s is 0 for the explicit step.
+        let mu = step_threshold(w.norm, h);
         for ((a, r), s) in w
             .a_hat
             .iter_mut()
             .zip(w.a_hat_dot.iter())
             .zip(w.norm.iter())
         {
-            *a += h / (1.0 + h * s) * r;
+            let n = if *s > mu { s / mu } else { 1.0 };
+            *a += h / n * r;
         }
         if let Some((lo, hi)) = self.cfg.robust.projection {
             for j in 0..w.a_hat.len() {
@@ -419,7 +446,7 @@ where
             let (zd, zd_dot, e_z) = (&*w.r.zd, &*w.r.zd_dot, &*w.r.e_z);
             self.model
                 .y_k(self.cfg.params, zd_dot, zd, e_z, meas.z, meas.q, w.y);
-            normalization(w.y, w.k, self.cfg.gamma, w.norm);
+            column_norms(w.y, w.k, self.cfg.gamma, w.norm);
         }
         Ok(&self.cmd)
     }

@@ -17,11 +17,13 @@
 //!
 //! **Sample-period rule.** The adaptation laws dK_i/dt = e_z,i^2 and
 //! d a_hat/dt = -Gamma^-1 Y_k^T e_z are integrated by the controller over each sample period
-//! with the rates held from the previous sample (zero-order hold of the rates): with h the time
-//! since the last update, `K += h dK/dt` and `a_hat += h d a_hat/dt`, then the law is evaluated
-//! at the new measurement. The rule is exact for the sampled-data loop as it is simulated (the
-//! rates are constant between samples, as the torques are), so the adaptive state at a sample
-//! is the one the plant saw, and it is explicit: nothing is solved at run time.
+//! with the rates held from the previous sample (zero-order hold of the rates, like the
+//! torques): with h the time since the last update, `K += h dK/dt` and, by default, the
+//! normalized step `a_hat_j += h / n_j d a_hat_j/dt` ([`SampledStep`]), then the law is
+//! evaluated at the new measurement. It is explicit (nothing is solved at run time) and a
+//! first-order approximation of Theorem 1's continuous law, not the law itself: docs/controller.md
+//! derives the discrete V, why forward Euler alone ([`SampledStep::Explicit`]) diverges once
+//! `h y^2 / Gamma > K`, and what the normalization guarantees.
 
 mod adaptive;
 mod computed_torque;
@@ -37,7 +39,9 @@ pub mod registry;
 #[cfg(feature = "std")]
 mod snapshot;
 
-pub use adaptive::{Adaptive, AdaptiveConfig, RobustOptions, SampledStep};
+pub use adaptive::{
+    step_threshold, Adaptive, AdaptiveConfig, RobustOptions, SampledStep, STEP_BUDGET,
+};
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
 pub use fault::Fault;
 pub use layer::{KinematicLayer, MIN_ALPHA, NONHOLONOMIC_TOLERANCE};
@@ -160,9 +164,9 @@ pub struct Report<'a> {
     pub gamma: &'a [f64],
     /// The parameter set of a_hat.
     pub params: ParamSet,
-    /// The normalization s of the sampled step ([`SampledStep::Normalized`]), one per
-    /// parameter: over the next period h, `a_hat_j += h / (1 + h s_j) d a_hat_j/dt` (empty, or
-    /// zeros, for the explicit step and the other controllers).
+    /// The column norms s_j = sqrt(c_j) of the normalized sampled step
+    /// ([`SampledStep::Normalized`]), one per parameter, from which the next period's steps
+    /// `h / n_j` follow (empty, or zeros, for the explicit step and the other controllers).
     pub norm: &'a [f64],
 }
 

@@ -62,9 +62,9 @@ pub struct Snapshot {
     pub k_dot: Vec<f64>,
     /// d a_hat/dt held from the last update.
     pub a_hat_dot: Vec<f64>,
-    /// The normalization s of the sampled step held from the last update, one per parameter
-    /// (zeros for the explicit step, empty for the other controllers): the next step of a_hat_j
-    /// is `h / (1 + h s_j)` times `a_hat_dot_j`.
+    /// The column norms s_j of the normalized sampled step held from the last update, one per
+    /// parameter (zeros for the explicit step, empty for the other controllers): the next
+    /// step of a_hat_j is `h / n_j` times `a_hat_dot_j` (docs/controller.md).
     pub norm: Vec<f64>,
     /// FNV-1a hash of every field above ([`Snapshot::compute_checksum`]): a value changed or
     /// damaged on disk is refused.
