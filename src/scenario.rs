@@ -36,6 +36,11 @@
 //! gamma = 0.2
 //! params = "base"
 //! guess_factor = 0.6
+//! # gains = "model"                    # K(0), a bound on K (sampled timing) and Gamma from the
+//! #                                    # model (mm_runtime::gains), each unless given above
+//! # bandwidth = 100.0                  # the rule's omega, rad/s; adaptation_rate = 1.0 (1/s)
+//! # k_max = [..]                       # a bound on K per entry of z (K_i <= k_max[i])
+//! # projection = 1.0                   # a_hat within a +- 1.0 |a| of the description's values
 //!
 //! [simulation]
 //! t_end = 60.0

@@ -530,3 +530,52 @@ fn the_sampled_v_rises_at_most_by_c_h_squared_per_period() {
     let (worst, c) = v_increments(&Tiago, &prep.trajectory, &prep.arm, &study, 5.0);
     eprintln!("TIAGo at 1 kHz: largest V increment {worst:.3e} h^2, c = {c:.3e}");
 }
+
+/// The gain rule's keys are checked by name: an unknown rule, a rule setting without the rule,
+/// a bound or a box that is not positive, and missing gains without the rule.
+#[test]
+fn the_gain_rule_keys_are_checked_by_name() {
+    let root = crate::support::root();
+    let path = root.join("scenarios/tiago_circle.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let dir = path.parent().unwrap();
+    let load = |t: &str| mm_tool::scenario::from_toml(t, "s.toml", dir, "s").map(|_| ());
+    assert!(load(&text).is_ok());
+    let cases = [
+        (
+            "gains = \"model\"",
+            "gains = \"magic\"",
+            "dynamic.gains: unknown gains 'magic' (given, model)",
+        ),
+        (
+            "gains = \"model\"",
+            "gains = \"given\"\nk0_arm = 1.0\ngamma = 1.0\nbandwidth = 10.0",
+            "dynamic.bandwidth = 10: only the gain rule takes it",
+        ),
+        (
+            "gains = \"model\"",
+            "gains = \"model\"\nbandwidth = -1.0",
+            "dynamic.bandwidth = -1: must be a finite number > 0",
+        ),
+        (
+            "gains = \"model\"",
+            "gains = \"model\"\nk_max = [0.0]",
+            "dynamic.k_max",
+        ),
+        (
+            "projection = 1.0",
+            "projection = 0.0",
+            "dynamic.projection = 0: must be a finite number > 0",
+        ),
+        ("gains = \"model\"", "", "dynamic.k0_arm: missing"),
+    ];
+    for (from, to, message) in cases {
+        // At the start of a line: the file's comments quote the keys too.
+        let bad = text.replacen(&format!("\n{from}"), &format!("\n{to}"), 1);
+        let err = load(&bad).expect_err(&format!("{from} -> {to} was accepted"));
+        assert!(
+            err.starts_with("s.toml: ") && err.contains(message),
+            "{from} -> {to}: {err}"
+        );
+    }
+}
