@@ -6,8 +6,10 @@
 //! `target/readme-check/<name>.md`, to paste after an intended change.
 
 use crate::support::Rtr20;
+use mm_runtime::control::Sample;
 use mm_runtime::noise::{noise_table, noise_variants, noisy_study, run_noise_study};
 use mm_runtime::report::results_block;
+use mm_runtime::sim::RunLog;
 use mm_runtime::study::{run_study, CircleStudy};
 use mm_runtime::trajectory::{paper_arm, Circle};
 use std::path::Path;
@@ -105,7 +107,7 @@ fn readme_noise_table_matches_the_noise_study() {
 fn readme_results_match_the_study() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = root.join("target/readme-check");
-    let (summary, _) = run_study(
+    let (summary, logs) = run_study(
         &Rtr20,
         &Circle::default(),
         &paper_arm(),
@@ -114,6 +116,122 @@ fn readme_results_match_the_study() {
     )
     .unwrap();
     check_block("circle", &results_block(&summary.algorithms));
+    check_block("circle-facts", &study_facts(&logs));
+}
+
+/// The first time from which `f` stays below `threshold` to the end of the run.
+fn settled(log: &RunLog, threshold: f64, f: impl Fn(&Sample) -> f64) -> f64 {
+    let last_above = log.samples.iter().rposition(|s| f(s) >= threshold);
+    match last_above {
+        None => 0.0,
+        Some(i) => log.samples.get(i + 1).map_or(f64::INFINITY, |s| s.t),
+    }
+}
+
+/// The figures the README's prose on the study quotes, from the study's logs.
+fn study_facts(logs: &[RunLog]) -> String {
+    let by = |name: &str| logs.iter().find(|l| l.name == name).unwrap();
+    let (a, b, c, small) = (
+        by("adaptive"),
+        by("exact_linearization"),
+        by("kinematic"),
+        by("adaptive_small_gains"),
+    );
+    let platform = |s: &Sample| s.platform_error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let arm = |s: &Sample| s.arm_error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let all = |s: &Sample| platform(s).max(arm(s));
+    let peak = |l: &RunLog, i: usize| {
+        l.samples
+            .iter()
+            .map(|s| s.platform_error[i].abs())
+            .fold(0.0, f64::max)
+    };
+    // b) against c): the largest difference of the world-frame errors, relative to c)'s peak.
+    let bc = (0..3)
+        .map(|i| {
+            let d = b
+                .samples
+                .iter()
+                .zip(&c.samples)
+                .map(|(x, y)| (x.platform_error[i] - y.platform_error[i]).abs())
+                .fold(0.0, f64::max);
+            d / peak(c, i)
+        })
+        .fold(0.0, f64::max);
+    let ratios = |l: &RunLog| -> Vec<f64> {
+        let (s0, s1) = (&l.samples[0], l.samples.last().unwrap());
+        s1.k.iter().zip(&s0.k).map(|(k1, k0)| k1 / k0).collect()
+    };
+    let (ra, rs) = (ratios(a), ratios(small));
+    let span = |r: &[f64]| {
+        (
+            r.iter().copied().fold(f64::INFINITY, f64::min),
+            r.iter().copied().fold(0.0, f64::max),
+        )
+    };
+    let (ra_lo, ra_hi) = span(&ra);
+    // Small gains: when every gain is within 1 % of its final value.
+    let k_end = small.samples.last().unwrap().k.clone();
+    let k_settled = settled(small, 0.01, |s| {
+        s.k.iter()
+            .zip(&k_end)
+            .map(|(k, e)| (k - e).abs() / e)
+            .fold(0.0, f64::max)
+    });
+    let rows = [
+        (
+            "b) and c): largest difference of the platform errors, relative to c)'s peak",
+            format!("{bc:.1e}"),
+        ),
+        (
+            "b): the platform errors below 1e-3 from t [s]",
+            format!("{:.1}", settled(b, 1e-3, platform)),
+        ),
+        (
+            "a) and b): peak \\|e_y\\| [m]",
+            format!("{:.2}, {:.2}", peak(a, 1), peak(b, 1)),
+        ),
+        (
+            "a): the platform errors below 1e-2 from t [s]",
+            format!("{:.1}", settled(a, 1e-2, platform)),
+        ),
+        (
+            "a): the platform errors below 1e-3 from t [s]",
+            format!("{:.1}", settled(a, 1e-3, platform)),
+        ),
+        (
+            "a): the arm errors below 1e-2 from t [s]",
+            format!("{:.1}", settled(a, 1e-2, arm)),
+        ),
+        (
+            "a): the arm errors below 1e-3 from t [s]",
+            format!("{:.1}", settled(a, 1e-3, arm)),
+        ),
+        (
+            "a): K_i(T) / K_i(0), smallest and largest",
+            format!("{ra_lo:.4}, {ra_hi:.4}"),
+        ),
+        (
+            "from small gains: K_i(T) / K_i(0), each",
+            rs.iter()
+                .map(|r| format!("{r:.2}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+        (
+            "from small gains: every K_i within 1 % of its final value from t [s]",
+            format!("{k_settled:.0}"),
+        ),
+        (
+            "from small gains: every error below 1e-3 from t [s]",
+            format!("{:.0}", settled(small, 1e-3, all)),
+        ),
+    ];
+    let mut out = String::from("| figure | value |\n| --- | ---: |\n");
+    for (what, v) in rows {
+        out.push_str(&format!("| {what} | {v} |\n"));
+    }
+    out
 }
 
 #[test]
