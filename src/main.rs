@@ -550,10 +550,32 @@ fn simulate(
         .map_err(|e| e.to_string())?
         .progress_chars("=> "),
     );
+    // Not on a terminal (a log file, CI), the bar does not draw: one line every 5 s instead
+    // (MM_PROGRESS_SECONDS sets the interval).
+    use std::io::IsTerminal;
+    let lines = !quiet && !std::io::stderr().is_terminal();
+    let every = std::env::var("MM_PROGRESS_SECONDS")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|v| v.is_finite() && *v >= 0.0)
+        .unwrap_or(5.0);
+    let start = std::time::Instant::now();
+    let mut next_line = every;
     let mut progress = |k: usize, t: f64| {
         let before: f64 = lengths[..k].iter().sum();
         bar.set_message(runs[k].name.clone());
         bar.set_position((1000.0 * (before + t) / total) as u64);
+        let elapsed = start.elapsed().as_secs_f64();
+        if lines && elapsed >= next_line {
+            next_line = elapsed + every;
+            eprintln!(
+                "{}: run '{}' at t = {t:.1} s of {} s ({:.0} % of all runs), {elapsed:.0} s elapsed",
+                path.display(),
+                runs[k].name,
+                lengths[k],
+                100.0 * (before + t) / total
+            );
+        }
     };
     let result =
         mm_tool::simulate::run(&prep, &path.display().to_string(), &control, &mut progress);

@@ -1,9 +1,11 @@
 //! One `Controller::update` of the adaptive law of Theorem 1 (base parameters, the
-//! description's actuator limits), for rtr_2_0 and TIAGo, against a 1 kHz loop's 1 ms budget:
+//! description's actuator limits with anti-windup off, so that every update adapts), for
+//! rtr_2_0 and TIAGo, against a 1 kHz loop's 1 ms budget:
 //!
 //!     cargo bench -p mm-bench --bench controller_update
 //!
-//! Two measurements per robot:
+//! Two measurements per robot and sampled step of the estimate (the explicit step, which is
+//! the update as it was before the normalized step, and the normalized step, the default):
 //! - criterion's estimate of the time of one update (group `controller_update`, function
 //!   `<robot>`), with its confidence interval;
 //! - a budget pass: 10^6 consecutive updates at t = k ms, each timed on its own with
@@ -19,8 +21,8 @@ use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mm_runtime::controller::{
-    Adaptive, AdaptiveConfig, Controller, KinematicLayer, Limits, Measurement, RobustOptions,
-    SampledStep,
+    Adaptive, AdaptiveConfig, AntiWindup, Controller, KinematicLayer, Limits, Measurement,
+    RobustOptions, SampledStep,
 };
 use mm_runtime::trajectory::{Circle, ConstantArm, PlatformTrajectory};
 use mm_runtime::{ParamSet, RobotModel};
@@ -97,6 +99,7 @@ fn setup<M: RobotModel>(model: &M, radius: f64, arm: Vec<f64>) -> Setup {
 fn controller<'a, M: RobotModel>(
     model: &'a M,
     s: &'a Setup,
+    step: SampledStep,
 ) -> Adaptive<'a, M, Circle, ConstantArm<Vec<f64>>, Vec<f64>> {
     let cfg = AdaptiveConfig {
         layer: KinematicLayer::new(Default::default(), &model.platform()).unwrap(),
@@ -106,9 +109,14 @@ fn controller<'a, M: RobotModel>(
         a_hat0: &s.a_hat0,
         params: ParamSet::Base,
         robust: RobustOptions::default(),
-        limits: Limits::of_model(model),
+        // The description's limits, with anti-windup off: the benchmark's state clips some
+        // torques, and a frozen update would skip the adaptation's work.
+        limits: Limits {
+            anti_windup: AntiWindup::Off,
+            ..Limits::of_model(model)
+        },
         adapt: true,
-        step: SampledStep::Normalized,
+        step,
     };
     let len = Adaptive::<M, Circle, ConstantArm<Vec<f64>>, Vec<f64>>::workspace_len(
         model.dims(),
@@ -118,9 +126,10 @@ fn controller<'a, M: RobotModel>(
 }
 
 /// The budget pass: (median, 99.9th percentile, maximum) in ns, and the updates over 1 ms.
-fn budget<M: RobotModel>(model: &M, s: &Setup) -> (f64, f64, f64, usize) {
-    let mut ctl = controller(model, s);
+fn budget<M: RobotModel>(model: &M, s: &Setup, step: SampledStep) -> (f64, f64, f64, usize) {
+    let mut ctl = controller(model, s, step);
     let mut times = Vec::with_capacity(BUDGET_UPDATES);
+    let mut adapting = 0;
     let mut q = s.q.clone();
     for k in 0..BUDGET_UPDATES {
         s.measure(k, &mut q);
@@ -130,19 +139,28 @@ fn budget<M: RobotModel>(model: &M, s: &Setup) -> (f64, f64, f64, usize) {
         let cmd = ctl.update(black_box(t), black_box(&meas)).unwrap();
         black_box(cmd.values()[0]);
         times.push(start.elapsed().as_nanos() as f64);
+        adapting += usize::from(ctl.mode() == "adapting");
     }
+    // Every timed update adapts (none frozen by a saturated command), so the normalized step's
+    // regressor is evaluated in each.
+    assert_eq!(
+        adapting, BUDGET_UPDATES,
+        "{}: updates frozen by saturation",
+        s.name
+    );
     let misses = times.iter().filter(|&&t| t > 1e6).count();
     times.sort_by(f64::total_cmp);
     let at = |p: f64| times[((p * (times.len() - 1) as f64).round()) as usize];
     (at(0.5), at(0.999), *times.last().unwrap(), misses)
 }
 
-fn bench_update<M: RobotModel>(c: &mut Criterion, model: &M, s: &Setup) {
-    let mut ctl = controller(model, s);
+fn bench_update<M: RobotModel>(c: &mut Criterion, model: &M, s: &Setup, step: SampledStep) {
+    let mut ctl = controller(model, s, step);
     let mut k = 0;
     let mut q = s.q.clone();
+    let name = format!("{}/{}", s.name, step_name(step));
     c.benchmark_group("controller_update")
-        .bench_function(s.name, |b| {
+        .bench_function(name, |b| {
             b.iter(|| {
                 k += 1;
                 let t = k as f64 * 1e-3;
@@ -160,24 +178,37 @@ fn benches(c: &mut Criterion) {
         2.0,
         vec![0.15, 0.0, 0.0, 0.5, -0.5, -1.0, 1.2, 0.0, 0.5, 0.0],
     );
-    bench_update(c, &Rtr20, &rtr);
-    bench_update(c, &Tiago, &tiago);
-    let rows = [
-        (rtr.name, Rtr20::N, budget(&Rtr20, &rtr)),
-        (tiago.name, Tiago::N, budget(&Tiago, &tiago)),
-    ];
-    let mut csv = String::from("robot,N,updates,median_ns,p999_ns,max_ns,over_1ms\n");
+    let steps = [SampledStep::Explicit, SampledStep::Normalized];
+    for step in steps {
+        bench_update(c, &Rtr20, &rtr, step);
+        bench_update(c, &Tiago, &tiago, step);
+    }
+    let mut rows = Vec::new();
+    for step in steps {
+        rows.push((rtr.name, step, Rtr20::N, budget(&Rtr20, &rtr, step)));
+        rows.push((tiago.name, step, Tiago::N, budget(&Tiago, &tiago, step)));
+    }
+    let mut csv = String::from("robot,step,N,updates,median_ns,p999_ns,max_ns,over_1ms\n");
     println!("\nbudget pass, {BUDGET_UPDATES} updates each (ns per update):");
-    for (name, n, (med, p999, max, miss)) in rows {
-        println!("{name:<14} N = {n:>2}: median {med:>7.0}, 99.9 % {p999:>7.0}, max {max:>9.0}, over 1 ms: {miss}");
+    for (name, step, n, (med, p999, max, miss)) in rows {
+        let step = step_name(step);
+        println!("{name:<14} {step:<10} N = {n:>2}: median {med:>7.0}, 99.9 % {p999:>7.0}, max {max:>9.0}, over 1 ms: {miss}");
         csv.push_str(&format!(
-            "{name},{n},{BUDGET_UPDATES},{med:.0},{p999:.0},{max:.0},{miss}\n"
+            "{name},{step},{n},{BUDGET_UPDATES},{med:.0},{p999:.0},{max:.0},{miss}\n"
         ));
     }
     if std::env::var_os("MM_BENCH_RECORD").is_some() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/controller_update.csv");
         std::fs::write(path, &csv).expect("write docs/controller_update.csv");
         println!("written to docs/controller_update.csv");
+    }
+}
+
+/// The step's name in the CSV and the benchmark ids.
+fn step_name(step: SampledStep) -> &'static str {
+    match step {
+        SampledStep::Explicit => "explicit",
+        SampledStep::Normalized => "normalized",
     }
 }
 

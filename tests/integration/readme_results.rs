@@ -286,22 +286,39 @@ fn readme_controller_update_table_matches_docs_csv() {
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
     let mut fresh = String::from(
-        "| robot | N | updates | median | 99.9 % | max | over 1 ms | median / 1 ms |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
+        "| robot | step | N | updates | median | 99.9 % | max | over 1 ms | median / 1 ms |\n| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n",
     );
-    for l in lines {
-        let r: Vec<&str> = l.split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let median = |robot: &str, step: &str| -> f64 {
+        let r = rows
+            .iter()
+            .find(|r| r[col("robot")] == robot && r[col("step")] == step)
+            .unwrap_or_else(|| panic!("no row {robot} {step}"));
+        r[col("median_ns")].parse().unwrap()
+    };
+    for r in &rows {
         let get = |c: &str| -> f64 { r[col(c)].parse().unwrap() };
         let (med, over) = (get("median_ns"), get("over_1ms"));
-        let target = if r[col("robot")] == "rtr_2_0" {
-            2000.0
+        let (robot, step) = (r[col("robot")], r[col("step")]);
+        // The update as it was (the explicit step) against its targets; the normalized step
+        // against the explicit one measured in the same run: within 1.5 times on rtr_2_0 and
+        // 2.5 times on TIAGo (the regressor Y_k it evaluates costs more there).
+        if step == "explicit" {
+            let target = if robot == "rtr_2_0" { 2000.0 } else { 10000.0 };
+            assert!(med <= target, "{robot}: median {med} ns above {target}");
         } else {
-            10000.0
-        };
-        assert!(med <= target, "{}: median {med} ns above {target}", r[0]);
-        assert_eq!(over, 0.0, "{}: updates over 1 ms", r[0]);
+            let limit = if robot == "rtr_2_0" { 1.5 } else { 2.5 };
+            let ratio = med / median(robot, "explicit");
+            assert!(
+                ratio <= limit,
+                "{robot}: normalized {ratio} times the explicit"
+            );
+        }
+        assert_eq!(over, 0.0, "{robot}: updates over 1 ms");
         fresh.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.1e} |\n",
-            r[col("robot")],
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.1e} |\n",
+            robot,
+            step,
             r[col("N")],
             r[col("updates")],
             r[col("median_ns")],

@@ -253,3 +253,37 @@ fn animate_writes_a_gif_of_a_run_and_refuses_bad_input() {
         assert_eq!(err.lines().count(), 1, "{err}");
     }
 }
+
+/// With its output not on a terminal (here a pipe), `mm simulate` reports its progress as lines
+/// on stderr (every MM_PROGRESS_SECONDS, 5 by default; 0 here: at every logged sample), and
+/// `--quiet` silences them.
+#[test]
+fn progress_is_reported_in_lines_when_not_on_a_terminal() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("simulate_cli_progress");
+    std::fs::create_dir_all(&dir).unwrap();
+    let robot = crate::support::root().join("robots/rtr_2_0.urdf");
+    let path = scenario(&dir, robot.to_str().unwrap(), "progress", 1.0);
+    let run = |quiet: bool| {
+        let mut c = crate::support::mm_command();
+        c.env("MM_PROGRESS_SECONDS", "0")
+            .args(["simulate", path.to_str().unwrap()]);
+        if quiet {
+            c.arg("--quiet");
+        }
+        let out = c.output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let err = run(false);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.contains("% of all runs"))
+        .collect();
+    assert!(lines.len() > 3, "{err}");
+    assert!(lines[0].contains("run 'adaptive' at t = "), "{}", lines[0]);
+    assert!(!run(true).contains("% of all runs"));
+}
