@@ -579,3 +579,68 @@ fn the_gain_rule_keys_are_checked_by_name() {
         );
     }
 }
+
+/// The gain rule on the other robots' circle scenarios (rtr_2_0, omni_3_0, mecanum_4_0), the
+/// adaptive law sampled at 1 kHz for 60 s with every gain from the rule (no hand-written K(0) or
+/// Gamma): the largest error over the last 10 % of each run below 1e-3 m or rad, the README's
+/// block `gain-rule`.
+#[test]
+fn the_gain_rule_tracks_on_every_mobile_robot_sampled_at_1_khz() {
+    use crate::support::{Mecanum40, Omni30};
+    use mm_tool::scenario::GainRuleUse;
+    let root = crate::support::root();
+    let prepare = |file: &str| {
+        let mut prep = mm_tool::scenario::load(&root.join("scenarios").join(file)).unwrap();
+        prep.gain_rule = Some(GainRuleUse {
+            rule: Default::default(),
+            k0: true,
+            gamma: true,
+            k_max: true,
+        });
+        prep.study.sim.control_rate = Some(1000.0);
+        prep.study.sim.integrator = Integrator::Rk4 { dt: 1e-3 };
+        prep.study.sim.t_end = 60.0;
+        prep.study.sim.log_interval = 0.05;
+        prep
+    };
+    let mut rows = Vec::new();
+    let prep = prepare("circle.toml");
+    let study = prep.study_for(&Rtr20).unwrap();
+    let log = run_algorithm(
+        &Rtr20,
+        &prep.trajectory,
+        &prep.arm,
+        &study,
+        Algorithm::Adaptive,
+    );
+    rows.push(("rtr_2_0", log));
+    let prep = prepare("omni_circle.toml");
+    let study = prep.study_for(&Omni30).unwrap();
+    let log = run_algorithm(
+        &Omni30,
+        &prep.trajectory,
+        &prep.arm,
+        &study,
+        Algorithm::Adaptive,
+    );
+    rows.push(("omni_3_0", log));
+    let prep = prepare("mecanum_circle.toml");
+    let study = prep.study_for(&Mecanum40).unwrap();
+    let log = run_algorithm(
+        &Mecanum40,
+        &prep.trajectory,
+        &prep.arm,
+        &study,
+        Algorithm::Adaptive,
+    );
+    rows.push(("mecanum_4_0", log));
+    let mut block =
+        String::from("| robot | max platform error | max arm error |\n| --- | ---: | ---: |\n");
+    for (robot, log) in rows {
+        let (p, a) = final_errors(&log.unwrap());
+        eprintln!("{robot}: platform {p:.2e}, arm {a:.2e}");
+        assert!(p < 1e-3 && a < 1e-3, "{robot}: platform {p:e}, arm {a:e}");
+        block.push_str(&format!("| {robot} | {p:.1e} | {a:.1e} |\n"));
+    }
+    crate::readme_results::check_block("gain-rule", &block);
+}
