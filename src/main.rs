@@ -610,6 +610,21 @@ fn simulate(
         ));
     }
     out.push_str(&format!("outputs in {}", prep.output.display()));
+    for (name, a) in &summary.algorithms {
+        for x in &a.effort_exceeded {
+            out.push_str(&format!(
+                "\nnote: run '{name}': |u| of {} reached {:.3}, above its effort limit {:.3} in the description{}",
+                x.actuator,
+                x.peak,
+                x.limit,
+                if prep.study.limits {
+                    ""
+                } else {
+                    " (limits are off in this scenario: simulation.limits = true clips the torques)"
+                }
+            ));
+        }
+    }
     Ok(out)
 }
 

@@ -90,6 +90,41 @@ pub struct AlgorithmSummary {
     pub v_max_increase: f64,
     /// Theorem 1's certificates of an adaptive run (none for the other algorithms).
     pub certificate: Option<Certificate>,
+    /// The actuators whose peak |u| exceeded the description's effort limit
+    /// ([`AlgorithmSummary::flag_efforts`]; empty when none did, or none are known).
+    pub effort_exceeded: Vec<EffortExcess>,
+}
+
+/// An actuator whose command exceeded its effort limit over a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct EffortExcess {
+    /// The actuator (its entry of u).
+    pub actuator: String,
+    /// Its largest |u| over the run (N m or N).
+    pub peak: f64,
+    /// The description's effort limit.
+    pub limit: f64,
+}
+
+impl AlgorithmSummary {
+    /// Records the actuators whose peak |u| exceeded `effort` (one per entry of u, infinite or
+    /// absent for none), named by `names`.
+    pub fn flag_efforts(&mut self, effort: &[f64], names: &[&str]) {
+        self.effort_exceeded = self
+            .max_abs_torque
+            .iter()
+            .zip(effort)
+            .enumerate()
+            .filter(|(_, (u, e))| e.is_finite() && **u > **e)
+            .map(|(j, (u, e))| EffortExcess {
+                actuator: names
+                    .get(j)
+                    .map_or_else(|| format!("u[{j}]"), |n| n.to_string()),
+                peak: *u,
+                limit: *e,
+            })
+            .collect();
+    }
 }
 
 /// Theorem 1's bound (19) along a run of the adaptive law: with dK_i/dt = e_z,i^2 the gains
@@ -193,6 +228,7 @@ pub fn summarize(log: &RunLog, v_tol: f64) -> AlgorithmSummary {
         v_nonincreasing: inc <= v_tol * s[0].v.abs().max(1e-300),
         v_max_increase: inc,
         certificate: certificate(log),
+        effort_exceeded: Vec::new(),
     }
 }
 

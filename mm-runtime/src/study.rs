@@ -442,7 +442,11 @@ pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     let summary = StudySummary {
         algorithms: logs
             .iter()
-            .map(|l| (l.name.clone(), summarize(l, tol)))
+            .map(|l| {
+                let mut s = summarize(l, tol);
+                s.flag_efforts(model.effort_limits(), model.u_names());
+                (l.name.clone(), s)
+            })
             .collect(),
         robot: model.name().to_string(),
         wall_seconds: wall,

@@ -287,3 +287,48 @@ fn progress_is_reported_in_lines_when_not_on_a_terminal() {
     assert!(lines[0].contains("run 'adaptive' at t = "), "{}", lines[0]);
     assert!(!run(true).contains("% of all runs"));
 }
+
+/// A run whose torques exceed the description's effort limits says so: TIAGo's circle (2 s)
+/// with limits off drives its wheels above their 6 N m, and `mm simulate` prints a note naming
+/// the wheel, the peak and the limit after its table, and `summary.json` lists them.
+#[test]
+fn torques_above_the_descriptions_effort_limits_are_reported() {
+    let root = crate::support::root();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("simulate_cli_efforts");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root.join("scenarios/tiago_circle.toml"))
+        .unwrap()
+        .replace(
+            "robot = \"../robots/tiago_no_hand.urdf\"",
+            &format!("robot = {:?}", root.join("robots/tiago_no_hand.urdf")),
+        )
+        .replace(
+            "output = \"../target/tiago-circle\"",
+            &format!("output = {:?}", dir.join("out")),
+        )
+        .replace("t_end = 60.0", "t_end = 2.0");
+    let path = dir.join("tiago.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = crate::support::mm(&["simulate", "--quiet", path.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let note = stdout
+        .lines()
+        .find(|l| l.starts_with("note: run 'adaptive': |u| of wheel_right_joint reached "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(
+        note.contains("above its effort limit 6.000 in the description (limits are off"),
+        "{note}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
+            .unwrap();
+    let flagged = &summary["algorithms"]["adaptive"]["effort_exceeded"];
+    let first = &flagged[0];
+    assert_eq!(first["actuator"], "wheel_right_joint", "{flagged}");
+    assert!(first["peak"].as_f64().unwrap() > 6.0 && first["limit"].as_f64().unwrap() == 6.0);
+}
