@@ -699,6 +699,21 @@ fn validate(s: &Scenario) -> Result<(), String> {
     if let Some(k) = &d.k_max {
         check_all("dynamic.k_max", k, Positive)?;
     }
+    if from_model && d.k0.is_none() && d.k0_arm.is_none() {
+        // A run's own K(0) replaces the rule's as a whole: both halves or neither.
+        if let Some((i, r)) = s
+            .runs
+            .iter()
+            .flatten()
+            .enumerate()
+            .find(|(_, r)| r.k0_wheels.is_some() != r.k0_arm.is_some())
+        {
+            return Err(format!(
+                "runs[{i}] ('{}'): with gains = \"model\" a run gives both k0_wheels and k0_arm, or neither",
+                r.name
+            ));
+        }
+    }
     if let Some(w) = d.projection {
         check("dynamic.projection", w, Positive)?;
     }

@@ -140,8 +140,9 @@ pub struct Certificate {
     pub e_z_integral: f64,
     /// V(0) / lambda_min(K(0)).
     pub bound: f64,
-    /// `e_z_integral / bound` (at most 1 under continuous timing).
-    pub ratio: f64,
+    /// `e_z_integral / bound`: at most 1 under continuous timing with the paper's law (no
+    /// disturbance, no sigma-modification of K, no bound below K's values); none when V(0) = 0.
+    pub ratio: Option<f64>,
 }
 
 /// Errors of the platform (its tracked point, world frame) and the arm joints.
@@ -245,7 +246,7 @@ fn certificate(log: &RunLog) -> Option<Certificate> {
         gain_growth,
         e_z_integral: log.e_z_integral,
         bound,
-        ratio: log.e_z_integral / bound,
+        ratio: (bound > 0.0).then(|| log.e_z_integral / bound),
     })
 }
 

@@ -455,7 +455,9 @@ impl<M: RobotModel> Ode for Loop<'_, '_, M> {
         let cmd: &[f64] = match &self.held {
             Some(u) => u,
             None => {
-                self.ctl.write_adaptive(&x[pl..]);
+                // x = (plant, K and a_hat, the integral of |e_z|^2).
+                let last = x.len() - 1;
+                self.ctl.write_adaptive(&x[pl..last]);
                 let z = if self.velocity {
                     &[][..]
                 } else {
@@ -467,10 +469,9 @@ impl<M: RobotModel> Ode for Loop<'_, '_, M> {
                     .evaluate(t, &Measurement { q, z })
                     .map_err(|e| SimError::Controller(fault_text(model, &e)))?;
                 self.force.copy_from_slice(c.values());
-                self.ctl.adaptive_rates(&mut dx[pl..]);
-                // The last state is the integral of |e_z|^2.
-                let e2: f64 = self.ctl.report().e_z.iter().map(|e| e * e).sum();
-                dx[x.len() - 1] = e2;
+                self.ctl.adaptive_rates(&mut dx[pl..last]);
+                let e = self.ctl.report().e_z;
+                dx[last] = dot(e, e);
                 &self.force
             }
         };
@@ -881,8 +882,8 @@ fn sampled<M: RobotModel>(
         }
         lp.held = Some(u);
         let t1 = ((k + 1) as f64 * period).min(opts.t_end);
-        let e2: f64 = lp.ctl.report().e_z.iter().map(|e| e * e).sum();
-        log.e_z_integral += (t1 - t) * e2;
+        let e = lp.ctl.report().e_z;
+        log.e_z_integral += (t1 - t) * dot(e, e);
         log.steps += integrate(lp, x, t, t1, opts.integrator, step)?;
         lp.held = None;
     }
@@ -908,7 +909,7 @@ fn continuous<M: RobotModel>(
     let seg = opts.log_interval;
     let nseg = (opts.t_end / seg - 1e-9).ceil() as usize;
     let sample_at = |lp: &mut Loop<'_, '_, M>, t: f64, x: &[f64]| -> Result<Sample, SimError> {
-        lp.ctl.write_adaptive(&x[pl..]);
+        lp.ctl.write_adaptive(&x[pl..x.len() - 1]);
         let (q, z) = (&x[..lp.n], &x[lp.n..pl]);
         let model = lp.plant.model;
         let c = lp
@@ -930,7 +931,7 @@ fn continuous<M: RobotModel>(
         log.samples.push(s);
         progress(t1);
     }
-    lp.ctl.write_adaptive(&x[pl..]);
+    lp.ctl.write_adaptive(&x[pl..x.len() - 1]);
     log.e_z_integral = x[x.len() - 1];
     x.truncate(pl);
     log.final_state = x;

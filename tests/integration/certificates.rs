@@ -31,12 +31,9 @@ fn check_certificate(log: &RunLog, equal: bool, factor: f64) -> f64 {
     } else {
         assert!(c.gain_growth <= c.e_z_integral * (1.0 + 1e-9), "{c:?}");
     }
-    assert!(
-        c.ratio <= factor,
-        "the integral is {} times the bound",
-        c.ratio
-    );
-    c.ratio
+    let ratio = c.ratio.expect("V(0) > 0");
+    assert!(ratio <= factor, "the integral is {ratio} times the bound");
+    ratio
 }
 
 /// Continuous timing (the paper's study, 20 s): the gains' ODE and the integral's are one
@@ -58,9 +55,9 @@ fn bound_19_holds_on_the_continuous_study() {
 }
 
 /// Sampled at 1 kHz with the normalized step: `K += h e_z^2` adds up the integral exactly, and
-/// the integral stays below twice V(0) / lambda_min(K(0)) (the discrete V's -1/2 h e'K e per
-/// period, docs/controller.md), on rtr_2_0 and on TIAGo (whose rule bounds K: the growth may
-/// fall short of the integral there).
+/// the integral stays below twice V(0) / lambda_min(K(0)) (the discrete V's
+/// `-(1 - b/2) h e'K e` per period gives 1.82 times, b = 0.9, up to O(h): docs/controller.md),
+/// on rtr_2_0 and on TIAGo (whose rule bounds K: the growth may fall short of the integral there).
 #[test]
 fn bound_19_holds_sampled_on_rtr_2_0_and_tiago() {
     let mut study = CircleStudy::paper();

@@ -395,7 +395,7 @@ fn v_increments<
     arm: &A,
     study: &CircleStudy,
     t_end: f64,
-) -> (f64, f64) {
+) -> (f64, f64, usize) {
     use mm_runtime::control::DynamicGains;
     use mm_runtime::controller::{ControllerSpec, Measurement};
     use mm_runtime::sim::PlantStepper;
@@ -438,6 +438,7 @@ fn v_increments<
     // V, e'Ke, A_k, r_k, tau_k of the previous sample.
     let mut prev: Option<(f64, f64, f64, f64, Vec<f64>)> = None;
     let (mut worst, mut c) = (f64::NEG_INFINITY, 0.0f64);
+    let mut normalized = 0;
     let steps = (t_end / h).round() as usize;
     for k in 0..=steps {
         let t = k as f64 * h;
@@ -477,6 +478,7 @@ fn v_increments<
         let kappa: f64 = (0..d.nz).map(|i| r.k[i] * e[i] * e[i]).sum();
         // (Y'e)_j = -Gamma_j d a_hat_j/dt (no robust options on the rate); the step's divisors.
         let mu = mm_runtime::controller::step_threshold(r.norm, h);
+        normalized += usize::from(mu.is_finite());
         let a_k: f64 = (0..p)
             .map(|j| {
                 let n = if r.norm[j] > mu { r.norm[j] / mu } else { 1.0 };
@@ -509,26 +511,29 @@ fn v_increments<
         worst <= c,
         "the largest increment is {worst:e} h^2, c = {c:e}"
     );
-    (worst, c)
+    (worst, c, normalized)
 }
 
-/// On rtr_2_0 (the paper's study sampled at 1 kHz) and on TIAGo (its scenario at 1 kHz), every
+/// On rtr_2_0 (the paper's study sampled at 1 kHz), on TIAGo (its scenario at 1 kHz) and on
+/// TIAGo with Gamma = 1 (where the step normalizes: checked that it did at some samples), every
 /// increment of the sampled V stays within the discrete bound, hence below `c h^2`.
 #[test]
 fn the_sampled_v_rises_at_most_by_c_h_squared_per_period() {
     let mut study = CircleStudy::paper();
     study.sim.control_rate = Some(1000.0);
-    let (worst, c) = v_increments(
-        &Rtr20,
-        &Circle::default(),
-        &mm_runtime::trajectory::paper_arm(),
-        &study,
-        5.0,
-    );
-    eprintln!("rtr_2_0 at 1 kHz: largest V increment {worst:.3e} h^2, c = {c:.3e}");
+    let arm = mm_runtime::trajectory::paper_arm();
+    let (worst, c, n) = v_increments(&Rtr20, &Circle::default(), &arm, &study, 5.0);
+    eprintln!("rtr_2_0 at 1 kHz: largest V increment {worst:.3e} h^2, c = {c:.3e}, {n} samples normalized");
     let (prep, study) = tiago_study(1000.0, false);
-    let (worst, c) = v_increments(&Tiago, &prep.trajectory, &prep.arm, &study, 5.0);
-    eprintln!("TIAGo at 1 kHz: largest V increment {worst:.3e} h^2, c = {c:.3e}");
+    let (worst, c, n) = v_increments(&Tiago, &prep.trajectory, &prep.arm, &study, 5.0);
+    eprintln!(
+        "TIAGo at 1 kHz: largest V increment {worst:.3e} h^2, c = {c:.3e}, {n} samples normalized"
+    );
+    let (prep, mut study) = tiago_study(1000.0, true);
+    study.robust.projection = None;
+    let (worst, c, n) = v_increments(&Tiago, &prep.trajectory, &prep.arm, &study, 5.0);
+    eprintln!("TIAGo at 1 kHz, Gamma = 1: largest V increment {worst:.3e} h^2, c = {c:.3e}, {n} samples normalized");
+    assert!(n > 100, "the step normalized at {n} samples only");
 }
 
 /// The gain rule's keys are checked by name: an unknown rule, a rule setting without the rule,
@@ -568,6 +573,11 @@ fn the_gain_rule_keys_are_checked_by_name() {
             "dynamic.projection = 0: must be a finite number > 0",
         ),
         ("gains = \"model\"", "", "dynamic.k0_arm: missing"),
+        (
+            "k0_wheels = 20.0\nk0_arm = 20.0",
+            "k0_wheels = 20.0",
+            "runs[1] ('exact_linearization'): with gains = \"model\" a run gives both",
+        ),
     ];
     for (from, to, message) in cases {
         // At the start of a line: the file's comments quote the keys too.

@@ -192,7 +192,8 @@ pub(crate) fn positive_gain(name: &'static str, v: &[f64]) -> Result<(), Fault> 
 
 /// The robust options' values: sigmas and the dead zone finite and >= 0, the projection box
 /// (lower <= upper, not NaN) and the gain bounds (not NaN) one per entry.
-fn check_robust(rb: &RobustOptions<'_>, p: usize, nz: usize) -> Result<(), Fault> {
+fn check_robust(rb: &RobustOptions<'_>, p: usize, k0: &[f64]) -> Result<(), Fault> {
+    let nz = k0.len();
     for (name, v) in [
         ("sigma_k", rb.sigma_k),
         ("sigma_a", rb.sigma_a),
@@ -232,6 +233,15 @@ fn check_robust(rb: &RobustOptions<'_>, p: usize, nz: usize) -> Result<(), Fault
                 limit: None,
             });
         }
+        if let Some(i) = (0..nz).find(|&i| b[i] < k0[i]) {
+            return Err(Fault::Gain {
+                name: "the gain bounds",
+                index: Some(i),
+                value: b[i],
+                bound: "must not be below K(0)",
+                limit: Some(k0[i]),
+            });
+        }
     }
     Ok(())
 }
@@ -267,7 +277,7 @@ where
         positive_gain("K(0)", cfg.k0)?;
         positive_gain("Gamma", cfg.gamma)?;
         check_finite(0.0, "a_hat(0)", cfg.a_hat0)?;
-        check_robust(&cfg.robust, p, d.nz)?;
+        check_robust(&cfg.robust, p, cfg.k0)?;
         check_workspace(workspace.as_ref().len(), Self::workspace_len(d, cfg.params))?;
         let w = parts(workspace.as_mut(), d, p);
         w.k.copy_from_slice(cfg.k0);
@@ -442,7 +452,12 @@ where
         Self::rates(&self.cfg, &mut w, saturated);
         // The normalized step needs Y_k itself (its columns' norms in K and Gamma).
         w.norm.fill(0.0);
-        if self.cfg.step == SampledStep::Normalized && w.a_hat_dot.iter().any(|r| *r != 0.0) {
+        // Only sampled (an `advance` has run): continuous timing integrates the rates.
+        let sampled = self.t_last.is_some();
+        if sampled
+            && self.cfg.step == SampledStep::Normalized
+            && w.a_hat_dot.iter().any(|r| *r != 0.0)
+        {
             let (zd, zd_dot, e_z) = (&*w.r.zd, &*w.r.zd_dot, &*w.r.e_z);
             self.model
                 .y_k(self.cfg.params, zd_dot, zd, e_z, meas.z, meas.q, w.y);

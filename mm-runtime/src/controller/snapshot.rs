@@ -65,6 +65,7 @@ pub struct Snapshot {
     /// The column norms s_j of the normalized sampled step held from the last update, one per
     /// parameter (zeros for the explicit step, empty for the other controllers): the next
     /// step of a_hat_j is `h / n_j` times `a_hat_dot_j` (docs/controller.md).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub norm: Vec<f64>,
     /// FNV-1a hash of every field above ([`Snapshot::compute_checksum`]): a value changed or
     /// damaged on disk is refused.
