@@ -11,6 +11,8 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 
+#[cfg(feature = "std")]
+pub mod ablation;
 pub mod controller;
 pub mod kinematic;
 pub mod math;

@@ -366,3 +366,15 @@ fn readme_initial_estimate_table_matches_the_comparison() {
     assert!(id.peak_wheels < guess.peak_wheels, "{runs:?}");
     check_block("initial-estimate", &mm_tool::initial_estimate::table(&runs));
 }
+
+/// The README's ablation block: the paper's study from small gains (K(0) = 0.5 Q*_ii on every
+/// entry) sampled at 1 kHz for 400 s, K fixed and K adapting (`cargo run -p mm-runtime
+/// --example ablation`); the universal gains lower the integral of |e_z|^2 and the final error.
+#[test]
+fn readme_ablation_block_matches_the_runs() {
+    use mm_runtime::ablation::{ablation_table, run_ablation, small_gain_study};
+    let study = small_gain_study(&Rtr20, 400.0).unwrap();
+    let a = run_ablation(&Rtr20, &Circle::default(), &paper_arm(), &study).unwrap();
+    assert!(a.adapting.e_z_integral < a.fixed.e_z_integral);
+    check_block("ablation", &ablation_table(&a));
+}
