@@ -634,9 +634,28 @@ fn sweep(
     quiet: bool,
 ) -> Result<String, String> {
     use mm_tool::sweep;
-    let prep = mm_tool::scenario::load(path)?;
+    let mut prep = mm_tool::scenario::load(path)?;
     let bytes = std::fs::read(&prep.robot)
         .map_err(|e| format!("{}: cannot read file: {e}", prep.robot.display()))?;
+    let compiled = mm_tool::compiled::is_rtr_2_0(&bytes);
+    let evaluated = if compiled {
+        None
+    } else {
+        let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
+        Some(model.evaluator())
+    };
+    // The gain rule and the box are applied once, on the model, before the plan: every run of
+    // the sweep (and every shard) starts from the same gains.
+    if prep.gain_rule.is_some() || prep.projection.is_some() {
+        let study = match &evaluated {
+            None => prep.study_for(&mm_tool::compiled::Rtr20),
+            Some(m) => prep.study_for(m),
+        }
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+        prep.study = study;
+        prep.gain_rule = None;
+        prep.projection = None;
+    }
     let plan = sweep::plan(path, &prep, &bytes, opts)?;
     let bar = if quiet {
         indicatif::ProgressBar::hidden()
@@ -655,14 +674,15 @@ fn sweep(
         prep.check_platform(kind)
             .map_err(|e| format!("{}: {e}", path.display()))
     };
-    let records = if mm_tool::compiled::is_rtr_2_0(&bytes) {
-        checked(mm_runtime::RobotModel::platform(&mm_tool::compiled::Rtr20).kind)?;
-        sweep::execute(&mm_tool::compiled::Rtr20, &prep, &plan, &bar)
-    } else {
-        let model = mm_codegen::load_model(&prep.robot).map_err(|e| e.to_string())?;
-        let evaluated = model.evaluator();
-        checked(mm_runtime::RobotModel::platform(&evaluated).kind)?;
-        sweep::execute(&evaluated, &prep, &plan, &bar)
+    let records = match &evaluated {
+        None => {
+            checked(mm_runtime::RobotModel::platform(&mm_tool::compiled::Rtr20).kind)?;
+            sweep::execute(&mm_tool::compiled::Rtr20, &prep, &plan, &bar)
+        }
+        Some(m) => {
+            checked(mm_runtime::RobotModel::platform(m).kind)?;
+            sweep::execute(m, &prep, &plan, &bar)
+        }
     };
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();

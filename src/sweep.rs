@@ -406,7 +406,7 @@ pub fn plan(
         std::fs::read(path).map_err(|e| format!("{}: cannot read file: {e}", path.display()))?;
     if prep.gain_rule.is_some() || prep.projection.is_some() {
         return Err(format!(
-            "{}: dynamic.gains = \"model\" and dynamic.projection are not taken by mm sweep yet: give K(0) and Gamma in the scenario (`mm simulate` prints the rule's in summary.json, K_initial)",
+            "{}: the gain rule and the projection box are applied on the model before planning (Prepared::study_for)",
             path.display()
         ));
     }

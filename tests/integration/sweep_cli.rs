@@ -160,3 +160,40 @@ fn the_shipped_sweep_succeeds_as_the_readme_says() {
         "README quotes another count"
     );
 }
+
+/// `mm sweep` takes the gain rule and the projection box: the shipped sweep with its K(0) and
+/// Gamma left to the rule (`gains = "model"`) and a box, two runs, succeeds, and the header
+/// records the scenario it ran.
+#[test]
+fn a_sweep_takes_the_gain_rule() {
+    let out = dir("rule");
+    let text = std::fs::read_to_string(SCENARIO)
+        .unwrap()
+        .replace(
+            "k0_wheels = 300.0\nk0_arm = 20.0\ngamma = 1.0\n",
+            "gains = \"model\"\nprojection = 1.0\n",
+        )
+        .replace(
+            "robot = \"../robots/rtr_2_0.urdf\"",
+            &format!(
+                "robot = {:?}",
+                crate::support::root().join("robots/rtr_2_0.urdf")
+            ),
+        );
+    assert!(text.contains("gains = \"model\""));
+    let path = out.join("rule.toml");
+    std::fs::write(&path, text).unwrap();
+    let report = ok(&[
+        "sweep",
+        path.to_str().unwrap(),
+        "--runs",
+        "2",
+        "--t-end",
+        "5",
+        "--quiet",
+        "--out",
+        out.join("runs").to_str().unwrap(),
+    ]);
+    assert!(report.contains("2 runs of adaptive (t_end 5 s"), "{report}");
+    assert!(report.contains("0 stopped with an error"), "{report}");
+}
