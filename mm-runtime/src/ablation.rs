@@ -7,6 +7,7 @@ use crate::control::Algorithm;
 use crate::error::{OutputError, SimError};
 use crate::integrate::Integrator;
 use crate::plot::{Figure, Panel, Series};
+use crate::report::{settling_time, summarize};
 use crate::sim::RunLog;
 use crate::study::{initial_state, run_algorithm, CircleStudy};
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
@@ -64,15 +65,6 @@ fn error(s: &crate::control::Sample) -> f64 {
         .fold(0.0f64, |m, e| m.max(e.abs()))
 }
 
-/// The first time from which every error stays below `threshold` to the end of the run
-/// (infinite when the last sample is above it).
-pub fn settling_time(log: &RunLog, threshold: f64) -> f64 {
-    match log.samples.iter().rposition(|s| error(s) >= threshold) {
-        None => 0.0,
-        Some(i) => log.samples.get(i + 1).map_or(f64::INFINITY, |s| s.t),
-    }
-}
-
 /// The README's table: per run, the integral of |e_z|^2, the settling time below 1e-2, the
 /// largest error over the last 10 %, the peak |u| and the largest growth of a gain.
 pub fn ablation_table(a: &Ablation) -> String {
@@ -80,19 +72,10 @@ pub fn ablation_table(a: &Ablation) -> String {
         "| K | integral of \\|e_z\\|^2 | settled below 1e-2 at t [s] | max error, last 10 % | peak \\|u\\| | largest K_i(T) / K_i(0) |\n| --- | ---: | ---: | ---: | ---: | ---: |\n",
     );
     for log in [&a.fixed, &a.adapting] {
-        let t_end = log.samples.last().map_or(0.0, |s| s.t);
-        let tail = log
-            .samples
-            .iter()
-            .filter(|s| s.t >= 0.9 * t_end)
-            .map(error)
-            .fold(0.0, f64::max);
-        let peak = log
-            .samples
-            .iter()
-            .flat_map(|s| s.u.iter().map(|u| u.abs()))
-            .fold(0.0, f64::max);
-        let settle = settling_time(log, 1e-2);
+        let summary = summarize(log, f64::INFINITY);
+        let tail = summary.max_abs_error_last_10pct.max();
+        let peak = summary.max_abs_torque.iter().copied().fold(0.0, f64::max);
+        let settle = settling_time(log, 1e-2, error);
         let settle = if settle.is_finite() {
             format!("{settle:.1}")
         } else {

@@ -190,6 +190,15 @@ impl ErrorSet {
     }
 }
 
+/// The first time from which `f` of the samples stays below `threshold` to the end of the run
+/// (0 when it always does, infinite when the last sample is above it).
+pub fn settling_time(log: &RunLog, threshold: f64, f: impl Fn(&Sample) -> f64) -> f64 {
+    match log.samples.iter().rposition(|s| f(s) >= threshold) {
+        None => 0.0,
+        Some(i) => log.samples.get(i + 1).map_or(f64::INFINITY, |s| s.t),
+    }
+}
+
 /// Summarizes a run; V counts as non-increasing when no increase exceeds `v_tol` times its
 /// initial value.
 pub fn summarize(log: &RunLog, v_tol: f64) -> AlgorithmSummary {

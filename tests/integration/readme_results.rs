@@ -8,7 +8,7 @@
 use crate::support::Rtr20;
 use mm_runtime::control::Sample;
 use mm_runtime::noise::{noise_table, noise_variants, noisy_study, run_noise_study};
-use mm_runtime::report::results_block;
+use mm_runtime::report::{results_block, settling_time};
 use mm_runtime::sim::RunLog;
 use mm_runtime::study::{run_study, CircleStudy};
 use mm_runtime::trajectory::{paper_arm, Circle};
@@ -119,15 +119,6 @@ fn readme_results_match_the_study() {
     check_block("circle-facts", &study_facts(&logs));
 }
 
-/// The first time from which `f` stays below `threshold` to the end of the run.
-fn settled(log: &RunLog, threshold: f64, f: impl Fn(&Sample) -> f64) -> f64 {
-    let last_above = log.samples.iter().rposition(|s| f(s) >= threshold);
-    match last_above {
-        None => 0.0,
-        Some(i) => log.samples.get(i + 1).map_or(f64::INFINITY, |s| s.t),
-    }
-}
-
 /// The figures the README's prose on the study quotes, from the study's logs.
 fn study_facts(logs: &[RunLog]) -> String {
     let by = |name: &str| logs.iter().find(|l| l.name == name).unwrap();
@@ -172,7 +163,7 @@ fn study_facts(logs: &[RunLog]) -> String {
     let (ra_lo, ra_hi) = span(&ra);
     // Small gains: when every gain is within 1 % of its final value.
     let k_end = small.samples.last().unwrap().k.clone();
-    let k_settled = settled(small, 0.01, |s| {
+    let k_settled = settling_time(small, 0.01, |s| {
         s.k.iter()
             .zip(&k_end)
             .map(|(k, e)| (k - e).abs() / e)
@@ -185,7 +176,7 @@ fn study_facts(logs: &[RunLog]) -> String {
         ),
         (
             "b): the platform errors below 1e-3 from t [s]",
-            format!("{:.1}", settled(b, 1e-3, platform)),
+            format!("{:.1}", settling_time(b, 1e-3, platform)),
         ),
         (
             "a) and b): peak \\|e_y\\| [m]",
@@ -193,19 +184,19 @@ fn study_facts(logs: &[RunLog]) -> String {
         ),
         (
             "a): the platform errors below 1e-2 from t [s]",
-            format!("{:.1}", settled(a, 1e-2, platform)),
+            format!("{:.1}", settling_time(a, 1e-2, platform)),
         ),
         (
             "a): the platform errors below 1e-3 from t [s]",
-            format!("{:.1}", settled(a, 1e-3, platform)),
+            format!("{:.1}", settling_time(a, 1e-3, platform)),
         ),
         (
             "a): the arm errors below 1e-2 from t [s]",
-            format!("{:.1}", settled(a, 1e-2, arm)),
+            format!("{:.1}", settling_time(a, 1e-2, arm)),
         ),
         (
             "a): the arm errors below 1e-3 from t [s]",
-            format!("{:.1}", settled(a, 1e-3, arm)),
+            format!("{:.1}", settling_time(a, 1e-3, arm)),
         ),
         (
             "a): K_i(T) / K_i(0), smallest and largest",
@@ -224,7 +215,7 @@ fn study_facts(logs: &[RunLog]) -> String {
         ),
         (
             "from small gains: every error below 1e-3 from t [s]",
-            format!("{:.0}", settled(small, 1e-3, all)),
+            format!("{:.0}", settling_time(small, 1e-3, all)),
         ),
     ];
     let mut out = String::from("| figure | value |\n| --- | ---: |\n");

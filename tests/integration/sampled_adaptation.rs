@@ -272,13 +272,11 @@ fn tiago_study(rate: f64, gamma_one: bool) -> (mm_tool::scenario::Prepared, Circ
 
 /// The largest |platform error| (x, y, theta) and |arm error| over the last 10 % of a run.
 fn final_errors(log: &RunLog) -> (f64, f64) {
-    let t_end = log.samples.last().unwrap().t;
-    let last = log.samples.iter().filter(|s| s.t >= 0.9 * t_end);
-    last.fold((0.0f64, 0.0f64), |(p, a), s| {
-        let pe = s.platform_error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
-        let ae = s.arm_error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
-        (p.max(pe), a.max(ae))
-    })
+    let e = mm_runtime::report::summarize(log, f64::INFINITY).max_abs_error_last_10pct;
+    (
+        e.x.max(e.y).max(e.theta),
+        e.arm.iter().copied().fold(0.0, f64::max),
+    )
 }
 
 fn run_tiago(
