@@ -567,14 +567,27 @@ impl Prepared {
     }
 }
 
-/// A played-back arm motion from a CSV with `t`, `q:<joint>` and `qd:<joint>` columns for some
-/// of the arm joints `names`.
+/// A played-back arm motion from a CSV file with `t`, `q:<joint>` and `qd:<joint>` columns for
+/// some of the arm joints `names` (what `mm excite` writes).
 fn read_table(
     path: &Path,
     names: &[String],
     hold: Option<Vec<f64>>,
 ) -> Result<mm_runtime::trajectory::TableArm, String> {
-    let p = path.display();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read file: {e}", path.display()))?;
+    parse_table(&text, &path.display().to_string(), names, hold)
+}
+
+/// [`read_table`] for text already read: `origin` begins every error, `hold` is the scenario's
+/// `arm.position` (the positions of the joints the table does not move).
+pub fn parse_table(
+    text: &str,
+    origin: &str,
+    names: &[String],
+    hold: Option<Vec<f64>>,
+) -> Result<mm_runtime::trajectory::TableArm, String> {
+    let p = origin;
     if let Some(h) = &hold {
         if h.len() != names.len() {
             return Err(format!(
@@ -585,7 +598,6 @@ fn read_table(
             ));
         }
     }
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{p}: cannot read file: {e}"))?;
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let head: Vec<&str> = lines
         .next()

@@ -66,6 +66,12 @@ pub struct Inspection {
     pub dependent_wheel_rates: Vec<Vec<f64>>,
     /// Wheel radius r.
     pub wheel_radius: f64,
+    /// Per wheel: where its centre (the point of its axis its contact point lies under) comes
+    /// from: `"collision cylinder"` (the cylinder's centre projected onto the axis) or
+    /// `"joint origin"` (no collision cylinder along the axis).
+    pub wheel_centres_from: Vec<&'static str>,
+    /// Per wheel: its centre in the root frame.
+    pub wheel_centres: Vec<[f64; 3]>,
     /// The largest distance between two wheel centres (2 b on a (2,0) platform).
     pub track: f64,
     /// The point the kinematic law tracks in the root frame (the axle midpoint of a (2,0)
@@ -134,6 +140,19 @@ pub fn inspect(model: &Model) -> Inspection {
         drive_wheels: m.platform.wheels.to_vec(),
         dependent_wheel_rates: m.platform.followers.clone(),
         wheel_radius: m.platform.radius,
+        wheel_centres_from: m
+            .platform
+            .centre_from_cylinder
+            .iter()
+            .map(|&c| {
+                if c {
+                    "collision cylinder"
+                } else {
+                    "joint origin"
+                }
+            })
+            .collect(),
+        wheel_centres: m.platform.centres.iter().map(|c| (*c).into()).collect(),
         track: m.platform.track,
         tracked_point: m.platform.tracked_point.into(),
         roller_angles: m.platform.roller_angles.clone(),
@@ -200,6 +219,36 @@ pub fn inspect(model: &Model) -> Inspection {
 }
 
 impl Inspection {
+    /// The line saying where the wheel centres (and so the contact points) come from.
+    fn wheel_centre_line(&self, s: &mut String) {
+        use std::fmt::Write;
+        let from = &self.wheel_centres_from;
+        let all = |w: &str| from.iter().all(|f| *f == w);
+        let _ = if all("collision cylinder") {
+            writeln!(
+                s,
+                "wheel centres: the collision cylinders' centres, projected onto the wheels' axes (the contact points lie r below them)"
+            )
+        } else if all("joint origin") {
+            writeln!(
+                s,
+                "wheel centres: the wheel joints' origins (no collision cylinder along the axes; the contact points lie r below them)"
+            )
+        } else {
+            let each: Vec<String> = self
+                .drive_wheels
+                .iter()
+                .zip(from)
+                .map(|(w, f)| format!("{w}: {f}"))
+                .collect();
+            writeln!(
+                s,
+                "wheel centres (the contact points lie r below them): {}",
+                each.join("; ")
+            )
+        };
+    }
+
     /// The lines about the platform: its wheels, geometry and velocity map.
     fn platform_lines(&self, s: &mut String) {
         use std::fmt::Write;
@@ -241,6 +290,7 @@ impl Inspection {
                 );
             }
         }
+        self.wheel_centre_line(s);
         let row = |r: usize| eta_combination(&self.platform_velocity_map[r]);
         let _ = writeln!(
             s,

@@ -385,6 +385,9 @@ const VALID: &[&str] = &[
     "json_valid.json",
     "json_valid_locked_leader.json",
     "valid_urdf_1_2.urdf",
+    // Warned about (`a_wheel_centre_comes_from_its_collision_cylinder`).
+    "wheel_cylinder_along_axis.urdf",
+    "wheel_cylinder_eccentric.urdf",
 ];
 
 #[test]
@@ -629,4 +632,47 @@ fn the_readme_counts_the_cases() {
         CASES.len()
     );
     assert!(readme.contains(&quoted), "the README should say: {quoted}");
+}
+
+/// A wheel's contact point lies below its collision cylinder's centre (projected onto its
+/// axis), not below its joint origin: the left wheel's cylinder moved 15 mm outwards along the
+/// axis moves its contact point with it (hand derivation: wheel centres at y = -0.2 and 0.215,
+/// so v_x = r (y_l phidot_r - y_r phidot_l) / (y_l - y_r) and omega = r (phidot_r - phidot_l)
+/// / (y_l - y_r)), and `mm inspect` warns; a cylinder off the axis (an eccentric wheel) is
+/// warned about and the contact point stays below the axis.
+#[test]
+fn a_wheel_centre_comes_from_its_collision_cylinder() {
+    let (r, y_r, y_l) = (0.1, -0.2, 0.215);
+    let m = mm_codegen::load_mechanism(format!("{DIR}/wheel_cylinder_along_axis.urdf")).unwrap();
+    let want = [
+        [r * y_l / (y_l - y_r), 0.0, r / (y_l - y_r)],
+        [-r * y_r / (y_l - y_r), 0.0, -r / (y_l - y_r)],
+    ];
+    for (got, want) in m.platform.velocity_map.iter().zip(&want) {
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-15, "{got:?} {want:?}");
+        }
+    }
+    assert!((m.platform.track - (y_l - y_r)).abs() < 1e-15);
+    assert_eq!(m.platform.centre_from_cylinder, [true, true]);
+    let text = String::from_utf8(
+        mm(&["inspect", &format!("{DIR}/wheel_cylinder_along_axis.urdf")]).stdout,
+    )
+    .unwrap();
+    assert!(text.contains("\nwarning: drive wheel 'wheel_left_joint': its collision cylinder's centre is 15.0 mm from the joint origin along the axis; the contact point is taken below the cylinder's centre\n"), "{text}");
+    assert!(
+        text.contains(
+            "\nwheel centres: the collision cylinders' centres, projected onto the wheels' axes"
+        ),
+        "{text}"
+    );
+
+    let base = mm_codegen::load_mechanism(format!("{DIR}/valid_base.urdf")).unwrap();
+    assert!(base.warnings.is_empty(), "{:?}", base.warnings);
+    let m = mm_codegen::load_mechanism(format!("{DIR}/wheel_cylinder_eccentric.urdf")).unwrap();
+    assert_eq!(m.platform.velocity_map, base.platform.velocity_map);
+    assert_eq!(
+        m.warnings,
+        ["drive wheel 'wheel_left_joint': its collision cylinder's centre is 3.0 mm off the joint's axis (an eccentric wheel); the contact point is taken below the axis"]
+    );
 }

@@ -4,6 +4,9 @@
 //!   `fuzz/corpus/json_pipeline`) goes through the same pipeline as the fuzz targets: parse,
 //!   build the mechanism, and for the ones that validate and are small derive the model and emit
 //!   its code. Nothing may panic, and every error is one line.
+//! * Every input of the input-format targets' corpora (`scenario_toml`, `identify_csv`,
+//!   `excite_table`, `snapshot_json`) goes through the very code those targets run
+//!   (`fuzz/fuzz_targets/inputs.rs`, included here): nothing may panic.
 //! * Inputs the fuzzer or the review around it found, minimized, each with the outcome it must
 //!   have now. The fuzz runs recorded in fuzz/README.md found no panic; the cases below are the
 //!   edge cases around the faults fixed alongside them (quadratic and cubic work, recursion),
@@ -111,6 +114,56 @@ fn the_urdf_corpus_replays_without_panics() {
 #[test]
 fn the_json_corpus_replays_without_panics() {
     replay("json_pipeline", json);
+}
+
+/// The input-format targets' pipelines, the same code as the fuzz targets run.
+#[path = "../../fuzz/fuzz_targets/inputs.rs"]
+mod inputs;
+
+/// Replays every committed input of an input-format target's corpus through its pipeline (each
+/// pipeline asserts its own invariants: finite results, what is read is what is written).
+fn replay_inputs(target: &str, run: &dyn Fn(&[u8])) {
+    let dir = Path::new("fuzz/corpus").join(target);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(
+        files.len() >= 20,
+        "{}: {} files",
+        dir.display(),
+        files.len()
+    );
+    for f in &files {
+        let bytes = std::fs::read(f).unwrap();
+        if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&bytes))).is_err() {
+            panic!("{} panicked", f.display());
+        }
+    }
+    println!("{target}: {} inputs replayed", files.len());
+}
+
+#[test]
+fn the_scenario_corpus_replays_without_panics() {
+    let root = crate::support::root();
+    replay_inputs("scenario_toml", &|b| inputs::scenario_toml(&root, b));
+}
+
+#[test]
+fn the_identification_csv_corpus_replays_without_panics() {
+    replay_inputs("identify_csv", &inputs::identify_csv);
+}
+
+#[test]
+fn the_excitation_table_corpus_replays_without_panics() {
+    replay_inputs("excite_table", &inputs::excite_table);
+}
+
+#[test]
+fn the_snapshot_corpus_replays_without_panics() {
+    let root = crate::support::root();
+    replay_inputs("snapshot_json", &|b| inputs::snapshot_json(&root, b));
 }
 
 /// A valid base with `extra` links and joints, as a URDF.

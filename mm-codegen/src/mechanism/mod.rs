@@ -17,7 +17,7 @@ mod locks;
 mod platform;
 
 pub(crate) use platform::gbar;
-pub use platform::pose_names;
+pub use platform::{pose_names, CENTRE_TOLERANCE};
 mod tree;
 mod validate;
 
@@ -200,8 +200,13 @@ pub struct Platform {
     pub wheels: Vec<String>,
     /// Wheel radius r (0 for a fixed base).
     pub radius: f64,
-    /// Wheel centres (joint origins) in the root frame.
+    /// Wheel centres in the root frame: the points of the wheels' axes their contact points lie
+    /// under (the collision cylinders' centres, or the joint origins; see
+    /// [`Platform::centre_from_cylinder`]).
     pub centres: Vec<Vector3<f64>>,
+    /// Per wheel: whether its centre is its collision cylinder's (projected onto its axis) or,
+    /// where the link has no cylinder along the axis, its joint's origin.
+    pub centre_from_cylinder: Vec<bool>,
     /// Unit wheel axes (joints' own positive sense) in the root frame.
     pub axes: Vec<Vector3<f64>>,
     /// Each wheel's roller angle gamma (0 for the drive wheels of a (2,0) platform).
@@ -232,6 +237,7 @@ impl Platform {
             wheels: vec![],
             radius: 0.0,
             centres: vec![],
+            centre_from_cylinder: vec![],
             axes: vec![],
             roller_angles: vec![],
             track: 0.0,
@@ -530,7 +536,8 @@ pub fn build(desc: &Description) -> Result<Mechanism> {
     let (mut bodies, coords, body_of_link) = bodies::assign(&ctx, &wheels)?;
     let mut warnings = bodies::masses(&ctx, &mut bodies, &body_of_link, bad_links)?;
     warnings.extend(actuators::check(desc, &bodies)?);
-    let platform = platform::geometry(&ctx, &wheels)?;
+    let (platform, wheel_warnings) = platform::geometry(&ctx, &wheels)?;
+    warnings.extend(wheel_warnings);
     let locked = ctx
         .order
         .iter()

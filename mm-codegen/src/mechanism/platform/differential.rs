@@ -249,18 +249,20 @@ fn no_pair_detail(
     }
 }
 
-/// The platform's geometry: the wheel radius (the description's, or the wheels' collision
-/// cylinders along their axes) and the rolling constraints of the wheels `wheels`.
-pub(crate) fn geometry(ctx: &Ctx, wheels: [usize; 2]) -> Result<Platform> {
-    let poses = ctx.platform_poses();
-    let (c1, a1) = ctx.world_axis(wheels[0], &poses);
-    let (c2, a2) = ctx.world_axis(wheels[1], &poses);
+/// The platform's geometry: the rolling constraints of the wheels `wheels`, whose radius,
+/// centres and axes are `fit`.
+pub(super) fn geometry(
+    ctx: &Ctx,
+    wheels: [usize; 2],
+    fit: &super::wheel::Wheels,
+) -> Result<Platform> {
     let wheel_names = [
         ctx.desc.joints[wheels[0]].name.clone(),
         ctx.desc.joints[wheels[1]].name.clone(),
     ];
-    let radius = super::wheel_radius(ctx, &wheels)?;
-    platform_geometry(ctx.path, wheel_names, radius, [c1, c2], [a1, a2])
+    let centres = [fit.centres[0], fit.centres[1]];
+    let axes = [fit.axes[0], fit.axes[1]];
+    platform_geometry(ctx.path, wheel_names, fit.radius, centres, axes)
 }
 
 /// Rolling without slip from the wheel geometry.
@@ -322,6 +324,7 @@ fn platform_geometry(
         wheels: wheels.to_vec(),
         radius,
         centres: centres.to_vec(),
+        centre_from_cylinder: vec![],
         axes: axes.to_vec(),
         roller_angles: vec![0.0; 2],
         track,

@@ -4,8 +4,11 @@
 
 mod differential;
 mod omni;
+mod wheel;
 
-use super::{rpy_matrix, Ctx, Frame, Platform};
+pub use wheel::CENTRE_TOLERANCE;
+
+use super::{Ctx, Frame, Platform};
 use crate::description::{JointKind, PlatformKind};
 use crate::error::{Element, Error, Result};
 use crate::expr::{Graph, Id};
@@ -62,13 +65,20 @@ pub(crate) fn wheels(ctx: &Ctx) -> Result<Vec<usize>> {
     }
 }
 
-/// The platform's geometry for the wheels `wheels` of [`wheels`].
-pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
-    match ctx.desc.options.platform {
-        PlatformKind::Differential => differential::geometry(ctx, [wheels[0], wheels[1]]),
-        PlatformKind::Omnidirectional => omni::geometry(ctx, wheels),
-        PlatformKind::Fixed => Ok(Platform::fixed()),
+/// The platform's geometry for the wheels `wheels` of [`wheels`], with the warnings about its
+/// wheels' collision cylinders ([`wheel`]).
+pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<(Platform, Vec<String>)> {
+    if ctx.desc.options.platform == PlatformKind::Fixed {
+        return Ok((Platform::fixed(), vec![]));
     }
+    let poses = ctx.platform_poses();
+    let fit = wheel::geometry(ctx, wheels, &poses)?;
+    let mut platform = match ctx.desc.options.platform {
+        PlatformKind::Differential => differential::geometry(ctx, [wheels[0], wheels[1]], &fit),
+        _ => omni::geometry(ctx, wheels, &fit),
+    }?;
+    platform.centre_from_cylinder = fit.from_cylinder;
+    Ok((platform, fit.warnings))
 }
 
 /// Whether a world-frame axis is horizontal.
@@ -128,72 +138,6 @@ fn named_wheel(ctx: &Ctx, name: &str, poses: &HashMap<usize, Frame>) -> Result<u
         ));
     }
     Ok(k)
-}
-
-/// The wheel radius: the description's, or the wheels' collision cylinders along their axes
-/// (all equal).
-fn wheel_radius(ctx: &Ctx, wheels: &[usize]) -> Result<f64> {
-    let (desc, path) = (ctx.desc, ctx.path);
-    if let Some(r) = desc.options.wheel_radius {
-        if !(r.is_finite() && r > 0.0) {
-            return Err(Error::invalid(
-                path,
-                "platform.wheel_radius",
-                format!("must be positive and finite, got {r}"),
-            ));
-        }
-        return Ok(r);
-    }
-    let mut radii = Vec::with_capacity(wheels.len());
-    for &k in wheels {
-        let j = &desc.joints[k];
-        let link = &desc.links[ctx.link_index[j.child.as_str()]];
-        let cyl = link.cylinders.iter().find(|c| {
-            let axis = rpy_matrix(c.origin.rpy) * Vector3::z();
-            axis.cross(&ctx.infos[k].axis).norm() < 1e-6
-        });
-        let Some(cyl) = cyl else {
-            return Err(Error::invalid(
-                path,
-                Element::Link(link.name.clone()),
-                format!(
-                    "drive wheel '{}' has no collision cylinder along its axis to take the radius from; set platform.wheel_radius in a JSON description",
-                    j.name
-                ),
-            ));
-        };
-        if cyl.radius.is_nan() || cyl.radius <= 0.0 {
-            return Err(Error::invalid(
-                path,
-                Element::Link(link.name.clone()),
-                format!("wheel radius must be positive, got {}", cyl.radius),
-            ));
-        }
-        radii.push(cyl.radius);
-    }
-    let (lo, hi) = radii.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| {
-        (lo.min(r), hi.max(r))
-    });
-    if hi - lo > 1e-9 * hi {
-        let names: Vec<String> = wheels
-            .iter()
-            .map(|&k| desc.joints[k].name.clone())
-            .collect();
-        let list: Vec<String> = radii.iter().map(|r| r.to_string()).collect();
-        let el = match <[String; 2]>::try_from(names) {
-            Ok(pair) => Element::DriveWheels(pair),
-            Err(_) => Element::Platform,
-        };
-        return Err(Error::invalid(
-            path,
-            el,
-            format!(
-                "unequal wheel radii {}; set platform.wheel_radius to override",
-                list.join(" and ")
-            ),
-        ));
-    }
-    Ok(radii[0])
 }
 
 /// The symbolic velocity map Gbar(q) (N x (m+p), row-major) of a mechanism: qdot = Gbar z.

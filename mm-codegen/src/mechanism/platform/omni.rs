@@ -157,15 +157,18 @@ fn roller_angles(ctx: &Ctx, wheels: &[usize]) -> Result<Vec<f64>> {
 /// `d_i . v + (d_i . (e_z x c_i)) omega - r cos(gamma_i) phidot_i = 0`. The rows give
 /// phidot = J (v_x, v_y, omega); eta is the first three wheels' rates, so the velocity map is
 /// J_3^-1 (J_3 the first three rows), and a fourth wheel's rate is `J_4 J_3^-1 eta`.
-pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
-    let poses = ctx.platform_poses();
-    let radius = super::wheel_radius(ctx, wheels)?;
+pub(super) fn geometry(
+    ctx: &Ctx,
+    wheels: &[usize],
+    fit: &super::wheel::Wheels,
+) -> Result<Platform> {
+    let radius = fit.radius;
     let gammas = roller_angles(ctx, wheels)?;
     let ez = Vector3::z();
     let (mut centres, mut axes, mut rows) = (vec![], vec![], vec![]);
     let mut jac = nalgebra::DMatrix::zeros(wheels.len(), 3);
-    for (i, (&k, &gamma)) in wheels.iter().zip(&gammas).enumerate() {
-        let (c, a) = ctx.world_axis(k, &poses);
+    for (i, &gamma) in gammas.iter().enumerate() {
+        let (c, a) = (fit.centres[i], fit.axes[i]);
         let n = a.cross(&ez).normalize();
         let d = n * gamma.cos() + a * gamma.sin();
         let lever = d.dot(&ez.cross(&c));
@@ -228,6 +231,7 @@ pub(crate) fn geometry(ctx: &Ctx, wheels: &[usize]) -> Result<Platform> {
             .collect(),
         radius,
         centres,
+        centre_from_cylinder: vec![],
         axes,
         roller_angles: gammas,
         track,
