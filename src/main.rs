@@ -77,6 +77,11 @@ enum Command {
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
+        /// Print the description itself in the project's JSON format instead (self-contained:
+        /// links, joints and options; it reads back as the same description), after checking
+        /// that it is valid.
+        #[arg(long, conflicts_with = "json")]
+        emit_json: bool,
         /// Closed form, recursion, or per quantity the cheaper (both counts are printed).
         #[arg(long, value_enum, default_value = "auto")]
         strategy: StrategyArg,
@@ -303,8 +308,14 @@ fn run(cli: Cli) -> Result<String, String> {
     match cli.command {
         Command::Inspect {
             robot,
+            emit_json: true,
+            ..
+        } => emit_json(&robot),
+        Command::Inspect {
+            robot,
             json,
             strategy,
+            ..
         } => inspect(&robot, json, strategy),
         Command::Generate {
             robot,
@@ -475,6 +486,13 @@ fn eval(
 }
 
 /// `mm inspect`.
+/// `mm inspect --emit-json`: the description, validated, in the project's JSON format.
+fn emit_json(robot: &std::path::Path) -> Result<String, String> {
+    let desc = mm_codegen::load_description(robot).map_err(|e| e.to_string())?;
+    mm_codegen::mechanism::build(&desc).map_err(|e| e.to_string())?;
+    Ok(mm_codegen::json_write::to_json_string(&desc))
+}
+
 fn inspect(robot: &std::path::Path, json: bool, strategy: StrategyArg) -> Result<String, String> {
     let mech = mm_codegen::load_mechanism(robot).map_err(|e| e.to_string())?;
     let model = mm_codegen::Model::build_with(mech, strategy.into());

@@ -40,6 +40,7 @@ pub(crate) mod eval;
 pub mod evaluator;
 pub(crate) mod expr;
 pub mod json;
+pub mod json_write;
 pub(crate) mod kinematics;
 pub(crate) mod linear;
 pub mod mechanism;

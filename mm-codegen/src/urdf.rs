@@ -82,9 +82,10 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<Description> {
                 origin: pose(&j.origin),
                 axis: j.axis.xyz.0,
                 limits: limited.then_some([j.limit.lower, j.limit.upper]),
-                // URDF's effort and velocity default to 0 when absent; 0 reads as "not given".
-                effort: (j.limit.effort != 0.0).then_some(j.limit.effort),
-                velocity: (j.limit.velocity != 0.0).then_some(j.limit.velocity),
+                // URDF's effort and velocity default to 0 when absent (URDF 1.2's velocity to
+                // infinity); 0 and +infinity read as "not given", which is what they mean.
+                effort: given(j.limit.effort),
+                velocity: given(j.limit.velocity),
                 mimic: j.mimic.as_ref().map(|m| Mimic {
                     joint: m.joint.clone(),
                     multiplier: m.multiplier.unwrap_or(1.0),
@@ -1017,4 +1018,9 @@ mod xml {
             );
         }
     }
+}
+
+/// A URDF effort or velocity limit: `None` for 0 (absent) and +infinity (no limit).
+fn given(v: f64) -> Option<f64> {
+    (v != 0.0 && v != f64::INFINITY).then_some(v)
 }

@@ -366,3 +366,150 @@ fn wheel_radius_override_changes_only_the_platform_velocity_map() {
         );
     }
 }
+
+/// Reads JSON text written for the description at `path` as if it were a file beside it.
+fn read_back(text: &str, path: &Path) -> mm_codegen::Description {
+    let at = path.with_file_name("written.json");
+    mm_codegen::json::parse_json(text, &at, &|p| {
+        std::fs::read_to_string(p).map_err(|e| mm_codegen::Error::Io {
+            path: p.to_path_buf(),
+            message: e.to_string(),
+        })
+    })
+    .unwrap_or_else(|e| {
+        panic!(
+            "{}: the written JSON does not read back: {e}",
+            path.display()
+        )
+    })
+}
+
+/// Every description in robots/ and every valid error fixture, written in the JSON format
+/// (`mm inspect --emit-json`) and read back: the same description, its source aside; and for
+/// the mobile robots that are quick to derive, the same model.
+#[test]
+fn written_json_descriptions_read_back_as_the_same_description() {
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/errors");
+    let mut files: Vec<PathBuf> = [robots(), fixtures]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()))
+        .filter(|p| {
+            matches!(
+                p.extension().and_then(|e| e.to_str()),
+                Some("urdf" | "json")
+            )
+        })
+        .collect();
+    files.sort();
+    let mut checked = 0;
+    for path in files {
+        let Ok(desc) = mm_codegen::load_description(&path) else {
+            continue;
+        };
+        if mechanism::build(&desc).is_err() {
+            continue;
+        }
+        let text = mm_codegen::json_write::to_json_string(&desc);
+        let mut back = read_back(&text, &path);
+        back.source = desc.source.clone();
+        assert_eq!(back, desc, "{}", path.display());
+        checked += 1;
+        let name = path.file_name().unwrap().to_str().unwrap();
+        if [
+            "rtr_2_0.urdf",
+            "omni_3_0.json",
+            "mecanum_4_0.json",
+            "rtr_2_0_friction.json",
+        ]
+        .contains(&name)
+        {
+            let a = Model::build(mechanism::build(&desc).unwrap());
+            let b = Model::build(mechanism::build(&back).unwrap());
+            assert_same_model(&a, &b);
+        }
+    }
+    assert!(checked >= 20, "{checked} descriptions checked");
+}
+
+mod written_json {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Any finite number, the awkward ones included (subnormals, huge, negative zero).
+    fn number() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL | proptest::num::f64::ZERO,
+            Just(-0.0),
+            -10.0..10.0f64,
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+
+        /// rtr_2_0's description with its numbers replaced by generated ones (masses,
+        /// inertias, poses, axes, limits, efforts, velocities, friction values, the wheel
+        /// radius) reads back from its written JSON as the same description, bit for bit.
+        #[test]
+        fn any_numbers_read_back_bit_for_bit(values in proptest::collection::vec(number(), 200)) {
+            let path = robots().join("rtr_2_0.urdf");
+            let mut desc = mm_codegen::load_description(&path).unwrap();
+            let mut v = values.into_iter().cycle();
+            let mut next = || v.next().unwrap();
+            for l in &mut desc.links {
+                if let Some(i) = &mut l.inertial {
+                    i.mass = next();
+                    i.inertia = std::array::from_fn(|_| next());
+                    i.origin.xyz = std::array::from_fn(|_| next());
+                    i.origin.rpy = std::array::from_fn(|_| next());
+                }
+                for c in &mut l.cylinders {
+                    c.radius = next();
+                    c.origin.xyz = std::array::from_fn(|_| next());
+                }
+            }
+            for j in &mut desc.joints {
+                j.origin.xyz = std::array::from_fn(|_| next());
+                j.axis = std::array::from_fn(|_| next());
+                j.limits = Some([next(), next()]);
+                j.effort = Some(next());
+                j.velocity = Some(next());
+                j.dynamics.damping = next();
+                j.dynamics.armature = next();
+            }
+            desc.options.wheel_radius = Some(next());
+            desc.options.lock = vec![("caster_*".into(), next())];
+            let text = mm_codegen::json_write::to_json_string(&desc);
+            let mut back = read_back(&text, &path);
+            back.source = desc.source.clone();
+            // Bit for bit: -0.0 and 0.0 differ here, which `==` on f64 would not see.
+            prop_assert_eq!(format!("{back:?}"), format!("{desc:?}"));
+        }
+    }
+}
+
+/// `mm inspect --emit-json` prints what the writer writes, and the file it makes loads.
+#[test]
+fn mm_inspect_emits_the_json_description() {
+    let out = crate::support::mm(&["inspect", "robots/tiago_no_hand.urdf", "--emit-json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let desc = mm_codegen::load_description(robots().join("tiago_no_hand.urdf")).unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text, mm_codegen::json_write::to_json_string(&desc));
+    let file = crate::support::scratch("emit_json").join("tiago.json");
+    std::fs::write(&file, &text).unwrap();
+    let m = mm_codegen::load_mechanism(&file).unwrap();
+    assert_eq!(m.coords, mechanism::build(&desc).unwrap().coords);
+    // An invalid description is refused, not written.
+    let bad = crate::support::mm(&[
+        "inspect",
+        "tests/fixtures/errors/one_wheel.urdf",
+        "--emit-json",
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(bad.stdout.is_empty());
+}
