@@ -465,6 +465,11 @@ pub struct Identified {
     /// ([`crate::consistent::strictly_physical`]): at the boundary the fit may reach, the
     /// description loader would refuse a principal moment of 0.
     pub margins: Vec<BodyMargin>,
+    /// Where [`Identified::margins`] is not empty: the torque RMSE per joint, on the fitted
+    /// data, of the description `-o` wrote (the margins' effect on the fit is its difference
+    /// from [`Identified::rmse_identified`]); `None` otherwise (the written description is the
+    /// fit's, and `--validate` on the same data gives `rmse_identified` back).
+    pub rmse_written: Option<Vec<f64>>,
     /// Why `-o` could not write the identified description (the fit itself stands; `mm
     /// identify` prints its table, then this error).
     #[serde(skip)]
@@ -738,6 +743,7 @@ pub fn identify<M: RobotModel + ?Sized>(
         base_identified: a_id,
         base_std: std,
         margins: Vec::new(),
+        rmse_written: None,
         write_error: None,
         identifiable,
         rank,
@@ -856,6 +862,13 @@ pub fn to_text(r: &Identified) -> String {
         s.push_str(&format!(
             "{:<24} {:>14.4e} {:>14.4e}\n",
             name, r.rmse_nominal[j], r.rmse_identified[j]
+        ));
+    }
+    if let Some(w) = &r.rmse_written {
+        let each: Vec<String> = w.iter().map(|e| format!("{e:.4e}")).collect();
+        s.push_str(&format!(
+            "torque RMSE of the written description, with its margins: {}\n",
+            each.join(", ")
         ));
     }
     s
@@ -1049,6 +1062,7 @@ pub fn validate<M: RobotModel + ?Sized, N: RobotModel + ?Sized>(
         base_identified: a_id,
         base_std: vec![0.0; d.p_base],
         margins: Vec::new(),
+        rmse_written: None,
         write_error: None,
         identifiable: vec![true; d.p_base],
         rank: d.p_base,
@@ -1183,6 +1197,13 @@ pub fn run(req: &Request<'_>) -> Result<Identified, String> {
         // The fit stands even where its description cannot be written: the table is printed,
         // then the refusal.
         r.write_error = write_identified(req.robot, &model, m, &mut r, out).err();
+        if r.write_error.is_none() && !r.margins.is_empty() {
+            // The margins' effect: the written description on the same data.
+            let written = mm_codegen::load_model(out).map_err(|e| e.to_string())?;
+            let data = read_csv(req.data, m)?;
+            let v = validate(m, &written.evaluator(), data, req.cutoff, req.data)?;
+            r.rmse_written = Some(v.rmse_identified);
+        }
     }
     Ok(r)
 }

@@ -23,6 +23,7 @@ mod pinocchio_reference;
 mod platforms;
 mod readme_results;
 mod robust_adaptation;
+mod round_trips;
 mod sampled_adaptation;
 mod scenario_init;
 mod simulate_cli;
