@@ -598,6 +598,17 @@ fn equations<M: RobotModel + ?Sized>(
     }
     let used: Vec<usize> = (edge..m - edge).collect();
     let (w, y) = stack(model, data, &joints, &used, origin)?;
+    // Least squares squares the rows: numbers whose squares overflow cannot be fitted (the
+    // result would be infinite or NaN, not an error).
+    if !(w.norm_squared().is_finite() && y.norm_squared().is_finite()) {
+        let largest = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        return Err(format!(
+            "{}: the data's numbers are too large to fit in floating point (largest |torque| {:e}, largest regressor entry {:e}): check the file's units and columns",
+            origin.display(),
+            largest(y.as_slice()),
+            largest(w.as_slice())
+        ));
+    }
     Ok(Equations {
         fc,
         joints,

@@ -322,3 +322,21 @@ fn overlong_names_are_refused() {
         )
     );
 }
+
+/// Found by the `identify_csv` target: a torque of -4.2e248 (finite, so the reader takes it)
+/// made the least-squares fit's RMSE infinite, reported as a result. The fit now refuses
+/// numbers whose squares overflow, naming the largest (after the derivative filter).
+#[test]
+fn an_identification_file_too_large_to_fit_is_refused() {
+    let path = Path::new("tests/fixtures/fuzz/identify_csv_overflow.csv");
+    let text = std::fs::read_to_string(path).unwrap();
+    let model = &mm_tool::compiled::Rtr20;
+    let data = mm_tool::identify::parse_csv(&text, path, model).unwrap();
+    let err = mm_tool::identify::identify(model, data, mm_tool::identify::Method::Ols, None, path)
+        .err()
+        .expect("the fit is refused");
+    assert!(
+        err.contains("too large to fit in floating point") && err.contains("e248"),
+        "{err}"
+    );
+}
