@@ -215,12 +215,12 @@ pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Mode
     Ok(model)
 }
 
-/// The code `robot_model!` expands to: the model type, its `RobotModel` implementation, and
-/// `include_bytes!` of the description files so that cargo rebuilds on change.
-pub fn generate_model_code(path: &Path, options: &GenerateOptions) -> Result<String> {
+/// The model's code, as both `robot_model!` and `mm generate` emit it: the model type, its
+/// `RobotModel` implementation and its `PARAM_SET`; and the description's hash.
+fn model_code(path: &Path, options: &GenerateOptions) -> Result<(String, String)> {
     let model = model_with_options(path, options)?;
-    let abs = std::fs::canonicalize(path).map_err(|e| Error::io(path, &e))?;
-    let bytes = std::fs::read(&abs).map_err(|e| Error::io(path, &e))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+    let hash = content_hash(&bytes);
     let type_name = options
         .type_name
         .clone()
@@ -228,8 +228,24 @@ pub fn generate_model_code(path: &Path, options: &GenerateOptions) -> Result<Str
     let opts = emit::EmitOptions {
         type_name: type_name.clone(),
         runtime: "::mm_runtime".into(),
-        source: format!("`{}` (FNV-1a {})", path.display(), content_hash(&bytes)),
+        source: format!("`{}` (FNV-1a {hash})", path.display()),
     };
+    let mut code = emit::emit(&model, &opts);
+    let set = match options.param_set {
+        ParamSet::Standard => "Standard",
+        ParamSet::Base => "Base",
+    };
+    code.push_str(&format!(
+        "impl {type_name} {{\n    /// The parameter set this model was generated to use by default.\n    pub const PARAM_SET: ::mm_runtime::ParamSet = ::mm_runtime::ParamSet::{set};\n}}\n"
+    ));
+    Ok((code, hash))
+}
+
+/// The code `robot_model!` expands to: [`generate_file`]'s items (the model type, its
+/// `RobotModel` implementation, `PARAM_SET`), preceded by `include_bytes!` of the description
+/// files so that cargo rebuilds on change.
+pub fn generate_model_code(path: &Path, options: &GenerateOptions) -> Result<String> {
+    let (model, _) = model_code(path, options)?;
     let mut code = String::new();
     for f in description_files(path) {
         if let Ok(a) = std::fs::canonicalize(&f) {
@@ -239,34 +255,17 @@ pub fn generate_model_code(path: &Path, options: &GenerateOptions) -> Result<Str
             ));
         }
     }
-    code.push_str(&emit::emit(&model, &opts));
-    let set = match options.param_set {
-        ParamSet::Standard => "Standard",
-        ParamSet::Base => "Base",
-    };
-    code.push_str(&format!(
-        "impl {type_name} {{\n    /// The parameter set this model was generated to use by default.\n    pub const PARAM_SET: ::mm_runtime::ParamSet = ::mm_runtime::ParamSet::{set};\n}}\n"
-    ));
+    code.push_str(&model);
     Ok(code)
 }
 
 /// A standalone, prettyplease-formatted Rust file of a model, for users who check generated
-/// models into their repository (`mm generate`). The header names the source description and
-/// its hash; the file needs `mm-runtime` as a dependency.
+/// models into their repository (`mm generate`): the items `robot_model!` expands to (without
+/// its `include_bytes!` of the description, which ties the expansion to the file's place). The
+/// header names the source description and its hash; the file needs `mm-runtime` as a
+/// dependency.
 pub fn generate_file(path: &Path, options: &GenerateOptions) -> Result<String> {
-    let model = model_with_options(path, options)?;
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
-    let type_name = options
-        .type_name
-        .clone()
-        .unwrap_or_else(|| emit::type_name_for(&model.mechanism.name));
-    let hash = content_hash(&bytes);
-    let opts = emit::EmitOptions {
-        type_name,
-        runtime: "::mm_runtime".into(),
-        source: format!("`{}` (FNV-1a {hash})", path.display()),
-    };
-    let code = emit::emit(&model, &opts);
+    let (code, hash) = model_code(path, options)?;
     let file = syn::parse_file(&code).map_err(|e| Error::Invalid {
         path: path.to_path_buf(),
         element: Element::Field("generated code".into()),

@@ -28,3 +28,4 @@ mod sampled_adaptation;
 mod scenario_init;
 mod simulate_cli;
 mod sweep_cli;
+mod user_crate;

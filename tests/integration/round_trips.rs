@@ -31,7 +31,7 @@ const ROBOTS: &[(&str, &str)] = &[
 ];
 
 /// Runs `mm args`, asserting success; returns stdout.
-fn ok(args: &[&str]) -> String {
+pub(crate) fn ok(args: &[&str]) -> String {
     let out = mm(args);
     assert!(
         out.status.success(),
@@ -65,7 +65,13 @@ fn set_key(text: &str, key: &str, line: &str) -> String {
 /// A one-run scenario `<name>.toml` of `robot` (from `mm scenario init`) in `dir`, its outputs
 /// in `target/<name>`: the adaptive law, its arm on an excitation table of `joints`, `t_end` s
 /// logged every 10 ms, measured data written with 0.01 N m (or N) of torque noise (so that the RMSE is the noise, not round-off).
-fn excited_scenario(dir: &Path, name: &str, robot: &str, joints: &str, t_end: &str) -> PathBuf {
+pub(crate) fn excited_scenario(
+    dir: &Path,
+    name: &str,
+    robot: &str,
+    joints: &str,
+    t_end: &str,
+) -> PathBuf {
     let table = dir.join("excite.csv");
     ok(&[
         "excite",
