@@ -301,7 +301,25 @@ pub fn animation(
         window: ((x0, x1), (y0, y1)),
         size: o.size,
         delay_cs: (100.0 / o.fps).round().clamp(2.0, 1000.0) as u16,
+        legend: legend(mech.pose_len() > 0),
     })
+}
+
+/// The animation's legend: the colours `robot_shapes` and the frames use.
+fn legend(mobile: bool) -> Vec<(String, usize)> {
+    let mut l = vec![
+        ("platform".to_string(), 7),
+        ("wheels".to_string(), 11),
+        ("arm links, mass centres".to_string(), 0),
+    ];
+    if mobile {
+        l.extend([
+            ("path so far".to_string(), 3),
+            ("desired path".to_string(), 10),
+            ("desired point now".to_string(), 2),
+        ]);
+    }
+    l
 }
 
 /// The description a run's directory records (`summary.json`'s `description`), if any.

@@ -1110,26 +1110,51 @@ fn residual_series(
 /// The residual figure: one panel per joint, the description's and the fit's residuals.
 pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
     use mm_runtime::plot::{Figure, Panel, Series};
+    // Each joint's traces clipped at RESIDUAL_CLIP times its larger RMSE, so that a few
+    // outliers (a filter's edge, a spike in the data) do not flatten the rest.
+    let clipped: Vec<[Vec<(f64, f64)>; 2]> = r
+        .residuals
+        .iter()
+        .enumerate()
+        .map(|(j, pair)| {
+            let lim = RESIDUAL_CLIP * r.rmse_nominal[j].max(r.rmse_identified[j]);
+            pair.clone()
+                .map(|s| s.into_iter().map(|(t, e)| (t, e.clamp(-lim, lim))).collect())
+        })
+        .collect();
     let panels = r
         .joints
         .iter()
-        .zip(&r.residuals)
+        .zip(&clipped)
         .enumerate()
         .map(|(j, (name, [nom, id]))| {
+            let lim = RESIDUAL_CLIP * r.rmse_nominal[j].max(r.rmse_identified[j]);
+            let cut = r.residuals[j].iter().flatten().any(|p| p.1.abs() > lim);
             Panel::new(
                 format!(
-                    "{name}: RMSE {:.3e} (description), {:.3e} (identified)",
-                    r.rmse_nominal[j], r.rmse_identified[j]
+                    "{name}: RMSE {:.3e} (description), {:.3e} (identified){}",
+                    r.rmse_nominal[j],
+                    r.rmse_identified[j],
+                    if cut {
+                        format!("; clipped at +-{lim:.2e}")
+                    } else {
+                        String::new()
+                    }
                 ),
                 "t [s]",
                 "measured - predicted [N m or N]",
             )
-            .with(Series::new("description", nom, 3))
-            .with(Series::new("identified", id, 0))
+            // The description's residual thin on top of the identified one, so that both show
+            // where they agree.
+            .with(Series::new("identified", id, 0).width(3))
+            .with(Series::new("description", nom, 3).width(1))
         })
         .collect();
     Ok(Figure::column(panels).save(path)?)
 }
+
+/// The residual figure's traces are clipped at this many times the joint's larger RMSE.
+pub const RESIDUAL_CLIP: f64 = 5.0;
 
 /// Per-joint RMSE of `W a` against `y` (rows interleaved by joint).
 fn joint_rmse(

@@ -867,6 +867,7 @@ pub fn write_report(dir: &Path, h: &Header, records: &[RunRecord]) -> Result<Rep
             "log10 |e| [log10 m or rad]",
             "runs [1]",
         )
+        .counts()
         .with(Series::new("runs", h, 0))
         .with(Series::new("tolerance", l, 3).dashed())
     }

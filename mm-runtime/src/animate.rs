@@ -69,6 +69,9 @@ pub struct Animation {
     pub size: u32,
     /// Delay between frames, hundredths of a second.
     pub delay_cs: u16,
+    /// The legend: each entry's label and colour (the shapes' colour indices), drawn in the
+    /// upper left corner of every frame; none when empty.
+    pub legend: Vec<(String, usize)>,
 }
 
 fn color(i: usize) -> RGBColor {
@@ -146,7 +149,46 @@ impl Animation {
             .map_err(OutputError::draw)?;
         draw_shapes(&mut chart, &self.background)?;
         draw_shapes(&mut chart, &frame.shapes)?;
+        self.draw_legend(&root)?;
         root.present().map_err(OutputError::draw)
+    }
+
+    /// The legend box, in pixels from the image's upper left corner (inside the plot area).
+    fn draw_legend<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), OutputError> {
+        if self.legend.is_empty() {
+            return Ok(());
+        }
+        let (x, y, line) = (62i32, 42i32, 16i32);
+        let width = 40 + 7 * self.legend.iter().map(|l| l.0.len()).max().unwrap_or(0) as i32;
+        let height = 8 + line * self.legend.len() as i32;
+        root.draw(&Rectangle::new(
+            [(x, y), (x + width, y + height)],
+            WHITE.mix(0.85).filled(),
+        ))
+        .map_err(OutputError::draw)?;
+        root.draw(&Rectangle::new(
+            [(x, y), (x + width, y + height)],
+            RGBColor(180, 180, 180).stroke_width(1),
+        ))
+        .map_err(OutputError::draw)?;
+        for (i, (label, c)) in self.legend.iter().enumerate() {
+            let ly = y + 4 + line * i as i32 + line / 2;
+            root.draw(&PathElement::new(
+                vec![(x + 6, ly), (x + 26, ly)],
+                color(*c).stroke_width(3),
+            ))
+            .map_err(OutputError::draw)?;
+            root.draw(&Text::new(
+                label.clone(),
+                (x + 32, ly - 6),
+                ("sans-serif", 12).into_font(),
+            ))
+            .map_err(OutputError::draw)?;
+        }
+        Ok(())
     }
 
     /// Writes the animation as a looping GIF.

@@ -74,17 +74,7 @@ pub fn write_figures<M: RobotModel>(
     if let Some(ad) = adaptive.first() {
         arm_figure(model, ad, &out.join("fig5_arm_errors.png"))?;
         parameter_figure(model, study.params, ad, &out.join("parameters.png"))?;
-        let v: Vec<Vec<(f64, f64)>> = adaptive.iter().map(|l| series(l, |s| s.v)).collect();
-        let mut p = Panel::new(
-            "V = 1/2 e_z' Q* e_z + 1/2 a~' Gamma a~ (never increases, Theorem 1)",
-            "t [s]",
-            "V [J]",
-        )
-        .log();
-        for (i, (l, d)) in adaptive.iter().zip(&v).enumerate() {
-            p = p.with(Series::new(l.name.clone(), d, i));
-        }
-        Figure::column(vec![p]).save(&out.join("lyapunov.png"))?;
+        lyapunov_figure(&adaptive, &out.join("lyapunov.png"))?;
         gain_figure(model, &adaptive, &out.join("gains.png"))?;
     }
     if mobile {
@@ -279,6 +269,48 @@ fn parameter_figure<M: RobotModel>(
     Figure::grid(panels, 5, (360, 230)).save(path)
 }
 
+/// Length of the linear V(t) panel, s: the transient.
+pub const LYAPUNOV_SECONDS: f64 = 40.0;
+
+/// V(t) of the adaptive runs: V(t) - V(t_end) on a log scale over the whole run (a curve that
+/// never rises, down to the floor where V has settled) with the largest rise between logged
+/// samples in the title, and V(t) itself on linear axes over the transient. V is in J when
+/// each Gamma_j is in J per squared unit of its parameter.
+fn lyapunov_figure(runs: &[&RunLog], path: &Path) -> Result<(), OutputError> {
+    let v: Vec<Vec<(f64, f64)>> = runs.iter().map(|l| series(l, |s| s.v)).collect();
+    let rise = v
+        .iter()
+        .flat_map(|d| d.windows(2).map(|w| w[1].1 - w[0].1))
+        .fold(0.0f64, f64::max);
+    let settled: Vec<Vec<(f64, f64)>> = v
+        .iter()
+        .map(|d| {
+            let end = d.last().map_or(0.0, |p| p.1);
+            d.iter().map(|&(t, x)| (t, x - end)).collect()
+        })
+        .collect();
+    let mut whole = Panel::new(
+        format!(
+            "V(t) - V(t_end), whole run (log scale): largest rise between logged samples {rise:.1e} J"
+        ),
+        "t [s]",
+        "V - V(t_end) [J]",
+    )
+    .log();
+    let t_end = v.iter().flatten().map(|p| p.0).fold(0.0f64, f64::max);
+    let mut early = Panel::new(
+        "V = 1/2 e_z' Q* e_z + 1/2 sum_j Gamma_j a~_j^2 (Theorem 1: never increases), the transient",
+        "t [s]",
+        "V [J]",
+    );
+    early.x_range = Some((0.0, LYAPUNOV_SECONDS.min(t_end.max(1e-9))));
+    for (i, l) in runs.iter().enumerate() {
+        whole = whole.with(Series::new(l.name.clone(), &settled[i], i));
+        early = early.with(Series::new(l.name.clone(), &v[i], i));
+    }
+    Figure::column(vec![early, whole]).save(path)
+}
+
 /// Length of the x-y path figure, s: long enough to show the convergence onto the path.
 pub const PATH_SECONDS: f64 = 12.0;
 
@@ -317,12 +349,17 @@ fn path_figure(runs: &[&RunLog], kind: PlatformKind, path: &Path) -> Result<(), 
         "y [m]",
     );
     p.equal_aspect = true;
-    p = p.with(Series::new("desired", &data[runs.len()], 7));
     for (i, l) in runs.iter().enumerate() {
-        // Later runs dashed, so that coinciding paths (b and c) both show.
+        // Paths that coincide (b and c) both show: the second wide, the third dashed over it.
         let s = Series::new(paper_label(l, kind), &data[i], i);
-        p = p.with(if i > 0 { s.dashed() } else { s });
+        p = p.with(match i {
+            0 => s,
+            1 => s.width(5),
+            _ => s.dashed(),
+        });
     }
+    // The desired path on top of the runs, thin and black.
+    p = p.with(Series::new("desired", &data[runs.len()], 7).width(1).black());
     Figure {
         panels: vec![p],
         cols: 1,

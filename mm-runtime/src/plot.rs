@@ -55,6 +55,10 @@ pub struct Series<'a> {
     pub dashed: bool,
     /// A circle at every point (for curves of a few points).
     pub markers: bool,
+    /// Line width, pixels.
+    pub width: u32,
+    /// Black instead of the palette colour (a reference curve drawn over the others).
+    pub black: bool,
 }
 
 impl<'a> Series<'a> {
@@ -66,7 +70,21 @@ impl<'a> Series<'a> {
             color,
             dashed: false,
             markers: false,
+            width: 2,
+            black: false,
         }
+    }
+
+    /// The same curve in black.
+    pub fn black(mut self) -> Self {
+        self.black = true;
+        self
+    }
+
+    /// The same curve, `width` pixels wide.
+    pub fn width(mut self, width: u32) -> Self {
+        self.width = width;
+        self
     }
 
     /// The same curve, dashed.
@@ -98,6 +116,8 @@ pub struct Panel<'a> {
     pub x_range: Option<(f64, f64)>,
     /// Equal scales on both axes (for x-y paths).
     pub equal_aspect: bool,
+    /// y is a count: ticks at integers only.
+    pub integer_y: bool,
 }
 
 impl<'a> Panel<'a> {
@@ -111,7 +131,14 @@ impl<'a> Panel<'a> {
             scale: Scale::Linear,
             x_range: None,
             equal_aspect: false,
+            integer_y: false,
         }
+    }
+
+    /// y is a count (a histogram's): ticks at integers only.
+    pub fn counts(mut self) -> Self {
+        self.integer_y = true;
+        self
     }
 
     /// Adds a curve.
@@ -394,15 +421,15 @@ fn draw_panel<DB: DrawingBackend>(
     }
     // Headroom above the data for the legend (about 18 px per entry in a plot area of the
     // panel's height less its margins), so that it never covers a curve.
+    // (A log panel has none: its axis stays fitted to the data, within a decade above it,
+    // and its legend goes to the emptiest corner, like an x-y path's.)
     let entries = panel.series.iter().filter(|s| !s.label.is_empty()).count();
-    if entries > 0 && !panel.equal_aspect {
+    let corner_legend = panel.equal_aspect || panel.scale == Scale::Log;
+    if entries > 0 && !corner_legend {
         let plot_h = (area.dim_in_pixel().1 as f64 - 90.0).max(50.0);
         let frac = ((18.0 * entries as f64 + 16.0) / plot_h).min(0.7);
         let top = yr.1 + (yr.1 - yr.0) * frac / (1.0 - frac);
-        yr.1 = match panel.scale {
-            Scale::Linear => top,
-            Scale::Log => top.ceil(),
-        };
+        yr.1 = top;
     }
     if panel.equal_aspect {
         let (cx, cy) = ((xr.0 + xr.1) / 2.0, (yr.0 + yr.1) / 2.0);
@@ -431,9 +458,17 @@ fn draw_panel<DB: DrawingBackend>(
     let x_step = (xr.1 - xr.0) / 8.0;
     let y_step = (yr.1 - yr.0) / 6.0;
     let log = panel.scale == Scale::Log;
+    let integer = panel.integer_y;
     let x_fmt = move |v: &f64| tick_label(*v, x_step);
     let y_fmt = move |v: &f64| {
-        if log {
+        if integer {
+            // Counts: integer labels only.
+            if (v - v.round()).abs() < 1e-6 {
+                format!("{}", v.round() as i64)
+            } else {
+                String::new()
+            }
+        } else if log {
             // Decade labels only.
             if (v - v.round()).abs() < 1e-6 {
                 format!("1e{}", v.round() as i64)
@@ -446,6 +481,9 @@ fn draw_panel<DB: DrawingBackend>(
     };
     let y_labels = if log {
         ((yr.1 - yr.0).round() as usize + 1).clamp(2, 15)
+    } else if integer {
+        // At most one label per integer.
+        ((yr.1 - yr.0).floor() as usize + 1).clamp(2, 7)
     } else {
         7
     };
@@ -463,8 +501,12 @@ fn draw_panel<DB: DrawingBackend>(
         .map_err(OutputError::draw)?;
     let mut labelled = false;
     for (s, pts) in panel.series.iter().zip(&data) {
-        let color = PALETTE[s.color % PALETTE.len()];
-        let style = color.stroke_width(2);
+        let color = if s.black {
+            BLACK
+        } else {
+            PALETTE[s.color % PALETTE.len()]
+        };
+        let (style, width) = (color.stroke_width(s.width), s.width);
         let pts: Vec<(f64, f64)> = pts.iter().copied().filter(|p| in_x(p.0)).collect();
         if s.markers {
             chart
@@ -483,14 +525,14 @@ fn draw_panel<DB: DrawingBackend>(
         if !s.label.is_empty() {
             labelled = true;
             anno.label(s.label.clone()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(width))
             });
         }
     }
     if labelled {
         chart
             .configure_series_labels()
-            .position(if panel.equal_aspect {
+            .position(if corner_legend {
                 free_corner(&visible, xr, yr)
             } else {
                 SeriesLabelPosition::UpperRight
