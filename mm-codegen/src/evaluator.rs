@@ -47,41 +47,63 @@ pub fn platform_kind(k: crate::PlatformKind) -> mm_runtime::PlatformKind {
     }
 }
 
-/// The names evaluators hand out (`RobotModel` returns `&[&str]`), each kept once for the
-/// process: a program that loads descriptions in a loop holds one copy of each distinct name,
-/// not one per load.
-static NAMES: std::sync::Mutex<Option<std::collections::HashSet<&'static str>>> =
-    std::sync::Mutex::new(None);
+/// The names an evaluator hands out (`RobotModel` returns `&[&str]`), owned by it: the
+/// strings, and the slices of `&str` into them, freed with the evaluator (a program that loads
+/// descriptions in a loop keeps no name of a dropped one).
+mod names {
+    self_cell::self_cell!(
+        /// The strings (`owner`, one list per [`Kind`](super::NameKind)) and the views of
+        /// them that [`super::Evaluator`] returns.
+        pub(super) struct Names {
+            owner: Vec<Vec<String>>,
+            #[covariant]
+            dependent: Views,
+        }
+    );
 
-/// `name`, interned in [`NAMES`].
-fn intern(name: &str) -> &'static str {
-    let mut guard = NAMES
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
-    let set = guard.get_or_insert_with(Default::default);
-    if let Some(&s) = set.get(name) {
-        return s;
+    /// Each list of `owner` as `&str`s.
+    pub(super) type Views<'a> = Vec<Vec<&'a str>>;
+
+    impl Names {
+        /// The names, owned.
+        pub(super) fn of(lists: Vec<Vec<String>>) -> Names {
+            Names::new(lists, |o| {
+                o.iter()
+                    .map(|l| l.iter().map(String::as_str).collect())
+                    .collect()
+            })
+        }
+
+        /// One list.
+        pub(super) fn get(&self, k: super::NameKind) -> &[&str] {
+            &self.borrow_dependent()[k as usize]
+        }
     }
-    let s: &'static str = Box::leak(name.to_string().into_boxed_str());
-    set.insert(s);
-    s
 }
 
-fn leak(names: &[String]) -> Vec<&'static str> {
-    names.iter().map(|s| intern(s)).collect()
+/// Which names list of [`names::Names`].
+#[derive(Clone, Copy)]
+enum NameKind {
+    /// The robot's name (one entry).
+    Robot,
+    /// q.
+    Q,
+    /// z.
+    Z,
+    /// u.
+    U,
+    /// The standard parameters.
+    Standard,
+    /// The base parameters.
+    Base,
 }
 
 /// A compiled evaluator of a model's quantities in one set of forms.
 pub struct Evaluator {
     form: Form,
-    name: &'static str,
+    names: names::Names,
     dims: Dims,
-    q_names: Vec<&'static str>,
-    z_names: Vec<&'static str>,
-    u_names: Vec<&'static str>,
     q_units: Vec<&'static str>,
-    std_names: Vec<&'static str>,
-    base_names: Vec<&'static str>,
     std_values: Vec<f64>,
     base_values: Vec<f64>,
     base_map: Vec<f64>,
@@ -110,7 +132,14 @@ impl Evaluator {
         let tapes = model.tapes_of(form)?;
         Some(Evaluator {
             form,
-            name: intern(&m.name),
+            names: names::Names::of(vec![
+                vec![m.name.clone()],
+                m.coords.clone(),
+                m.z_names(),
+                m.u_names(),
+                model.param_names.clone(),
+                model.base_param_names(),
+            ]),
             dims: Dims {
                 n: layout.n_q,
                 nz: layout.n_z,
@@ -119,12 +148,7 @@ impl Evaluator {
                 p_base: pb,
                 layout: mm_runtime::Layout::driven(platform_kind(pl.kind), pl.wheels.len(), m.p()),
             },
-            q_names: leak(&m.coords),
-            z_names: leak(&m.z_names()),
-            u_names: leak(&m.u_names()),
             q_units: m.q_units(),
-            std_names: leak(&model.param_names),
-            base_names: leak(&model.base_param_names()),
             std_values: model.param_values.clone(),
             base_values: model.base_param_values(),
             base_map: (0..pb)
@@ -317,27 +341,27 @@ impl Evaluator {
 
 impl RobotModel for Evaluator {
     fn name(&self) -> &str {
-        self.name
+        self.names.get(NameKind::Robot)[0]
     }
     fn dims(&self) -> Dims {
         self.dims
     }
     fn q_names(&self) -> &[&str] {
-        &self.q_names
+        self.names.get(NameKind::Q)
     }
     fn z_names(&self) -> &[&str] {
-        &self.z_names
+        self.names.get(NameKind::Z)
     }
     fn u_names(&self) -> &[&str] {
-        &self.u_names
+        self.names.get(NameKind::U)
     }
     fn q_units(&self) -> &[&str] {
         &self.q_units
     }
     fn param_names(&self, set: ParamSet) -> &[&str] {
         match set {
-            ParamSet::Standard => &self.std_names,
-            ParamSet::Base => &self.base_names,
+            ParamSet::Standard => self.names.get(NameKind::Standard),
+            ParamSet::Base => self.names.get(NameKind::Base),
         }
     }
     fn param_values(&self, set: ParamSet) -> &[f64] {
@@ -439,33 +463,17 @@ impl RobotModel for Evaluator {
 mod tests {
     use super::*;
 
-    /// Loading the same description again adds no names: each is kept once.
+    /// An evaluator's names are its own: a copy of the model's, alive while it is.
     #[test]
-    fn evaluators_of_one_description_share_their_names() {
+    fn an_evaluator_owns_its_names() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots/omni_3_0.json");
         let model = crate::load_model(&path).unwrap();
-        let first = Evaluator::new(&model, Form::Closed).unwrap();
-        let names = |e: &Evaluator| -> Vec<&'static str> {
-            [
-                &e.q_names,
-                &e.z_names,
-                &e.u_names,
-                &e.std_names,
-                &e.base_names,
-            ]
-            .into_iter()
-            .flatten()
-            .copied()
-            .chain([e.name])
-            .collect()
-        };
-        let kept = names(&first);
-        for _ in 0..20 {
-            let again = Evaluator::new(&model, Form::Closed).unwrap();
-            // The same strings, not copies.
-            let same = names(&again);
-            assert_eq!(same.len(), kept.len());
-            assert!(same.iter().zip(&kept).all(|(a, b)| std::ptr::eq(*a, *b)));
-        }
+        let e = Evaluator::new(&model, Form::Closed).unwrap();
+        assert_eq!(e.name(), model.mechanism.name);
+        assert_eq!(e.q_names(), model.mechanism.coords);
+        assert_eq!(e.z_names(), model.mechanism.z_names());
+        assert_eq!(e.u_names(), model.mechanism.u_names());
+        assert_eq!(e.param_names(ParamSet::Standard), model.param_names);
+        assert_eq!(e.param_names(ParamSet::Base), model.base_param_names());
     }
 }

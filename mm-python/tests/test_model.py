@@ -217,21 +217,36 @@ def test_readme_speed_table_is_the_benchmark_file():
     assert readme[start:end] == bench.table(rows)
 
 
-def test_loading_in_a_loop_keeps_memory_flat():
-    """Each load of an evaluated description keeps no copy of its names: 300 loads of the same
-    description leave the resident set where 20 left it, within 256 KiB (each load once kept
-    about 3.4 KB of names: 1 MB over these loads). About 60 ms a load."""
+ONE_JOINT_ARM = """{"name": "arm_%(i)d", "platform": {"kind": "fixed"},
+ "links": [{"name": "base_%(i)d", "inertial": {"mass": 1, "inertia": {"ixx": 0.1, "iyy": 0.1, "izz": 0.1}}},
+           {"name": "link_%(i)d", "inertial": {"mass": 1, "origin": {"xyz": [0.1, 0, 0]},
+                                     "inertia": {"ixx": 0.01, "iyy": 0.01, "izz": 0.01}}}],
+ "joints": [{"name": "joint_%(i)d", "type": "revolute", "parent": "base_%(i)d", "child": "link_%(i)d",
+             "axis": [0, 0, 1], "limits": [-1, 1], "effort": 5}]}"""
+
+
+def test_loading_in_a_loop_keeps_memory_flat(tmp_path):
+    """A loaded model owns its names and frees them with itself: 10,000 loads of descriptions
+    that are all different (each robot, link and joint named anew, so that nothing could be
+    shared between them) leave the resident set where 200 left it, within 1 MiB (keeping the
+    names alone would take about 3 MB). Each load is about 1 ms; 10,000 take some 15 s."""
     import os
 
     def resident():
         with open("/proc/self/statm") as f:
             return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
-    path = robot("omni_3_0.json")
-    for _ in range(20):
-        mm.load(path)
+    path = tmp_path / "arm.json"
+
+    def load(i):
+        path.write_text(ONE_JOINT_ARM % {"i": i})
+        m = mm.load(str(path))
+        assert m.q_names == [f"joint_{i}"]
+
+    for i in range(200):
+        load(i)
     before = resident()
-    for _ in range(300):
-        mm.load(path)
+    for i in range(200, 10_200):
+        load(i)
     grown = resident() - before
-    assert grown < 256 << 10, f"{grown} bytes more after 300 loads"
+    assert grown < 1 << 20, f"{grown} bytes more after 10,000 loads"
