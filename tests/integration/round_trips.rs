@@ -9,7 +9,8 @@
 //!   which body and why;
 //! * `mm simulate --stop-at --checkpoint` -> `--resume` in another process: the resumed log
 //!   equals the uninterrupted one from the checkpoint on, row for row;
-//! * `mm sweep --shard` -> `mm sweep merge`: the same runs and report as the whole sweep.
+//! * `mm sweep --shard` -> `mm sweep merge`: the same runs and report as the whole sweep;
+//! * `Snapshot` -> JSON -> restore, a property test over generated controller states.
 //!
 //! (`robot_model!` on identified descriptions and `mm generate` in a user crate:
 //! `tests/integration/user_crate.rs`; the JSON description format:
@@ -330,5 +331,90 @@ fn sweep_shards_merge_to_the_whole_sweep_on_every_robot() {
         );
         let report = |d: &Path| std::fs::read_to_string(d.join("report.json")).unwrap();
         assert_eq!(report(&sharded), report(&whole), "{robot}");
+    }
+}
+
+/// Snapshots of generated controller states (after a generated number of updates at generated
+/// measurements, on rtr_2_0, omni_3_0 and mecanum_4_0) go through JSON into a fresh controller:
+/// the restored controller snapshots the same and its next updates give the same commands, bit
+/// for bit.
+mod snapshots {
+    use crate::support::{adaptive, Mecanum40, Omni30, Rtr20};
+    use mm_runtime::control::DynamicGains;
+    use mm_runtime::controller::{Measurement, Snapshot};
+    use mm_runtime::trajectory::{Circle, ConstantArm};
+    use mm_runtime::{ParamSet, RobotModel};
+    use proptest::prelude::*;
+
+    fn round_trip<M: RobotModel>(
+        model: &M,
+        steps: usize,
+        seed: &[f64],
+    ) -> Result<(), TestCaseError> {
+        let d = model.dims();
+        let arm_len = d.layout.arm;
+        let gains = DynamicGains {
+            lambda: vec![2.0; arm_len],
+            k0: vec![5.0; d.nz],
+            gamma: vec![1.0; d.p_base],
+            params: ParamSet::Base,
+            natural_gamma: 1.0,
+        };
+        let (circle, arm) = (Circle::default(), ConstantArm(vec![0.5; arm_len]));
+        let a = model.param_values(ParamSet::Base).to_vec();
+        let build = || adaptive(model, &circle, &arm, Default::default(), &gains, &a).unwrap();
+        let mut ctl = build();
+        let meas = |k: usize| -> (Vec<f64>, Vec<f64>) {
+            let s = |i: usize| seed[(i + 7 * k) % seed.len()];
+            let mut q: Vec<f64> = (0..d.n).map(s).collect();
+            q[1] -= 10.0;
+            (q, (0..d.nz).map(|i| s(i + 3)).collect())
+        };
+        for k in 0..steps {
+            let (q, z) = meas(k);
+            if ctl
+                .update(k as f64 * 1e-3, &Measurement { q: &q, z: &z })
+                .is_err()
+            {
+                return Ok(());
+            }
+        }
+        let snap = Snapshot::of(model, &*ctl);
+        let back = Snapshot::from_json(&snap.to_json()).unwrap();
+        prop_assert_eq!(&back, &snap);
+        let mut fresh = build();
+        back.restore(model, &mut *fresh).unwrap();
+        prop_assert_eq!(Snapshot::of(model, &*fresh), snap);
+        for k in steps..steps + 3 {
+            let (q, z) = meas(k);
+            let t = k as f64 * 1e-3;
+            let m = Measurement { q: &q, z: &z };
+            let (a, b) = (
+                ctl.update(t, &m).map(|c| c.values().to_vec()),
+                fresh.update(t, &m).map(|c| c.values().to_vec()),
+            );
+            match (a, b) {
+                (Ok(a), Ok(b)) => prop_assert_eq!(
+                    a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    b.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+                ),
+                (a, b) => prop_assert_eq!(a.is_err(), b.is_err()),
+            }
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
+
+        #[test]
+        fn snapshots_restore_the_same_controller(
+            steps in 1usize..40,
+            seed in proptest::collection::vec(-1.5..1.5f64, 11..23),
+        ) {
+            round_trip(&Rtr20, steps, &seed)?;
+            round_trip(&Omni30, steps, &seed)?;
+            round_trip(&Mecanum40, steps, &seed)?;
+        }
     }
 }
