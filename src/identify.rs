@@ -1117,9 +1117,12 @@ pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
         .iter()
         .enumerate()
         .map(|(j, pair)| {
-            let lim = RESIDUAL_CLIP * r.rmse_nominal[j].max(r.rmse_identified[j]);
-            pair.clone()
-                .map(|s| s.into_iter().map(|(t, e)| (t, e.clamp(-lim, lim))).collect())
+            let lim = clip_limit(r, j);
+            pair.clone().map(|s| {
+                s.into_iter()
+                    .map(|(t, e)| (t, e.clamp(-lim, lim)))
+                    .collect()
+            })
         })
         .collect();
     let panels = r
@@ -1128,7 +1131,7 @@ pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
         .zip(&clipped)
         .enumerate()
         .map(|(j, (name, [nom, id]))| {
-            let lim = RESIDUAL_CLIP * r.rmse_nominal[j].max(r.rmse_identified[j]);
+            let lim = clip_limit(r, j);
             let cut = r.residuals[j].iter().flatten().any(|p| p.1.abs() > lim);
             Panel::new(
                 format!(
@@ -1155,6 +1158,16 @@ pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
 
 /// The residual figure's traces are clipped at this many times the joint's larger RMSE.
 pub const RESIDUAL_CLIP: f64 = 5.0;
+
+/// Joint `j`'s clip limit in the residual figure (none where both RMSEs are 0: exact data).
+fn clip_limit(r: &Identified, j: usize) -> f64 {
+    let lim = RESIDUAL_CLIP * r.rmse_nominal[j].max(r.rmse_identified[j]);
+    if lim > 0.0 {
+        lim
+    } else {
+        f64::INFINITY
+    }
+}
 
 /// Per-joint RMSE of `W a` against `y` (rows interleaved by joint).
 fn joint_rmse(
@@ -1232,16 +1245,30 @@ pub fn run(req: &Request<'_>) -> Result<Identified, String> {
     if let Some(out) = req.output {
         // The fit stands even where its description cannot be written: the table is printed,
         // then the refusal.
-        r.write_error = write_identified(req.robot, &model, m, &mut r, out).err();
-        if r.write_error.is_none() && !r.margins.is_empty() {
-            // The margins' effect: the written description on the same data.
-            let written = mm_codegen::load_model(out).map_err(|e| e.to_string())?;
-            let data = read_csv(req.data, m)?;
-            let v = validate(m, &written.evaluator(), data, req.cutoff, req.data)?;
-            r.rmse_written = Some(v.rmse_identified);
-        }
+        r.write_error = write_identified(req.robot, &model, m, &mut r, out)
+            .and_then(|()| read_back(req, m, &mut r, out))
+            .err();
     }
     Ok(r)
+}
+
+/// `-o`, after writing: the written description loads (a description the loader would refuse
+/// is an error here, not later), and where a body needed a margin, its torque RMSE on the same
+/// data ([`Identified::rmse_written`]: the margins' effect on the fit).
+fn read_back(
+    req: &Request<'_>,
+    m: &dyn RobotModel,
+    r: &mut Identified,
+    out: &Path,
+) -> Result<(), String> {
+    let written = mm_codegen::load_model(out)
+        .map_err(|e| format!("the written description does not load back: {e}"))?;
+    if !r.margins.is_empty() {
+        let data = read_csv(req.data, m)?;
+        let v = validate(m, &written.evaluator(), data, req.cutoff, req.data)?;
+        r.rmse_written = Some(v.rmse_identified);
+    }
+    Ok(())
 }
 
 /// `-o`: the identified description (its bodies moved strictly inside the physical set where

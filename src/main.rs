@@ -78,9 +78,9 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Print the description itself in the project's JSON format instead (self-contained:
-        /// links, joints and options; it reads back as the same description), after checking
-        /// that it is valid.
-        #[arg(long, conflicts_with = "json")]
+        /// links, joints and options; it reads back as the same description). One that does not
+        /// build as it is (a URDF that needs platform options) is written with a warning.
+        #[arg(long, conflicts_with_all = ["json", "strategy"])]
         emit_json: bool,
         /// Closed form, recursion, or per quantity the cheaper (both counts are printed).
         #[arg(long, value_enum, default_value = "auto")]
@@ -485,14 +485,26 @@ fn eval(
     serde_json::to_string(&out).map_err(|e| e.to_string())
 }
 
-/// `mm inspect`.
-/// `mm inspect --emit-json`: the description, validated, in the project's JSON format.
+/// `mm inspect --emit-json`: the description in the project's JSON format. A description
+/// that parses but does not build as it is (a URDF that needs a JSON file's platform options,
+/// say) is written all the same, with the reason on standard error, so that the JSON file can
+/// be completed; the mechanism's warnings go to standard error too.
 fn emit_json(robot: &std::path::Path) -> Result<String, String> {
     let desc = mm_codegen::load_description(robot).map_err(|e| e.to_string())?;
-    mm_codegen::mechanism::build(&desc).map_err(|e| e.to_string())?;
-    Ok(mm_codegen::json_write::to_json_string(&desc))
+    match mm_codegen::mechanism::build(&desc) {
+        Ok(m) => {
+            for w in &m.warnings {
+                eprintln!("warning: {w}");
+            }
+        }
+        Err(e) => eprintln!(
+            "warning: {e} (written as it is: complete the JSON file, then `mm inspect` it)"
+        ),
+    }
+    mm_codegen::json_write::to_json_string(&desc).map_err(|e| format!("{}: {e}", robot.display()))
 }
 
+/// `mm inspect`.
 fn inspect(robot: &std::path::Path, json: bool, strategy: StrategyArg) -> Result<String, String> {
     let mech = mm_codegen::load_mechanism(robot).map_err(|e| e.to_string())?;
     let model = mm_codegen::Model::build_with(mech, strategy.into());

@@ -73,7 +73,9 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<Description> {
                 urdf_rs::JointType::Planar => JointKind::Planar,
                 urdf_rs::JointType::Spherical => JointKind::Spherical,
             };
-            let limited = matches!(kind, JointKind::Revolute | JointKind::Prismatic);
+            // Limits of -inf and +inf are no limits, as a continuous joint has none.
+            let limited = matches!(kind, JointKind::Revolute | JointKind::Prismatic)
+                && !(j.limit.lower == f64::NEG_INFINITY && j.limit.upper == f64::INFINITY);
             Joint {
                 name: j.name.clone(),
                 kind,

@@ -359,7 +359,11 @@ fn path_figure(runs: &[&RunLog], kind: PlatformKind, path: &Path) -> Result<(), 
         });
     }
     // The desired path on top of the runs, thin and black.
-    p = p.with(Series::new("desired", &data[runs.len()], 7).width(1).black());
+    p = p.with(
+        Series::new("desired", &data[runs.len()], 7)
+            .width(1)
+            .black(),
+    );
     Figure {
         panels: vec![p],
         cols: 1,

@@ -384,9 +384,10 @@ fn read_back(text: &str, path: &Path) -> mm_codegen::Description {
     })
 }
 
-/// Every description in robots/ and every valid error fixture, written in the JSON format
-/// (`mm inspect --emit-json`) and read back: the same description, its source aside; and for
-/// the mobile robots that are quick to derive, the same model.
+/// Every description in robots/ and every error fixture that parses (valid or not: the format
+/// holds what the parser read), written in the JSON format (`mm inspect --emit-json`) and read
+/// back: the same description, its source aside; and for the mobile robots that are quick to
+/// derive, the same model.
 #[test]
 fn written_json_descriptions_read_back_as_the_same_description() {
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/errors");
@@ -406,10 +407,12 @@ fn written_json_descriptions_read_back_as_the_same_description() {
         let Ok(desc) = mm_codegen::load_description(&path) else {
             continue;
         };
-        if mechanism::build(&desc).is_err() {
+        let Ok(text) = mm_codegen::json_write::to_json_string(&desc) else {
+            // Only a number JSON cannot hold (an infinity) is refused.
+            let e = mm_codegen::json_write::to_json_string(&desc).unwrap_err();
+            assert!(e.contains("not finite"), "{}: {e}", path.display());
             continue;
-        }
-        let text = mm_codegen::json_write::to_json_string(&desc);
+        };
         let mut back = read_back(&text, &path);
         back.source = desc.source.clone();
         assert_eq!(back, desc, "{}", path.display());
@@ -428,7 +431,7 @@ fn written_json_descriptions_read_back_as_the_same_description() {
             assert_same_model(&a, &b);
         }
     }
-    assert!(checked >= 20, "{checked} descriptions checked");
+    assert!(checked >= 70, "{checked} descriptions checked");
 }
 
 mod written_json {
@@ -479,7 +482,7 @@ mod written_json {
             }
             desc.options.wheel_radius = Some(next());
             desc.options.lock = vec![("caster_*".into(), next())];
-            let text = mm_codegen::json_write::to_json_string(&desc);
+            let text = mm_codegen::json_write::to_json_string(&desc).unwrap();
             let mut back = read_back(&text, &path);
             back.source = desc.source.clone();
             // Bit for bit: -0.0 and 0.0 differ here, which `==` on f64 would not see.
@@ -488,7 +491,9 @@ mod written_json {
     }
 }
 
-/// `mm inspect --emit-json` prints what the writer writes, and the file it makes loads.
+/// `mm inspect --emit-json` prints what the writer writes, and the file it makes loads; a URDF
+/// that needs a JSON file's platform options is written with the reason as a warning, and one
+/// that does not parse is an error.
 #[test]
 fn mm_inspect_emits_the_json_description() {
     let out = crate::support::mm(&["inspect", "robots/tiago_no_hand.urdf", "--emit-json"]);
@@ -499,17 +504,68 @@ fn mm_inspect_emits_the_json_description() {
     );
     let desc = mm_codegen::load_description(robots().join("tiago_no_hand.urdf")).unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(text, mm_codegen::json_write::to_json_string(&desc));
+    assert_eq!(text, mm_codegen::json_write::to_json_string(&desc).unwrap());
+    // Arrays of numbers on one line, the name first.
+    assert!(
+        text.starts_with("{\n  \"name\": \"tiago\",\n  \"links\": ["),
+        "{}",
+        &text[..80]
+    );
+    assert!(text.contains("\"xyz\": [0.0, 0.0, 0.0]"), "{text}");
     let file = crate::support::scratch("emit_json").join("tiago.json");
     std::fs::write(&file, &text).unwrap();
     let m = mm_codegen::load_mechanism(&file).unwrap();
     assert_eq!(m.coords, mechanism::build(&desc).unwrap().coords);
-    // An invalid description is refused, not written.
+    // A URDF that needs platform options: written, with the reason.
+    let omni = crate::support::mm(&["inspect", "robots/omni_3_0.urdf", "--emit-json"]);
+    assert!(omni.status.success());
+    let err = String::from_utf8_lossy(&omni.stderr);
+    assert!(
+        err.starts_with("warning: robots/omni_3_0.urdf: platform: no pair of coaxial drive wheels"),
+        "{err}"
+    );
+    let back = read_back(
+        &String::from_utf8_lossy(&omni.stdout),
+        &robots().join("omni_3_0.urdf"),
+    );
+    assert_eq!(
+        back.joints.len(),
+        mm_codegen::load_description(robots().join("omni_3_0.urdf"))
+            .unwrap()
+            .joints
+            .len()
+    );
+    // A file that does not parse: one line, status 2, nothing written.
     let bad = crate::support::mm(&[
         "inspect",
-        "tests/fixtures/errors/one_wheel.urdf",
+        "tests/fixtures/errors/xml_syntax.urdf",
         "--emit-json",
     ]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(bad.stdout.is_empty());
+    assert_eq!(String::from_utf8_lossy(&bad.stderr).lines().count(), 1);
+}
+
+/// JSON has no infinities: a description holding one (a one-sided infinite limit, an unused
+/// infinite friction value) is refused with the joint and field named, never written as null.
+#[test]
+fn infinities_are_refused_by_name() {
+    let path = robots().join("rtr_2_0.urdf");
+    let mut desc = mm_codegen::load_description(&path).unwrap();
+    desc.joints[5].limits = Some([-1.0, f64::INFINITY]);
+    let e = mm_codegen::json_write::to_json_string(&desc).unwrap_err();
+    assert_eq!(
+        e,
+        format!(
+            "joint '{}': limits[1] is not finite, and JSON has no infinities",
+            desc.joints[5].name
+        )
+    );
+    let mut desc = mm_codegen::load_description(&path).unwrap();
+    desc.joints[6].dynamics.damping = f64::INFINITY;
+    let e = mm_codegen::json_write::to_json_string(&desc).unwrap_err();
+    assert!(
+        e.ends_with("': dynamics.damping is not finite, and JSON has no infinities"),
+        "{e}"
+    );
 }
