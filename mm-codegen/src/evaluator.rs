@@ -52,7 +52,7 @@ pub fn platform_kind(k: crate::PlatformKind) -> mm_runtime::PlatformKind {
 /// descriptions in a loop keeps no name of a dropped one).
 mod names {
     self_cell::self_cell!(
-        /// The strings (`owner`, one list per [`Kind`](super::NameKind)) and the views of
+        /// The strings (`owner`, one list per [`NameKind`](super::NameKind)) and the views of
         /// them that [`super::Evaluator`] returns.
         pub(super) struct Names {
             owner: Vec<Vec<String>>,
@@ -463,7 +463,8 @@ impl RobotModel for Evaluator {
 mod tests {
     use super::*;
 
-    /// An evaluator's names are its own: a copy of the model's, alive while it is.
+    /// An evaluator's names are its own: equal to the model's, and not shared with another
+    /// evaluator's (each is freed with its evaluator; nothing is kept for the process).
     #[test]
     fn an_evaluator_owns_its_names() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../robots/omni_3_0.json");
@@ -475,5 +476,9 @@ mod tests {
         assert_eq!(e.u_names(), model.mechanism.u_names());
         assert_eq!(e.param_names(ParamSet::Standard), model.param_names);
         assert_eq!(e.param_names(ParamSet::Base), model.base_param_names());
+        let other = Evaluator::new(&model, Form::Closed).unwrap();
+        for (a, b) in e.q_names().iter().zip(other.q_names()) {
+            assert!(!std::ptr::eq(a.as_ptr(), b.as_ptr()), "{a} is shared");
+        }
     }
 }

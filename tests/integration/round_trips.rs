@@ -123,8 +123,56 @@ fn numbers(v: &serde_json::Value) -> Vec<f64> {
         .collect()
 }
 
-/// The excitation table plays back (the run follows it and writes data), and every method's
-/// identified description round-trips.
+/// The columns `name` of a CSV file with a header line, as numbers.
+fn columns(path: &Path, names: &[String]) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            head.iter()
+                .position(|h| h == n)
+                .unwrap_or_else(|| panic!("no column {n}"))
+        })
+        .collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    at.iter()
+        .map(|&c| rows.iter().map(|r| r[c]).collect())
+        .collect()
+}
+
+/// The largest |q_d - q_table| of the excited joints over the run, q_d = q - e from the
+/// run's measured data and its log (the table repeats every 2 s on a 10 ms grid, as the run
+/// logs): the desired motion is the table's, whatever the tracking.
+fn playback_error(table: &Path, log: &Path, measured: &Path, joints: &str) -> f64 {
+    let joints: Vec<&str> = joints.split(',').collect();
+    let cols = |prefix: &str| -> Vec<String> {
+        std::iter::once("t".to_string())
+            .chain(joints.iter().map(|j| format!("{prefix}{j}")))
+            .collect()
+    };
+    let want = columns(table, &cols("q:"));
+    let (q, e) = (columns(measured, &cols("q:")), columns(log, &cols("e:")));
+    let per = want[0].iter().filter(|&&t| t < 2.0 - 1e-9).count();
+    let mut worst = 0.0f64;
+    for (r, &t) in q[0].iter().enumerate() {
+        assert!(
+            (e[0][r] - t).abs() < 1e-9,
+            "the log and the data at other times"
+        );
+        let k = ((t % 2.0) / 0.01).round() as usize % per;
+        for c in 1..=joints.len() {
+            worst = worst.max((q[c][r] - e[c][r] - want[c][k]).abs());
+        }
+    }
+    worst
+}
+
+/// The excitation table plays back (the run's desired arm motion is the table's, to 1e-9), the
+/// run writes data, and every method's identified description round-trips.
 #[test]
 fn identified_descriptions_load_simulate_and_validate_on_every_robot() {
     for &(robot, joints) in ROBOTS {
@@ -134,6 +182,12 @@ fn identified_descriptions_load_simulate_and_validate_on_every_robot() {
         let scenario = excited_scenario(&dir, &stem, robot, joints, "4");
         ok(&["simulate", scenario.to_str().unwrap(), "--quiet"]);
         let data = crate::support::root().join(format!("target/{stem}/adaptive.measured.csv"));
+        let log = crate::support::root().join(format!("target/{stem}/adaptive.csv"));
+        let played = playback_error(&dir.join("excite.csv"), &log, &data, joints);
+        assert!(
+            played < 1e-9,
+            "{robot}: the desired motion is {played} from the table"
+        );
         let d = data.to_str().unwrap();
         let mut written = 0;
         for method in ["ols", "wls", "consistent"] {
@@ -150,6 +204,9 @@ fn identified_descriptions_load_simulate_and_validate_on_every_robot() {
                     stderr.starts_with("error: body '") && stderr.lines().count() == 1,
                     "{what}: {stderr}"
                 );
+                // The fit stands: its results are printed all the same.
+                let fit = json(&String::from_utf8_lossy(&res.stdout));
+                assert!(fit["rmse_identified"].is_array(), "{what}");
                 assert_ne!(method, "consistent", "{what}: {stderr}");
                 continue;
             }
@@ -195,6 +252,12 @@ fn identified_descriptions_load_simulate_and_validate_on_every_robot() {
                 .zip(&fitted)
                 .map(|(w, f)| (w - f).abs() / f)
                 .fold(0.0, f64::max);
+            // The margins move inertias by 1e-8 of a body's largest second moment: their effect
+            // on the fit is far below the noise.
+            assert!(
+                effect <= 1e-6,
+                "{what}: the margins change the RMSE by {effect:e}"
+            );
             eprintln!(
                 "{what}: written; RMSE {:.3e} .. {:.3e}; {} margin(s), changing the RMSE by {effect:.1e} relative at most",
                 fitted.iter().cloned().fold(f64::INFINITY, f64::min),
@@ -372,12 +435,11 @@ mod snapshots {
         };
         for k in 0..steps {
             let (q, z) = meas(k);
-            if ctl
+            let ok = ctl
                 .update(k as f64 * 1e-3, &Measurement { q: &q, z: &z })
-                .is_err()
-            {
-                return Ok(());
-            }
+                .is_ok();
+            // A generated state the controller refuses is not a case (proptest counts them).
+            prop_assume!(ok);
         }
         let snap = Snapshot::of(model, &*ctl);
         let back = Snapshot::from_json(&snap.to_json()).unwrap();

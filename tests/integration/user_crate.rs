@@ -2,8 +2,8 @@
 //! with `mm-runtime` and `mm-macros` as path dependencies, holds `mm generate`'s files
 //! (`include!`d) and `robot_model!` of the same descriptions (rtr_2_0, omni_3_0, mecanum_4_0,
 //! the parked arm, and a description `mm identify -o` wrote), compiles, and its `main`
-//! evaluates each pair at the same states: every quantity equal to the last bit, in both
-//! parameter sets. (That the file's items are the expansion's, text for text:
+//! evaluates each pair at the same states: every quantity equal to the last bit (the
+//! parameter values of both sets, and Y_k and the control products in both). (That the file's items are the expansion's, text for text:
 //! `mm-codegen/tests/generated_file.rs`.)
 //!
 //! The crate builds in `target/user-crate` with its own target directory (the first build
@@ -72,7 +72,15 @@ impl<M: RobotModel> Eval for M {
         buf(nz * nu, &mut |o| self.b_star(q, o));
         buf(nz * nz, &mut |o| self.c_k(q, z, a, o));
         buf(nz * p, &mut |o| self.y_k(ParamSet::Standard, z, z, z, z, q, o));
+        let pb = self.dims().p_base;
+        buf(nz * pb, &mut |o| self.y_k(ParamSet::Base, z, z, z, z, q, o));
         buf(nz, &mut |o| self.plant_terms(q, z, a, u, o));
+        for (set, np) in [(ParamSet::Standard, p), (ParamSet::Base, pb)] {
+            let a = self.param_values(set).to_vec();
+            let (mut ya, mut yte, mut b) = (vec![0.0; nz], vec![0.0; np], vec![0.0; nz * nu]);
+            self.control_terms(set, q, z, z, z, z, &a, &mut ya, &mut yte, &mut b);
+            out.extend(ya.into_iter().chain(yte).chain(b));
+        }
         out
     }
 }
