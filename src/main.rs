@@ -873,6 +873,8 @@ fn write_stdout(text: &str) -> Result<(), String> {
 const QUIET: &str = "\u{0}broken pipe";
 
 fn main() -> ExitCode {
+    // (A standard output closed at the start, `mm ... >&-`, is /dev/null to a Rust program:
+    // its runtime reopens closed standard descriptors there, so the output is discarded.)
     let cli = Cli::parse();
     let result = run(cli).and_then(|out| write_stdout(out.trim_end()));
     match result {

@@ -3,8 +3,12 @@
 //! * with its output piped into a reader that is already gone (`mm inspect ... | head -1` once
 //!   head has exited): it ends quietly, with no message and no panic, and the conventional
 //!   status 141 (128 + SIGPIPE);
+//! * with its output piped into a reader that reads its first 4 KiB and then closes, mid-stream
+//!   (the commands whose output is larger than a pipe holds): the same;
 //! * with its standard input closed (a pipe whose writer is gone): it runs as usual (no command
 //!   reads standard input);
+//! * with standard output closed at the start (`>&-`): a Rust program's runtime reopens it on
+//!   /dev/null, so the command runs as with `> /dev/null`: status 0, nothing on standard error;
 //! * with an output path it cannot write (a path below a regular file, which no user, root
 //!   included, can create): one line on standard error that names the path, status 2;
 //!
@@ -225,6 +229,85 @@ fn every_command_ends_quietly_on_a_closed_pipe_and_runs_without_stdin() {
         assert_eq!(ran.code, Some(0), "{what} without stdin: {}", ran.stderr);
         assert!(!ran.stderr.contains("panicked"), "{what}: {}", ran.stderr);
     }
+}
+
+/// Commands whose output is larger than a pipe's buffer (64 KiB), read for 4 KiB and closed.
+#[test]
+fn a_reader_that_closes_mid_stream_ends_the_command_quietly() {
+    // 100 states of rtr_2_0 for mm eval (about 2 KB of JSON each).
+    let dir = scratch("cli_mid_stream");
+    let state = serde_json::json!({ "q": vec![0.1; 8], "z": vec![0.2; 5], "zd": vec![0.0; 5],
+        "zd_dot": vec![0.0; 5] });
+    let states = dir.join("states.json");
+    std::fs::write(
+        &states,
+        serde_json::json!({ "states": vec![state; 100] }).to_string(),
+    )
+    .unwrap();
+    let st = states.to_str().unwrap();
+    for args in [
+        vec!["inspect", "robots/tiago_dual.json", "--emit-json"],
+        vec!["eval", "robots/rtr_2_0.urdf", "--states", st],
+    ] {
+        let what = format!("mm {}", args.join(" "));
+        let mut child = mm_command()
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The first 4 KiB, then the pipe closed.
+        let mut out = child.stdout.take().unwrap();
+        let mut first = [0u8; 4096];
+        std::io::Read::read_exact(&mut out, &mut first).unwrap();
+        drop(out);
+        let start = Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            assert!(start.elapsed() < LIMIT, "{what}: still running");
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert_eq!(status.code(), Some(141), "{what}: {err}");
+        // (The description's own warnings aside.)
+        assert!(
+            err.lines().all(|l| l.starts_with("warning: ")),
+            "{what}: {err}"
+        );
+    }
+}
+
+/// Standard output closed at the start: the commands run, discarding their output.
+#[test]
+fn a_closed_standard_output_is_dev_null() {
+    let dir = scratch("cli_closed_stdout");
+    let generated = dir.join("model.rs");
+    let script = format!(
+        "exec \"$0\" generate robots/rtr_2_0.urdf -o {} >&-",
+        generated.display()
+    );
+    let mut cmd = Command::new("sh");
+    cmd.args(["-c", &script, env!("CARGO_BIN_EXE_mm")])
+        .current_dir(root())
+        .stdout(Stdio::piped());
+    let ran = within_limit(cmd, "mm generate >&-");
+    assert_eq!(ran.code, Some(0), "{}", ran.stderr);
+    assert!(ran.stderr.is_empty(), "{}", ran.stderr);
+    assert!(generated.is_file());
+    let mut cmd = Command::new("sh");
+    cmd.args([
+        "-c",
+        "exec \"$0\" inspect robots/rtr_2_0.urdf >&-",
+        env!("CARGO_BIN_EXE_mm"),
+    ])
+    .current_dir(root())
+    .stdout(Stdio::piped());
+    let ran = within_limit(cmd, "mm inspect >&-");
+    assert_eq!(ran.code, Some(0), "{}", ran.stderr);
+    assert!(ran.stderr.is_empty(), "{}", ran.stderr);
 }
 
 #[test]
