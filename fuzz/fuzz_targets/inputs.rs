@@ -2,7 +2,8 @@
 //! `snapshot_json`), shared with `tests/integration/fuzz_regressions.rs`, which replays the
 //! committed corpora through them. Each takes the repository's root (scenarios' relative paths
 //! and the snapshot target's controller are read from it) and the input's bytes. A stage may
-//! return an error; none may panic, and whatever parses must give finite numbers.
+//! return an error, of one line (what the command line prints); none may panic, and whatever
+//! parses must give finite numbers.
 
 // Each target uses one of these pipelines; the regression test uses them all.
 #![allow(dead_code)]
@@ -32,11 +33,13 @@ pub fn scenario_toml(root: &Path, data: &[u8]) {
     }
     let text = String::from_utf8_lossy(data);
     let dir = root.join("scenarios");
-    let Ok(prep) = scenario::from_toml(&text, "fuzz.toml", &dir, "fuzz") else {
-        return;
+    let prep = match scenario::from_toml(&text, "fuzz.toml", &dir, "fuzz") {
+        Ok(p) => p,
+        Err(e) => return one_line(&e),
     };
-    let Ok(study) = prep.study_for(&Rtr20) else {
-        return;
+    let study = match prep.study_for(&Rtr20) {
+        Ok(s) => s,
+        Err(e) => return one_line(&e),
     };
     let d = Rtr20.dims();
     for spec in &study.runs {
@@ -76,15 +79,19 @@ pub fn identify_csv(data: &[u8]) {
     }
     let text = String::from_utf8_lossy(data);
     let path = Path::new("fuzz.csv");
-    let Ok(parsed) = identify::parse_csv(&text, path, &Rtr20) else {
-        return;
+    let parsed = match identify::parse_csv(&text, path, &Rtr20) {
+        Ok(p) => p,
+        Err(e) => return one_line(&e),
     };
     if parsed.t.len() > MAX_FITTED_SAMPLES {
         return;
     }
-    if let Ok(r) = identify::identify(&Rtr20, parsed, identify::Method::Ols, None, path) {
-        assert!(finite(&r.rmse_identified), "{:?}", r.rmse_identified);
-        let _ = identify::to_text(&r);
+    match identify::identify(&Rtr20, parsed, identify::Method::Ols, None, path) {
+        Ok(r) => {
+            assert!(finite(&r.rmse_identified), "{:?}", r.rmse_identified);
+            let _ = identify::to_text(&r);
+        }
+        Err(e) => one_line(&e),
     }
 }
 
@@ -98,8 +105,12 @@ pub fn excite_table(data: &[u8]) {
     let text = String::from_utf8_lossy(data);
     let names: Vec<String> = Rtr20.q_names()[5..].iter().map(|s| s.to_string()).collect();
     for hold in [None, Some(vec![0.1, -0.2, 0.3])] {
-        let Ok(table) = scenario::parse_table(&text, "fuzz.csv", &names, hold) else {
-            continue;
+        let table = match scenario::parse_table(&text, "fuzz.csv", &names, hold) {
+            Ok(t) => t,
+            Err(e) => {
+                one_line(&e);
+                continue;
+            }
         };
         assert_eq!(table.len(), names.len());
         for t in [-1.0e3, -1.0, 0.0, 0.37, 1.0, 12.5, 1.0e6] {
@@ -120,8 +131,9 @@ pub fn snapshot_json(root: &Path, data: &[u8]) {
         return;
     }
     let text = String::from_utf8_lossy(data);
-    let Ok(read) = Snapshot::from_json(&text) else {
-        return;
+    let read = match Snapshot::from_json(&text) {
+        Ok(r) => r,
+        Err(e) => return one_line(&e.to_string()),
     };
     assert_eq!(
         Snapshot::from_json(&read.to_json()).ok().as_ref(),
@@ -154,7 +166,8 @@ fn restore(root: &Path, snap: &Snapshot) {
         let mut ctl = setup
             .controller(study, platform, arm, spec.algorithm, Limits::none())
             .expect("its controller");
-        if snap.restore(&Rtr20, &mut *ctl).is_err() {
+        if let Err(e) = snap.restore(&Rtr20, &mut *ctl) {
+            one_line(&e.to_string());
             continue;
         }
         let t = snap.t.unwrap_or(0.0) + 1e-3;
@@ -166,6 +179,14 @@ fn restore(root: &Path, snap: &Snapshot) {
             assert!(finite(cmd.values()), "{:?}", cmd.values());
         }
     }
+}
+
+/// An error as the command line prints it: one line, not empty.
+fn one_line(e: &str) {
+    assert!(
+        !e.is_empty() && !e.contains('\n'),
+        "a multi-line error: {e:?}"
+    );
 }
 
 fn finite(v: &[f64]) -> bool {

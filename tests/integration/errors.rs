@@ -675,4 +675,21 @@ fn a_wheel_centre_comes_from_its_collision_cylinder() {
         m.warnings,
         ["drive wheel 'wheel_left_joint': its collision cylinder's centre is 3.0 mm off the joint's axis (an eccentric wheel); the contact point is taken below the axis"]
     );
+    // A wheel radius that the JSON file sets against the cylinders: used, and warned about.
+    let path = root().join(DIR).join("wheel_radius_override.json");
+    let desc = mm_codegen::json::parse_json(
+        r#"{ "urdf": "valid_base.urdf", "platform": { "wheel_radius": 0.12 } }"#,
+        &path,
+        &|p| Ok(std::fs::read_to_string(p).unwrap()),
+    )
+    .unwrap();
+    let m = mm_codegen::mechanism::build(&desc).unwrap();
+    assert_eq!(m.platform.radius, 0.12);
+    assert_eq!(
+        m.warnings,
+        [
+            "drive wheel 'wheel_right_joint': platform.wheel_radius = 0.12 differs from its collision cylinder's radius 0.1; the description's 0.12 is used",
+            "drive wheel 'wheel_left_joint': platform.wheel_radius = 0.12 differs from its collision cylinder's radius 0.1; the description's 0.12 is used"
+        ]
+    );
 }

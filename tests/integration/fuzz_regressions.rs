@@ -6,9 +6,11 @@
 //!   its code. Nothing may panic, and every error is one line.
 //! * Every input of the input-format targets' corpora (`scenario_toml`, `identify_csv`,
 //!   `excite_table`, `snapshot_json`) goes through the very code those targets run
-//!   (`fuzz/fuzz_targets/inputs.rs`, included here): nothing may panic.
+//!   (`fuzz/fuzz_targets/inputs.rs`, included here): nothing may panic, every error is one
+//!   line, and what parses gives finite numbers.
 //! * Inputs the fuzzer or the review around it found, minimized, each with the outcome it must
-//!   have now. The fuzz runs recorded in fuzz/README.md found no panic; the cases below are the
+//!   have now. The description targets' runs recorded in fuzz/README.md found no panic (the
+//!   identification target found one silently wrong result, the last case below); the cases are the
 //!   edge cases around the faults fixed alongside them (quadratic and cubic work, recursion),
 //!   small enough for the default run; the large versions are in tests/integration/limits.rs.
 
@@ -338,5 +340,47 @@ fn an_identification_file_too_large_to_fit_is_refused() {
     assert!(
         err.contains("too large to fit in floating point") && err.contains("e248"),
         "{err}"
+    );
+}
+
+/// Found by the snapshot corpus's replay: a snapshot's own strings (its checksum, its robot
+/// name) went into the error verbatim, so a file holding a newline made a multi-line error. They
+/// are escaped now.
+#[test]
+fn a_snapshot_error_is_one_line_whatever_the_file_holds() {
+    let root = crate::support::root();
+    // A snapshot of fuzz/snapshot_scenario.toml's controller (the snapshot target's seed).
+    let text = std::fs::read_to_string(root.join("fuzz/snapshot_seed.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["checksum"] = "bad\nsum".into();
+    let snap = mm_runtime::controller::Snapshot::from_json(&v.to_string()).unwrap();
+    let err = std::panic::catch_unwind(|| inputs::snapshot_json(root, v.to_string().as_bytes()));
+    assert!(err.is_ok(), "the pipeline panicked");
+    // And directly: the checksum's newline is escaped.
+    let prep = mm_tool::scenario::load(&root.join("fuzz/snapshot_scenario.toml")).unwrap();
+    let study = prep.study_for(&crate::support::Rtr20).unwrap();
+    let setup =
+        mm_runtime::study::run_setup(&crate::support::Rtr20, &study, &study.runs[0]).unwrap();
+    let (mm_tool::scenario::AnyTrajectory::Circle(c), mm_tool::scenario::AnyArm::Constant(a)) =
+        (&prep.trajectory, &prep.arm)
+    else {
+        panic!("a circle and a constant arm");
+    };
+    let mut ctl = setup
+        .controller(
+            &study,
+            c,
+            a,
+            study.runs[0].algorithm,
+            mm_runtime::controller::Limits::none(),
+        )
+        .unwrap();
+    let e = snap
+        .restore(&crate::support::Rtr20, &mut *ctl)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("checksum bad\\nsum does not match") && !e.contains('\n'),
+        "{e}"
     );
 }

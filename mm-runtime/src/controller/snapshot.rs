@@ -176,18 +176,19 @@ impl Snapshot {
         model: &M,
         ctl: &mut C,
     ) -> Result<(), SnapshotError> {
+        // The file's own strings are escaped: an error is one line, whatever the file holds.
         let mismatch = |field, expected: &str, found: &str| {
             Err(SnapshotError::Mismatch {
                 field,
                 expected: expected.to_string(),
-                found: found.to_string(),
+                found: found.escape_debug().to_string(),
             })
         };
         let sum = self.compute_checksum();
         if self.checksum != sum {
             return Err(SnapshotError::Corrupt(format!(
                 "checksum {} does not match its contents ({sum}): the file was changed or damaged",
-                self.checksum
+                self.checksum.escape_debug()
             )));
         }
         if self.format != SNAPSHOT_FORMAT {

@@ -4,11 +4,13 @@
 //! A wheel turns about its joint's axis, so its contact point lies below a point of that axis.
 //! Where the link has a collision cylinder along the axis, that point is the cylinder's centre
 //! projected onto the axis (a cylinder moved 15 mm along its axis moves the contact point 15 mm
-//! with it); without one (a JSON description's `platform.wheel_radius`), it is the joint's
-//! origin. A cylinder whose centre lies more than [`CENTRE_TOLERANCE`] from the joint origin is
-//! warned about, along the axis (the contact point is not below the joint origin) and off it
-//! (an eccentric wheel, which cannot roll with a constant radius: the contact point is taken
-//! below the axis).
+//! with it), whether or not a JSON description sets `platform.wheel_radius`; only a link
+//! without one (which then needs `platform.wheel_radius`) has its centre at the joint's origin.
+//! A cylinder whose centre lies more than [`CENTRE_TOLERANCE`] from the joint origin is warned
+//! about, along the axis (the contact point is not below the joint origin) and off it (an
+//! eccentric wheel, which cannot roll with a constant radius: the contact point is taken below
+//! the axis), and so is a `platform.wheel_radius` that differs from a cylinder's radius by
+//! more than [`CENTRE_TOLERANCE`] (the radius used is the description's).
 
 use super::super::{rpy_matrix, Ctx, Frame};
 use crate::description::Cylinder;
@@ -80,6 +82,12 @@ pub(super) fn geometry(
                 out.warnings.push(format!(
                     "drive wheel '{name}': its collision cylinder's centre is {:.1} mm off the joint's axis (an eccentric wheel); the contact point is taken below the axis",
                     off * 1e3
+                ));
+            }
+            if (c.radius - out.radius).abs() > CENTRE_TOLERANCE {
+                out.warnings.push(format!(
+                    "drive wheel '{name}': platform.wheel_radius = {} differs from its collision cylinder's radius {}; the description's {} is used",
+                    out.radius, c.radius, out.radius
                 ));
             }
         }
