@@ -4,7 +4,7 @@
 //! (`q:<name>` columns of the run's CSV), over the desired path and the tracked point's trail.
 
 use mm_codegen::mechanism::{axis_angle, Frame, Mechanism, Motion};
-use mm_runtime::animate::{Animation, Frame as AnimFrame, Shape};
+use mm_runtime::animate::{Animation, Frame as AnimFrame, LegendEntry, Shape};
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
 
@@ -301,22 +301,29 @@ pub fn animation(
         window: ((x0, x1), (y0, y1)),
         size: o.size,
         delay_cs: (100.0 / o.fps).round().clamp(2.0, 1000.0) as u16,
-        legend: legend(mech.pose_len() > 0),
+        legend: legend(!mech.platform.wheels.is_empty(), mech.pose_len() > 0),
     })
 }
 
-/// The animation's legend: the colours `robot_shapes` and the frames use.
-fn legend(mobile: bool) -> Vec<(String, usize)> {
-    let mut l = vec![
-        ("platform".to_string(), 7),
-        ("wheels".to_string(), 11),
-        ("arm links, mass centres".to_string(), 0),
-    ];
+/// The animation's legend: the shapes `robot_shapes` and the frames draw, in their colours
+/// and widths (the wheels only where the platform has some, the paths only on a mobile base).
+fn legend(wheels: bool, mobile: bool) -> Vec<LegendEntry> {
+    let entry = |label: &str, color: usize, filled: bool, width: u32| LegendEntry {
+        label: label.into(),
+        color,
+        filled,
+        width,
+    };
+    let mut l = vec![entry("platform", 7, true, 1)];
+    if wheels {
+        l.push(entry("wheels", 11, true, 1));
+    }
+    l.push(entry("arm links, mass centres", 0, false, 4));
     if mobile {
         l.extend([
-            ("path so far".to_string(), 3),
-            ("desired path".to_string(), 10),
-            ("desired point now".to_string(), 2),
+            entry("path so far", 3, false, 2),
+            entry("desired path", 10, false, 1),
+            entry("desired point now", 2, false, 3),
         ]);
     }
     l

@@ -69,10 +69,25 @@ pub struct Animation {
     pub size: u32,
     /// Delay between frames, hundredths of a second.
     pub delay_cs: u16,
-    /// The legend: each entry's label and colour (the shapes' colour indices), drawn in the
-    /// upper left corner of every frame; none when empty.
-    pub legend: Vec<(String, usize)>,
+    /// The legend, drawn in the upper left corner of every frame; none when empty.
+    pub legend: Vec<LegendEntry>,
 }
+
+/// One entry of an animation's legend: drawn as the shapes it names are.
+#[derive(Clone, Debug)]
+pub struct LegendEntry {
+    /// Its label.
+    pub label: String,
+    /// The shapes' colour index.
+    pub color: usize,
+    /// A filled square (for filled polygons) instead of a line.
+    pub filled: bool,
+    /// The line's width, pixels.
+    pub width: u32,
+}
+
+/// The height of a legend row, pixels.
+const LEGEND_LINE: i32 = 16;
 
 fn color(i: usize) -> RGBColor {
     match i {
@@ -125,16 +140,29 @@ impl Animation {
         let frame = &self.frames[k];
         let step = half / 4.0;
         let fmt = move |v: &f64| tick_label(*v, step);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("{}  {}", self.title, frame.caption),
-                ("sans-serif", 16),
-            )
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(45)
-            .build_cartesian_2d(cx - half..cx + half, cy - half..cy + half)
-            .map_err(OutputError::draw)?;
+        // The legend in a strip under the plot (two entries a row), so that it never covers
+        // the robot; the plot keeps equal scales by widening its x range.
+        let rows = self.legend.len().div_ceil(2) as u32;
+        let strip = if rows == 0 {
+            0
+        } else {
+            10 + LEGEND_LINE as u32 * rows
+        };
+        let (plot, under) = root.split_vertically(self.size - strip);
+        let build = |xh: f64| {
+            ChartBuilder::on(&plot)
+                .caption(
+                    format!("{}  {}", self.title, frame.caption),
+                    ("sans-serif", 16),
+                )
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(45)
+                .build_cartesian_2d(cx - xh..cx + xh, cy - half..cy + half)
+                .map_err(OutputError::draw)
+        };
+        let (pw, ph) = build(half)?.plotting_area().dim_in_pixel();
+        let mut chart = build(half * pw as f64 / ph.max(1) as f64)?;
         chart
             .configure_mesh()
             .x_desc("x [m]")
@@ -149,41 +177,40 @@ impl Animation {
             .map_err(OutputError::draw)?;
         draw_shapes(&mut chart, &self.background)?;
         draw_shapes(&mut chart, &frame.shapes)?;
-        self.draw_legend(&root)?;
+        self.draw_legend(&under)?;
         root.present().map_err(OutputError::draw)
     }
 
-    /// The legend box, in pixels from the image's upper left corner (inside the plot area).
+    /// The legend, in two columns, in `area` (the strip under the plot).
     fn draw_legend<DB: DrawingBackend>(
         &self,
-        root: &DrawingArea<DB, plotters::coord::Shift>,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), OutputError> {
         if self.legend.is_empty() {
             return Ok(());
         }
-        let (x, y, line) = (62i32, 42i32, 16i32);
-        let width = 40 + 7 * self.legend.iter().map(|l| l.0.len()).max().unwrap_or(0) as i32;
-        let height = 8 + line * self.legend.len() as i32;
-        root.draw(&Rectangle::new(
-            [(x, y), (x + width, y + height)],
-            WHITE.mix(0.85).filled(),
-        ))
-        .map_err(OutputError::draw)?;
-        root.draw(&Rectangle::new(
-            [(x, y), (x + width, y + height)],
-            RGBColor(180, 180, 180).stroke_width(1),
-        ))
-        .map_err(OutputError::draw)?;
-        for (i, (label, c)) in self.legend.iter().enumerate() {
-            let ly = y + 4 + line * i as i32 + line / 2;
-            root.draw(&PathElement::new(
-                vec![(x + 6, ly), (x + 26, ly)],
-                color(*c).stroke_width(3),
-            ))
-            .map_err(OutputError::draw)?;
-            root.draw(&Text::new(
-                label.clone(),
-                (x + 32, ly - 6),
+        let (w, _) = area.dim_in_pixel();
+        let col = (w as i32 - 60) / 2;
+        for (i, e) in self.legend.iter().enumerate() {
+            let x = 55 + col * (i % 2) as i32;
+            let ly = 6 + LEGEND_LINE * (i / 2) as i32 + LEGEND_LINE / 2;
+            let c = color(e.color);
+            if e.filled {
+                area.draw(&Rectangle::new(
+                    [(x + 2, ly - 5), (x + 18, ly + 5)],
+                    c.mix(0.6).filled(),
+                ))
+                .map_err(OutputError::draw)?;
+            } else {
+                area.draw(&PathElement::new(
+                    vec![(x, ly), (x + 20, ly)],
+                    c.stroke_width(e.width),
+                ))
+                .map_err(OutputError::draw)?;
+            }
+            area.draw(&Text::new(
+                e.label.clone(),
+                (x + 26, ly - 6),
                 ("sans-serif", 12).into_font(),
             ))
             .map_err(OutputError::draw)?;

@@ -392,19 +392,15 @@ fn log_floor(panel: &Panel<'_>) -> f64 {
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
+/// The axes' ranges of a panel showing `visible` (transformed) points in an area `height`
+/// pixels high: the data's, padded, with headroom above for a legend unless it goes to a
+/// corner (`corner_legend`), square for equal scales.
+fn ranges(
     panel: &Panel<'_>,
-    title_size: u32,
-) -> Result<(), OutputError> {
-    let in_x = |x: f64| panel.x_range.is_none_or(|(a, b)| x >= a && x <= b);
-    let data = transformed(panel, log_floor(panel));
-    let visible: Vec<(f64, f64)> = data
-        .iter()
-        .flatten()
-        .copied()
-        .filter(|p| in_x(p.0))
-        .collect();
+    visible: &[(f64, f64)],
+    height: u32,
+    corner_legend: bool,
+) -> ((f64, f64), (f64, f64)) {
     let xr = panel
         .x_range
         .or_else(|| data_range(visible.iter().map(|p| p.0)))
@@ -424,9 +420,8 @@ fn draw_panel<DB: DrawingBackend>(
     // (A log panel has none: its axis stays fitted to the data, within a decade above it,
     // and its legend goes to the emptiest corner, like an x-y path's.)
     let entries = panel.series.iter().filter(|s| !s.label.is_empty()).count();
-    let corner_legend = panel.equal_aspect || panel.scale == Scale::Log;
     if entries > 0 && !corner_legend {
-        let plot_h = (area.dim_in_pixel().1 as f64 - 90.0).max(50.0);
+        let plot_h = (height as f64 - 90.0).max(50.0);
         let frac = ((18.0 * entries as f64 + 16.0) / plot_h).min(0.7);
         let top = yr.1 + (yr.1 - yr.0) * frac / (1.0 - frac);
         yr.1 = top;
@@ -437,6 +432,24 @@ fn draw_panel<DB: DrawingBackend>(
         xr = (cx - half, cx + half);
         yr = (cy - half, cy + half);
     }
+    (xr, yr)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    panel: &Panel<'_>,
+    title_size: u32,
+) -> Result<(), OutputError> {
+    let in_x = |x: f64| panel.x_range.is_none_or(|(a, b)| x >= a && x <= b);
+    let data = transformed(panel, log_floor(panel));
+    let visible: Vec<(f64, f64)> = data
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|p| in_x(p.0))
+        .collect();
+    let corner_legend = panel.equal_aspect || panel.scale == Scale::Log;
+    let (xr, yr) = ranges(panel, &visible, area.dim_in_pixel().1, corner_legend);
     let (w, h) = area.dim_in_pixel();
     let (plot_w, plot_h) = (w.saturating_sub(90).max(50), h.saturating_sub(90).max(50));
     let area = if panel.equal_aspect {
