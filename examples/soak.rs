@@ -32,19 +32,24 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-/// The resident set of process `pid` ("self" for this one), bytes.
+/// The resident set of process `pid` ("self" for this one), bytes (`VmRSS` of
+/// `/proc/<pid>/status`, which the kernel gives in kB whatever the page size).
 fn resident(pid: &str) -> Option<u64> {
-    let text = std::fs::read_to_string(format!("/proc/{pid}/statm")).ok()?;
-    let pages: u64 = text.split_whitespace().nth(1)?.parse().ok()?;
-    Some(pages * 4096)
+    let text = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmRSS:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }
 
-/// Samples the resident set of `pid` every `every` until `stop`; (wall s, MiB) pairs.
+/// (wall s, resident MiB) samples, filled by [`watch`]'s thread.
+type Memory = Arc<Mutex<Vec<(f64, f64)>>>;
+
+/// Samples the resident set of `pid` every `every` until `stop`.
 fn watch(
     pid: String,
     every: Duration,
     stop: Arc<AtomicBool>,
-) -> (std::thread::JoinHandle<()>, Arc<Mutex<Vec<(f64, f64)>>>) {
+) -> (std::thread::JoinHandle<()>, Memory) {
     let samples = Arc::new(Mutex::new(Vec::new()));
     let out = samples.clone();
     let start = Instant::now();
@@ -76,14 +81,18 @@ fn settled(samples: &[(f64, f64)]) -> (f64, f64) {
     (lo, hi)
 }
 
-/// The robust options of the soak: every one of them.
+/// The robust options of the soak: every one of them, the noise study's projection and dead
+/// zone with its sigma-modification.
 fn robust() -> Robust {
-    let mut variants = mm_runtime::noise::noise_variants(&Rtr20);
-    let projection = variants.pop().expect("the noise study's variants").robust;
+    let both = mm_runtime::noise::noise_variants(&Rtr20)
+        .into_iter()
+        .find(|v| v.name == "projection + dead zone")
+        .expect("the noise study's variant")
+        .robust;
     Robust {
         sigma_k: 0.05,
         sigma_a: 0.05,
-        ..projection
+        ..both
     }
 }
 
@@ -134,7 +143,9 @@ fn run_loop(hours: f64, out: &Path) -> Result<(), String> {
     std::fs::write(out.join("loop.csv"), csv).map_err(|e| e.to_string())?;
     write_memory(&out.join("loop_memory.csv"), &memory).map_err(|e| e.to_string())?;
     println!("hour        V   max K_i   max|a_hat - a|   platform |e|   arm |e|");
-    for s in log.samples.iter().filter(|s| (s.t / 3600.0).fract() < 1e-9) {
+    // The logged samples nearest each whole hour.
+    let on_the_hour = |t: f64| (t - (t / 3600.0).round() * 3600.0).abs() < 1.0;
+    for s in log.samples.iter().filter(|s| on_the_hour(s.t)) {
         let da = s
             .a_hat
             .iter()

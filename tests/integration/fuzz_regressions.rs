@@ -149,7 +149,7 @@ fn replay_inputs(target: &str, run: &dyn Fn(&[u8])) {
 #[test]
 fn the_scenario_corpus_replays_without_panics() {
     let root = crate::support::root();
-    replay_inputs("scenario_toml", &|b| inputs::scenario_toml(&root, b));
+    replay_inputs("scenario_toml", &|b| inputs::scenario_toml(root, b));
 }
 
 #[test]
@@ -165,7 +165,7 @@ fn the_excitation_table_corpus_replays_without_panics() {
 #[test]
 fn the_snapshot_corpus_replays_without_panics() {
     let root = crate::support::root();
-    replay_inputs("snapshot_json", &|b| inputs::snapshot_json(&root, b));
+    replay_inputs("snapshot_json", &|b| inputs::snapshot_json(root, b));
 }
 
 /// A valid base with `extra` links and joints, as a URDF.
@@ -334,9 +334,11 @@ fn an_identification_file_too_large_to_fit_is_refused() {
     let text = std::fs::read_to_string(path).unwrap();
     let model = &mm_tool::compiled::Rtr20;
     let data = mm_tool::identify::parse_csv(&text, path, model).unwrap();
-    let err = mm_tool::identify::identify(model, data, mm_tool::identify::Method::Ols, None, path)
-        .err()
-        .expect("the fit is refused");
+    let Err(err) =
+        mm_tool::identify::identify(model, data, mm_tool::identify::Method::Ols, None, path)
+    else {
+        panic!("the fit is refused");
+    };
     assert!(
         err.contains("too large to fit in floating point") && err.contains("e248"),
         "{err}"
