@@ -579,7 +579,8 @@ fn read_table(
     parse_table(&text, &path.display().to_string(), names, hold)
 }
 
-/// [`read_table`] for text already read: `origin` begins every error, `hold` is the scenario's
+/// A played-back arm table (`t`, `q:<joint>`, `qd:<joint>` columns, what `mm excite` writes)
+/// from text already read: `origin` begins every error, `hold` is the scenario's
 /// `arm.position` (the positions of the joints the table does not move).
 pub fn parse_table(
     text: &str,
