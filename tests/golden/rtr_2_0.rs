@@ -7614,3 +7614,7 @@ impl ::mm_runtime::RobotModel for Rtr20 {
         zdot[..5].copy_from_slice(&o);
     }
 }
+impl Rtr20 {
+    /// The parameter set this model was generated to use by default.
+    pub const PARAM_SET: ::mm_runtime::ParamSet = ::mm_runtime::ParamSet::Standard;
+}

@@ -6147,3 +6147,7 @@ impl ::mm_runtime::RobotModel for Toy20 {
         zdot[..4].copy_from_slice(&o);
     }
 }
+impl Toy20 {
+    /// The parameter set this model was generated to use by default.
+    pub const PARAM_SET: ::mm_runtime::ParamSet = ::mm_runtime::ParamSet::Standard;
+}
