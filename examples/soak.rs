@@ -163,11 +163,14 @@ fn run_loop(hours: f64, out: &Path) -> Result<(), String> {
         );
     }
     let (lo, hi) = settled(&memory);
+    let log_mib = log_bytes(&log.samples) as f64 / (1 << 20) as f64;
     println!(
-        "{hours} h simulated in {wall:.0} s wall, no fault; K and a_hat within their projections: {within} (largest K_i {worst_k:.3}, largest |a_hat_i - a_i| {worst_a:.3e}); resident set after the first tenth {lo:.1} to {hi:.1} MiB ({} samples)",
-        memory.len()
+        "{hours} h simulated in {wall:.0} s wall, no fault; K and a_hat within their projections: {within} (largest K_i {worst_k:.3}, largest |a_hat_i - a_i| {worst_a:.3e}); resident set after the first tenth {lo:.1} to {hi:.1} MiB ({} samples), the log itself {log_mib:.2} MiB ({} samples of {:.0} bytes)",
+        memory.len(),
+        log.samples.len(),
+        log_mib * (1 << 20) as f64 / log.samples.len().max(1) as f64
     );
-    loop_figure(&log.samples, &memory, &out.join("loop.png"))?;
+    loop_figure(&log.samples, &memory, log_mib, &out.join("loop.png"))?;
     if within {
         Ok(())
     } else {
@@ -175,9 +178,38 @@ fn run_loop(hours: f64, out: &Path) -> Result<(), String> {
     }
 }
 
+/// The heap and inline bytes of a run's logged samples (what the run keeps by design; the
+/// resident set may grow by this much and no more).
+fn log_bytes(samples: &Vec<mm_runtime::control::Sample>) -> usize {
+    let v = |x: &Vec<f64>| x.capacity() * std::mem::size_of::<f64>();
+    samples
+        .iter()
+        .map(|s| {
+            std::mem::size_of::<mm_runtime::control::Sample>()
+                + [
+                    &s.arm_error,
+                    &s.e_z,
+                    &s.u,
+                    &s.k,
+                    &s.a_hat,
+                    &s.q,
+                    &s.z,
+                    &s.k_dot,
+                    &s.a_hat_dot,
+                ]
+                .iter()
+                .map(|x| v(x))
+                .sum::<usize>()
+        })
+        .sum::<usize>()
+        + samples.capacity().saturating_sub(samples.len())
+            * std::mem::size_of::<mm_runtime::control::Sample>()
+}
+
 fn loop_figure(
     samples: &[mm_runtime::control::Sample],
     memory: &[(f64, f64)],
+    log_mib: f64,
     path: &Path,
 ) -> Result<(), String> {
     let h = |s: &mm_runtime::control::Sample| s.t / 3600.0;
@@ -211,7 +243,10 @@ fn loop_figure(
             .log()
             .with(Series::new("platform", &e, 0)),
         Panel::new(
-            "resident set of the process",
+            format!(
+                "resident set of the process (the log it keeps: {log_mib:.2} MiB in {} samples)",
+                samples.len()
+            ),
             "wall time [s]",
             "resident [MiB]",
         )
