@@ -121,13 +121,7 @@ fn run_loop(hours: f64, out: &Path) -> Result<(), String> {
     let mut csv = String::from("t,V,max_K,max_abs_a_hat_minus_a,platform_error,arm_error\n");
     let (mut within, mut worst_k, mut worst_a) = (true, 0.0f64, 0.0f64);
     for s in &log.samples {
-        let max_k = s.k.iter().cloned().fold(0.0, f64::max);
-        let da = s
-            .a_hat
-            .iter()
-            .zip(a)
-            .map(|(h, a)| (h - a).abs())
-            .fold(0.0, f64::max);
+        let (max_k, da, pe, ae) = figures(s, a);
         within &= s.k.iter().zip(&k_bound).all(|(k, b)| *k <= b + 1e-12);
         within &= s
             .a_hat
@@ -136,8 +130,6 @@ fn run_loop(hours: f64, out: &Path) -> Result<(), String> {
             .all(|(h, (lo, hi))| *h >= lo - 1e-12 && *h <= hi + 1e-12);
         worst_k = worst_k.max(max_k);
         worst_a = worst_a.max(da);
-        let pe = s.platform_error[0].hypot(s.platform_error[1]);
-        let ae = s.arm_error.iter().map(|e| e * e).sum::<f64>().sqrt();
         csv.push_str(&format!("{},{},{max_k},{da},{pe},{ae}\n", s.t, s.v));
     }
     std::fs::write(out.join("loop.csv"), csv).map_err(|e| e.to_string())?;
@@ -146,20 +138,11 @@ fn run_loop(hours: f64, out: &Path) -> Result<(), String> {
     // The logged samples nearest each whole hour.
     let on_the_hour = |t: f64| (t - (t / 3600.0).round() * 3600.0).abs() < 1.0;
     for s in log.samples.iter().filter(|s| on_the_hour(s.t)) {
-        let da = s
-            .a_hat
-            .iter()
-            .zip(a)
-            .map(|(h, a)| (h - a).abs())
-            .fold(0.0, f64::max);
+        let (max_k, da, pe, ae) = figures(s, a);
         println!(
-            "{:>4} {:>9.3} {:>9.3} {:>16.4e} {:>14.3e} {:>9.3e}",
+            "{:>4} {:>9.3} {max_k:>9.3} {da:>16.4e} {pe:>14.3e} {ae:>9.3e}",
             (s.t / 3600.0).round(),
-            s.v,
-            s.k.iter().cloned().fold(0.0, f64::max),
-            da,
-            s.platform_error[0].hypot(s.platform_error[1]),
-            s.arm_error.iter().map(|e| e * e).sum::<f64>().sqrt()
+            s.v
         );
     }
     let (lo, hi) = settled(&memory);
@@ -176,6 +159,20 @@ fn run_loop(hours: f64, out: &Path) -> Result<(), String> {
     } else {
         Err("K or a_hat left its projection".into())
     }
+}
+
+/// A logged sample's largest K_i, largest |a_hat_i - a_i|, |platform error| and |arm error|.
+fn figures(s: &mm_runtime::control::Sample, a: &[f64]) -> (f64, f64, f64, f64) {
+    let max_k = s.k.iter().cloned().fold(0.0, f64::max);
+    let da = s
+        .a_hat
+        .iter()
+        .zip(a)
+        .map(|(h, a)| (h - a).abs())
+        .fold(0.0, f64::max);
+    let pe = s.platform_error[0].hypot(s.platform_error[1]);
+    let ae = s.arm_error.iter().map(|e| e * e).sum::<f64>().sqrt();
+    (max_k, da, pe, ae)
 }
 
 /// The heap and inline bytes of a run's logged samples (what the run keeps by design; the

@@ -74,15 +74,25 @@ fn json(text: &str) -> Option<String> {
     ))
 }
 
-fn corpus(target: &str) -> Vec<PathBuf> {
+/// The committed corpus of a fuzz target, sorted; at least `least` inputs.
+fn corpus_of(target: &str, least: usize) -> Vec<PathBuf> {
     let dir = Path::new("fuzz/corpus").join(target);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
         .collect();
     files.sort();
-    assert!(files.len() > 50, "{}: {} files", dir.display(), files.len());
+    assert!(
+        files.len() >= least,
+        "{}: {} files",
+        dir.display(),
+        files.len()
+    );
     files
+}
+
+fn corpus(target: &str) -> Vec<PathBuf> {
+    corpus_of(target, 51)
 }
 
 fn replay(target: &str, run: fn(&str) -> Option<String>) {
@@ -125,18 +135,7 @@ mod inputs;
 /// Replays every committed input of an input-format target's corpus through its pipeline (each
 /// pipeline asserts its own invariants: finite results, what is read is what is written).
 fn replay_inputs(target: &str, run: &dyn Fn(&[u8])) {
-    let dir = Path::new("fuzz/corpus").join(target);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.unwrap().path())
-        .collect();
-    files.sort();
-    assert!(
-        files.len() >= 20,
-        "{}: {} files",
-        dir.display(),
-        files.len()
-    );
+    let files = corpus_of(target, 20);
     for f in &files {
         let bytes = std::fs::read(f).unwrap();
         if std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&bytes))).is_err() {

@@ -291,7 +291,8 @@ fn plain_scenario(dir: &Path, stem: &str, robot: &str, t_end: &str) -> PathBuf {
     file
 }
 
-/// The data rows of a CSV log, as text (compared exactly).
+/// The lines of a file after its header (a CSV log's rows, a shard's runs), as text (compared
+/// exactly).
 fn rows(path: &Path) -> Vec<String> {
     std::fs::read_to_string(path)
         .unwrap()
@@ -345,16 +346,6 @@ fn checkpoints_resume_identically_on_every_robot() {
     }
 }
 
-/// The run lines of a sweep's shard file (its header names the shard).
-fn sweep_runs(path: &Path) -> Vec<String> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(String::from)
-        .collect()
-}
-
 /// On every robot, a sweep of 4 runs in two shards merges to the same runs and report as the
 /// whole sweep.
 #[test]
@@ -380,18 +371,14 @@ fn sweep_shards_merge_to_the_whole_sweep_on_every_robot() {
         ok(&["sweep", "merge", sharded.to_str().unwrap()]);
         let mut merged: Vec<String> = ["shard-1-of-2.jsonl", "shard-2-of-2.jsonl"]
             .iter()
-            .flat_map(|f| sweep_runs(&sharded.join(f)))
+            .flat_map(|f| rows(&sharded.join(f)))
             .collect();
         let index = |l: &String| {
             let v: serde_json::Value = serde_json::from_str(l).unwrap();
             v["index"].as_u64().unwrap()
         };
         merged.sort_by_key(index);
-        assert_eq!(
-            merged,
-            sweep_runs(&whole.join("shard-1-of-1.jsonl")),
-            "{robot}"
-        );
+        assert_eq!(merged, rows(&whole.join("shard-1-of-1.jsonl")), "{robot}");
         let report = |d: &Path| std::fs::read_to_string(d.join("report.json")).unwrap();
         assert_eq!(report(&sharded), report(&whole), "{robot}");
     }
