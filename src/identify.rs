@@ -1111,18 +1111,21 @@ fn residual_series(
 pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
     use mm_runtime::plot::{Figure, Panel, Series};
     // Each joint's traces clipped at RESIDUAL_CLIP times its larger RMSE, so that a few
-    // outliers (a filter's edge, a spike in the data) do not flatten the rest.
-    let clipped: Vec<[Vec<(f64, f64)>; 2]> = r
+    // outliers (a filter's edge, a spike in the data) do not flatten the rest: (the clipped
+    // traces, the limit, whether any point was cut), once per joint.
+    let clipped: Vec<(Traces, f64, bool)> = r
         .residuals
         .iter()
         .enumerate()
         .map(|(j, pair)| {
             let lim = clip_limit(r, j);
-            pair.clone().map(|s| {
+            let cut = pair.iter().flatten().any(|p| p.1.abs() > lim);
+            let traces = pair.clone().map(|s| {
                 s.into_iter()
                     .map(|(t, e)| (t, e.clamp(-lim, lim)))
                     .collect()
-            })
+            });
+            (traces, lim, cut)
         })
         .collect();
     let panels = r
@@ -1130,15 +1133,13 @@ pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
         .iter()
         .zip(&clipped)
         .enumerate()
-        .map(|(j, (name, [nom, id]))| {
-            let lim = clip_limit(r, j);
-            let cut = r.residuals[j].iter().flatten().any(|p| p.1.abs() > lim);
+        .map(|(j, (name, ([nom, id], lim, cut)))| {
             Panel::new(
                 format!(
                     "{name}: RMSE {:.3e} (description), {:.3e} (identified){}",
                     r.rmse_nominal[j],
                     r.rmse_identified[j],
-                    if cut {
+                    if *cut {
                         format!("; clipped at +-{lim:.2e}")
                     } else {
                         String::new()
@@ -1155,6 +1156,9 @@ pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
         .collect();
     Ok(Figure::column(panels).save(path)?)
 }
+
+/// One joint's residual traces in the figure: the description's and the fit's (t, residual).
+type Traces = [Vec<(f64, f64)>; 2];
 
 /// The residual figure's traces are clipped at this many times the joint's larger RMSE.
 pub const RESIDUAL_CLIP: f64 = 5.0;

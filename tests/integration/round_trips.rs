@@ -269,9 +269,13 @@ fn identified_descriptions_load_simulate_and_validate_on_every_robot() {
     }
 }
 
-/// A one-run scenario `<stem>.toml` of `robot` from `mm scenario init` (sampled at 1 kHz, the
-/// adaptive law), `t_end` s, outputs in `target/<stem>`.
-fn plain_scenario(dir: &Path, stem: &str, robot: &str, t_end: &str) -> PathBuf {
+/// A one-run scenario of `robot` from `mm scenario init` (sampled at 1 kHz, the adaptive
+/// law), `t_end` s: its scratch directory, its stem `<prefix>_<robot>` (outputs in
+/// `target/<stem>`) and its file `<stem>.toml` there.
+fn plain_scenario(prefix: &str, robot: &str, t_end: &str) -> (PathBuf, String, PathBuf) {
+    let name = Path::new(robot).file_stem().unwrap().to_str().unwrap();
+    let stem = format!("{prefix}_{name}");
+    let dir = scratch(&stem);
     let file = dir.join(format!("{stem}.toml"));
     ok(&[
         "scenario",
@@ -288,7 +292,7 @@ fn plain_scenario(dir: &Path, stem: &str, robot: &str, t_end: &str) -> PathBuf {
         set_key(&text, "algorithms", r#"algorithms = ["adaptive"]"#),
     )
     .unwrap();
-    file
+    (dir, stem, file)
 }
 
 /// The lines of a file after its header (a CSV log's rows, a shard's runs), as text (compared
@@ -312,10 +316,7 @@ fn time(row: &str) -> f64 {
 #[test]
 fn checkpoints_resume_identically_on_every_robot() {
     for &(robot, _) in ROBOTS {
-        let name = Path::new(robot).file_stem().unwrap().to_str().unwrap();
-        let stem = format!("rt_resume_{name}");
-        let dir = scratch(&stem);
-        let s = plain_scenario(&dir, &stem, robot, "0.6");
+        let (dir, stem, s) = plain_scenario("rt_resume", robot, "0.6");
         let s = s.to_str().unwrap();
         let log = crate::support::root().join(format!("target/{stem}/adaptive.csv"));
         ok(&["simulate", s, "--quiet"]);
@@ -351,10 +352,7 @@ fn checkpoints_resume_identically_on_every_robot() {
 #[test]
 fn sweep_shards_merge_to_the_whole_sweep_on_every_robot() {
     for &(robot, _) in ROBOTS {
-        let name = Path::new(robot).file_stem().unwrap().to_str().unwrap();
-        let stem = format!("rt_sweep_{name}");
-        let dir = scratch(&stem);
-        let s = plain_scenario(&dir, &stem, robot, "0.2");
+        let (dir, _, s) = plain_scenario("rt_sweep", robot, "0.2");
         let s = s.to_str().unwrap();
         let sweep = |out: &Path, shard: Option<&str>| {
             let o = out.to_str().unwrap();

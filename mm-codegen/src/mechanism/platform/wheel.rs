@@ -53,16 +53,16 @@ pub(super) fn geometry(
     wheels: &[usize],
     poses: &HashMap<usize, Frame>,
 ) -> Result<Wheels> {
+    let cylinders: Vec<Option<&Cylinder>> = wheels.iter().map(|&k| cylinder(ctx, k)).collect();
     let mut out = Wheels {
-        radius: radius(ctx, wheels)?,
+        radius: radius(ctx, wheels, &cylinders)?,
         centres: Vec::with_capacity(wheels.len()),
         axes: Vec::with_capacity(wheels.len()),
         from_cylinder: Vec::with_capacity(wheels.len()),
         warnings: Vec::new(),
     };
-    for &k in wheels {
+    for (&k, &cyl) in wheels.iter().zip(&cylinders) {
         let (origin, axis) = ctx.world_axis(k, poses);
-        let cyl = cylinder(ctx, k);
         let mut centre = origin;
         if let Some(c) = cyl {
             // The cylinder's centre in the wheel link's (the joint's) frame.
@@ -99,8 +99,8 @@ pub(super) fn geometry(
 }
 
 /// The wheel radius: the description's, or the wheels' collision cylinders along their axes
-/// (all equal).
-fn radius(ctx: &Ctx, wheels: &[usize]) -> Result<f64> {
+/// (`cylinders`, one per wheel; all equal).
+fn radius(ctx: &Ctx, wheels: &[usize], cylinders: &[Option<&Cylinder>]) -> Result<f64> {
     let (desc, path) = (ctx.desc, ctx.path);
     if let Some(r) = desc.options.wheel_radius {
         if !(r.is_finite() && r > 0.0) {
@@ -113,10 +113,10 @@ fn radius(ctx: &Ctx, wheels: &[usize]) -> Result<f64> {
         return Ok(r);
     }
     let mut radii = Vec::with_capacity(wheels.len());
-    for &k in wheels {
+    for (&k, cyl) in wheels.iter().zip(cylinders) {
         let j = &desc.joints[k];
         let link = &desc.links[ctx.link_index[j.child.as_str()]];
-        let Some(cyl) = cylinder(ctx, k) else {
+        let Some(cyl) = cyl else {
             return Err(Error::invalid(
                 path,
                 Element::Link(link.name.clone()),
