@@ -341,9 +341,9 @@ fn run(cli: Cli) -> Result<String, String> {
             merge: Some(SweepCommand::Merge { paths, out }),
             ..
         } => {
-            let (header, records, dir) = mm_tool::sweep::merge(&paths)?;
+            let (header, tally, dir) = mm_tool::sweep::merge(&paths)?;
             let dir = out.unwrap_or(dir);
-            let r = mm_tool::sweep::write_report(&dir, &header, &records)?;
+            let r = mm_tool::sweep::write_report(&dir, &header, &tally)?;
             Ok(format!(
                 "{}report and histogram in {}",
                 mm_tool::sweep::to_text(&r),
@@ -760,47 +760,48 @@ fn sweep(
         .progress_chars("=> "),
     );
     let start = std::time::Instant::now();
-    let checked = |kind| {
-        prep.check_platform(kind)
-            .map_err(|e| format!("{}: {e}", path.display()))
+    let kind = match &evaluated {
+        None => mm_runtime::RobotModel::platform(&mm_tool::compiled::Rtr20).kind,
+        Some(m) => mm_runtime::RobotModel::platform(m).kind,
     };
-    let records = match &evaluated {
-        None => {
-            checked(mm_runtime::RobotModel::platform(&mm_tool::compiled::Rtr20).kind)?;
-            sweep::execute(&mm_tool::compiled::Rtr20, &prep, &plan, &bar)
-        }
-        Some(m) => {
-            checked(mm_runtime::RobotModel::platform(m).kind)?;
-            sweep::execute(m, &prep, &plan, &bar)
-        }
-    };
+    prep.check_platform(kind)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    // Each run's line is written as it finishes, in index order; the report is tallied from the
+    // file as written, so that it equals a merge's to the last digit.
+    let mut writer = sweep::ShardWriter::create(&plan.out, &plan.header)?;
+    let write = |r: sweep::RunRecord| writer.write(&r);
+    match &evaluated {
+        None => sweep::execute(&mm_tool::compiled::Rtr20, &prep, &plan, &bar, write)?,
+        Some(m) => sweep::execute(m, &prep, &plan, &bar, write)?,
+    }
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let file = sweep::write_shard(&plan.out, &plan.header, &records)?;
+    let file = writer.finish()?;
+    let mut tally = sweep::Tally::default();
+    for r in sweep::ShardReader::open(&file)? {
+        tally.add(&r?);
+    }
     let mut text = String::new();
     if let Some(n) = &plan.note {
         text.push_str(&format!("note: {n}\n"));
     }
     let h = &plan.header;
     if h.shards == 1 {
-        // The report from the file as written, so that it equals a merge's to the last digit
-        // (serde_json's float parsing is not always correctly rounded).
-        let (_, records) = sweep::read_shard(&file)?;
-        let r = sweep::write_report(&plan.out, h, &records)?;
+        let r = sweep::write_report(&plan.out, h, &tally)?;
         text.push_str(&sweep::to_text(&r));
         text.push_str(&format!(
             "{} runs in {wall:.2} s; runs in {}, report and histogram in {}",
-            records.len(),
+            tally.runs(),
             file.display(),
             plan.out.display()
         ));
     } else {
-        let r = sweep::report(h, &records);
+        let r = tally.report(h);
         text.push_str(&format!("shard {}/{}: ", h.shard, h.shards));
         text.push_str(&sweep::to_text(&r));
         text.push_str(&format!(
             "{} runs in {wall:.2} s; runs in {}; combine the shards with `mm sweep merge {}`",
-            records.len(),
+            tally.runs(),
             file.display(),
             plan.out.display()
         ));

@@ -25,19 +25,29 @@
 //! Noise needs sampled-data control: without `simulation.control_rate` the runs are noise-free
 //! and the report says so.
 //!
-//! Files: `OUT/shard-K-of-N.jsonl` (a header line, then one line per run), and for a whole sweep
-//! or a merge `OUT/report.json` and `OUT/histogram.png`; OUT is `<scenario output>/sweep`
-//! unless given.
+//! Files: `OUT/shard-K-of-N.jsonl` (a header line, then one line per run in index order, written
+//! as the runs finish, under the name `shard-K-of-N.jsonl.part` until the last one has), and for
+//! a whole sweep or a merge `OUT/report.json` and `OUT/histogram.png`; OUT is
+//! `<scenario output>/sweep` unless given. Neither a sweep nor a merge keeps its runs in
+//! memory: the report is tallied from the file a line at a time ([`Tally`] keeps the counts,
+//! the failed runs' messages and two error norms a run).
 
 use crate::scenario::Prepared;
 use mm_runtime::control::{Algorithm, Noise};
-use mm_runtime::plot::{log_histogram, Figure, Panel, Series};
 use mm_runtime::study::{run_algorithm, CircleStudy};
 use mm_runtime::trajectory::{ArmTrajectory, PlatformTrajectory};
 use mm_runtime::RobotModel;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+
+mod report;
+mod shard;
+
+pub use report::{to_text, write_report, Quantiles, Report, Tally};
+pub use shard::{merge, shard_file_name, ShardReader, ShardWriter};
 
 /// The `[sweep]` table of a scenario.
 #[derive(Deserialize, Serialize, Debug, Clone, PartialEq)]
@@ -196,7 +206,7 @@ pub struct Header {
 }
 
 impl Header {
-    fn same_sweep(&self, o: &Header) -> bool {
+    pub(crate) fn same_sweep(&self, o: &Header) -> bool {
         self.scenario_hash == o.scenario_hash
             && self.runs == o.runs
             && self.shards == o.shards
@@ -248,54 +258,6 @@ pub struct RunRecord {
     pub arm_error_norm: Option<f64>,
     /// Why the run stopped, if it failed.
     pub error: Option<String>,
-}
-
-/// Quantiles of a distribution.
-#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-pub struct Quantiles {
-    /// Sample count.
-    pub count: usize,
-    /// Minimum.
-    pub min: f64,
-    /// 10 %.
-    pub p10: f64,
-    /// Median.
-    pub p50: f64,
-    /// 90 %.
-    pub p90: f64,
-    /// Maximum.
-    pub max: f64,
-}
-
-/// The sweep's report (report.json).
-#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-pub struct Report {
-    /// FNV-1a hash of the scenario and robot.
-    pub scenario_hash: String,
-    /// Runs.
-    pub runs: usize,
-    /// Base seed.
-    pub seed: u64,
-    /// Success threshold.
-    pub tolerance: f64,
-    /// Simulated time per run.
-    pub t_end: f64,
-    /// The controller.
-    pub algorithm: String,
-    /// Whether noise was applied.
-    pub noise_applied: bool,
-    /// Successful runs.
-    pub successes: usize,
-    /// Runs that stopped with an error.
-    pub errors: usize,
-    /// successes / runs.
-    pub success_rate: f64,
-    /// Final |platform error| over the completed runs.
-    pub platform_error: Option<Quantiles>,
-    /// Final |arm error| over the completed runs.
-    pub arm_error: Option<Quantiles>,
-    /// Index and message of each run that stopped with an error.
-    pub failures: Vec<(usize, String)>,
 }
 
 /// FNV-1a, 64 bits.
@@ -545,36 +507,18 @@ where
     rec
 }
 
-fn run_indices<M, T, A>(
-    model: &M,
-    platform: &T,
-    arm: &A,
-    plan: &Plan,
-    indices: &[usize],
-    bar: &indicatif::ProgressBar,
-) -> Vec<RunRecord>
-where
-    M: RobotModel + Sync,
-    T: PlatformTrajectory + Sync,
-    A: ArmTrajectory + Sync,
-{
-    indices
-        .par_iter()
-        .map(|&i| {
-            let r = one_run(model, platform, arm, plan, i);
-            bar.inc(1);
-            r
-        })
-        .collect()
-}
-
-/// Runs this plan's slice on `model` in parallel; records in index order.
+/// Runs this plan's slice on `model` on every thread of the pool and hands each run's record
+/// to `sink` in index order, as the runs finish: the threads take the next index from one
+/// counter, so the records waiting for an earlier run number at most a few per thread, and a
+/// sweep's memory does not grow with its run count. The first error from `sink` stops the
+/// sweep (the runs in flight finish; no new run starts) and is returned.
 pub fn execute<M: RobotModel + Sync>(
     model: &M,
     prep: &Prepared,
     plan: &Plan,
     bar: &indicatif::ProgressBar,
-) -> Vec<RunRecord> {
+    mut sink: impl FnMut(RunRecord) -> Result<(), String>,
+) -> Result<(), String> {
     let shard = Shard {
         k: plan.header.shard,
         n: plan.header.shards,
@@ -583,305 +527,121 @@ pub fn execute<M: RobotModel + Sync>(
         .filter(|&i| shard.contains(i))
         .collect();
     bar.set_length(indices.len() as u64);
-    run_indices(model, &prep.trajectory, &prep.arm, plan, &indices, bar)
-}
-
-/// The shard file's name.
-pub fn shard_file_name(h: &Header) -> String {
-    format!("shard-{}-of-{}.jsonl", h.shard, h.shards)
-}
-
-/// Writes the shard file (header line, then one line per run); returns its path.
-pub fn write_shard(out: &Path, header: &Header, records: &[RunRecord]) -> Result<PathBuf, String> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| format!("{}: cannot create directory: {e}", out.display()))?;
-    let path = out.join(shard_file_name(header));
-    let mut text = serde_json::to_string(header).map_err(|e| e.to_string())?;
-    text.push('\n');
-    for r in records {
-        text.push_str(&serde_json::to_string(r).map_err(|e| e.to_string())?);
-        text.push('\n');
-    }
-    std::fs::write(&path, text)
-        .map_err(|e| format!("{}: cannot write file: {e}", path.display()))?;
-    Ok(path)
-}
-
-/// Reads one shard file.
-pub fn read_shard(path: &Path) -> Result<(Header, Vec<RunRecord>), String> {
-    let here = |m: String| format!("{}: {m}", path.display());
-    let text = std::fs::read_to_string(path).map_err(|e| here(format!("cannot read file: {e}")))?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, first) = lines
-        .next()
-        .ok_or_else(|| here("empty file, expected a sweep header line".into()))?;
-    let header: Header = serde_json::from_str(first)
-        .map_err(|e| here(format!("line 1: not a sweep header: {e}")))?;
-    if header.kind != "header" {
-        return Err(here("line 1: not a sweep header".into()));
-    }
-    let mut records = Vec::new();
-    for (n, l) in lines {
-        let r: RunRecord =
-            serde_json::from_str(l).map_err(|e| here(format!("line {}: {e}", n + 1)))?;
-        records.push(r);
-    }
-    Ok((header, records))
-}
-
-/// Combines shard files (or directories holding `shard-*.jsonl`): checks they come from one
-/// sweep, that every slice is there once and every run index exactly once.
-pub fn merge(paths: &[PathBuf]) -> Result<(Header, Vec<RunRecord>, PathBuf), String> {
-    let mut files = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| format!("{}: cannot read directory: {e}", p.display()))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| {
-                    f.file_name()
-                        .and_then(|n| n.to_str())
-                        .is_some_and(|n| n.starts_with("shard-") && n.ends_with(".jsonl"))
-                })
-                .collect();
-            if found.is_empty() {
-                return Err(format!("{}: no shard-*.jsonl files", p.display()));
-            }
-            found.sort();
-            files.extend(found);
-        } else {
-            files.push(p.clone());
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let workers = rayon::current_num_threads().clamp(1, indices.len().max(1));
+    let (tx, rx) = mpsc::sync_channel::<(usize, RunRecord)>(4 * workers);
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            let (tx, next, stop, indices) = (tx.clone(), &next, &stop, &indices);
+            s.spawn(move || loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= indices.len() || stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let r = one_run(model, &prep.trajectory, &prep.arm, plan, indices[k]);
+                bar.inc(1);
+                if tx.send((k, r)).is_err() {
+                    break;
+                }
+            });
         }
-    }
-    if files.is_empty() {
-        return Err("merge: no shard files given".into());
-    }
-    let mut header: Option<Header> = None;
-    let mut seen_shards = Vec::new();
-    let mut all: Vec<RunRecord> = Vec::new();
-    for f in &files {
-        let (h, recs) = read_shard(f)?;
-        if let Some(h0) = &header {
-            if !h0.same_sweep(&h) {
-                return Err(format!(
-                    "{}: from another sweep (scenario hash {}, {} runs in {} shards, seed {}) than {} (scenario hash {}, {} runs in {} shards, seed {})",
-                    f.display(), h.scenario_hash, h.runs, h.shards, h.seed,
-                    files[0].display(), h0.scenario_hash, h0.runs, h0.shards, h0.seed
-                ));
+        drop(tx);
+        // Records that came before an earlier run finished, by their place in `indices`.
+        let mut waiting = BTreeMap::new();
+        let mut due = 0;
+        let mut result = Ok(());
+        for (k, r) in rx {
+            if result.is_err() {
+                continue;
+            }
+            waiting.insert(k, r);
+            while let Some(r) = waiting.remove(&due) {
+                due += 1;
+                if let Err(e) = sink(r) {
+                    stop.store(true, Ordering::Relaxed);
+                    result = Err(e);
+                    break;
+                }
             }
         }
-        if seen_shards.contains(&h.shard) {
-            return Err(format!(
-                "{}: shard {}/{} given twice",
-                f.display(),
-                h.shard,
-                h.shards
-            ));
-        }
-        seen_shards.push(h.shard);
-        let shard = Shard {
-            k: h.shard,
-            n: h.shards,
-        };
-        for r in &recs {
-            if r.index >= h.runs || !shard.contains(r.index) {
-                return Err(format!(
-                    "{}: run {} does not belong to shard {}/{} of {} runs",
-                    f.display(),
-                    r.index,
-                    h.shard,
-                    h.shards,
-                    h.runs
-                ));
-            }
-        }
-        all.extend(recs);
-        header.get_or_insert(h);
-    }
-    let header = header.expect("at least one file");
-    all.sort_by_key(|r| r.index);
-    for w in all.windows(2) {
-        if w[0].index == w[1].index {
-            return Err(format!("merge: run {} appears more than once", w[0].index));
-        }
-    }
-    if all.len() != header.runs {
-        let missing: Vec<String> = (0..header.runs)
-            .filter(|i| all.binary_search_by_key(i, |r| r.index).is_err())
-            .take(10)
-            .map(|i| i.to_string())
-            .collect();
-        let mut shards: Vec<String> = (1..=header.shards)
-            .filter(|k| !seen_shards.contains(k))
-            .map(|k| format!("{k}/{}", header.shards))
-            .collect();
-        shards.truncate(10);
-        return Err(format!(
-            "merge: {} of {} runs missing (runs {}{}; shards not given: {})",
-            header.runs - all.len(),
-            header.runs,
-            missing.join(", "),
-            if header.runs - all.len() > missing.len() {
-                ", ..."
-            } else {
-                ""
-            },
-            if shards.is_empty() {
-                "none".into()
-            } else {
-                shards.join(", ")
-            }
-        ));
-    }
-    let dir = files[0]
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."));
-    Ok((header, all, dir))
-}
-
-/// Quantile by linear interpolation between order statistics.
-fn quantiles(mut v: Vec<f64>) -> Option<Quantiles> {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let q = |p: f64| {
-        let x = p * (v.len() - 1) as f64;
-        let (i, f) = (x.floor() as usize, x - x.floor());
-        if i + 1 < v.len() {
-            v[i] + f * (v[i + 1] - v[i])
-        } else {
-            v[i]
-        }
-    };
-    Some(Quantiles {
-        count: v.len(),
-        min: v[0],
-        p10: q(0.1),
-        p50: q(0.5),
-        p90: q(0.9),
-        max: v[v.len() - 1],
+        result
     })
-}
-
-/// The report of a set of runs (a whole sweep, a merge, or one slice).
-pub fn report(h: &Header, records: &[RunRecord]) -> Report {
-    let successes = records.iter().filter(|r| r.success).count();
-    let failures: Vec<(usize, String)> = records
-        .iter()
-        .filter_map(|r| r.error.clone().map(|e| (r.index, e)))
-        .collect();
-    Report {
-        scenario_hash: h.scenario_hash.clone(),
-        runs: records.len(),
-        seed: h.seed,
-        tolerance: h.tolerance,
-        t_end: h.t_end,
-        algorithm: h.algorithm.clone(),
-        noise_applied: h.noise_applied,
-        successes,
-        errors: failures.len(),
-        success_rate: if records.is_empty() {
-            0.0
-        } else {
-            successes as f64 / records.len() as f64
-        },
-        platform_error: quantiles(
-            records
-                .iter()
-                .filter_map(|r| r.platform_error_norm)
-                .collect(),
-        ),
-        arm_error: quantiles(records.iter().filter_map(|r| r.arm_error_norm).collect()),
-        failures,
-    }
-}
-
-/// The report as a table.
-pub fn to_text(r: &Report) -> String {
-    let mut s = format!(
-        "{} runs of {} (t_end {} s, seed {}, tolerance {:e}{}): {} succeeded ({:.1} %), {} stopped with an error\n",
-        r.runs,
-        r.algorithm,
-        r.t_end,
-        r.seed,
-        r.tolerance,
-        if r.noise_applied { ", with noise" } else { ", no noise" },
-        r.successes,
-        100.0 * r.success_rate,
-        r.errors
-    );
-    s.push_str(&format!(
-        "{:<18} {:>6} {:>10} {:>10} {:>10} {:>10} {:>10}\n",
-        "final error", "runs", "min", "10%", "50%", "90%", "max"
-    ));
-    for (name, q) in [
-        ("|platform error|", &r.platform_error),
-        ("|arm error|", &r.arm_error),
-    ] {
-        match q {
-            Some(q) => s.push_str(&format!(
-                "{:<18} {:>6} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e} {:>10.2e}\n",
-                name, q.count, q.min, q.p10, q.p50, q.p90, q.max
-            )),
-            None => s.push_str(&format!("{name:<18} {:>6} (no completed runs)\n", 0)),
-        }
-    }
-    for (i, e) in r.failures.iter().take(5) {
-        s.push_str(&format!("run {i}: {e}\n"));
-    }
-    if r.failures.len() > 5 {
-        s.push_str(&format!("... and {} more errors\n", r.failures.len() - 5));
-    }
-    s
-}
-
-/// Writes report.json and histogram.png into `dir`; returns the report.
-pub fn write_report(dir: &Path, h: &Header, records: &[RunRecord]) -> Result<Report, String> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| format!("{}: cannot create directory: {e}", dir.display()))?;
-    let r = report(h, records);
-    let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
-    let path = dir.join("report.json");
-    std::fs::write(&path, json + "\n")
-        .map_err(|e| format!("{}: cannot write file: {e}", path.display()))?;
-    let pe: Vec<f64> = records
-        .iter()
-        .filter_map(|r| r.platform_error_norm)
-        .collect();
-    let ae: Vec<f64> = records.iter().filter_map(|r| r.arm_error_norm).collect();
-    let (hp, ha) = (log_histogram(&pe, 20), log_histogram(&ae, 20));
-    let tol = h.tolerance.log10();
-    let top = |pts: &[(f64, f64)]| pts.iter().map(|p| p.1).fold(1.0, f64::max);
-    let (lp, la) = ([(tol, 0.0), (tol, top(&hp))], [(tol, 0.0), (tol, top(&ha))]);
-    fn panel<'a>(what: &str, n: usize, h: &'a [(f64, f64)], l: &'a [(f64, f64)]) -> Panel<'a> {
-        Panel::new(
-            format!(
-                "final |{what} error| (max over the last 10 % of each run), {n} completed runs"
-            ),
-            "log10 |e| [log10 m or rad]",
-            "runs [1]",
-        )
-        .counts()
-        .with(Series::new("runs", h, 0))
-        .with(Series::new("tolerance", l, 3).dashed())
-    }
-    let panels = vec![
-        panel("platform", pe.len(), &hp, &lp),
-        panel("arm", ae.len(), &ha, &la),
-    ];
-    Figure::column(panels).save(&dir.join("histogram.png"))?;
-    Ok(r)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shipped sweep scenario planned for `runs` runs of 0.05 s on the compiled rtr_2_0.
+    fn short_plan(runs: usize, out: &Path) -> (Prepared, Plan) {
+        let path = Path::new("scenarios/sweep_circle.toml");
+        let mut prep = crate::scenario::load(path).unwrap();
+        let study = prep.study_for(&crate::compiled::Rtr20).unwrap();
+        prep.limits = Some(study.limits);
+        prep.study = study;
+        prep.gain_rule = None;
+        prep.projection = None;
+        let opts = Options {
+            runs: Some(runs),
+            t_end: Some(0.05),
+            out: Some(out.to_path_buf()),
+            ..Options::default()
+        };
+        let plan = plan(path, &prep, b"robot", &opts).unwrap();
+        (prep, plan)
+    }
+
+    #[test]
+    fn records_reach_the_sink_in_index_order_and_a_sink_error_stops_the_sweep() {
+        let out = std::env::temp_dir().join(format!("mm-sweep-stream-{}", std::process::id()));
+        let (prep, plan) = short_plan(64, &out);
+        let bar = indicatif::ProgressBar::hidden();
+        let mut seen = Vec::new();
+        let r = execute(&crate::compiled::Rtr20, &prep, &plan, &bar, |r| {
+            seen.push(r.index);
+            if seen.len() == 3 {
+                Err("disk full".into())
+            } else {
+                Ok(())
+            }
+        });
+        assert_eq!(r, Err("disk full".to_string()));
+        assert_eq!(seen, [0, 1, 2]);
+        // The runs in flight finish, the channel holds at most 4 a thread; no further run starts.
+        let started = bar.position() as usize;
+        let bound = 3 + 5 * rayon::current_num_threads();
+        assert!(
+            started <= bound,
+            "{started} runs started after the error (bound {bound})"
+        );
+
+        let mut all = Vec::new();
+        execute(&crate::compiled::Rtr20, &prep, &plan, &bar, |r| {
+            all.push(r.index);
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(all, (0..64).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_shard_file_takes_its_name_only_when_finished() {
+        let out = std::env::temp_dir().join(format!("mm-sweep-part-{}", std::process::id()));
+        let (prep, plan) = short_plan(2, &out);
+        let mut w = ShardWriter::create(&out, &plan.header).unwrap();
+        let bar = indicatif::ProgressBar::hidden();
+        execute(&crate::compiled::Rtr20, &prep, &plan, &bar, |r| w.write(&r)).unwrap();
+        let name = shard_file_name(&plan.header);
+        assert!(!out.join(&name).exists() && out.join(format!("{name}.part")).exists());
+        let file = w.finish().unwrap();
+        assert!(file.ends_with(&name) && !out.join(format!("{name}.part")).exists());
+        let reader = ShardReader::open(&file).unwrap();
+        assert_eq!(reader.header(), &plan.header);
+        let indices: Vec<usize> = reader.map(|r| r.unwrap().index).collect();
+        assert_eq!(indices, [0, 1]);
+        std::fs::remove_dir_all(&out).unwrap();
+    }
 
     #[test]
     fn shard_specs() {
@@ -891,13 +651,6 @@ mod tests {
         }
         let s = Shard { k: 2, n: 3 };
         assert!(s.contains(1) && s.contains(4) && !s.contains(0));
-    }
-
-    #[test]
-    fn quantiles_interpolate() {
-        let q = quantiles(vec![4.0, 1.0, 3.0, 2.0, 5.0]).unwrap();
-        assert_eq!((q.min, q.p50, q.max), (1.0, 3.0, 5.0));
-        assert!((q.p10 - 1.4).abs() < 1e-12 && (q.p90 - 4.6).abs() < 1e-12);
     }
 
     #[test]
