@@ -1,0 +1,230 @@
+//! Running a sweep: each run drawn from its seed, the runs on every thread of the pool, the
+//! records handed on in index order as they finish.
+
+use super::{algorithm, draw, run_seed, Plan, RunRecord, Shard};
+use crate::scenario::Prepared;
+use mm_runtime::control::{Algorithm, Noise};
+use mm_runtime::study::run_algorithm;
+use mm_runtime::trajectory::{ArmTrajectory, PlatformTrajectory};
+use mm_runtime::RobotModel;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn one_run<M, T, A>(model: &M, platform: &T, arm: &A, plan: &Plan, index: usize) -> RunRecord
+where
+    M: RobotModel,
+    T: PlatformTrajectory,
+    A: ArmTrajectory,
+{
+    let h = &plan.header;
+    let seed = run_seed(h.seed, index);
+    let drawn = draw(&h.spec, &plan.study, seed);
+    let mut study = plan.study.clone();
+    study.guess_factor = drawn.guess_factor;
+    study.root_pose0 = drawn.root_pose0.clone();
+    study.arm0 = drawn.arm0.clone();
+    study.noise = if h.noise_applied && drawn.noise.iter().any(|v| *v > 0.0) {
+        Some(Noise {
+            q_std: drawn.noise[0],
+            z_std: drawn.noise[1],
+            seed: drawn.noise_seed,
+        })
+    } else {
+        None
+    };
+    let alg = algorithm(&h.algorithm).unwrap_or(Algorithm::Adaptive);
+    let mut rec = RunRecord {
+        kind: "run".into(),
+        index,
+        seed,
+        drawn,
+        success: false,
+        final_platform_error: None,
+        final_arm_error: None,
+        platform_error_norm: None,
+        arm_error_norm: None,
+        error: None,
+    };
+    match run_algorithm(model, platform, arm, &study, alg) {
+        Ok(log) => {
+            let end = log.samples.last().map_or(0.0, |s| s.t);
+            let tail: Vec<_> = log.samples.iter().filter(|s| s.t >= 0.9 * end).collect();
+            if tail.is_empty() {
+                rec.error = Some("the run logged no samples".into());
+            } else {
+                let mut pe = [0.0f64; 3];
+                let mut ae = vec![0.0f64; tail[0].arm_error.len()];
+                let (mut pn, mut an) = (0.0f64, 0.0f64);
+                for s in &tail {
+                    for (m, e) in pe.iter_mut().zip(&s.platform_error) {
+                        *m = m.max(e.abs());
+                    }
+                    for (m, e) in ae.iter_mut().zip(&s.arm_error) {
+                        *m = m.max(e.abs());
+                    }
+                    pn = pn.max(norm(&s.platform_error));
+                    an = an.max(norm(&s.arm_error));
+                }
+                rec.success =
+                    pn.is_finite() && an.is_finite() && pn < h.tolerance && an < h.tolerance;
+                rec.final_platform_error = Some(pe);
+                rec.final_arm_error = Some(ae);
+                rec.platform_error_norm = Some(pn);
+                rec.arm_error_norm = Some(an);
+            }
+        }
+        Err(e) => {
+            rec.error = Some(
+                e.to_string()
+                    .split_whitespace()
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            )
+        }
+    }
+    rec
+}
+
+/// Runs this plan's slice on `model` on every thread of the pool and hands each run's record
+/// to `sink` in index order, as the runs finish: the threads take the next index from one
+/// counter, so the records waiting for an earlier run number at most a few per thread, and a
+/// sweep's memory does not grow with its run count. The first error from `sink` stops the
+/// sweep (the runs in flight finish; no new run starts) and is returned.
+pub fn execute<M: RobotModel + Sync>(
+    model: &M,
+    prep: &Prepared,
+    plan: &Plan,
+    bar: &indicatif::ProgressBar,
+    mut sink: impl FnMut(RunRecord) -> Result<(), String>,
+) -> Result<(), String> {
+    let shard = Shard {
+        k: plan.header.shard,
+        n: plan.header.shards,
+    };
+    let indices: Vec<usize> = (0..plan.header.runs)
+        .filter(|&i| shard.contains(i))
+        .collect();
+    bar.set_length(indices.len() as u64);
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let workers = rayon::current_num_threads().clamp(1, indices.len().max(1));
+    let (tx, rx) = mpsc::sync_channel::<(usize, RunRecord)>(4 * workers);
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            let (tx, next, stop, indices) = (tx.clone(), &next, &stop, &indices);
+            s.spawn(move || loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= indices.len() || stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let r = one_run(model, &prep.trajectory, &prep.arm, plan, indices[k]);
+                bar.inc(1);
+                if tx.send((k, r)).is_err() {
+                    break;
+                }
+            });
+        }
+        drop(tx);
+        // Records that came before an earlier run finished, by their place in `indices`.
+        let mut waiting = BTreeMap::new();
+        let mut due = 0;
+        let mut result = Ok(());
+        for (k, r) in rx {
+            if result.is_err() {
+                continue;
+            }
+            waiting.insert(k, r);
+            while let Some(r) = waiting.remove(&due) {
+                due += 1;
+                if let Err(e) = sink(r) {
+                    stop.store(true, Ordering::Relaxed);
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+        result
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::{plan, shard_file_name, Options, ShardReader, ShardWriter};
+    use std::path::Path;
+
+    /// The shipped sweep scenario planned for `runs` runs of 0.05 s on the compiled rtr_2_0.
+    fn short_plan(runs: usize, out: &Path) -> (Prepared, Plan) {
+        let path = Path::new("scenarios/sweep_circle.toml");
+        let mut prep = crate::scenario::load(path).unwrap();
+        let study = prep.study_for(&crate::compiled::Rtr20).unwrap();
+        prep.limits = Some(study.limits);
+        prep.study = study;
+        prep.gain_rule = None;
+        prep.projection = None;
+        let opts = Options {
+            runs: Some(runs),
+            t_end: Some(0.05),
+            out: Some(out.to_path_buf()),
+            ..Options::default()
+        };
+        let plan = plan(path, &prep, b"robot", &opts).unwrap();
+        (prep, plan)
+    }
+
+    #[test]
+    fn records_reach_the_sink_in_index_order_and_a_sink_error_stops_the_sweep() {
+        let out = std::env::temp_dir().join(format!("mm-sweep-stream-{}", std::process::id()));
+        let (prep, plan) = short_plan(64, &out);
+        let bar = indicatif::ProgressBar::hidden();
+        let mut seen = Vec::new();
+        let r = execute(&crate::compiled::Rtr20, &prep, &plan, &bar, |r| {
+            seen.push(r.index);
+            if seen.len() == 3 {
+                Err("disk full".into())
+            } else {
+                Ok(())
+            }
+        });
+        assert_eq!(r, Err("disk full".to_string()));
+        assert_eq!(seen, [0, 1, 2]);
+        // The runs in flight finish, the channel holds at most 4 a thread; no further run starts.
+        let started = bar.position() as usize;
+        let bound = 3 + 5 * rayon::current_num_threads();
+        assert!(
+            started <= bound,
+            "{started} runs started after the error (bound {bound})"
+        );
+
+        let mut all = Vec::new();
+        execute(&crate::compiled::Rtr20, &prep, &plan, &bar, |r| {
+            all.push(r.index);
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(all, (0..64).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_shard_file_takes_its_name_only_when_finished() {
+        let out = std::env::temp_dir().join(format!("mm-sweep-part-{}", std::process::id()));
+        let (prep, plan) = short_plan(2, &out);
+        let mut w = ShardWriter::create(&out, &plan.header).unwrap();
+        let bar = indicatif::ProgressBar::hidden();
+        execute(&crate::compiled::Rtr20, &prep, &plan, &bar, |r| w.write(&r)).unwrap();
+        let name = shard_file_name(&plan.header);
+        assert!(!out.join(&name).exists() && out.join(format!("{name}.part")).exists());
+        let file = w.finish().unwrap();
+        assert!(file.ends_with(&name) && !out.join(format!("{name}.part")).exists());
+        let reader = ShardReader::open(&file).unwrap();
+        assert_eq!(reader.header(), &plan.header);
+        let indices: Vec<usize> = reader.map(|r| r.unwrap().index).collect();
+        assert_eq!(indices, [0, 1]);
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+}
