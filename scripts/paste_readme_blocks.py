@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Pastes the fresh README result blocks that the tests wrote into target/readme-check/NAME.md
-into README.md (or into the docs page named with --into), between <!-- results:NAME --> and
+into README.md and the pages of docs/ and docs/guide/ that quote them, between <!-- results:NAME --> and
 <!-- /results:NAME -->. Run after an intended change: `cargo test`, then this, then review the
 diff. With no names, every block the tests wrote is pasted where it is quoted."""
 import pathlib
@@ -10,7 +10,7 @@ import sys
 root = pathlib.Path(__file__).resolve().parent.parent
 fresh_dir = root / "target" / "readme-check"
 names = sys.argv[1:] or sorted(p.stem for p in fresh_dir.glob("*.md"))
-pages = [root / "README.md"] + sorted((root / "docs").glob("*.md"))
+pages = [root / "README.md"] + sorted((root / "docs").glob("*.md")) + sorted((root / "docs" / "guide").glob("*.md"))
 for page in pages:
     text = page.read_text()
     changed = False

@@ -131,7 +131,7 @@ class PinocchioStep:
 
 
 def table(rows):
-    """The README's table (markdown) of benchmark rows."""
+    """The guide's table (docs/guide/python.md) (markdown) of benchmark rows."""
     out = ["| robot | N | `eval` | `control_terms` | `mm eval` | Pinocchio (Python) | `eval` / Pinocchio |",
            "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in rows:

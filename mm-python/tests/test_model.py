@@ -198,7 +198,7 @@ def test_parallel_batches_match_serial():
 
 
 def test_readme_speed_table_is_the_benchmark_file():
-    """The README's Python speed table is what mm-python/bench/eval_speed.py wrote to
+    """The guide's Python speed table (docs/guide/python.md) is what mm-python/bench/eval_speed.py wrote to
     mm-python/bench/eval_speed.json (rerun it with --json to refresh both)."""
     import importlib.util
     import os
@@ -210,7 +210,7 @@ def test_readme_speed_table_is_the_benchmark_file():
     spec.loader.exec_module(bench)
     with open(os.path.join(REPO, "mm-python", "bench", "eval_speed.json")) as f:
         rows = json.load(f)
-    with open(os.path.join(REPO, "README.md")) as f:
+    with open(os.path.join(REPO, "docs", "guide", "python.md")) as f:
         readme = f.read()
     start = readme.index("<!-- results:python-speed -->\n") + len("<!-- results:python-speed -->\n")
     end = readme.index("<!-- /results:python-speed -->")

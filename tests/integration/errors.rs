@@ -626,12 +626,15 @@ fn mutated_descriptions_never_panic() {
 
 #[test]
 fn the_readme_counts_the_cases() {
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
     let quoted = format!(
         "**Bad input**: {} malformed descriptions with their exact one-line errors",
         CASES.len()
     );
-    assert!(readme.contains(&quoted), "the README should say: {quoted}");
+    assert_eq!(
+        crate::readme_results::page_saying(&quoted).as_deref(),
+        Some("docs/guide/validation.md"),
+        "docs/guide/validation.md should say: {quoted}"
+    );
 }
 
 /// A wheel's contact point lies below its collision cylinder's centre (projected onto its

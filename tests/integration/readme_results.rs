@@ -1,9 +1,11 @@
-//! The README's study results come from the study: this test runs `CircleStudy::paper()` (what
-//! `cargo run --example circle` runs) and compares the README's block between
-//! `<!-- results:circle -->` and `<!-- /results:circle -->` with the run, number by number,
-//! within the printed rounding, and the noise study's table (`<!-- results:noise -->`) with
-//! `cargo run --release --example noise_study`'s. Each test writes its fresh block to
-//! `target/readme-check/<name>.md`, to paste after an intended change.
+//! The result tables of the README and of the user guide (`docs/guide/*.md`) come from the
+//! runs: each test here reruns what a table reports (the paper's study, which
+//! `cargo run --example circle` runs; the noise study; the ablation; the initial-estimate
+//! comparison) or reads the file a benchmark recorded, and compares every page's copy of the
+//! block between `<!-- results:NAME -->` and `<!-- /results:NAME -->` with it, number by number,
+//! within the printed rounding. Each test writes its fresh block to
+//! `target/readme-check/<name>.md`, which `scripts/paste_readme_blocks.py` pastes after an
+//! intended change.
 
 use crate::support::Rtr20;
 use mm_runtime::control::Sample;
@@ -59,39 +61,85 @@ fn half_ulp(tok: &str) -> f64 {
     0.5 * 10f64.powi(exp - decimals)
 }
 
-/// Compares the README block `name` with `fresh`, number by number within the printed rounding;
+/// Compares every copy of the results block `name` (in the README or a guide page) with `fresh`,
+/// number by number within the printed rounding;
 /// the fresh block is written to `target/readme-check/<name>.md` first.
 pub(crate) fn check_block(name: &str, fresh: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = root.join("target/readme-check");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join(format!("{name}.md")), fresh).unwrap();
-    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let quoted = quoted_blocks(name);
+    assert!(
+        !quoted.is_empty(),
+        "no page quotes the results block {name} (README.md, docs/guide/*.md)"
+    );
+    for (page, quoted) in quoted {
+        let (q, f) = (numbers(&quoted), numbers(fresh.trim()));
+        assert_eq!(
+            q.len(),
+            f.len(),
+            "{page}: the block {name} has {} numbers, the run's {}; fresh block in target/readme-check/{name}.md",
+            q.len(),
+            f.len()
+        );
+        for ((qv, qt), (fv, ft)) in q.iter().zip(&f) {
+            // Errors at the integrator's floor (below 1e-8) depend on the last bits of the
+            // platform's trigonometry: a page may quote any value below 1e-8 there.
+            let floor = qv.abs() < 1e-8 && fv.abs() < 1e-8;
+            let ok = floor || (qv - fv).abs() <= half_ulp(qt) + 1e-12 * qv.abs();
+            assert!(
+                ok,
+                "{page}: the block {name} quotes {qt}, the run gives {ft} ({fv:e}); fresh block in target/readme-check/{name}.md"
+            );
+        }
+    }
+}
+
+/// The pages a user reads: the README and the guide.
+pub(crate) fn pages() -> Vec<(String, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut paths = vec![root.join("README.md")];
+    let mut guide: Vec<_> = std::fs::read_dir(root.join("docs/guide"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "md"))
+        .collect();
+    guide.sort();
+    paths.extend(guide);
+    paths
+        .into_iter()
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).unwrap();
+            (p.strip_prefix(root).unwrap().display().to_string(), text)
+        })
+        .collect()
+}
+
+/// Every page's copy of the results block `name`, with the page's path.
+fn quoted_blocks(name: &str) -> Vec<(String, String)> {
     let (start, end) = (
         format!("<!-- results:{name} -->"),
         format!("<!-- /results:{name} -->"),
     );
-    let a = readme.find(&start).expect("README has the results block") + start.len();
-    let b = readme.find(&end).expect("README closes the results block");
-    let quoted = readme[a..b].trim();
-    let (q, f) = (numbers(quoted), numbers(fresh.trim()));
-    assert_eq!(
-        q.len(),
-        f.len(),
-        "the README block {name} has {} numbers, the run's {}; fresh block in target/readme-check/{name}.md",
-        q.len(),
-        f.len()
-    );
-    for ((qv, qt), (fv, ft)) in q.iter().zip(&f) {
-        // Errors at the integrator's floor (below 1e-8) depend on the last bits of the
-        // platform's trigonometry: the README may quote any value below 1e-8 there.
-        let floor = qv.abs() < 1e-8 && fv.abs() < 1e-8;
-        let ok = floor || (qv - fv).abs() <= half_ulp(qt) + 1e-12 * qv.abs();
-        assert!(
-            ok,
-            "README block {name} quotes {qt}, the run gives {ft} ({fv:e}); fresh block in target/readme-check/{name}.md"
-        );
-    }
+    pages()
+        .into_iter()
+        .filter_map(|(page, text)| {
+            let a = text.find(&start)? + start.len();
+            let b = text[a..]
+                .find(&end)
+                .unwrap_or_else(|| panic!("{page}: the block {name} is not closed"));
+            Some((page, text[a..a + b].trim().to_string()))
+        })
+        .collect()
+}
+
+/// The page that says `what`, for the tests of a sentence in the prose.
+pub(crate) fn page_saying(what: &str) -> Option<String> {
+    pages()
+        .into_iter()
+        .find(|(_, text)| text.contains(what))
+        .map(|(page, _)| page)
 }
 
 #[test]
@@ -368,4 +416,57 @@ fn readme_ablation_block_matches_the_runs() {
     let a = run_ablation(&Rtr20, &Circle::default(), &paper_arm(), &study).unwrap();
     assert!(a.adapting.e_z_integral < a.fixed.e_z_integral);
     check_block("ablation", &ablation_table(&a));
+}
+
+/// Every relative link of the README and the guide (`[text](path)`, `![alt](path)`) names a file
+/// that exists, anchors aside; every guide page is listed in the guide's index; and the README
+/// stays a front door (at most 250 lines), the rest living in the guide.
+#[test]
+fn the_readme_and_the_guide_link_to_pages_that_exist() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut checked = 0;
+    for (page, text) in pages() {
+        let dir = root.join(&page).parent().unwrap().to_path_buf();
+        for target in markdown_links(&text) {
+            if target.contains("://") || target.starts_with('#') {
+                continue;
+            }
+            let path = target.split('#').next().unwrap();
+            assert!(
+                dir.join(path).exists(),
+                "{page}: the link ({target}) names no file"
+            );
+            checked += 1;
+        }
+    }
+    assert!(
+        checked > 50,
+        "only {checked} links found: is the reader broken?"
+    );
+    let index = std::fs::read_to_string(root.join("docs/guide/index.md")).unwrap();
+    for (page, _) in pages() {
+        if let Some(name) = page.strip_prefix("docs/guide/") {
+            assert!(
+                name == "index.md" || index.contains(&format!("]({name})")),
+                "docs/guide/index.md does not list {name}"
+            );
+        }
+    }
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let lines = readme.lines().count();
+    assert!(
+        lines <= 250,
+        "README.md has {lines} lines; move detail into docs/guide/"
+    );
+}
+
+/// The targets of the Markdown links `](target)` in `text`.
+fn markdown_links(text: &str) -> Vec<String> {
+    text.match_indices("](")
+        .filter_map(|(i, _)| {
+            let rest = &text[i + 2..];
+            let end = rest.find(')')?;
+            Some(rest[..end].trim().to_string())
+        })
+        .collect()
 }

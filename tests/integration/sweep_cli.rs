@@ -152,12 +152,13 @@ fn the_shipped_sweep_succeeds_as_the_readme_says() {
     ]);
     assert!(text.contains("20 runs of adaptive (t_end 40 s"), "{text}");
     assert!(text.contains("19 succeeded"), "{text}");
-    let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
-    assert!(
-        readme.contains("mm sweep scenarios/sweep_circle.toml --runs 20")
-            && readme.contains("19 of 20 succeed"),
-        "README quotes another count"
+    let page = crate::readme_results::page_saying(
+        "mm sweep scenarios/sweep_circle.toml --runs 20       # 40 s at 1 kHz each: 19 of 20 succeed",
+    );
+    assert_eq!(
+        page.as_deref(),
+        Some("docs/guide/sweeps.md"),
+        "the sweeps page quotes another count"
     );
 }
 
