@@ -450,7 +450,8 @@ pub fn gives_effort_limits<M: mm_runtime::RobotModel>(model: &M) -> bool {
 pub struct GainRuleUse {
     /// The rule's settings.
     pub rule: mm_runtime::gains::GainRule,
-    /// K(0) from the rule (the scenario gives neither `k0` nor `k0_arm`).
+    /// K(0) from the rule (the scenario gives no list `k0`); `k0_wheels` and `k0_arm`, where
+    /// given, replace the rule's entries of the wheels and of the arm.
     pub k0: bool,
     /// Gamma from the rule (the scenario gives no `gamma`).
     pub gamma: bool,
@@ -518,7 +519,18 @@ impl Prepared {
         let gains = mm_runtime::gains::model_gains(model, traj, arm, &study, &g.rule)
             .map_err(|e| format!("dynamic.gains = \"model\": {e}"))?;
         if g.k0 {
-            study.k0 = Some(gains.k0);
+            // k0_wheels and k0_arm, where the scenario gives them, replace the rule's entries.
+            let mut k0 = gains.k0;
+            let lay = model.dims().layout;
+            for (given, entries) in [
+                (study.k0_wheels, lay.wheels_z()),
+                (study.k0_arm, lay.arm_z()),
+            ] {
+                if given > 0.0 {
+                    k0[entries].fill(given);
+                }
+            }
+            study.k0 = Some(k0);
         }
         if g.gamma {
             study.gamma_entries = Some(gains.gamma);
@@ -798,14 +810,19 @@ fn validate(s: &Scenario) -> Result<(), String> {
     if let Some(k) = &d.k_max {
         check_all("dynamic.k_max", k, Positive)?;
     }
-    if from_model && d.k0.is_none() && d.k0_arm.is_none() {
-        // A run's own K(0) replaces the rule's as a whole: both halves or neither.
+    if from_model && d.k0.is_none() {
+        // A run's own K(0) replaces the rule's as a whole: a half the run does not give comes
+        // from [dynamic], so it must be there.
+        let half_missing = |r: &RunTable| {
+            (r.k0_wheels.is_some() && r.k0_arm.is_none() && d.k0_arm.is_none())
+                || (r.k0_arm.is_some() && r.k0_wheels.is_none() && d.k0_wheels.is_none())
+        };
         if let Some((i, r)) = s
             .runs
             .iter()
             .flatten()
             .enumerate()
-            .find(|(_, r)| r.k0_wheels.is_some() != r.k0_arm.is_some())
+            .find(|(_, r)| half_missing(r))
         {
             return Err(format!(
                 "runs[{i}] ('{}'): with gains = \"model\" a run gives both k0_wheels and k0_arm, or neither",
@@ -1165,7 +1182,7 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
                 adaptation_rate: d.adaptation_rate.unwrap_or(default.adaptation_rate),
                 horizon: default.horizon,
             },
-            k0: d.k0.is_none() && d.k0_arm.is_none(),
+            k0: d.k0.is_none(),
             gamma: d.gamma.is_none(),
             k_max: d.k_max.is_none(),
         }

@@ -586,6 +586,35 @@ fn the_gain_rule_keys_are_checked_by_name() {
     }
 }
 
+/// With `gains = "model"`, `k0_wheels` or `k0_arm` alone replaces the rule's K(0) on those
+/// entries and keeps the rule's on the others (it was silently ignored before).
+#[test]
+fn given_wheel_or_arm_gains_replace_the_rules_entries() {
+    let root = crate::support::root();
+    let path = root.join("scenarios/tiago_circle.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let dir = path.parent().unwrap();
+    let k0 = |extra: &str| {
+        let t = text.replacen(
+            "\ngains = \"model\"",
+            &format!("\ngains = \"model\"{extra}"),
+            1,
+        );
+        let prep = mm_tool::scenario::from_toml(&t, "s.toml", dir, "s").unwrap();
+        prep.study_for(&Tiago)
+            .unwrap()
+            .k0
+            .expect("the rule gives K(0)")
+    };
+    let lay = mm_runtime::RobotModel::dims(&Tiago).layout;
+    let (rule, wheels, arm) = (k0(""), k0("\nk0_wheels = 55.0"), k0("\nk0_arm = 7.0"));
+    assert!(rule[lay.wheels_z()].iter().all(|k| *k != 55.0));
+    assert!(wheels[lay.wheels_z()].iter().all(|k| *k == 55.0));
+    assert_eq!(wheels[lay.arm_z()], rule[lay.arm_z()]);
+    assert!(arm[lay.arm_z()].iter().all(|k| *k == 7.0));
+    assert_eq!(arm[lay.wheels_z()], rule[lay.wheels_z()]);
+}
+
 /// The gain rule on the other robots' circle scenarios (rtr_2_0, omni_3_0, mecanum_4_0), the
 /// adaptive law sampled at 1 kHz for 60 s with every gain from the rule (no hand-written K(0) or
 /// Gamma): the largest error over the last 10 % of each run below 1e-3 m or rad, the README's
