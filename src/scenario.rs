@@ -604,7 +604,7 @@ pub fn parse_table(
     if let Some(h) = &hold {
         if h.len() != names.len() {
             return Err(format!(
-                "arm.position has {} entries, the robot {} arm joints: {}",
+                "arm.position has {} entries, the robot has {} arm joints: {}",
                 h.len(),
                 names.len(),
                 names.join(", ")

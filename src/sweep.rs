@@ -22,7 +22,7 @@
 //! noise = [[0.0, 0.0], [1e-4, 1e-3], [1e-3, 1e-2]]   # (q_std, z_std) levels, one drawn per run
 //! ```
 //!
-//! Noise needs sampled-data control: without `simulation.control_rate` the runs are noise-free
+//! Noise needs sampled-data control (the default timing): with `timing = "continuous"` the runs are noise-free
 //! and the report says so.
 //!
 //! Files: `OUT/shard-K-of-N.jsonl` (a header line, then one line per run in index order, written
@@ -113,7 +113,7 @@ impl SweepSpec {
         }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
             return Err(format!(
-                "tolerance: need a positive value, got {}",
+                "sweep.tolerance: need a positive value, got {}",
                 self.tolerance
             ));
         }
@@ -198,7 +198,7 @@ pub struct Header {
     pub algorithm: String,
     /// The draw settings.
     pub spec: SweepSpec,
-    /// Whether noise was applied (needs simulation.control_rate).
+    /// Whether noise was applied (needs sampled-data control).
     pub noise_applied: bool,
 }
 
@@ -371,13 +371,21 @@ pub fn plan(
     }
     let mut spec = prep.sweep.clone().unwrap_or_default();
     if let Some(t) = opts.tolerance {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(format!("--tolerance: need a positive value, got {t}"));
+        }
         spec.tolerance = t;
     }
     spec.validate()
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let runs = opts.runs.unwrap_or(spec.runs);
     if runs == 0 {
-        return Err("--runs: need at least one run".into());
+        let key = if opts.runs.is_some() {
+            "--runs".to_string()
+        } else {
+            format!("{}: sweep.runs", path.display())
+        };
+        return Err(format!("{key}: need at least one run"));
     }
     let seed = opts.seed.unwrap_or(spec.seed);
     let shard = opts.shard.unwrap_or(Shard::WHOLE);
@@ -393,7 +401,7 @@ pub fn plan(
     let note = if study.sim.control_rate.is_none() && spec.noise.iter().flatten().any(|v| *v > 0.0)
     {
         Some(
-            "noise off: the scenario has no simulation.control_rate (measurement noise needs \
+            "noise off: the scenario's timing is continuous (measurement noise needs \
              sampled-data control)"
                 .to_string(),
         )

@@ -132,7 +132,45 @@ fn bad_shard_specs_are_one_line_errors() {
         assert!(e.contains("--shard") && e.contains(spec), "{e}");
     }
     let e = one_line_error(&["sweep", SCENARIO, "--runs", "0", "--out", out]);
-    assert!(e.contains("--runs"), "{e}");
+    assert!(e.contains("--runs: need at least one run"), "{e}");
+    for t in ["0", "-1", "nan", "inf"] {
+        let flag = format!("--tolerance={t}");
+        let e = one_line_error(&["sweep", SCENARIO, "--runs", "2", &flag, "--out", out]);
+        assert!(e.contains("--tolerance: need a positive value"), "{e}");
+    }
+    // The table's own keys are named as the table's.
+    let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/rtr_2_0.urdf");
+    let text = std::fs::read_to_string(SCENARIO).unwrap().replacen(
+        "\nrobot = \"../robots/rtr_2_0.urdf\"",
+        &format!("\nrobot = \"{robot}\""),
+        1,
+    );
+    let scratch = scratch("sweep-bad-table");
+    for (from, to, message) in [
+        (
+            "runs = 100",
+            "runs = 0",
+            "sweep.runs: need at least one run",
+        ),
+        (
+            "tolerance = 1e-2",
+            "tolerance = 0.0",
+            "sweep.tolerance: need a positive value",
+        ),
+    ] {
+        assert!(
+            text.contains(&format!("\n{from}")),
+            "{SCENARIO} has no line {from}"
+        );
+        let bad = scratch.join("bad.toml");
+        std::fs::write(
+            &bad,
+            text.replacen(&format!("\n{from}"), &format!("\n{to}"), 1),
+        )
+        .unwrap();
+        let e = one_line_error(&["sweep", bad.to_str().unwrap(), "--out", out]);
+        assert!(e.contains(message), "{from} -> {to}: {e}");
+    }
     let e = one_line_error(&["sweep", "merge", out]);
     assert!(e.contains("no shard"), "{e}");
 }

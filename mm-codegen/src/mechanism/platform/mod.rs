@@ -119,7 +119,7 @@ fn named_wheel(ctx: &Ctx, name: &str, poses: &HashMap<usize, Frame>) -> Result<u
             path,
             el,
             format!(
-                "is a {} joint; a drive wheel must be continuous",
+                "is a {} joint; a drive wheel must be continuous or revolute",
                 infos[k].kind.name()
             ),
         ));
