@@ -436,6 +436,9 @@ pub struct Prepared {
     /// `simulation.limits` as written. Absent, the study's `limits` is false until
     /// [`Prepared::study_for`] turns them on where the description gives effort limits.
     pub limits: Option<bool>,
+    /// Whether the scenario gives its `[dynamic]` table (one whose runs are all kinematic may
+    /// leave it out, and then has no gains a dynamic controller could use).
+    pub dynamic_given: bool,
 }
 
 /// Whether a model's description gives an effort limit on any actuated joint (a finite entry
@@ -904,11 +907,14 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
 /// with `origin`, and the default output directory is `target/<stem>`.
 pub fn from_toml(text: &str, origin: &str, dir: &Path, stem: &str) -> Result<Prepared, String> {
     let text = with_dynamic(text);
+    let dynamic_given = matches!(text, std::borrow::Cow::Borrowed(_));
     let s: Scenario = toml::from_str(&text).map_err(|e| {
         let named = missing_table(&text, e.message());
         format!("{origin}: {}", named.unwrap_or(one_line(&e)))
     })?;
-    prepare(s, origin, dir, stem)
+    let mut prep = prepare(s, origin, dir, stem)?;
+    prep.dynamic_given = dynamic_given;
+    Ok(prep)
 }
 
 /// The `[dynamic]` table of a scenario whose runs are all kinematic and that gives none: the
@@ -982,13 +988,16 @@ fn missing_table(text: &str, message: &str) -> Option<String> {
 /// syntax or type error gives the parser's message without its position in the text.
 pub fn from_generated_toml(text: &str, origin: &str, dir: &Path) -> Result<Prepared, String> {
     let text = with_dynamic(text);
+    let dynamic_given = matches!(text, std::borrow::Cow::Borrowed(_));
     let s: Scenario = toml::from_str(&text).map_err(|e| {
         format!(
             "{origin}: {}",
             missing_table(&text, e.message()).unwrap_or(one_line(e.message()))
         )
     })?;
-    prepare(s, origin, dir, "scenario")
+    let mut prep = prepare(s, origin, dir, "scenario")?;
+    prep.dynamic_given = dynamic_given;
+    Ok(prep)
 }
 
 /// The runs of a scenario: its `[[runs]]` tables, its `algorithms`, or the paper's three.
@@ -1201,5 +1210,6 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         gain_rule,
         projection: d.projection,
         limits: sim.limits,
+        dynamic_given: true,
     })
 }

@@ -378,6 +378,13 @@ pub fn plan(
     }
     spec.validate()
         .map_err(|e| format!("{}: {e}", path.display()))?;
+    if !prep.dynamic_given && spec.algorithm != "kinematic" {
+        return Err(format!(
+            "{}: sweep.algorithm = \"{}\" needs the dynamic controllers' gains, and the scenario has no [dynamic] table (its runs are all kinematic); add one, or set sweep.algorithm = \"kinematic\"",
+            path.display(),
+            spec.algorithm
+        ));
+    }
     let runs = opts.runs.unwrap_or(spec.runs);
     if runs == 0 {
         let key = if opts.runs.is_some() {

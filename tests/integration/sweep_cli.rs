@@ -175,6 +175,53 @@ fn bad_shard_specs_are_one_line_errors() {
     assert!(e.contains("no shard"), "{e}");
 }
 
+/// A scenario whose runs are all kinematic may leave out `[dynamic]`; `mm sweep` of a dynamic
+/// controller on it is then refused by name (it would have run on placeholder gains), and a
+/// kinematic sweep runs.
+#[test]
+fn a_sweep_without_gains_is_refused_unless_kinematic() {
+    let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/rtr_2_0.urdf");
+    let text = std::fs::read_to_string(SCENARIO).unwrap();
+    let (a, b) = (
+        text.find("\n[dynamic]").unwrap(),
+        text.find("\n[simulation]").unwrap(),
+    );
+    let text = format!("{}{}", &text[..a], &text[b..])
+        .replacen(
+            "\nrobot = \"../robots/rtr_2_0.urdf\"",
+            &format!("\nrobot = \"{robot}\""),
+            1,
+        )
+        .replacen(
+            "\nalgorithms = [\"adaptive\"]",
+            "\nalgorithms = [\"kinematic\"]",
+            1,
+        );
+    let scratch = scratch("sweep-no-gains");
+    let (file, out) = (scratch.join("kinematic.toml"), scratch.join("out"));
+    std::fs::write(&file, &text).unwrap();
+    let (file_s, out_s) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let e = one_line_error(&["sweep", file_s, "--runs", "2", "--out", out_s]);
+    assert!(
+        e.contains("sweep.algorithm = \"adaptive\" needs the dynamic controllers' gains")
+            && e.contains("no [dynamic] table"),
+        "{e}"
+    );
+    std::fs::write(
+        &file,
+        text.replacen(
+            "\nalgorithm = \"adaptive\"",
+            "\nalgorithm = \"kinematic\"",
+            1,
+        ),
+    )
+    .unwrap();
+    let text = ok(&[
+        "sweep", file_s, "--runs", "2", "--t-end", "1", "--out", out_s,
+    ]);
+    assert!(text.contains("2 runs of kinematic"), "{text}");
+}
+
 /// The shipped sweep scenario succeeds by default, with the count the README quotes.
 #[test]
 fn the_shipped_sweep_succeeds_as_the_readme_says() {
