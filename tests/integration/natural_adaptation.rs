@@ -62,7 +62,7 @@ fn every_body_estimate_stays_physical_at_every_sample_of_the_noise_study() {
     assert!(natural.arm_rms_last_tenth < 3e-2, "{natural:?}");
 }
 
-/// TIAGo's circle scenario sampled at 250 Hz (the harder of the README's two rates; its block
+/// TIAGo's circle scenario sampled at 250 Hz (the harder of the control-loop page's two rates; its block
 /// `sampled` has both) with the standard parameters and the natural law's one scalar gain: every
 /// body's estimate positive definite at every sample, and the run converges (largest errors
 /// over the last 10 % below 1e-3 m or rad for the platform and 1e-2 for the arm).

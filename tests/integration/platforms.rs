@@ -1,6 +1,6 @@
 //! The platform kinds beyond (2,0) in closed loop: `scenarios/omni_circle.toml` (omni_3_0, a
 //! (3,0) platform, follows the circle with the holonomic pose-tracking law and the adaptive law
-//! of Theorem 1; the README's table of it; the law's error dynamics),
+//! of Theorem 1; the platforms page's table of it (docs/guide/platforms.md); the law's error dynamics),
 //! `scenarios/mecanum_circle.toml` (mecanum_4_0, four mecanum wheels: the same laws with the
 //! minimum-norm torque allocation) and `scenarios/parked_arm.toml` (a fixed base: rtr_2_0
 //! parked, the arm alone in q and z).
@@ -33,7 +33,7 @@ fn animates(run_csv: &str, name: &str) {
 }
 
 /// Runs a circle scenario, checks that every run converges, and returns its summary rows in the
-/// README's table format.
+/// platforms page's table format.
 fn circle_block(scenario: &str) -> String {
     let res = mm(&["simulate", "--quiet", scenario]);
     let out = String::from_utf8_lossy(&res.stdout).to_string();

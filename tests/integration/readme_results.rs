@@ -167,7 +167,7 @@ fn readme_results_match_the_study() {
     check_block("circle-facts", &study_facts(&logs));
 }
 
-/// The figures the README's prose on the study quotes, from the study's logs.
+/// The figures the study page's prose (docs/guide/circle-study.md) quotes, from the study's logs.
 fn study_facts(logs: &[RunLog]) -> String {
     let by = |name: &str| logs.iter().find(|l| l.name == name).unwrap();
     let (a, b, c, small) = (
@@ -283,7 +283,7 @@ fn the_number_reader_reads_tables() {
     assert_eq!(half_ulp("200"), 0.5);
 }
 
-/// The README's speed table is docs/scaling.csv's (benchmark results cannot run in the test
+/// The speed page's table (docs/guide/speed.md) is docs/scaling.csv's (benchmark results cannot run in the test
 /// suite; the CSV is what benches/peer/RESULTS.md and docs/scaling.md report).
 #[test]
 fn readme_speed_table_matches_docs_scaling_csv() {
@@ -314,7 +314,7 @@ fn readme_speed_table_matches_docs_scaling_csv() {
     check_block("speed", &fresh);
 }
 
-/// The README's controller-update table is docs/controller_update.csv's (written by `MM_BENCH_RECORD=1
+/// The control-loop page's controller-update table is docs/controller_update.csv's (written by `MM_BENCH_RECORD=1
 /// cargo bench -p mm-bench --bench controller_update`), and the recorded medians meet the
 /// targets: rtr_2_0 at most 2 µs, TIAGo at most 10 µs, nothing over the 1 ms budget.
 #[test]
@@ -370,7 +370,7 @@ fn readme_controller_update_table_matches_docs_csv() {
     check_block("controller-update", &fresh);
 }
 
-/// The README's control-loop numbers are docs/control_loop.json's (the `timing.json` of
+/// The control-loop page's two-process loop numbers are docs/control_loop.json's (the `timing.json` of
 /// `cargo run --release --example control_loop`, copied with its figure).
 #[test]
 fn readme_control_loop_block_matches_docs_json() {
@@ -393,7 +393,7 @@ fn readme_control_loop_block_matches_docs_json() {
     check_block("control-loop", &fresh);
 }
 
-/// The README's initial-estimate table is what `cargo run --example initial_estimate` prints
+/// The identification page's initial-estimate table is what `cargo run --example initial_estimate` prints
 /// (the adaptive law from the description's values, 0.6 a and identified values on a loaded
 /// rtr_2_0), and the identified estimate is the best start.
 #[test]
@@ -406,7 +406,7 @@ fn readme_initial_estimate_table_matches_the_comparison() {
     check_block("initial-estimate", &mm_tool::initial_estimate::table(&runs));
 }
 
-/// The README's ablation block: the paper's study from small gains (K(0) = 0.5 Q*_ii on every
+/// The study page's ablation block: the paper's study from small gains (K(0) = 0.5 Q*_ii on every
 /// entry) sampled at 1 kHz for 400 s, K fixed and K adapting (`cargo run -p mm-runtime
 /// --example ablation`); the universal gains lower the integral of |e_z|^2 and the final error.
 #[test]

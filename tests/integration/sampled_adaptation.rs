@@ -298,7 +298,7 @@ fn divergence_time(err: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// One row of the README's sampled block.
+/// One row of the sampled block (docs/guide/control-loop.md).
 fn row(what: &str, rate: f64, step: &str, outcome: &Result<RunLog, String>) -> String {
     match outcome {
         Ok(log) => {
@@ -312,7 +312,7 @@ fn row(what: &str, rate: f64, step: &str, outcome: &Result<RunLog, String>) -> S
     }
 }
 
-/// TIAGo's circle, sampled as a robot runs it, 60 s per run, the README's block `sampled`
+/// TIAGo's circle, sampled as a robot runs it, 60 s per run, the block `sampled` of docs/guide/control-loop.md
 /// (largest error over the last 10 % of each run):
 /// - the scenario as written (the rule's gains and the box of +- 100 % around the description's
 ///   base parameters) at 1 kHz and at 250 Hz: the normalized step converges, every error below
@@ -617,7 +617,7 @@ fn given_wheel_or_arm_gains_replace_the_rules_entries() {
 
 /// The gain rule on the other robots' circle scenarios (rtr_2_0, omni_3_0, mecanum_4_0), the
 /// adaptive law sampled at 1 kHz for 60 s with every gain from the rule (no hand-written K(0) or
-/// Gamma): the largest error over the last 10 % of each run below 1e-3 m or rad, the README's
+/// Gamma): the largest error over the last 10 % of each run below 1e-3 m or rad, docs/guide/control-loop.md's
 /// block `gain-rule`.
 #[test]
 fn the_gain_rule_tracks_on_every_mobile_robot_sampled_at_1_khz() {

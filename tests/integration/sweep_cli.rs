@@ -222,7 +222,7 @@ fn a_sweep_without_gains_is_refused_unless_kinematic() {
     assert!(text.contains("2 runs of kinematic"), "{text}");
 }
 
-/// The shipped sweep scenario succeeds by default, with the count the README quotes.
+/// The shipped sweep scenario succeeds by default, with the count docs/guide/sweeps.md quotes.
 #[test]
 fn the_shipped_sweep_succeeds_as_the_readme_says() {
     let out = dir("shipped");
