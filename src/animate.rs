@@ -29,9 +29,9 @@ pub struct RunCsv {
 
 impl RunCsv {
     /// Reads a run's CSV; errors name the file, the line and the column.
-    pub fn read(path: &Path) -> Result<RunCsv, String> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("{}: cannot read file: {e}", path.display()))?;
+    pub fn read(path: &Path) -> crate::Result<RunCsv> {
+        let text =
+            std::fs::read_to_string(path).map_err(crate::Error::io(path, "cannot read file"))?;
         // A run log's header starts with its time column; anything else (a summary.json, a
         // scenario) is not one.
         if !text.trim_start().starts_with("t,") {
@@ -39,7 +39,8 @@ impl RunCsv {
                 "{}: not a run log: mm animate reads the CSV log of one run (<output>/<run>.csv, \
                  whose header starts with 't,'), not a summary or a scenario",
                 path.display()
-            ));
+            )
+            .into());
         }
         let mut lines = text.lines();
         let names: Vec<String> = lines
@@ -76,12 +77,13 @@ impl RunCsv {
                     i + 2,
                     row.len(),
                     names.len()
-                ));
+                )
+                .into());
             }
             rows.push(row);
         }
         if rows.is_empty() {
-            return Err(format!("{}: no rows", path.display()));
+            return Err(format!("{}: no rows", path.display()).into());
         }
         Ok(RunCsv { names, rows })
     }
@@ -222,20 +224,20 @@ pub fn animation(
     csv: &RunCsv,
     csv_path: &Path,
     o: &Options,
-) -> Result<Animation, String> {
+) -> crate::Result<Animation> {
     for (name, v, ok) in [
         ("--seconds", o.seconds, o.seconds > 0.0),
         ("--fps", o.fps, o.fps > 0.0 && o.fps <= 100.0),
         ("--speed", o.speed, o.speed > 0.0),
     ] {
         if !(v.is_finite() && ok) {
-            return Err(format!(
-                "{name} = {v}: must be a positive number (fps at most 100)"
-            ));
+            return Err(
+                format!("{name} = {v}: must be a positive number (fps at most 100)").into(),
+            );
         }
     }
     if !(64..=2000).contains(&o.size) {
-        return Err(format!("--size = {}: must be 64 to 2000 pixels", o.size));
+        return Err(format!("--size = {}: must be 64 to 2000 pixels", o.size).into());
     }
     let t = csv.col("t", csv_path)?;
     let (xd, yd) = (csv.col("x_d", csv_path)?, csv.col("y_d", csv_path)?);

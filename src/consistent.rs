@@ -170,13 +170,13 @@ pub fn fit(
     g: &DVector<f64>,
     a_nom: &[f64],
     non_negative: &[bool],
-) -> Result<ConsistentFit, String> {
+) -> crate::Result<ConsistentFit> {
     let p = a_nom.len();
     let inertial = p.saturating_sub(non_negative.len());
     if !inertial.is_multiple_of(10) || h.nrows() != p || g.len() != p {
-        return Err(format!(
-            "consistent fit: {inertial} inertial parameters, not 10 per body"
-        ));
+        return Err(
+            format!("consistent fit: {inertial} inertial parameters, not 10 per body").into(),
+        );
     }
     let bodies = inertial / 10;
     let rho = RHO * (0..p).map(|i| h[(i, i)]).sum::<f64>() / p as f64;

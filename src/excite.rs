@@ -208,21 +208,18 @@ fn condition(m: &DMatrix<f64>, cols: &[usize]) -> f64 {
 }
 
 /// Designs the excitation.
-pub fn design<M: RobotModel + ?Sized>(model: &M, spec: &ExciteSpec) -> Result<Excitation, String> {
+pub fn design<M: RobotModel + ?Sized>(model: &M, spec: &ExciteSpec) -> crate::Result<Excitation> {
     if spec.joints.is_empty() {
         return Err("--joints: name at least one joint".into());
     }
     if !(spec.period.is_finite() && spec.period > 0.0) {
-        return Err(format!("--period {}: must be a time > 0 (s)", spec.period));
+        return Err(format!("--period {}: must be a time > 0 (s)", spec.period).into());
     }
     if !(spec.accel_limit.is_finite() && spec.accel_limit > 0.0) {
-        return Err(format!(
-            "--accel-limit {}: must be a number > 0",
-            spec.accel_limit
-        ));
+        return Err(format!("--accel-limit {}: must be a number > 0", spec.accel_limit).into());
     }
     if spec.harmonics == 0 || spec.harmonics > 50 {
-        return Err(format!("--harmonics {}: must be 1 to 50", spec.harmonics));
+        return Err(format!("--harmonics {}: must be 1 to 50", spec.harmonics).into());
     }
     let w = 2.0 * std::f64::consts::PI / spec.period;
     let lim = limits(model, &spec.joints);

@@ -171,9 +171,8 @@ fn parse_header(
 }
 
 /// Reads a data file for `model`; every problem is one line naming the file, line and column.
-pub fn read_csv<M: RobotModel + ?Sized>(path: &Path, model: &M) -> Result<Data, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read file: {e}", path.display()))?;
+pub fn read_csv<M: RobotModel + ?Sized>(path: &Path, model: &M) -> crate::Result<Data> {
+    let text = std::fs::read_to_string(path).map_err(crate::Error::io(path, "cannot read file"))?;
     parse_csv(&text, path, model)
 }
 
@@ -182,13 +181,13 @@ pub fn parse_csv<M: RobotModel + ?Sized>(
     text: &str,
     path: &Path,
     model: &M,
-) -> Result<Data, String> {
+) -> crate::Result<Data> {
     let mut lines = text
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty());
     let Some((_, header)) = lines.next() else {
-        return Err(format!("{}: the file is empty (no header)", path.display()));
+        return Err(format!("{}: the file is empty (no header)", path.display()).into());
     };
     let (q_names, z_names, u_names) = (model.q_names(), model.z_names(), model.u_names());
     let (cols, t_col) = parse_header(header, path, q_names, (z_names, u_names))?;
@@ -213,35 +212,41 @@ pub fn parse_csv<M: RobotModel + ?Sized>(
                 path.display(),
                 fields.len(),
                 cols.len()
-            ));
+            )
+            .into());
         }
         let mut vals = Vec::with_capacity(fields.len());
         for (c, f) in fields.iter().enumerate() {
             if f.is_empty() {
-                return Err(field_error(path, line_no, c + 1, "empty field"));
+                return Err(crate::Error::Invalid(field_error(
+                    path,
+                    line_no,
+                    c + 1,
+                    "empty field",
+                )));
             }
             let v: f64 = f
                 .parse()
                 .map_err(|_| field_error(path, line_no, c + 1, format!("`{f}` is not a number")))?;
             if !v.is_finite() {
-                return Err(field_error(
+                return Err(crate::Error::Invalid(field_error(
                     path,
                     line_no,
                     c + 1,
                     format!("{v} is not a finite number"),
-                ));
+                )));
             }
             vals.push(v);
         }
         let tv = vals[t_col];
         if let Some(&prev) = t.last() {
             if tv <= prev {
-                return Err(field_error(
+                return Err(crate::Error::Invalid(field_error(
                     path,
                     line_no,
                     t_col + 1,
                     format!("t = {tv} is not after the previous sample's {prev}"),
-                ));
+                )));
             }
         }
         t.push(tv);
@@ -252,7 +257,8 @@ pub fn parse_csv<M: RobotModel + ?Sized>(
             "{}: {} samples: at least 3 are needed",
             path.display(),
             t.len()
-        ));
+        )
+        .into());
     }
     // Onto a uniform grid.
     let span = t[t.len() - 1] - t[0];
@@ -625,7 +631,7 @@ pub fn identify<M: RobotModel + ?Sized>(
     method: Method,
     cutoff: Option<f64>,
     origin: &Path,
-) -> Result<Identified, String> {
+) -> crate::Result<Identified> {
     let d = model.dims();
     let pb = d.p_base;
     if let Some(c) = cutoff {
@@ -633,7 +639,7 @@ pub fn identify<M: RobotModel + ?Sized>(
         if !(c.is_finite() && c > 0.0 && c < nyquist) {
             return Err(format!(
                 "--cutoff {c}: must be a frequency in (0, {nyquist}) Hz (the data's Nyquist frequency)"
-            ));
+            ).into());
         }
     }
     let Equations {
@@ -658,7 +664,7 @@ pub fn identify<M: RobotModel + ?Sized>(
             "{}: {rows} equations for {} identifiable parameters: too few samples (no residual to estimate the deviations from)",
             origin.display(),
             id.len()
-        ));
+        ).into());
     }
     // Right-hand side without the held (unidentifiable) parameters.
     let mut rhs = y.clone();
@@ -892,7 +898,7 @@ pub fn to_text(r: &Identified) -> String {
 pub fn standard_estimate<M: RobotModel + ?Sized>(
     model: &M,
     base: &[f64],
-) -> Result<Vec<f64>, String> {
+) -> crate::Result<Vec<f64>> {
     let d = model.dims();
     let k = DMatrix::from_row_slice(d.p_base, d.p, model.base_map());
     let a_nom = DVector::from_column_slice(model.param_values(ParamSet::Standard));
@@ -943,12 +949,12 @@ pub fn identified_description(
     robot: &Path,
     mechanism: &mm_codegen::Mechanism,
     a: &[f64],
-) -> Result<serde_json::Value, String> {
-    let abs = std::fs::canonicalize(robot)
-        .map_err(|e| format!("{}: cannot resolve the path: {e}", robot.display()))?;
+) -> crate::Result<serde_json::Value> {
+    let abs =
+        std::fs::canonicalize(robot).map_err(crate::Error::io(robot, "cannot resolve the path"))?;
     let mut out = if robot.extension().is_some_and(|e| e == "json") {
-        let text = std::fs::read_to_string(robot)
-            .map_err(|e| format!("{}: cannot read file: {e}", robot.display()))?;
+        let text =
+            std::fs::read_to_string(robot).map_err(crate::Error::io(robot, "cannot read file"))?;
         let mut v: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", robot.display()))?;
         if let Some(u) = v.get("urdf").and_then(|u| u.as_str()) {
@@ -1026,7 +1032,7 @@ pub fn validate<M: RobotModel + ?Sized, N: RobotModel + ?Sized>(
     mut data: Data,
     cutoff: Option<f64>,
     origin: &Path,
-) -> Result<Identified, String> {
+) -> crate::Result<Identified> {
     let d = model.dims();
     if identified.dims() != d
         || identified.param_names(ParamSet::Base) != model.param_names(ParamSet::Base)
@@ -1037,7 +1043,7 @@ pub fn validate<M: RobotModel + ?Sized, N: RobotModel + ?Sized>(
             identified.actuator_params().len(),
             d.p_base,
             model.actuator_params().len()
-        ));
+        ).into());
     }
     let Equations {
         fc,
@@ -1108,7 +1114,7 @@ fn residual_series(
 }
 
 /// The residual figure: one panel per joint, the description's and the fit's residuals.
-pub fn residual_figure(r: &Identified, path: &Path) -> Result<(), String> {
+pub fn residual_figure(r: &Identified, path: &Path) -> crate::Result<()> {
     use mm_runtime::plot::{Figure, Panel, Series};
     // Each joint's traces clipped at RESIDUAL_CLIP times its larger RMSE, so that a few
     // outliers (a filter's edge, a spike in the data) do not flatten the rest: (the clipped
@@ -1214,7 +1220,7 @@ pub struct Request<'a> {
 
 /// Runs `mm identify`: the compiled-in model for rtr_2_0 (without friction terms), the
 /// generator's evaluator otherwise.
-pub fn run(req: &Request<'_>) -> Result<Identified, String> {
+pub fn run(req: &Request<'_>) -> crate::Result<Identified> {
     let mut desc = mm_codegen::load_description(req.robot).map_err(|e| e.to_string())?;
     let other = match req.validate {
         Some(v) => Some(mm_codegen::load_model(v).map_err(|e| e.to_string())?),
@@ -1229,8 +1235,8 @@ pub fn run(req: &Request<'_>) -> Result<Identified, String> {
     }
     let mech = mm_codegen::mechanism::build(&desc).map_err(|e| e.to_string())?;
     let model = mm_codegen::Model::build(mech);
-    let bytes = std::fs::read(req.robot)
-        .map_err(|e| format!("{}: cannot read file: {e}", req.robot.display()))?;
+    let bytes =
+        std::fs::read(req.robot).map_err(crate::Error::io(req.robot, "cannot read file"))?;
     let evaluated;
     let compiled =
         crate::compiled::is_rtr_2_0(&bytes) && model.mechanism.actuation.terms.is_empty();
@@ -1291,9 +1297,8 @@ fn write_identified(
     r.margins = strictly_physical_bodies(&model.mechanism, &mut a);
     let desc = identified_description(robot, &model.mechanism, &a)?;
     let text = serde_json::to_string_pretty(&desc).map_err(|e| e.to_string())?;
-    std::fs::write(out, text + "\n")
-        .map_err(|e| format!("{}: cannot write file: {e}", out.display()))?;
-    residual_figure(r, &out.with_extension("residuals.png"))
+    std::fs::write(out, text + "\n").map_err(crate::Error::io(out, "cannot write file"))?;
+    Ok(residual_figure(r, &out.with_extension("residuals.png"))?)
 }
 
 #[cfg(test)]

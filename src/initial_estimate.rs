@@ -83,7 +83,7 @@ fn base_of<M: RobotModel + ?Sized>(model: &M, a: &[f64]) -> Vec<f64> {
 }
 
 /// The identified base parameters from the excitation run of the true robot.
-pub fn identified_estimate<M: RobotModel>(model: &M, a_true: &[f64]) -> Result<Vec<f64>, String> {
+pub fn identified_estimate<M: RobotModel>(model: &M, a_true: &[f64]) -> crate::Result<Vec<f64>> {
     let mut study = CircleStudy::paper();
     study.sim = sampled(20.0);
     study.a_true = Some(a_true.to_vec());
@@ -162,7 +162,7 @@ fn metrics(
 }
 
 /// The three runs.
-pub fn compare<M: RobotModel>(model: &M) -> Result<Vec<EstimateRun>, String> {
+pub fn compare<M: RobotModel>(model: &M) -> crate::Result<Vec<EstimateRun>> {
     let a_true = true_parameters(model);
     let a_base = base_of(model, &a_true);
     let estimates: [(&'static str, Vec<f64>); 3] = [

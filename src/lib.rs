@@ -8,6 +8,7 @@
 pub mod animate;
 pub mod compiled;
 pub mod consistent;
+pub mod error;
 pub mod excite;
 pub mod identify;
 pub mod initial_estimate;
@@ -15,3 +16,5 @@ pub mod scenario;
 pub mod scenario_init;
 pub mod simulate;
 pub mod sweep;
+
+pub use error::{Error, Result};

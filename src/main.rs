@@ -833,7 +833,12 @@ fn scenario(command: ScenarioCommand) -> Result<String, String> {
     };
     let mut words: Vec<String> = std::env::args().skip(1).collect();
     words.insert(0, "mm".into());
-    mm_tool::scenario_init::init(&robot, &output, &opts, &words.join(" "))
+    Ok(mm_tool::scenario_init::init(
+        &robot,
+        &output,
+        &opts,
+        &words.join(" "),
+    )?)
 }
 
 /// `mm identify`: the fit's table (or JSON); where `-o` could not write the description, the

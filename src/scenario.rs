@@ -503,7 +503,7 @@ impl Prepared {
     /// The study's settings on `model`: as written, with the gain rule's K(0), bound on K and
     /// Gamma where the scenario leaves them to it (`gains = "model"`), and the limits on where
     /// the scenario does not say and the description gives effort limits.
-    pub fn study_for<M: mm_runtime::RobotModel>(&self, model: &M) -> Result<CircleStudy, String> {
+    pub fn study_for<M: mm_runtime::RobotModel>(&self, model: &M) -> crate::Result<CircleStudy> {
         self.check_lengths(model)?;
         let mut study = self.study.clone();
         if self.limits.is_none() {
@@ -547,26 +547,26 @@ impl Prepared {
     /// Checks the scenario against the robot's platform kind: a mobile platform needs a desired
     /// trajectory, an initial root pose and K(0) of its wheels (for every run that does not set
     /// its own); a fixed base has no platform trajectory.
-    pub fn check_platform(&self, kind: mm_runtime::PlatformKind) -> Result<(), String> {
+    pub fn check_platform(&self, kind: mm_runtime::PlatformKind) -> crate::Result<()> {
         let s = &self.study;
         let k = kind.name();
         if kind == mm_runtime::PlatformKind::Fixed {
             if self.trajectory.is_given() {
                 return Err(format!(
                     "trajectory: the robot's base is {k}, so it has no platform trajectory; remove [trajectory]"
-                ));
+                ).into());
             }
             return Ok(());
         }
         if !self.trajectory.is_given() {
             return Err(format!(
                 "trajectory: missing; the robot's {k} platform needs a desired trajectory ([trajectory] kind = \"circle\", ...)"
-            ));
+            ).into());
         }
         if s.root_pose0.is_empty() {
             return Err(format!(
                 "initial.root_pose: missing; the robot's {k} platform needs its initial pose (x, y, theta)"
-            ));
+            ).into());
         }
         // k0_wheels is positive when given (validated), so 0 means absent.
         let from_rule = self.gain_rule.is_some_and(|g| g.k0);
@@ -576,7 +576,7 @@ impl Prepared {
             return Err(format!(
                 "dynamic.k0_wheels: missing; the robot's {k} platform needs K(0) of its wheels (or dynamic.k0 per entry of z, or k0_wheels in run '{}')",
                 r.name
-            ));
+            ).into());
         }
         Ok(())
     }
@@ -589,9 +589,13 @@ fn read_table(
     names: &[String],
     hold: Option<Vec<f64>>,
 ) -> Result<mm_runtime::trajectory::TableArm, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read file: {e}", path.display()))?;
-    parse_table(&text, &path.display().to_string(), names, hold)
+    let text = std::fs::read_to_string(path).map_err(crate::Error::io(path, "cannot read file"))?;
+    Ok(parse_table(
+        &text,
+        &path.display().to_string(),
+        names,
+        hold,
+    )?)
 }
 
 /// A played-back arm table (`t`, `q:<joint>`, `qd:<joint>` columns, what `mm excite` writes)
@@ -602,7 +606,7 @@ pub fn parse_table(
     origin: &str,
     names: &[String],
     hold: Option<Vec<f64>>,
-) -> Result<mm_runtime::trajectory::TableArm, String> {
+) -> crate::Result<mm_runtime::trajectory::TableArm> {
     let p = origin;
     if let Some(h) = &hold {
         if h.len() != names.len() {
@@ -611,7 +615,8 @@ pub fn parse_table(
                 h.len(),
                 names.len(),
                 names.join(", ")
-            ));
+            )
+            .into());
         }
     }
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
@@ -649,7 +654,7 @@ pub fn parse_table(
                 return Err(format!(
                     "arm.position: missing, and {p} has no columns for {}: give the positions of the joints the table does not move, one per arm joint",
                     missing.join(", ")
-                ));
+                ).into());
             }
             vec![0.0; names.len()]
         }
@@ -677,7 +682,7 @@ pub fn parse_table(
             }
         }
     }
-    mm_runtime::trajectory::TableArm::new(t, data, hold).map_err(|e| format!("{p}: {e}"))
+    Ok(mm_runtime::trajectory::TableArm::new(t, data, hold).map_err(|e| format!("{p}: {e}"))?)
 }
 
 /// The range a numeric scenario key must lie in.
@@ -891,7 +896,7 @@ fn validate(s: &Scenario) -> Result<(), String> {
 }
 
 /// Reads and checks a scenario file (TOML); errors name the file and the key.
-pub fn load(path: &Path) -> Result<Prepared, String> {
+pub fn load(path: &Path) -> crate::Result<Prepared> {
     let origin = path.display().to_string();
     let text =
         std::fs::read_to_string(path).map_err(|e| format!("{origin}: cannot read file: {e}"))?;
@@ -905,7 +910,7 @@ pub fn load(path: &Path) -> Result<Prepared, String> {
 
 /// Checks a scenario given as TOML text: relative paths are relative to `dir`, errors begin
 /// with `origin`, and the default output directory is `target/<stem>`.
-pub fn from_toml(text: &str, origin: &str, dir: &Path, stem: &str) -> Result<Prepared, String> {
+pub fn from_toml(text: &str, origin: &str, dir: &Path, stem: &str) -> crate::Result<Prepared> {
     let text = with_dynamic(text);
     let dynamic_given = matches!(text, std::borrow::Cow::Borrowed(_));
     let s: Scenario = toml::from_str(&text).map_err(|e| {
@@ -986,7 +991,7 @@ fn missing_table(text: &str, message: &str) -> Option<String> {
 
 /// [`from_toml`] for text that nobody wrote by hand (the Python package's dictionaries): a
 /// syntax or type error gives the parser's message without its position in the text.
-pub fn from_generated_toml(text: &str, origin: &str, dir: &Path) -> Result<Prepared, String> {
+pub fn from_generated_toml(text: &str, origin: &str, dir: &Path) -> crate::Result<Prepared> {
     let text = with_dynamic(text);
     let dynamic_given = matches!(text, std::borrow::Cow::Borrowed(_));
     let s: Scenario = toml::from_str(&text).map_err(|e| {

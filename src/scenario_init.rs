@@ -76,14 +76,15 @@ pub enum TrajectoryKind {
 
 impl TrajectoryKind {
     /// Reads `circle`, `line` or `figure_eight` (also `figure-eight`).
-    pub fn parse(s: &str) -> Result<TrajectoryKind, String> {
+    pub fn parse(s: &str) -> crate::Result<TrajectoryKind> {
         match s {
             "circle" => Ok(TrajectoryKind::Circle),
             "line" => Ok(TrajectoryKind::Line),
             "figure_eight" | "figure-eight" => Ok(TrajectoryKind::FigureEight),
             other => Err(format!(
                 "--trajectory {other}: unknown trajectory kind (circle, line, figure_eight)"
-            )),
+            )
+            .into()),
         }
     }
 
@@ -128,11 +129,11 @@ impl InitOptions {
     }
 
     /// Checks each given number and that it belongs to the trajectory's kind.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> crate::Result<()> {
         let kind = self.kind();
         if let Some(r) = self.radius {
             if !(r.is_finite() && r > 0.0) {
-                return Err(format!("--radius {r}: must be a finite number > 0 (m)"));
+                return Err(format!("--radius {r}: must be a finite number > 0 (m)").into());
             }
             if kind == TrajectoryKind::Line {
                 return Err("--radius: a line has no radius (give --speed)".into());
@@ -140,9 +141,9 @@ impl InitOptions {
         }
         if let Some(w) = self.rate {
             if !(w.is_finite() && w != 0.0) {
-                return Err(format!(
-                    "--rate {w}: must be a finite number other than 0 (rad/s)"
-                ));
+                return Err(
+                    format!("--rate {w}: must be a finite number other than 0 (rad/s)").into(),
+                );
             }
             if kind == TrajectoryKind::Line {
                 return Err("--rate: a line has no rate (give --speed)".into());
@@ -150,20 +151,21 @@ impl InitOptions {
         }
         if let Some(v) = self.speed {
             if !(v.is_finite() && v != 0.0) {
-                return Err(format!(
-                    "--speed {v}: must be a finite number other than 0 (m/s)"
-                ));
+                return Err(
+                    format!("--speed {v}: must be a finite number other than 0 (m/s)").into(),
+                );
             }
             if kind != TrajectoryKind::Line {
                 return Err(format!(
                     "--speed: only a line takes a speed (a {} takes --radius and --rate)",
                     kind.name()
-                ));
+                )
+                .into());
             }
         }
         if let Some(t) = self.t_end {
             if !(t.is_finite() && t > 0.0) {
-                return Err(format!("--t-end {t}: must be a finite time > 0 (s)"));
+                return Err(format!("--t-end {t}: must be a finite time > 0 (s)").into());
             }
         }
         Ok(())
@@ -178,11 +180,11 @@ pub fn init(
     output: &Path,
     opts: &InitOptions,
     command: &str,
-) -> Result<String, String> {
+) -> crate::Result<String> {
     opts.validate()?;
     let out = output.display();
     if output.is_dir() {
-        return Err(format!("{out}: cannot write file: it is a directory"));
+        return Err(format!("{out}: cannot write file: it is a directory").into());
     }
     let parent = match output.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -191,8 +193,8 @@ pub fn init(
     let dir = std::fs::canonicalize(parent)
         .map_err(|e| format!("{out}: cannot write file: {}: {e}", parent.display()))?;
     let model = mm_codegen::load_model(robot).map_err(|e| e.to_string())?;
-    let robot_abs = std::fs::canonicalize(robot)
-        .map_err(|e| format!("{}: cannot read file: {e}", robot.display()))?;
+    let robot_abs =
+        std::fs::canonicalize(robot).map_err(crate::Error::io(robot, "cannot read file"))?;
     let relative = relative_path(&dir, &robot_abs);
     let evaluator = model.evaluator();
     let text = scenario_text(&evaluator, &relative.to_string_lossy(), opts, command)
@@ -592,7 +594,7 @@ fn choose_path(
 }
 
 /// The platform's plan on `model` for `opts` (see the module's documentation).
-pub fn platform_plan<M: RobotModel>(model: &M, opts: &InitOptions) -> Result<PlatformPlan, String> {
+pub fn platform_plan<M: RobotModel>(model: &M, opts: &InitOptions) -> crate::Result<PlatformPlan> {
     let g = model.platform();
     let lay = model.dims().layout;
     let ff = Feedforward::new(&g)?;
@@ -673,7 +675,7 @@ pub fn scenario_text<M: RobotModel>(
     robot: &str,
     opts: &InitOptions,
     command: &str,
-) -> Result<String, String> {
+) -> crate::Result<String> {
     opts.validate()?;
     let g = model.platform();
     let lay = model.dims().layout;
@@ -938,7 +940,7 @@ mod tests {
     fn options_are_checked_by_name() {
         let bad = |o: InitOptions, key: &str| {
             let e = o.validate().unwrap_err();
-            assert!(e.contains(key), "{e}");
+            assert!(e.to_string().contains(key), "{e}");
         };
         let o = InitOptions::default;
         bad(
@@ -978,6 +980,7 @@ mod tests {
         );
         assert!(TrajectoryKind::parse("spiral")
             .unwrap_err()
+            .to_string()
             .contains("unknown trajectory kind"));
     }
 }

@@ -31,9 +31,9 @@ pub fn run(
     origin: &str,
     control: &RunControl,
     progress: &mut dyn FnMut(usize, f64),
-) -> Result<Outcome, String> {
-    let bytes = std::fs::read(&prep.robot)
-        .map_err(|e| format!("{}: cannot read file: {e}", prep.robot.display()))?;
+) -> crate::Result<Outcome> {
+    let bytes =
+        std::fs::read(&prep.robot).map_err(crate::Error::io(&prep.robot, "cannot read file"))?;
     let compiled = is_rtr_2_0(&bytes);
     let (summary, logs, limits) = if compiled {
         run_on(&Rtr20, prep, origin, control, progress)?
@@ -75,7 +75,7 @@ fn run_on<M: RobotModel>(
                 None => model.param_values(mm_runtime::ParamSet::Standard),
             };
             std::fs::write(&path, measured_csv(model, log, spec, a)?)
-                .map_err(|e| format!("{}: cannot write file: {e}", path.display()))?;
+                .map_err(crate::Error::io(&path, "cannot write file"))?;
         }
     }
     Ok((summary, logs, study.limits))
@@ -89,7 +89,7 @@ pub fn measured_csv<M: RobotModel>(
     log: &RunLog,
     spec: &MeasuredSpec,
     a: &[f64],
-) -> Result<String, String> {
+) -> crate::Result<String> {
     let (qn, zn, un) = (model.q_names(), model.z_names(), model.u_names());
     let mut head = vec!["t".to_string()];
     head.extend(qn.iter().map(|n| format!("q:{n}")));
@@ -107,7 +107,8 @@ pub fn measured_csv<M: RobotModel>(
             return Err(format!(
                 "run {}: a velocity-command run logs no measured rates to write",
                 log.name
-            ));
+            )
+            .into());
         }
         row.clear();
         row.push(format!("{:.17e}", s.t));
@@ -137,16 +138,16 @@ pub fn measured_csv<M: RobotModel>(
 
 /// The [`RunControl`] of `mm simulate --stop-at T` and `--resume FILE`: the time checked
 /// (finite, >= 0) and the checkpoint read (a file that is not one is refused with its path).
-pub fn run_control(stop_at: Option<f64>, resume: Option<&Path>) -> Result<RunControl, String> {
+pub fn run_control(stop_at: Option<f64>, resume: Option<&Path>) -> crate::Result<RunControl> {
     if let Some(t) = stop_at {
         if !(t.is_finite() && t >= 0.0) {
-            return Err(format!("--stop-at {t}: must be a finite time >= 0 (s)"));
+            return Err(format!("--stop-at {t}: must be a finite time >= 0 (s)").into());
         }
     }
     let resume = match resume {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| format!("{}: cannot read file: {e}", p.display()))?;
+            let text =
+                std::fs::read_to_string(p).map_err(crate::Error::io(p, "cannot read file"))?;
             let c: Checkpoint = serde_json::from_str(&text)
                 .map_err(|e| format!("{}: not a checkpoint: {e}", p.display()))?;
             Some(c)
@@ -161,13 +162,14 @@ pub fn run_control(stop_at: Option<f64>, resume: Option<&Path>) -> Result<RunCon
 }
 
 /// Writes the checkpoint of a run stopped by `--stop-at` to `file` (JSON).
-pub fn write_checkpoint(outcome: &Outcome, file: &Path) -> Result<(), String> {
+pub fn write_checkpoint(outcome: &Outcome, file: &Path) -> crate::Result<()> {
     let Some(c) = outcome.logs.first().and_then(|l| l.checkpoint.as_ref()) else {
         return Err(format!(
             "{}: the run ended before --stop-at; no checkpoint written",
             file.display()
-        ));
+        )
+        .into());
     };
     let json = serde_json::to_string_pretty(c).map_err(|e| e.to_string())?;
-    std::fs::write(file, json).map_err(|e| format!("{}: {e}", file.display()))
+    Ok(std::fs::write(file, json).map_err(|e| format!("{}: {e}", file.display()))?)
 }

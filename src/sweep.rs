@@ -139,13 +139,13 @@ impl Shard {
     pub const WHOLE: Shard = Shard { k: 1, n: 1 };
 
     /// Parses `K/N` with 1 <= K <= N.
-    pub fn parse(s: &str) -> Result<Shard, String> {
+    pub fn parse(s: &str) -> crate::Result<Shard> {
         let bad = || format!("--shard: expected K/N with 1 <= K <= N, got '{s}'");
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
         let k: usize = k.trim().parse().map_err(|_| bad())?;
         let n: usize = n.trim().parse().map_err(|_| bad())?;
         if n == 0 || k == 0 || k > n {
-            return Err(bad());
+            return Err(crate::Error::Invalid(bad()));
         }
         Ok(Shard { k, n })
     }
@@ -360,19 +360,18 @@ pub fn plan(
     prep: &Prepared,
     robot_bytes: &[u8],
     opts: &Options,
-) -> Result<Plan, String> {
-    let scenario_bytes =
-        std::fs::read(path).map_err(|e| format!("{}: cannot read file: {e}", path.display()))?;
+) -> crate::Result<Plan> {
+    let scenario_bytes = std::fs::read(path).map_err(crate::Error::io(path, "cannot read file"))?;
     if prep.gain_rule.is_some() || prep.projection.is_some() || prep.limits.is_none() {
         return Err(format!(
             "{}: the gain rule, the projection box and the limits' default are applied on the model before planning (Prepared::study_for)",
             path.display()
-        ));
+        ).into());
     }
     let mut spec = prep.sweep.clone().unwrap_or_default();
     if let Some(t) = opts.tolerance {
         if !(t.is_finite() && t > 0.0) {
-            return Err(format!("--tolerance: need a positive value, got {t}"));
+            return Err(format!("--tolerance: need a positive value, got {t}").into());
         }
         spec.tolerance = t;
     }
@@ -383,7 +382,7 @@ pub fn plan(
             "{}: sweep.algorithm = \"{}\" needs the dynamic controllers' gains, and the scenario has no [dynamic] table (its runs are all kinematic); add one, or set sweep.algorithm = \"kinematic\"",
             path.display(),
             spec.algorithm
-        ));
+        ).into());
     }
     let runs = opts.runs.unwrap_or(spec.runs);
     if runs == 0 {
@@ -392,14 +391,14 @@ pub fn plan(
         } else {
             format!("{}: sweep.runs", path.display())
         };
-        return Err(format!("{key}: need at least one run"));
+        return Err(format!("{key}: need at least one run").into());
     }
     let seed = opts.seed.unwrap_or(spec.seed);
     let shard = opts.shard.unwrap_or(Shard::WHOLE);
     let mut study = prep.study.clone();
     if let Some(t) = opts.t_end {
         if !(t.is_finite() && t > 0.0) {
-            return Err(format!("--t-end: need a positive time, got {t}"));
+            return Err(format!("--t-end: need a positive time, got {t}").into());
         }
         study.sim.t_end = t;
     }
@@ -446,7 +445,7 @@ mod tests {
 
     #[test]
     fn shard_specs() {
-        assert_eq!(Shard::parse("2/3"), Ok(Shard { k: 2, n: 3 }));
+        assert_eq!(Shard::parse("2/3").ok(), Some(Shard { k: 2, n: 3 }));
         for bad in ["0/3", "4/3", "1/0", "x/2", "3", "1/2/3", ""] {
             assert!(Shard::parse(bad).is_err(), "{bad}");
         }

@@ -35,11 +35,11 @@ pub fn scenario_toml(root: &Path, data: &[u8]) {
     let dir = root.join("scenarios");
     let prep = match scenario::from_toml(&text, "fuzz.toml", &dir, "fuzz") {
         Ok(p) => p,
-        Err(e) => return one_line(&e),
+        Err(e) => return one_line(&e.to_string()),
     };
     let study = match prep.study_for(&Rtr20) {
         Ok(s) => s,
-        Err(e) => return one_line(&e),
+        Err(e) => return one_line(&e.to_string()),
     };
     let d = Rtr20.dims();
     for spec in &study.runs {
@@ -81,7 +81,7 @@ pub fn identify_csv(data: &[u8]) {
     let path = Path::new("fuzz.csv");
     let parsed = match identify::parse_csv(&text, path, &Rtr20) {
         Ok(p) => p,
-        Err(e) => return one_line(&e),
+        Err(e) => return one_line(&e.to_string()),
     };
     if parsed.t.len() > MAX_FITTED_SAMPLES {
         return;
@@ -91,7 +91,7 @@ pub fn identify_csv(data: &[u8]) {
             assert!(finite(&r.rmse_identified), "{:?}", r.rmse_identified);
             let _ = identify::to_text(&r);
         }
-        Err(e) => one_line(&e),
+        Err(e) => one_line(&e.to_string()),
     }
 }
 
@@ -108,7 +108,7 @@ pub fn excite_table(data: &[u8]) {
         let table = match scenario::parse_table(&text, "fuzz.csv", &names, hold) {
             Ok(t) => t,
             Err(e) => {
-                one_line(&e);
+                one_line(&e.to_string());
                 continue;
             }
         };

@@ -176,14 +176,12 @@ pub fn to_text(r: &Report) -> String {
 }
 
 /// Writes report.json and histogram.png into `dir`; returns the report.
-pub fn write_report(dir: &Path, h: &Header, tally: &Tally) -> Result<Report, String> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| format!("{}: cannot create directory: {e}", dir.display()))?;
+pub fn write_report(dir: &Path, h: &Header, tally: &Tally) -> crate::Result<Report> {
+    std::fs::create_dir_all(dir).map_err(crate::Error::io(dir, "cannot create directory"))?;
     let r = tally.report(h);
     let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
     let path = dir.join("report.json");
-    std::fs::write(&path, json + "\n")
-        .map_err(|e| format!("{}: cannot write file: {e}", path.display()))?;
+    std::fs::write(&path, json + "\n").map_err(crate::Error::io(&path, "cannot write file"))?;
     let (pe, ae) = (&tally.platform, &tally.arm);
     let (hp, ha) = (log_histogram(pe, 20), log_histogram(ae, 20));
     let tol = h.tolerance.log10();

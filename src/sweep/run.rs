@@ -100,8 +100,8 @@ pub fn execute<M: RobotModel + Sync>(
     prep: &Prepared,
     plan: &Plan,
     bar: &indicatif::ProgressBar,
-    mut sink: impl FnMut(RunRecord) -> Result<(), String>,
-) -> Result<(), String> {
+    mut sink: impl FnMut(RunRecord) -> crate::Result<()>,
+) -> crate::Result<()> {
     let shard = Shard {
         k: plan.header.shard,
         n: plan.header.shards,
@@ -191,7 +191,7 @@ mod tests {
                 Ok(())
             }
         });
-        assert_eq!(r, Err("disk full".to_string()));
+        assert_eq!(r.map_err(|e| e.to_string()), Err("disk full".to_string()));
         assert_eq!(seen, [0, 1, 2]);
         // The runs in flight finish, the channel holds at most 4 a thread; no further run starts.
         let started = bar.position() as usize;

@@ -24,13 +24,11 @@ pub struct ShardWriter {
 
 impl ShardWriter {
     /// Creates the directory and the partial file and writes the header line.
-    pub fn create(out: &Path, header: &Header) -> Result<ShardWriter, String> {
-        std::fs::create_dir_all(out)
-            .map_err(|e| format!("{}: cannot create directory: {e}", out.display()))?;
+    pub fn create(out: &Path, header: &Header) -> crate::Result<ShardWriter> {
+        std::fs::create_dir_all(out).map_err(crate::Error::io(out, "cannot create directory"))?;
         let path = out.join(shard_file_name(header));
         let part = out.join(format!("{}.part", shard_file_name(header)));
-        let file = File::create(&part)
-            .map_err(|e| format!("{}: cannot write file: {e}", part.display()))?;
+        let file = File::create(&part).map_err(crate::Error::io(&part, "cannot write file"))?;
         let mut w = ShardWriter {
             part,
             path,
@@ -40,21 +38,20 @@ impl ShardWriter {
         Ok(w)
     }
 
-    fn line(&mut self, text: &str) -> Result<(), String> {
-        writeln!(self.file, "{text}")
-            .map_err(|e| format!("{}: cannot write file: {e}", self.part.display()))
+    fn line(&mut self, text: &str) -> crate::Result<()> {
+        writeln!(self.file, "{text}").map_err(crate::Error::io(&self.part, "cannot write file"))
     }
 
     /// Appends one run's line.
-    pub fn write(&mut self, r: &RunRecord) -> Result<(), String> {
+    pub fn write(&mut self, r: &RunRecord) -> crate::Result<()> {
         self.line(&serde_json::to_string(r).map_err(|e| e.to_string())?)
     }
 
     /// Flushes the file and gives it its final name; returns that path.
-    pub fn finish(mut self) -> Result<PathBuf, String> {
+    pub fn finish(mut self) -> crate::Result<PathBuf> {
         self.file
             .flush()
-            .map_err(|e| format!("{}: cannot write file: {e}", self.part.display()))?;
+            .map_err(crate::Error::io(&self.part, "cannot write file"))?;
         std::fs::rename(&self.part, &self.path).map_err(|e| {
             format!(
                 "{}: cannot rename to {}: {e}",
@@ -76,13 +73,15 @@ pub struct ShardReader {
 
 impl ShardReader {
     /// Opens the file and reads its header line.
-    pub fn open(path: &Path) -> Result<ShardReader, String> {
+    pub fn open(path: &Path) -> crate::Result<ShardReader> {
         let here = |m: String| format!("{}: {m}", path.display());
         let file = File::open(path).map_err(|e| here(format!("cannot read file: {e}")))?;
         let mut lines = BufReader::new(file).lines().enumerate();
         let header = loop {
             let Some((n, line)) = lines.next() else {
-                return Err(here("empty file, expected a sweep header line".into()));
+                return Err(crate::Error::Invalid(here(
+                    "empty file, expected a sweep header line".into(),
+                )));
             };
             let line = line.map_err(|e| here(format!("line {}: cannot read: {e}", n + 1)))?;
             if line.trim().is_empty() {
@@ -91,7 +90,10 @@ impl ShardReader {
             let h: Header = serde_json::from_str(&line)
                 .map_err(|e| here(format!("line {}: not a sweep header: {e}", n + 1)))?;
             if h.kind != "header" {
-                return Err(here(format!("line {}: not a sweep header", n + 1)));
+                return Err(crate::Error::Invalid(here(format!(
+                    "line {}: not a sweep header",
+                    n + 1
+                ))));
             }
             break h;
         };
@@ -134,7 +136,7 @@ fn shard_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     for p in paths {
         if p.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| format!("{}: cannot read directory: {e}", p.display()))?
+                .map_err(crate::Error::io(p, "cannot read directory"))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|f| {
                     f.file_name()
@@ -160,7 +162,7 @@ fn shard_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
 /// Combines shard files (or directories holding `shard-*.jsonl`): checks they come from one
 /// sweep, that every slice is there once and every run index exactly once, and tallies the
 /// runs as they are read. Returns the header, the tally and the first file's directory.
-pub fn merge(paths: &[PathBuf]) -> Result<(Header, Tally, PathBuf), String> {
+pub fn merge(paths: &[PathBuf]) -> crate::Result<(Header, Tally, PathBuf)> {
     let files = shard_files(paths)?;
     let mut header: Option<Header> = None;
     let mut seen_shards = Vec::new();
@@ -175,7 +177,7 @@ pub fn merge(paths: &[PathBuf]) -> Result<(Header, Tally, PathBuf), String> {
                     "{}: from another sweep (scenario hash {}, {} runs in {} shards, seed {}) than {} (scenario hash {}, {} runs in {} shards, seed {})",
                     f.display(), h.scenario_hash, h.runs, h.shards, h.seed,
                     files[0].display(), h0.scenario_hash, h0.runs, h0.shards, h0.seed
-                ));
+                ).into());
             }
         }
         if seen_shards.contains(&h.shard) {
@@ -184,7 +186,8 @@ pub fn merge(paths: &[PathBuf]) -> Result<(Header, Tally, PathBuf), String> {
                 f.display(),
                 h.shard,
                 h.shards
-            ));
+            )
+            .into());
         }
         seen_shards.push(h.shard);
         let shard = Shard {
@@ -201,10 +204,11 @@ pub fn merge(paths: &[PathBuf]) -> Result<(Header, Tally, PathBuf), String> {
                     h.shard,
                     h.shards,
                     h.runs
-                ));
+                )
+                .into());
             }
             if !seen.insert(r.index) {
-                return Err(format!("merge: run {} appears more than once", r.index));
+                return Err(format!("merge: run {} appears more than once", r.index).into());
             }
             tally.add(&r);
         }
@@ -237,7 +241,8 @@ pub fn merge(paths: &[PathBuf]) -> Result<(Header, Tally, PathBuf), String> {
             } else {
                 shards.join(", ")
             }
-        ));
+        )
+        .into());
     }
     let dir = files[0]
         .parent()

@@ -338,6 +338,7 @@ fn an_identification_file_too_large_to_fit_is_refused() {
     else {
         panic!("the fit is refused");
     };
+    let err = err.to_string();
     assert!(
         err.contains("too large to fit in floating point") && err.contains("e248"),
         "{err}"

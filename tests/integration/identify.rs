@@ -213,7 +213,7 @@ fn non_uniform_sampling_is_resampled() {
 #[test]
 fn bad_data_is_refused_with_file_line_and_column() {
     let path = Path::new("bad.csv");
-    let err = |text: &str| parse_csv(text, path, &Rtr20).unwrap_err();
+    let err = |text: &str| parse_csv(text, path, &Rtr20).unwrap_err().to_string();
     assert_eq!(
         err("t,q:theta1,tau:elbow\n0,1,2\n"),
         "bad.csv: line 1, column 3: column `tau:elbow`: no coordinate `elbow` in the model (wheel_right_joint, wheel_left_joint, theta1, theta2, theta3)"
@@ -261,7 +261,9 @@ fn bad_data_is_refused_with_file_line_and_column() {
     );
     // Too few equations for the parameters: 3 samples of 5 joints.
     let data = parse_csv(&rtr_csv(3, 200.0, 0.0, true, 1), path, &Rtr20).unwrap();
-    let e = identify(&Rtr20, data, Method::Ols, None, path).unwrap_err();
+    let e = identify(&Rtr20, data, Method::Ols, None, path)
+        .unwrap_err()
+        .to_string();
     assert_eq!(
         e,
         "bad.csv: 15 equations for 15 identifiable parameters: too few samples (no residual to estimate the deviations from)"

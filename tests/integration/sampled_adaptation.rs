@@ -578,7 +578,9 @@ fn the_gain_rule_keys_are_checked_by_name() {
     for (from, to, message) in cases {
         // At the start of a line: the file's comments quote the keys too.
         let bad = text.replacen(&format!("\n{from}"), &format!("\n{to}"), 1);
-        let err = load(&bad).expect_err(&format!("{from} -> {to} was accepted"));
+        let err = load(&bad)
+            .expect_err(&format!("{from} -> {to} was accepted"))
+            .to_string();
         assert!(
             err.starts_with("s.toml: ") && err.contains(message),
             "{from} -> {to}: {err}"
@@ -632,6 +634,8 @@ fn the_gain_rule_tracks_on_every_mobile_robot_sampled_at_1_khz() {
             gamma: true,
             k_max: true,
         });
+        // The scenario's own k0_wheels and k0_arm removed: given, they replace the rule's.
+        (prep.study.k0_wheels, prep.study.k0_arm) = (0.0, 0.0);
         prep.study.sim.control_rate = Some(1000.0);
         prep.study.sim.integrator = Integrator::Rk4 { dt: 1e-3 };
         prep.study.sim.t_end = 60.0;
