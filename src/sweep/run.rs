@@ -92,9 +92,10 @@ where
 
 /// Runs this plan's slice on `model` on every thread of the pool and hands each run's record
 /// to `sink` in index order, as the runs finish: the threads take the next index from one
-/// counter, so the records waiting for an earlier run number at most a few per thread, and a
-/// sweep's memory does not grow with its run count. The first error from `sink` stops the
-/// sweep (the runs in flight finish; no new run starts) and is returned.
+/// counter, and none starts a run more than four places a thread ahead of the record due, so
+/// the records held back for a slow run are at most that many, and a sweep's memory does not
+/// grow with its run count. The first error from `sink` stops the sweep (the runs in flight
+/// finish; no new run starts) and is returned.
 pub fn execute<M: RobotModel + Sync>(
     model: &M,
     prep: &Prepared,
@@ -113,13 +114,26 @@ pub fn execute<M: RobotModel + Sync>(
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     let workers = rayon::current_num_threads().clamp(1, indices.len().max(1));
-    let (tx, rx) = mpsc::sync_channel::<(usize, RunRecord)>(4 * workers);
+    // No run starts more than `window` places ahead of the next record due, so that the records
+    // waiting for a slow run, and those in the channel, are at most `window` whatever the runs'
+    // durations.
+    let window = 4 * workers;
+    let due_shared = AtomicUsize::new(0);
+    let (tx, rx) = mpsc::sync_channel::<(usize, RunRecord)>(window);
     std::thread::scope(|s| {
         for _ in 0..workers {
-            let (tx, next, stop, indices) = (tx.clone(), &next, &stop, &indices);
+            let (tx, next, stop, due, indices) = (tx.clone(), &next, &stop, &due_shared, &indices);
             s.spawn(move || loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
-                if k >= indices.len() || stop.load(Ordering::Relaxed) {
+                if k >= indices.len() {
+                    break;
+                }
+                // The run holding the record due is in flight (it took its index earlier and
+                // never waits), so this wait ends.
+                while k >= due.load(Ordering::Acquire) + window && !stop.load(Ordering::Relaxed) {
+                    std::thread::sleep(std::time::Duration::from_millis(1));
+                }
+                if stop.load(Ordering::Relaxed) {
                     break;
                 }
                 let r = one_run(model, &prep.trajectory, &prep.arm, plan, indices[k]);
@@ -141,6 +155,7 @@ pub fn execute<M: RobotModel + Sync>(
             waiting.insert(k, r);
             while let Some(r) = waiting.remove(&due) {
                 due += 1;
+                due_shared.store(due, Ordering::Release);
                 if let Err(e) = sink(r) {
                     stop.store(true, Ordering::Relaxed);
                     result = Err(e);
@@ -193,9 +208,10 @@ mod tests {
         });
         assert_eq!(r.map_err(|e| e.to_string()), Err("disk full".to_string()));
         assert_eq!(seen, [0, 1, 2]);
-        // The runs in flight finish, the channel holds at most 4 a thread; no further run starts.
+        // The runs in flight finish, none more than 4 a thread ahead of the record due (3 when
+        // the sink refused); no further run starts.
         let started = bar.position() as usize;
-        let bound = 3 + 5 * rayon::current_num_threads();
+        let bound = 3 + 4 * rayon::current_num_threads();
         assert!(
             started <= bound,
             "{started} runs started after the error (bound {bound})"
