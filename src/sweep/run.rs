@@ -136,7 +136,12 @@ pub fn execute<M: RobotModel + Sync>(
                 if stop.load(Ordering::Relaxed) {
                     break;
                 }
-                let r = one_run(model, &prep.trajectory, &prep.arm, plan, indices[k]);
+                // A run that panics is a run that stopped with an error: its record still comes,
+                // so the record due always arrives and no thread waits for it forever.
+                let i = indices[k];
+                let run = || one_run(model, &prep.trajectory, &prep.arm, plan, i);
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run))
+                    .unwrap_or_else(|p| panicked_run(plan, i, p.as_ref()));
                 bar.inc(1);
                 if tx.send((k, r)).is_err() {
                     break;
@@ -163,8 +168,40 @@ pub fn execute<M: RobotModel + Sync>(
                 }
             }
         }
+        if result.is_ok() && due != indices.len() {
+            return Err(crate::Error::Invalid(format!(
+                "the sweep ended after {due} of its {} runs",
+                indices.len()
+            )));
+        }
         result
     })
+}
+
+/// The record of run `index` when it panicked: an error naming the panic's message.
+fn panicked_run(plan: &Plan, index: usize, payload: &(dyn std::any::Any + Send)) -> RunRecord {
+    let message = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into());
+    let h = &plan.header;
+    let seed = run_seed(h.seed, index);
+    RunRecord {
+        kind: "run".into(),
+        index,
+        seed,
+        drawn: draw(&h.spec, &plan.study, seed),
+        success: false,
+        final_platform_error: None,
+        final_arm_error: None,
+        platform_error_norm: None,
+        arm_error_norm: None,
+        error: Some(format!(
+            "the run panicked: {}",
+            message.split_whitespace().collect::<Vec<_>>().join(" ")
+        )),
+    }
 }
 
 #[cfg(test)]
@@ -198,20 +235,27 @@ mod tests {
         let (prep, plan) = short_plan(64, &out);
         let bar = indicatif::ProgressBar::hidden();
         let mut seen = Vec::new();
-        let r = execute(&crate::compiled::Rtr20, &prep, &plan, &bar, |r| {
-            seen.push(r.index);
-            if seen.len() == 3 {
-                Err("disk full".into())
-            } else {
-                Ok(())
-            }
+        // Two threads, so that the bound below (11 runs) is far under the 64.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let r = pool.install(|| {
+            execute(&crate::compiled::Rtr20, &prep, &plan, &bar, |r| {
+                seen.push(r.index);
+                if seen.len() == 3 {
+                    Err("disk full".into())
+                } else {
+                    Ok(())
+                }
+            })
         });
         assert_eq!(r.map_err(|e| e.to_string()), Err("disk full".to_string()));
         assert_eq!(seen, [0, 1, 2]);
         // The runs in flight finish, none more than 4 a thread ahead of the record due (3 when
         // the sink refused); no further run starts.
         let started = bar.position() as usize;
-        let bound = 3 + 4 * rayon::current_num_threads();
+        let bound = 3 + 4 * 2;
         assert!(
             started <= bound,
             "{started} runs started after the error (bound {bound})"
@@ -241,6 +285,20 @@ mod tests {
         assert_eq!(reader.header(), &plan.header);
         let indices: Vec<usize> = reader.map(|r| r.unwrap().index).collect();
         assert_eq!(indices, [0, 1]);
+        // A header whose slicing cannot be is refused by name, not divided by.
+        for (k, n) in [(0, 3), (4, 3), (1, 0)] {
+            let mut h = plan.header.clone();
+            (h.shard, h.shards) = (k, n);
+            let file = ShardWriter::create(&out.join("bad"), &h)
+                .unwrap()
+                .finish()
+                .unwrap();
+            let e = ShardReader::open(&file).err().expect("refused").to_string();
+            assert!(
+                e.starts_with(&file.display().to_string()) && e.contains("need 1 <= K <= N"),
+                "{e}"
+            );
+        }
         std::fs::remove_dir_all(&out).unwrap();
     }
 }

@@ -95,6 +95,15 @@ impl ShardReader {
                     n + 1
                 ))));
             }
+            if !(h.runs >= 1 && h.shards >= 1 && (1..=h.shards).contains(&h.shard)) {
+                return Err(crate::Error::Invalid(here(format!(
+                    "line {}: not a sweep header: shard {}/{} of {} runs (need 1 <= K <= N and at least one run)",
+                    n + 1,
+                    h.shard,
+                    h.shards,
+                    h.runs
+                ))));
+            }
             break h;
         };
         Ok(ShardReader {
@@ -221,11 +230,11 @@ pub fn merge(paths: &[PathBuf]) -> crate::Result<(Header, Tally, PathBuf)> {
             .take(10)
             .map(|i| i.to_string())
             .collect();
-        let mut shards: Vec<String> = (1..=header.shards)
+        let shards: Vec<String> = (1..=header.shards)
             .filter(|k| !seen_shards.contains(k))
+            .take(10)
             .map(|k| format!("{k}/{}", header.shards))
             .collect();
-        shards.truncate(10);
         return Err(format!(
             "merge: {} of {} runs missing (runs {}{}; shards not given: {})",
             header.runs - seen.len(),
