@@ -112,9 +112,7 @@ pub fn from_toml(text: &str, origin: &str, dir: &Path, stem: &str) -> crate::Res
         let named = missing_table(&text, e.message());
         format!("{origin}: {}", named.unwrap_or(one_line(&e)))
     })?;
-    let mut prep = prepare(s, origin, dir, stem)?;
-    prep.dynamic_given = dynamic_given;
-    Ok(prep)
+    Ok(prepare(s, origin, dir, stem, dynamic_given)?)
 }
 
 /// The `[dynamic]` table of a scenario whose runs are all kinematic and that gives none: the
@@ -195,9 +193,7 @@ pub fn from_generated_toml(text: &str, origin: &str, dir: &Path) -> crate::Resul
             missing_table(&text, e.message()).unwrap_or(one_line(e.message()))
         )
     })?;
-    let mut prep = prepare(s, origin, dir, "scenario")?;
-    prep.dynamic_given = dynamic_given;
-    Ok(prep)
+    Ok(prepare(s, origin, dir, "scenario", dynamic_given)?)
 }
 
 /// The runs of a scenario: its `[[runs]]` tables, its `algorithms`, or the paper's three.
@@ -246,7 +242,14 @@ fn runs_of(s: &Scenario) -> Result<Vec<RunSpec>, String> {
 }
 
 /// Turns a parsed scenario into runnable settings; errors begin with `origin` and name the key.
-fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared, String> {
+/// `dynamic_given`: whether the scenario's text gave its `[dynamic]` table.
+fn prepare(
+    s: Scenario,
+    origin: &str,
+    dir: &Path,
+    stem: &str,
+    dynamic_given: bool,
+) -> Result<Prepared, String> {
     let here = |m: String| format!("{origin}: {m}");
     validate(&s).map_err(here)?;
     let runs = runs_of(&s).map_err(here)?;
@@ -410,6 +413,6 @@ fn prepare(s: Scenario, origin: &str, dir: &Path, stem: &str) -> Result<Prepared
         gain_rule,
         projection: d.projection,
         limits: sim.limits,
-        dynamic_given: true,
+        dynamic_given,
     })
 }

@@ -1,8 +1,9 @@
-//! Running a sweep: each run drawn from its seed, the runs on every thread of the pool, the
-//! records handed on in index order as they finish.
+//! Running a sweep: each run drawn from its seed, the runs on as many threads as rayon's pool
+//! has, the records handed on in index order as they finish.
 
 use super::{algorithm, draw, run_seed, Plan, RunRecord, Shard};
 use crate::scenario::Prepared;
+use mm_codegen::error::one_line;
 use mm_runtime::control::{Algorithm, Noise};
 use mm_runtime::study::run_algorithm;
 use mm_runtime::trajectory::{ArmTrajectory, PlatformTrajectory};
@@ -22,8 +23,8 @@ where
     A: ArmTrajectory,
 {
     let h = &plan.header;
-    let seed = run_seed(h.seed, index);
-    let drawn = draw(&h.spec, &plan.study, seed);
+    let mut rec = unrun(plan, index);
+    let drawn = &rec.drawn;
     let mut study = plan.study.clone();
     study.guess_factor = drawn.guess_factor;
     study.root_pose0 = drawn.root_pose0.clone();
@@ -38,18 +39,6 @@ where
         None
     };
     let alg = algorithm(&h.algorithm).unwrap_or(Algorithm::Adaptive);
-    let mut rec = RunRecord {
-        kind: "run".into(),
-        index,
-        seed,
-        drawn,
-        success: false,
-        final_platform_error: None,
-        final_arm_error: None,
-        platform_error_norm: None,
-        arm_error_norm: None,
-        error: None,
-    };
     match run_algorithm(model, platform, arm, &study, alg) {
         Ok(log) => {
             let end = log.samples.last().map_or(0.0, |s| s.t);
@@ -78,19 +67,30 @@ where
                 rec.arm_error_norm = Some(an);
             }
         }
-        Err(e) => {
-            rec.error = Some(
-                e.to_string()
-                    .split_whitespace()
-                    .collect::<Vec<_>>()
-                    .join(" "),
-            )
-        }
+        Err(e) => rec.error = Some(one_line(e)),
     }
     rec
 }
 
-/// Runs this plan's slice on `model` on every thread of the pool and hands each run's record
+/// The record of run `index` before it runs: its seed and draws, no result.
+fn unrun(plan: &Plan, index: usize) -> RunRecord {
+    let h = &plan.header;
+    let seed = run_seed(h.seed, index);
+    RunRecord {
+        kind: "run".into(),
+        index,
+        seed,
+        drawn: draw(&h.spec, &plan.study, seed),
+        success: false,
+        final_platform_error: None,
+        final_arm_error: None,
+        platform_error_norm: None,
+        arm_error_norm: None,
+        error: None,
+    }
+}
+
+/// Runs this plan's slice on `model` on as many threads as rayon's pool has and hands each run's record
 /// to `sink` in index order, as the runs finish: the threads take the next index from one
 /// counter, and none starts a run more than four places a thread ahead of the record due, so
 /// the records held back for a slow run are at most that many, and a sweep's memory does not
@@ -185,22 +185,9 @@ fn panicked_run(plan: &Plan, index: usize, payload: &(dyn std::any::Any + Send))
         .map(|s| s.to_string())
         .or_else(|| payload.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "no message".into());
-    let h = &plan.header;
-    let seed = run_seed(h.seed, index);
     RunRecord {
-        kind: "run".into(),
-        index,
-        seed,
-        drawn: draw(&h.spec, &plan.study, seed),
-        success: false,
-        final_platform_error: None,
-        final_arm_error: None,
-        platform_error_norm: None,
-        arm_error_norm: None,
-        error: Some(format!(
-            "the run panicked: {}",
-            message.split_whitespace().collect::<Vec<_>>().join(" ")
-        )),
+        error: Some(format!("the run panicked: {}", one_line(message))),
+        ..unrun(plan, index)
     }
 }
 

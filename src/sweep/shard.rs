@@ -68,44 +68,47 @@ impl ShardWriter {
 pub struct ShardReader {
     path: PathBuf,
     header: Header,
-    lines: std::iter::Enumerate<std::io::Lines<BufReader<File>>>,
+    lines: Lines,
+}
+
+/// A shard file's lines, numbered from 0.
+type Lines = std::iter::Enumerate<std::io::Lines<BufReader<File>>>;
+
+/// The next line of `lines` that is not blank, with its 1-based number.
+fn next_line(lines: &mut Lines, path: &Path) -> Option<crate::Result<(usize, String)>> {
+    for (n, line) in lines {
+        match line {
+            Err(e) => {
+                let m = format!("{}: line {}: cannot read: {e}", path.display(), n + 1);
+                return Some(Err(m.into()));
+            }
+            Ok(l) if l.trim().is_empty() => {}
+            Ok(l) => return Some(Ok((n + 1, l))),
+        }
+    }
+    None
 }
 
 impl ShardReader {
     /// Opens the file and reads its header line.
     pub fn open(path: &Path) -> crate::Result<ShardReader> {
-        let here = |m: String| format!("{}: {m}", path.display());
-        let file = File::open(path).map_err(|e| here(format!("cannot read file: {e}")))?;
+        let here = |m: String| crate::Error::Invalid(format!("{}: {m}", path.display()));
+        let file = File::open(path).map_err(crate::Error::io(path, "cannot read file"))?;
         let mut lines = BufReader::new(file).lines().enumerate();
-        let header = loop {
-            let Some((n, line)) = lines.next() else {
-                return Err(crate::Error::Invalid(here(
-                    "empty file, expected a sweep header line".into(),
-                )));
-            };
-            let line = line.map_err(|e| here(format!("line {}: cannot read: {e}", n + 1)))?;
-            if line.trim().is_empty() {
-                continue;
-            }
-            let h: Header = serde_json::from_str(&line)
-                .map_err(|e| here(format!("line {}: not a sweep header: {e}", n + 1)))?;
-            if h.kind != "header" {
-                return Err(crate::Error::Invalid(here(format!(
-                    "line {}: not a sweep header",
-                    n + 1
-                ))));
-            }
-            if !(h.runs >= 1 && h.shards >= 1 && (1..=h.shards).contains(&h.shard)) {
-                return Err(crate::Error::Invalid(here(format!(
-                    "line {}: not a sweep header: shard {}/{} of {} runs (need 1 <= K <= N and at least one run)",
-                    n + 1,
-                    h.shard,
-                    h.shards,
-                    h.runs
-                ))));
-            }
-            break h;
-        };
+        let (n, line) = next_line(&mut lines, path)
+            .ok_or_else(|| here("empty file, expected a sweep header line".into()))??;
+        let header: Header = serde_json::from_str(&line)
+            .map_err(|e| here(format!("line {n}: not a sweep header: {e}")))?;
+        if header.kind != "header" {
+            return Err(here(format!("line {n}: not a sweep header")));
+        }
+        let h = &header;
+        if !(h.runs >= 1 && h.shards >= 1 && (1..=h.shards).contains(&h.shard)) {
+            return Err(here(format!(
+                "line {n}: not a sweep header: shard {}/{} of {} runs (need 1 <= K <= N and at least one run)",
+                h.shard, h.shards, h.runs
+            )));
+        }
         Ok(ShardReader {
             path: path.to_path_buf(),
             header,
@@ -120,22 +123,14 @@ impl ShardReader {
 }
 
 impl Iterator for ShardReader {
-    type Item = Result<RunRecord, String>;
+    type Item = crate::Result<RunRecord>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        let here = |m: String| format!("{}: {m}", self.path.display());
-        loop {
-            let (n, line) = self.lines.next()?;
-            let line = match line {
-                Ok(l) => l,
-                Err(e) => return Some(Err(here(format!("line {}: cannot read: {e}", n + 1)))),
-            };
-            if !line.trim().is_empty() {
-                return Some(
-                    serde_json::from_str(&line).map_err(|e| here(format!("line {}: {e}", n + 1))),
-                );
-            }
-        }
+        let path = &self.path;
+        Some(next_line(&mut self.lines, path)?.and_then(|(n, line)| {
+            serde_json::from_str(&line)
+                .map_err(|e| format!("{}: line {n}: {e}", path.display()).into())
+        }))
     }
 }
 
