@@ -115,6 +115,21 @@ pub(crate) fn animate(
     ))
 }
 
+/// A progress bar of `len` steps drawn with `template` (hidden with `--quiet`).
+fn progress_bar(quiet: bool, len: u64, template: &str) -> Result<indicatif::ProgressBar, String> {
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(len)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(template)
+            .map_err(|e| e.to_string())?
+            .progress_chars("=> "),
+    );
+    Ok(bar)
+}
+
 /// `mm excite`: `spec` without its joints, which come by name.
 pub(crate) fn excite(
     robot: &std::path::Path,
@@ -169,18 +184,11 @@ pub(crate) fn simulate(
         .map(|r| r.t_end.unwrap_or(prep.study.sim.t_end))
         .collect();
     let total: f64 = lengths.iter().sum();
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(1000)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} {msg:<22} [{bar:40}] {percent:>3}% {elapsed_precise}",
-        )
-        .map_err(|e| e.to_string())?
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(
+        quiet,
+        1000,
+        "{spinner} {msg:<22} [{bar:40}] {percent:>3}% {elapsed_precise}",
+    )?;
     // Not on a terminal (a log file, CI), the bar does not draw: one line every 5 s instead
     // (MM_PROGRESS_SECONDS sets the interval).
     use std::io::IsTerminal;
@@ -309,18 +317,11 @@ pub(crate) fn sweep(
         prep.projection = None;
     }
     let plan = sweep::plan(path, &prep, &bytes, opts)?;
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(0)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} runs [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
-        )
-        .map_err(|e| e.to_string())?
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(
+        quiet,
+        0,
+        "{spinner} runs [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
+    )?;
     let start = std::time::Instant::now();
     let kind = match &evaluated {
         None => mm_runtime::RobotModel::platform(&mm_tool::compiled::Rtr20).kind,
