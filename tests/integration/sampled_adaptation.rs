@@ -532,15 +532,25 @@ fn the_sampled_v_rises_at_most_by_c_h_squared_per_period() {
     assert!(n > 100, "the step normalized at {n} samples only");
 }
 
+/// The text of `scenarios/tiago_circle.toml`, and a loader of edited copies of it (named
+/// `s.toml`, their paths resolved as the file's).
+fn tiago_circle_text() -> (
+    String,
+    impl Fn(&str) -> mm_tool::Result<mm_tool::scenario::Prepared>,
+) {
+    let path = crate::support::root().join("scenarios/tiago_circle.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let dir = path.parent().unwrap().to_path_buf();
+    let load = move |t: &str| mm_tool::scenario::from_toml(t, "s.toml", &dir, "s");
+    (text, load)
+}
+
 /// The gain rule's keys are checked by name: an unknown rule, a rule setting without the rule,
 /// a bound or a box that is not positive, and missing gains without the rule.
 #[test]
 fn the_gain_rule_keys_are_checked_by_name() {
-    let root = crate::support::root();
-    let path = root.join("scenarios/tiago_circle.toml");
-    let text = std::fs::read_to_string(&path).unwrap();
-    let dir = path.parent().unwrap();
-    let load = |t: &str| mm_tool::scenario::from_toml(t, "s.toml", dir, "s").map(|_| ());
+    let (text, load) = tiago_circle_text();
+    let load = |t: &str| load(t).map(|_| ());
     assert!(load(&text).is_ok());
     let cases = [
         (
@@ -592,17 +602,14 @@ fn the_gain_rule_keys_are_checked_by_name() {
 /// entries and keeps the rule's on the others (it was silently ignored before).
 #[test]
 fn given_wheel_or_arm_gains_replace_the_rules_entries() {
-    let root = crate::support::root();
-    let path = root.join("scenarios/tiago_circle.toml");
-    let text = std::fs::read_to_string(&path).unwrap();
-    let dir = path.parent().unwrap();
+    let (text, load) = tiago_circle_text();
     let k0 = |extra: &str| {
         let t = text.replacen(
             "\ngains = \"model\"",
             &format!("\ngains = \"model\"{extra}"),
             1,
         );
-        let prep = mm_tool::scenario::from_toml(&t, "s.toml", dir, "s").unwrap();
+        let prep = load(&t).unwrap();
         prep.study_for(&Tiago)
             .unwrap()
             .k0
