@@ -2,6 +2,7 @@
 //!
 //! - `mm inspect ROBOT [--json]`: what the generator derived from a description.
 //! - `mm generate ROBOT -o FILE`: the generated model as a standalone Rust file.
+//! - `mm export ROBOT --mjcf -o robot.xml`: the robot as a MuJoCo model.
 //! - `mm simulate SCENARIO.toml`: run controllers on a robot and write logs, figures, summary.
 //! - `mm scenario init ROBOT -o S.toml [--trajectory circle|line|figure_eight]`: a scenario for
 //!   a robot, scaled to it, that `mm simulate` runs as written.
@@ -46,6 +47,13 @@ fn run(cli: Cli) -> Result<String, String> {
             name,
             strategy,
         } => generate(&robot, &output, name, strategy),
+        Command::Export {
+            robot,
+            mjcf,
+            output,
+            held,
+            timestep,
+        } => export(&robot, mjcf, &output, held, timestep),
         Command::Simulate {
             scenario,
             quiet,

@@ -44,6 +44,7 @@ pub mod json_write;
 pub(crate) mod kinematics;
 pub(crate) mod linear;
 pub mod mechanism;
+pub mod mjcf;
 pub mod model;
 pub mod quantity;
 pub(crate) mod recursive;
@@ -213,6 +214,24 @@ pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Mode
         });
     }
     Ok(model)
+}
+
+/// Loads a description with the macro's overrides and writes its mechanism as a MuJoCo model
+/// ([`mjcf`]).
+pub fn mjcf_with_options(
+    path: &Path,
+    options: &GenerateOptions,
+    mjcf_options: &mjcf::MjcfOptions,
+) -> Result<mjcf::Mjcf> {
+    let mut desc = load_description(path)?;
+    if let Some(w) = &options.drive_wheels {
+        desc.options.drive_wheels = Some(w.clone());
+    }
+    if let Some(t) = options.friction {
+        desc.options.actuation.terms = t;
+    }
+    let mech = mechanism::build(&desc)?;
+    mjcf::write(&desc, &mech, mjcf_options)
 }
 
 /// The model's code, as both `robot_model!` and `mm generate` emit it: the model type, its

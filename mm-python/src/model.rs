@@ -65,6 +65,9 @@ pub struct NativeModel {
     compiled: bool,
     set: ParamSet,
     inspect_json: String,
+    /// The description and the options it was loaded with (for `to_mjcf`).
+    path: PathBuf,
+    options: GenerateOptions,
 }
 
 /// Loads a description (URDF or JSON) and derives its model, as `robot_model!` does:
@@ -96,6 +99,7 @@ pub fn load(
             drive_wheels,
             ..Default::default()
         };
+        let kept = options.clone();
         let model = mm_codegen::model_with_options(&path, &options).map_err(value_error)?;
         let inspect_json = serde_json::to_string(&report::inspect(&model)).map_err(value_error)?;
         let bytes = std::fs::read(&path)
@@ -111,6 +115,8 @@ pub fn load(
             compiled,
             set,
             inspect_json,
+            path,
+            options: kept,
         })
     })
 }
@@ -242,6 +248,31 @@ impl NativeModel {
     /// What `mm inspect --json` prints, as JSON text.
     fn inspect_json(&self) -> String {
         self.inspect_json.clone()
+    }
+
+    /// The robot as a MuJoCo model (MJCF text) and the export's warnings: the platform on a
+    /// free joint, or held by the model's x, y, theta (`held`).
+    #[pyo3(signature = (held=false, timestep=1e-3))]
+    fn to_mjcf(
+        &self,
+        py: Python<'_>,
+        held: bool,
+        timestep: f64,
+    ) -> PyResult<(String, Vec<String>)> {
+        use mm_codegen::mjcf::{BaseJoint, MjcfOptions};
+        let opts = MjcfOptions {
+            base: if held {
+                BaseJoint::Held
+            } else {
+                BaseJoint::Free
+            },
+            timestep,
+        };
+        py.detach(|| {
+            mm_codegen::mjcf_with_options(&self.path, &self.options, &opts)
+                .map(|m| (m.xml, m.warnings))
+                .map_err(value_error)
+        })
     }
 
     /// Gbar, Q*, C*, D*, F*, B*, C_k and Y_k (with e_z = z - zd, Y_k in `params`) at each state.

@@ -89,6 +89,25 @@ pub(crate) enum Command {
         #[arg(long, value_enum, default_value = "auto")]
         strategy: StrategyArg,
     },
+    /// Write the robot as a model for another tool: `--mjcf`, a MuJoCo model (the platform a
+    /// free body on wheels in contact with a ground plane; see docs/guide/mujoco.md).
+    Export {
+        /// Robot description (.urdf or .json).
+        robot: PathBuf,
+        /// Write MJCF (MuJoCo's XML format); the only format so far.
+        #[arg(long)]
+        mjcf: bool,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Join the platform to the world by the model's x, y, theta (two slides and a hinge)
+        /// instead of a free joint, to compare MuJoCo's mass matrix with the model's.
+        #[arg(long)]
+        held: bool,
+        /// MuJoCo's time step, s.
+        #[arg(long, default_value_t = 1e-3)]
+        timestep: f64,
+    },
     /// Run a simulation scenario (robot, trajectory, controllers, gains, initial state) and
     /// write CSV logs, PNG figures and summary.json.
     Simulate {

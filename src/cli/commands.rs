@@ -25,6 +25,36 @@ pub(crate) fn generate(
     Ok(format!("wrote {}", output.display()))
 }
 
+/// `mm export`.
+pub(crate) fn export(
+    robot: &std::path::Path,
+    mjcf: bool,
+    output: &std::path::Path,
+    held: bool,
+    timestep: f64,
+) -> Result<String, String> {
+    use mm_codegen::mjcf::{BaseJoint, MjcfOptions};
+    if !mjcf {
+        return Err("mm export: name the format to write (--mjcf: a MuJoCo model)".into());
+    }
+    let opts = MjcfOptions {
+        base: if held {
+            BaseJoint::Held
+        } else {
+            BaseJoint::Free
+        },
+        timestep,
+    };
+    let m = mm_codegen::mjcf_with_options(robot, &Default::default(), &opts)
+        .map_err(|e| e.to_string())?;
+    for w in &m.warnings {
+        eprintln!("warning: {w}");
+    }
+    std::fs::write(output, m.xml)
+        .map_err(|e| format!("{}: cannot write file: {e}", output.display()))?;
+    Ok(format!("wrote {}", output.display()))
+}
+
 /// `mm eval`.
 pub(crate) fn eval(
     robot: &std::path::Path,

@@ -11,6 +11,7 @@ mod controller;
 mod emitted_model;
 mod errors;
 mod eval_cli;
+mod export_mjcf;
 mod friction;
 mod fuzz_regressions;
 mod golden_model;

@@ -22,6 +22,7 @@ Every error (a bad description, a wrong shape, a non-finite value, a bad scenari
 from __future__ import annotations
 
 import json
+import warnings
 import os
 import shutil
 import tempfile
@@ -165,6 +166,17 @@ class Model:
         """What ``mm inspect --json`` prints: coordinates, wheels, locked joints, bodies,
         parameters, base parameters, the Property 2 check, operation counts and timings."""
         return json.loads(self._m.inspect_json())
+
+    def to_mjcf(self, held: bool = False, timestep: float = 1e-3) -> str:
+        """The robot as a MuJoCo model (MJCF text), what ``mm export ROBOT --mjcf`` writes: the
+        model's bodies and inertias, the platform on a free joint named ``root`` (or, with
+        ``held``, on slides ``x``, ``y`` and a hinge ``theta``: the model's own coordinates),
+        wheels in contact with a ground plane, a motor per actuated joint. The export's
+        warnings (what it approximated) are issued as ``UserWarning``."""
+        xml, notes = self._m.to_mjcf(held, timestep)
+        for n in notes:
+            warnings.warn(n, stacklevel=2)
+        return xml
 
     def eval(
         self,

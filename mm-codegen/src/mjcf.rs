@@ -1,0 +1,689 @@
+//! The mechanism written as a MuJoCo model (MJCF): the same bodies, masses, mass centres and
+//! inertia tensors as the generated model (after merging fixed joints and locking), every joint
+//! named as in the description, for trying a controller against a physics engine that knows
+//! nothing of rolling constraints. `mm export ROBOT --mjcf -o robot.xml` and Python's
+//! `Model.to_mjcf()` write it.
+//!
+//! What the file holds:
+//!
+//! - **The platform** is a body whose frame is the description's root frame, on a free joint
+//!   named `root` (MuJoCo's `qpos` holds its position and quaternion), placed so that the drive
+//!   wheels touch the ground plane z = 0. [`BaseJoint::Held`] replaces the free joint by the
+//!   model's own coordinates: slides `x`, `y` and a hinge `theta`, so that MuJoCo's `qpos` starts
+//!   with the model's (x, y, theta) and its mass matrix can be compared with the model's.
+//!   A fixed base is welded to the world.
+//! - **Drive wheels** are hinges carrying a collision cylinder of the model's wheel radius,
+//!   centred where the model puts the wheel's centre, with sliding friction 1.
+//! - **Wheels with rollers** (omni, Swedish, mecanum): the hub is a hinge; around it sit
+//!   [`ROLLERS`] passive rollers, each a hinge about the roller axis of its place on the rim
+//!   (the model's axis d = cos(gamma) n + sin(gamma) a, turned about the wheel axis), carrying a
+//!   collision sphere of radius [`ROLLER_RADIUS`] r whose outside reaches the wheel radius. A
+//!   sphere turning about d leaves the contact free across d and holds it along d, which is the
+//!   model's rolling condition; the spheres' envelope is round to 1.4 % of r. The rollers carry
+//!   1 % of the wheel's mass, taken out of the hub, so that the hub and its rollers at rest have
+//!   the wheel's mass properties exactly. (MuJoCo's sliding friction is isotropic, which is why
+//!   the rollers are bodies and not an anisotropic friction.)
+//! - **Passive casters** are merged into the platform, as in the model (which has no caster
+//!   dynamics). Each caster wheel gets a frictionless collision sphere (`condim = 1`) reaching
+//!   the ground under it, so that it carries weight and never resists the platform's motion. A
+//!   caster wheel is a leaf link merged into the platform below a joint locked as a caster or
+//!   named `caster*`; its sphere is centred on its collision cylinder, or on its origin.
+//! - **The manipulator**'s joints are hinges and slides with the description's position limits;
+//!   every actuated joint (the model's u) has a motor of gear 1 whose control range is the
+//!   description's effort limit where it gives one. The friction terms the model enables map to
+//!   MuJoCo's `damping` (viscous), `frictionloss` (Coulomb) and `armature`; the constant offset has
+//!   no MuJoCo counterpart and is left out with a warning.
+//! - Gravity is 9.81 m/s^2 along -z, as in the model. Only wheels, rollers and casters collide,
+//!   and only with the ground; every body has a visual box at its mass centre.
+//!
+//! MuJoCo's settings are written into the file: the time step given, the `implicitfast`
+//! integrator, elliptic friction cones with `impratio = 10` (which makes rolling contacts slip
+//! less).
+
+use crate::actuation::Term;
+use crate::description::{Description, JointKind};
+use crate::dynamics::{origin_inertia, GRAVITY};
+use crate::error::{Element, Error, Result};
+use crate::mechanism::{axis_angle, Body, Frame, LockReason, Mechanism, Motion};
+use crate::PlatformKind;
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use std::collections::HashMap;
+use std::fmt::Write;
+
+/// Rollers around each wheel with rollers.
+pub const ROLLERS: usize = 16;
+
+/// A roller sphere's radius, as a fraction of the wheel radius.
+pub const ROLLER_RADIUS: f64 = 0.3;
+
+/// The rollers' share of their wheel's mass.
+const ROLLER_MASS_SHARE: f64 = 0.01;
+
+/// How the platform is joined to the world.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BaseJoint {
+    /// A free joint `root` (position and quaternion): the platform rolls on its wheels.
+    #[default]
+    Free,
+    /// The model's coordinates: slides `x`, `y` and a hinge `theta` (for comparing MuJoCo's
+    /// mass matrix and bias forces with the model's).
+    Held,
+}
+
+/// Options of [`write`].
+#[derive(Clone, Copy, Debug)]
+pub struct MjcfOptions {
+    /// The platform's joint to the world.
+    pub base: BaseJoint,
+    /// MuJoCo's time step, s.
+    pub timestep: f64,
+}
+
+impl Default for MjcfOptions {
+    fn default() -> Self {
+        MjcfOptions {
+            base: BaseJoint::Free,
+            timestep: 1e-3,
+        }
+    }
+}
+
+/// A written MJCF model.
+#[derive(Clone, Debug)]
+pub struct Mjcf {
+    /// The XML text.
+    pub xml: String,
+    /// What the export approximated or left out.
+    pub warnings: Vec<String>,
+}
+
+/// A number as MJCF text: the shortest decimal that reads back as the same `f64`.
+fn num(x: f64) -> String {
+    let x = if x == 0.0 { 0.0 } else { x };
+    if x == 0.0 || (1e-4..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+fn vec3(v: &Vector3<f64>) -> String {
+    format!("{} {} {}", num(v.x), num(v.y), num(v.z))
+}
+
+/// A rotation as MJCF's `quat` (w x y z).
+fn quat(r: &Matrix3<f64>) -> String {
+    let q = UnitQuaternion::from_matrix(r);
+    let q = q.quaternion();
+    format!("{} {} {} {}", num(q.w), num(q.i), num(q.j), num(q.k))
+}
+
+/// XML attribute text.
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Mass properties: mass, mass centre, inertia about the mass centre (all in one frame).
+#[derive(Clone, Copy, Debug)]
+struct Mass {
+    m: f64,
+    c: Vector3<f64>,
+    ic: Matrix3<f64>,
+}
+
+impl Mass {
+    /// From the standard parameters (inertia about the frame origin).
+    fn of(p: &[f64]) -> Mass {
+        let m = p[0];
+        let c = if m > 0.0 {
+            Vector3::new(p[1], p[2], p[3]) / m
+        } else {
+            Vector3::zeros()
+        };
+        let ic = origin_inertia(p) - steiner(m, &c);
+        Mass { m, c, ic }
+    }
+
+    /// Inertia about the frame origin.
+    fn origin(&self) -> Matrix3<f64> {
+        self.ic + steiner(self.m, &self.c)
+    }
+
+    /// `self` less a solid sphere of mass `m` and radius `r` centred at `c`.
+    fn less_sphere(&self, m: f64, r: f64, c: &Vector3<f64>) -> Mass {
+        let mt = self.m - m;
+        let io = self.origin() - Matrix3::identity() * (0.4 * m * r * r) - steiner(m, c);
+        let ct = (self.c * self.m - c * m) / mt;
+        Mass {
+            m: mt,
+            c: ct,
+            ic: io - steiner(mt, &ct),
+        }
+    }
+
+    fn inertial(&self) -> String {
+        let i = &self.ic;
+        format!(
+            "<inertial pos=\"{}\" mass=\"{}\" fullinertia=\"{} {} {} {} {} {}\"/>",
+            vec3(&self.c),
+            num(self.m),
+            num(i[(0, 0)]),
+            num(i[(1, 1)]),
+            num(i[(2, 2)]),
+            num(i[(0, 1)]),
+            num(i[(0, 2)]),
+            num(i[(1, 2)])
+        )
+    }
+}
+
+/// The parallel-axis term m (|c|^2 I - c c^T).
+fn steiner(m: f64, c: &Vector3<f64>) -> Matrix3<f64> {
+    (Matrix3::identity() * c.dot(c) - c * c.transpose()) * m
+}
+
+/// The frame of every link of the description in the root frame, at zero joint values
+/// (locked joints at their values).
+fn link_frames(desc: &Description, mech: &Mechanism) -> HashMap<String, Frame> {
+    let locked: HashMap<&str, f64> = mech
+        .locked
+        .iter()
+        .map(|l| (l.joint.as_str(), l.value))
+        .collect();
+    let mut frames = HashMap::from([(mech.root_link.clone(), Frame::identity())]);
+    // Parents come before children in no particular order: sweep until nothing changes.
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for j in &desc.joints {
+            if frames.contains_key(&j.child) {
+                continue;
+            }
+            let Some(parent) = frames.get(&j.parent).copied() else {
+                continue;
+            };
+            let v = locked.get(j.name.as_str()).copied().unwrap_or(0.0);
+            let axis = Vector3::from(j.axis);
+            let motion = match j.kind {
+                JointKind::Prismatic => Frame {
+                    rot: Matrix3::identity(),
+                    pos: axis * v,
+                },
+                JointKind::Fixed => Frame::identity(),
+                _ => Frame {
+                    rot: axis_angle(&axis.normalize(), v),
+                    pos: Vector3::zeros(),
+                },
+            };
+            let f = parent.then(&Frame::from_pose(&j.origin)).then(&motion);
+            frames.insert(j.child.clone(), f);
+            changed = true;
+        }
+    }
+    frames
+}
+
+/// The caster wheels merged into the platform: leaf links below a joint locked as a caster or
+/// named `caster*`, with their frames in the root frame.
+fn caster_wheels(desc: &Description, mech: &Mechanism) -> Vec<(String, Frame, Option<f64>)> {
+    let frames = link_frames(desc, mech);
+    let platform = &mech.bodies[0];
+    let caster_joints: Vec<&str> = mech
+        .locked
+        .iter()
+        .filter(|l| l.reason == LockReason::Caster)
+        .map(|l| l.joint.as_str())
+        .collect();
+    let parent_joint: HashMap<&str, &crate::description::Joint> =
+        desc.joints.iter().map(|j| (j.child.as_str(), j)).collect();
+    let has_child = |l: &str| desc.joints.iter().any(|j| j.parent == l);
+    let below_caster = |link: &str| {
+        let mut l = link;
+        while let Some(j) = parent_joint.get(l) {
+            if caster_joints.contains(&j.name.as_str()) || j.name.starts_with("caster") {
+                return true;
+            }
+            l = j.parent.as_str();
+        }
+        false
+    };
+    platform
+        .links
+        .iter()
+        .filter(|l| !has_child(l) && below_caster(l))
+        .filter_map(|l| {
+            let link = desc.links.iter().find(|k| &k.name == l)?;
+            let f = *frames.get(l)?;
+            let cyl = link.cylinders.first();
+            let frame = match cyl {
+                Some(c) => f.then(&Frame::from_pose(&c.origin)),
+                None => f,
+            };
+            Some((l.clone(), frame, cyl.map(|c| c.radius)))
+        })
+        .collect()
+}
+
+/// The mechanism as MJCF, with what it approximated or left out.
+pub fn write(desc: &Description, mech: &Mechanism, opts: &MjcfOptions) -> Result<Mjcf> {
+    let path = mech.source.as_path();
+    if !(opts.timestep.is_finite() && opts.timestep > 0.0) {
+        return Err(Error::invalid(
+            path,
+            Element::Field("timestep".into()),
+            format!("{}: must be finite and > 0 (seconds)", opts.timestep),
+        ));
+    }
+    for b in &mech.bodies {
+        let eig = Mass::of(&b.params).ic.symmetric_eigenvalues();
+        if b.params[0] <= 0.0 || eig.min() <= 0.0 {
+            return Err(Error::invalid(
+                path,
+                Element::Body {
+                    name: b.name.clone(),
+                    links: b.links.clone(),
+                },
+                format!(
+                    "MuJoCo needs a positive mass and positive-definite inertia for every body, and this one has mass {} and principal inertias {:.3e}, {:.3e}, {:.3e}",
+                    b.params[0], eig[0], eig[1], eig[2]
+                ),
+            ));
+        }
+    }
+    let plat = &mech.platform;
+    let mut warnings = Vec::new();
+    // The ground under the drive wheels, in the root frame.
+    let ground = plat
+        .centres
+        .iter()
+        .map(|c| c.z - plat.radius)
+        .fold(f64::INFINITY, f64::min);
+    let ground = if ground.is_finite() { ground } else { 0.0 };
+    let mut w = Writer {
+        mech,
+        desc,
+        out: String::new(),
+        warnings: &mut warnings,
+        children: children(&mech.bodies),
+    };
+    w.header(opts);
+    w.platform(opts, ground)?;
+    w.line(1, "</worldbody>");
+    w.actuators();
+    w.line(0, "</mujoco>");
+    let xml = w.out;
+    Ok(Mjcf { xml, warnings })
+}
+
+fn children(bodies: &[Body]) -> Vec<Vec<usize>> {
+    let mut c = vec![vec![]; bodies.len()];
+    for (i, b) in bodies.iter().enumerate() {
+        if let Some(p) = b.parent {
+            c[p].push(i);
+        }
+    }
+    c
+}
+
+struct Writer<'a> {
+    mech: &'a Mechanism,
+    desc: &'a Description,
+    out: String,
+    warnings: &'a mut Vec<String>,
+    children: Vec<Vec<usize>>,
+}
+
+impl Writer<'_> {
+    fn line(&mut self, depth: usize, text: &str) {
+        let _ = writeln!(self.out, "{}{text}", "  ".repeat(depth));
+    }
+
+    fn header(&mut self, opts: &MjcfOptions) {
+        let name = esc(&self.mech.name);
+        self.line(0, &format!("<mujoco model=\"{name}\">"));
+        self.line(
+            1,
+            "<!-- Written by `mm export --mjcf` from the project's validated mechanism: the bodies, masses, mass centres and inertias of the generated model. -->",
+        );
+        self.line(1, "<compiler angle=\"radian\" autolimits=\"true\"/>");
+        self.line(
+            1,
+            &format!(
+                "<option timestep=\"{}\" gravity=\"0 0 {}\" integrator=\"implicitfast\" cone=\"elliptic\" impratio=\"10\"/>",
+                num(opts.timestep),
+                num(-GRAVITY)
+            ),
+        );
+        self.line(1, "<default>");
+        self.line(
+            2,
+            "<geom contype=\"0\" conaffinity=\"0\" group=\"1\" rgba=\"0.6 0.6 0.7 1\"/>",
+        );
+        self.line(2, "<default class=\"contact\">");
+        self.line(
+            3,
+            "<geom contype=\"1\" conaffinity=\"0\" group=\"3\" condim=\"3\" friction=\"1 0.005 0.0001\" rgba=\"0.2 0.2 0.2 1\"/>",
+        );
+        self.line(2, "</default>");
+        self.line(2, "<default class=\"caster\">");
+        self.line(
+            3,
+            "<geom contype=\"1\" conaffinity=\"0\" group=\"3\" condim=\"1\" rgba=\"0.3 0.3 0.3 1\"/>",
+        );
+        self.line(2, "</default>");
+        self.line(1, "</default>");
+        self.line(1, "<worldbody>");
+        self.line(
+            2,
+            "<geom name=\"ground\" type=\"plane\" size=\"0 0 1\" contype=\"0\" conaffinity=\"1\" condim=\"3\" friction=\"1 0.005 0.0001\" group=\"0\" rgba=\"0.8 0.8 0.8 1\"/>",
+        );
+        self.line(
+            2,
+            "<light name=\"sun\" pos=\"0 0 10\" dir=\"0 0 -1\" directional=\"true\"/>",
+        );
+    }
+
+    /// The platform body, with everything below it.
+    fn platform(&mut self, opts: &MjcfOptions, ground: f64) -> Result<()> {
+        let fixed = self.mech.platform.kind == PlatformKind::Fixed;
+        let name = esc(&self.mech.bodies[0].name);
+        let pos = Vector3::new(0.0, 0.0, -ground);
+        self.line(2, &format!("<body name=\"{name}\" pos=\"{}\">", vec3(&pos)));
+        if !fixed {
+            match opts.base {
+                BaseJoint::Free => self.line(3, "<freejoint name=\"root\"/>"),
+                BaseJoint::Held => {
+                    self.line(3, "<joint name=\"x\" type=\"slide\" axis=\"1 0 0\"/>");
+                    self.line(3, "<joint name=\"y\" type=\"slide\" axis=\"0 1 0\"/>");
+                    self.line(3, "<joint name=\"theta\" type=\"hinge\" axis=\"0 0 1\"/>");
+                }
+            }
+        }
+        let mass = Mass::of(&self.mech.bodies[0].params);
+        self.mass_and_visual(3, &mass);
+        self.casters(ground);
+        for c in self.children[0].clone() {
+            self.body(c, 3)?;
+        }
+        self.line(2, "</body>");
+        Ok(())
+    }
+
+    fn mass_and_visual(&mut self, depth: usize, mass: &Mass) {
+        self.line(depth, &mass.inertial());
+        // A cube of the body's mass at 1000 kg/m^3, between 1 cm and 10 cm across (half sizes).
+        let half = ((mass.m / 1000.0).cbrt() / 2.0).clamp(0.005, 0.05);
+        self.line(
+            depth,
+            &format!(
+                "<geom type=\"box\" size=\"{h} {h} {h}\" pos=\"{}\" mass=\"0\"/>",
+                vec3(&mass.c),
+                h = num(half)
+            ),
+        );
+    }
+
+    fn casters(&mut self, ground: f64) {
+        if self.mech.platform.kind == PlatformKind::Fixed {
+            return;
+        }
+        let casters = caster_wheels(self.desc, self.mech);
+        if casters.is_empty() && self.mech.platform.kind == PlatformKind::Differential {
+            self.warnings.push(format!(
+                "the platform has no caster wheel (a leaf link below a caster joint): '{}' rests on its two drive wheels alone and can tip in MuJoCo",
+                self.mech.name
+            ));
+        }
+        for (link, f, radius) in casters {
+            let height = f.pos.z - ground;
+            let r = radius.unwrap_or(height);
+            if r.is_nan() || r <= 0.0 || (height - r).abs() > 1e-3 {
+                self.warnings.push(format!(
+                    "caster link '{link}': its centre is {height:.4} m above the ground and its radius {r:.4} m, so it is left without a contact sphere"
+                ));
+                continue;
+            }
+            self.line(
+                3,
+                &format!(
+                    "<geom name=\"{}\" class=\"caster\" type=\"sphere\" size=\"{}\" pos=\"{}\" mass=\"0\"/>",
+                    esc(&link),
+                    num(r),
+                    vec3(&f.pos)
+                ),
+            );
+        }
+    }
+
+    /// Body `i` (a wheel or an arm body) with its joint, and its children.
+    fn body(&mut self, i: usize, depth: usize) -> Result<()> {
+        let b = &self.mech.bodies[i];
+        let Some(j) = b.joint.clone() else {
+            return Ok(());
+        };
+        let name = esc(&b.name);
+        self.line(
+            depth,
+            &format!(
+                "<body name=\"{name}\" pos=\"{}\" quat=\"{}\">",
+                vec3(&j.origin.pos),
+                quat(&j.origin.rot)
+            ),
+        );
+        let (kind, unit) = match j.motion {
+            Motion::Revolute => ("hinge", "rad"),
+            Motion::Prismatic => ("slide", "m"),
+        };
+        let mut attrs = format!(
+            "name=\"{}\" type=\"{kind}\" axis=\"{}\"",
+            esc(&j.name),
+            vec3(&j.axis)
+        );
+        if let Some([lo, hi]) = j.limits {
+            let _ = write!(attrs, " range=\"{} {}\"", num(lo), num(hi));
+        }
+        let terms = self.mech.actuation.terms;
+        for (term, attr) in [
+            (Term::Viscous, "damping"),
+            (Term::Coulomb, "frictionloss"),
+            (Term::Armature, "armature"),
+        ] {
+            let v = j.actuation.value(term);
+            if terms.contains(term) && v != 0.0 {
+                let _ = write!(attrs, " {attr}=\"{}\"", num(v));
+            }
+        }
+        if terms.contains(Term::Offset) && j.actuation.offset != 0.0 {
+            self.warnings.push(format!(
+                "joint '{}': the constant offset f_o = {} {unit} has no MuJoCo counterpart and is left out",
+                j.name, j.actuation.offset
+            ));
+        }
+        self.line(depth + 1, &format!("<joint {attrs}/>"));
+        let mass = Mass::of(&b.params);
+        let wheel = self.mech.platform.wheels.iter().position(|w| *w == j.name);
+        match wheel {
+            Some(k) if self.mech.platform.kind == PlatformKind::Omnidirectional => {
+                self.rollers(depth + 1, k, &mass)
+            }
+            Some(k) => {
+                self.mass_and_visual(depth + 1, &mass);
+                self.wheel_cylinder(depth + 1, k);
+            }
+            None => self.mass_and_visual(depth + 1, &mass),
+        }
+        for c in self.children[i].clone() {
+            self.body(c, depth + 1)?;
+        }
+        self.line(depth, "</body>");
+        Ok(())
+    }
+
+    /// Wheel `k`'s centre and axis in its body frame, and its frame in the root frame.
+    fn wheel_in_body(&self, k: usize) -> (Vector3<f64>, Vector3<f64>, Matrix3<f64>) {
+        let plat = &self.mech.platform;
+        let b = self
+            .mech
+            .bodies
+            .iter()
+            .find(|b| b.joint.as_ref().is_some_and(|j| j.name == plat.wheels[k]))
+            .expect("every wheel carries a body");
+        let j = b.joint.as_ref().expect("a wheel body has its joint");
+        // Wheels hang on the platform body, whose frame is the root frame.
+        let rot = j.origin.rot;
+        let centre = rot.transpose() * (plat.centres[k] - j.origin.pos);
+        (centre, j.axis, rot)
+    }
+
+    fn wheel_cylinder(&mut self, depth: usize, k: usize) {
+        let (centre, axis, _) = self.wheel_in_body(k);
+        let r = self.mech.platform.radius;
+        let half = self.wheel_half_width(k);
+        self.line(
+            depth,
+            &format!(
+                "<geom name=\"{}\" class=\"contact\" type=\"cylinder\" size=\"{} {}\" pos=\"{}\" zaxis=\"{}\" mass=\"0\"/>",
+                esc(&format!("{}_tyre", self.mech.platform.wheels[k])),
+                num(r),
+                num(half),
+                vec3(&centre),
+                vec3(&axis)
+            ),
+        );
+    }
+
+    /// Half the width of wheel `k`: its collision cylinder's, else a fifth of the radius.
+    fn wheel_half_width(&self, k: usize) -> f64 {
+        let joint = &self.mech.platform.wheels[k];
+        self.desc
+            .joints
+            .iter()
+            .find(|j| &j.name == joint)
+            .and_then(|j| self.desc.links.iter().find(|l| l.name == j.child))
+            .and_then(|l| l.cylinders.first())
+            .map(|c| c.length / 2.0)
+            .filter(|h| *h > 0.0)
+            .unwrap_or(self.mech.platform.radius / 5.0)
+    }
+
+    /// A wheel with rollers: the hub's mass properties less the rollers', then the rollers.
+    fn rollers(&mut self, depth: usize, k: usize, wheel: &Mass) {
+        let plat = &self.mech.platform;
+        let (centre, axis, rot) = self.wheel_in_body(k);
+        let (r, gamma) = (plat.radius, plat.roller_angles[k]);
+        let rs = ROLLER_RADIUS * r;
+        let mr = ROLLER_MASS_SHARE * wheel.m / ROLLERS as f64;
+        // The bottom roller's place and axis in the body frame: down, and d = cos g n + sin g a
+        // with n = a x e_z (both from the root frame).
+        let down = rot.transpose() * -Vector3::z();
+        let n = rot.transpose() * (rot * axis).cross(&Vector3::z()).normalize();
+        let d = n * gamma.cos() + axis * gamma.sin();
+        let places: Vec<(Vector3<f64>, Vector3<f64>)> = (0..ROLLERS)
+            .map(|i| {
+                let turn = axis_angle(
+                    &axis,
+                    2.0 * std::f64::consts::PI * i as f64 / ROLLERS as f64,
+                );
+                (centre + turn * down * (r - rs), turn * d)
+            })
+            .collect();
+        let hub = places
+            .iter()
+            .fold(*wheel, |m, (c, _)| m.less_sphere(mr, rs, c));
+        self.mass_and_visual(depth, &hub);
+        let wname = plat.wheels[k].clone();
+        for (i, (c, d)) in places.iter().enumerate() {
+            let name = esc(&format!("{wname}_roller_{i}"));
+            self.line(
+                depth,
+                &format!("<body name=\"{name}\" pos=\"{}\">", vec3(c)),
+            );
+            self.line(
+                depth + 1,
+                &format!(
+                    "<joint name=\"{name}\" type=\"hinge\" axis=\"{}\"/>",
+                    vec3(d)
+                ),
+            );
+            let inertia = 0.4 * mr * rs * rs;
+            self.line(
+                depth + 1,
+                &format!(
+                    "<inertial pos=\"0 0 0\" mass=\"{}\" diaginertia=\"{i} {i} {i}\"/>",
+                    num(mr),
+                    i = num(inertia)
+                ),
+            );
+            self.line(
+                depth + 1,
+                &format!(
+                    "<geom class=\"contact\" type=\"sphere\" size=\"{}\" mass=\"0\"/>",
+                    num(rs)
+                ),
+            );
+            self.line(depth, "</body>");
+        }
+    }
+
+    fn actuators(&mut self) {
+        self.line(1, "<actuator>");
+        let u_names = self.mech.u_names();
+        let efforts = self.mech.effort_limits();
+        for (name, effort) in u_names.iter().zip(efforts) {
+            let range = if effort.is_finite() && effort > 0.0 {
+                format!(" ctrlrange=\"{} {}\"", num(-effort), num(effort))
+            } else {
+                String::new()
+            };
+            let n = esc(name);
+            self.line(
+                2,
+                &format!("<motor name=\"{n}\" joint=\"{n}\" gear=\"1\"{range}/>"),
+            );
+        }
+        self.line(1, "</actuator>");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_back_as_the_same_bits() {
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            0.1,
+            1e-9,
+            4.0e-6,
+            123456789.0,
+            -2.5e-17,
+            0.0985,
+        ] {
+            let back: f64 = num(x).parse().unwrap();
+            assert_eq!(
+                back.to_bits(),
+                if x == 0.0 { 0 } else { x.to_bits() },
+                "{x}"
+            );
+        }
+    }
+
+    #[test]
+    fn removing_a_sphere_then_adding_it_back_gives_the_body() {
+        let p = [2.0, 0.2, -0.1, 0.4, 0.5, 0.01, 0.6, -0.02, 0.03, 0.7];
+        let m = Mass::of(&p);
+        let c = Vector3::new(0.1, 0.2, -0.3);
+        let less = m.less_sphere(0.05, 0.02, &c);
+        let io =
+            less.origin() + Matrix3::identity() * (0.4 * 0.05 * 0.02 * 0.02) + steiner(0.05, &c);
+        assert!((less.m + 0.05 - 2.0).abs() < 1e-15);
+        assert!((io - m.origin()).norm() < 1e-15);
+        assert!(((less.c * less.m + c * 0.05) - m.c * 2.0).norm() < 1e-15);
+    }
+}
