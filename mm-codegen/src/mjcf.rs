@@ -24,7 +24,8 @@
 //!   the wheel's mass properties exactly. (MuJoCo's sliding friction is isotropic, which is why
 //!   the rollers are bodies and not an anisotropic friction.)
 //! - **Passive casters** are merged into the platform, as in the model (which has no caster
-//!   dynamics). Each caster wheel gets a frictionless collision sphere (`condim = 1`) reaching
+//!   dynamics). Each caster wheel gets a frictionless collision sphere (`condim = 1`, with a
+//!   priority over the ground's `condim = 3`) reaching
 //!   the ground under it, so that it carries weight and never resists the platform's motion. A
 //!   caster wheel is a leaf link merged into the platform below a joint locked as a caster or
 //!   named `caster*`; its sphere is centred on its collision cylinder, or on its origin.
@@ -371,7 +372,8 @@ impl Writer<'_> {
         self.line(2, "<default class=\"caster\">");
         self.line(
             3,
-            "<geom contype=\"1\" conaffinity=\"0\" group=\"3\" condim=\"1\" rgba=\"0.3 0.3 0.3 1\"/>",
+            // (priority: the caster's condim holds against the ground's, which is 3.)
+            "<geom contype=\"1\" conaffinity=\"0\" group=\"3\" condim=\"1\" priority=\"1\" rgba=\"0.3 0.3 0.3 1\"/>",
         );
         self.line(2, "</default>");
         self.line(1, "</default>");

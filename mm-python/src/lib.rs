@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 
 mod batch;
+mod controller;
 mod model;
 mod simulate;
 
@@ -18,7 +19,13 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::NativeModel>()?;
+    m.add_class::<controller::NativeController>()?;
+    m.add(
+        "ControllerFault",
+        m.py().get_type::<controller::ControllerFault>(),
+    )?;
     m.add_function(wrap_pyfunction!(model::load, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::write_outputs, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate_file, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate_toml, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -53,7 +53,8 @@ impl Params<'_> {
 
 /// What evaluates a model: the code `robot_model!` emitted, compiled into the package, or the
 /// generator's tapes of the same expressions.
-enum Backend {
+/// The model's code: compiled in (rtr_2_0) or evaluated from the generator's tapes.
+pub(crate) enum Backend {
     Compiled(Rtr20),
     Evaluated(Box<Evaluator>),
 }
@@ -61,7 +62,7 @@ enum Backend {
 /// A robot's reduced model, loaded from a description (the Python `Model` wraps it).
 #[pyclass(frozen, module = "mobile_manipulators._native")]
 pub struct NativeModel {
-    backend: Backend,
+    backend: std::sync::Arc<Backend>,
     compiled: bool,
     set: ParamSet,
     inspect_json: String,
@@ -111,7 +112,7 @@ pub fn load(
             Backend::Evaluated(Box::new(model.evaluator()))
         };
         Ok(NativeModel {
-            backend,
+            backend: std::sync::Arc::new(backend),
             compiled,
             set,
             inspect_json,
@@ -121,12 +122,29 @@ pub fn load(
     })
 }
 
-impl NativeModel {
-    fn robot(&self) -> &(dyn RobotModel + Sync) {
-        match &self.backend {
+impl Backend {
+    /// The model, whichever its code.
+    pub(crate) fn robot(&self) -> &(dyn RobotModel + Sync) {
+        match self {
             Backend::Compiled(m) => m,
             Backend::Evaluated(m) => &**m,
         }
+    }
+}
+
+impl NativeModel {
+    fn robot(&self) -> &(dyn RobotModel + Sync) {
+        self.backend.robot()
+    }
+
+    /// The description's path.
+    pub(crate) fn path(&self) -> &std::path::Path {
+        &self.path
+    }
+
+    /// The model's code, shared (a controller keeps it).
+    pub(crate) fn backend(&self) -> std::sync::Arc<Backend> {
+        self.backend.clone()
     }
 
     fn set_or_default(&self, params: Option<&str>) -> PyResult<ParamSet> {
@@ -245,6 +263,11 @@ impl NativeModel {
         self.robot().platform().track
     }
 
+    /// The description's path, as loaded.
+    fn source(&self) -> PathBuf {
+        self.path.clone()
+    }
+
     /// What `mm inspect --json` prints, as JSON text.
     fn inspect_json(&self) -> String {
         self.inspect_json.clone()
@@ -313,7 +336,7 @@ impl NativeModel {
                 (q.name(), shape)
             })
             .collect();
-        let backend = &self.backend;
+        let backend = &*self.backend;
         evaluate(py, states, &outputs, |i, out| {
             let (qi, zi, zdi, zddi) = (q.row(i), z.row(i), zd.row(i), zdd.row(i));
             let e_z: Vec<f64> = zi.iter().zip(zdi).map(|(a, b)| a - b).collect();

@@ -554,20 +554,45 @@ fn log_sample<M: RobotModel>(
     z: &[f64],
     u_cmd: &[f64],
 ) -> Result<Sample, SimError> {
-    let model = plant.model;
+    let truth = TrueParams {
+        standard: &plant.a_true,
+        in_set: &plant.a_true_set,
+    };
+    sample_of(plant.model, truth, ctl, t, q, z, u_cmd)
+}
+
+/// The parameters of a plant, against which a log measures V and the powers.
+#[derive(Clone, Copy, Debug)]
+pub struct TrueParams<'a> {
+    /// The standard parameters.
+    pub standard: &'a [f64],
+    /// The same in the controller's parameter set (a_tilde = a_hat - this).
+    pub in_set: &'a [f64],
+}
+
+/// The sample a log records for a controller's last evaluation (command `u_cmd`) at the
+/// measured state (q, z), on a plant of parameters `truth`: what `mm simulate` logs, for a loop
+/// that runs elsewhere (a physics engine, a robot). Non-finite values are a fault.
+pub fn sample_of<M: RobotModel>(
+    model: &M,
+    truth: TrueParams<'_>,
+    ctl: &dyn Controller,
+    t: f64,
+    q: &[f64],
+    z: &[f64],
+    u_cmd: &[f64],
+) -> Result<Sample, SimError> {
+    let (a_true, a_true_set) = (truth.standard, truth.in_set);
     let nz = z.len();
     let nu = model.dims().nu;
     let r = ctl.report();
     let mut q_star = vec![0.0; nz * nz];
-    model.q_star(q, &plant.a_true, &mut q_star);
+    model.q_star(q, a_true, &mut q_star);
     let mut u = u_cmd.to_vec();
     if ctl.kind() == CommandKind::Velocity {
         // The torque the dynamics would need to follow z_d exactly (for the summary).
-        let (mut tau, mut yte, mut b) = (
-            vec![0.0; nz],
-            vec![0.0; plant.a_true.len()],
-            vec![0.0; nz * nu],
-        );
+        let (mut tau, mut yte, mut b) =
+            (vec![0.0; nz], vec![0.0; a_true.len()], vec![0.0; nz * nu]);
         let zeros = vec![0.0; nz];
         model.control_terms(
             ParamSet::Standard,
@@ -576,7 +601,7 @@ fn log_sample<M: RobotModel>(
             z,
             r.z_d_dot,
             &zeros,
-            &plant.a_true,
+            a_true,
             &mut tau,
             &mut yte,
             &mut b,
@@ -589,10 +614,10 @@ fn log_sample<M: RobotModel>(
         .map(|i| (0..nu).map(|j| b[i * nu + j] * u[j]).sum())
         .collect();
     let mut d_star = vec![0.0; nz];
-    model.d_star(q, &plant.a_true, &mut d_star);
+    model.d_star(q, a_true, &mut d_star);
     let mut f_star = vec![0.0; nz];
-    model.f_star(q, z, &plant.a_true, &mut f_star);
-    let v_param = parameter_energy(&r, &plant.a_true_set);
+    model.f_star(q, z, a_true, &mut f_star);
+    let v_param = parameter_energy(&r, a_true_set);
     let s = Sample {
         t,
         platform_error: r.platform_error,

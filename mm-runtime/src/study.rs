@@ -492,6 +492,21 @@ pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         )?);
     }
     let wall = start.elapsed().as_secs_f64();
+    let summary = write_outputs(model, study, &logs, out, wall)?;
+    Ok((summary, logs))
+}
+
+/// Writes a study's logs (one CSV per run), figures and `summary.json` into `out`, and returns
+/// the summary: what `mm simulate` writes, also for runs whose loop ran elsewhere (a physics
+/// engine: [`crate::sim::sample_of`] makes their samples). `wall` is the wall time the summary
+/// reports.
+pub fn write_outputs<M: RobotModel>(
+    model: &M,
+    study: &CircleStudy,
+    logs: &[RunLog],
+    out: &Path,
+    wall: f64,
+) -> Result<StudySummary, StudyError> {
     let tol = match study.sim.integrator {
         Integrator::DormandPrince { rtol, .. } => 100.0 * rtol,
         Integrator::Rk4 { .. } => 1e-6,
@@ -509,15 +524,15 @@ pub fn run_study_with<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
         wall_seconds: wall,
     };
     std::fs::create_dir_all(out).map_err(|e| OutputError::file(out, e))?;
-    for log in &logs {
+    for log in logs {
         let p = out.join(format!("{}.csv", log.name));
         write_csv(log, &p).map_err(|e| OutputError::file(&p, e))?;
     }
-    crate::figures::write_figures(model, study, &logs, out)?;
+    crate::figures::write_figures(model, study, logs, out)?;
     let json =
         serde_json::to_string_pretty(&summary).map_err(|e| OutputError::Encode(e.to_string()))?;
     std::fs::write(out.join("summary.json"), json).map_err(|e| OutputError::file(out, e))?;
-    Ok((summary, logs))
+    Ok(summary)
 }
 
 /// Records the robot description a study ran on in its `summary.json` (field `description`),

@@ -34,7 +34,10 @@ from . import _native, _toml
 
 __version__: str = _native.__version__
 
-__all__ = ["Model", "load", "simulate", "__version__"]
+__all__ = ["Model", "Controller", "ControllerFault", "load", "simulate", "write_logs",
+           "__version__"]
+
+ControllerFault = _native.ControllerFault
 
 ArrayLike = Union[np.ndarray, Sequence[float], Sequence[Sequence[float]]]
 PathLike = Union[str, "os.PathLike[str]"]
@@ -253,6 +256,128 @@ def load(
                 f"(got {type(drive_wheels).__name__})"
             )
     return Model(_native.load(os.fspath(path), wheels, params))
+
+
+class Controller:
+    """One controller of a scenario, built on a loaded model as ``mm simulate`` builds it, for
+    a control loop of your own (a MuJoCo plant, a robot): call ``update`` at the control rate
+    with the measured q and z; it returns the same command the Rust controller gives for the
+    same measurements, bit for bit.
+
+    ``scenario`` is a scenario file (TOML) or a dict with a scenario's tables: ``trajectory``,
+    ``arm``, ``initial``, ``kinematic``, ``dynamic``, ``simulation``, and ``runs`` or
+    ``algorithms`` (docs/guide/scenario-format.md). In a dict, ``robot`` defaults to the
+    model's description; ``simulation`` defaults to sampled timing at ``control_rate``
+    (the rate the gain rule and the limits are sized for); ``algorithm`` replaces the runs by
+    one run of that algorithm (``adaptive``, ``adaptive_explicit``, ``adaptive_natural``,
+    ``exact_linearization``, ``slotine_li_known``, ``kinematic``). ``run`` picks a run by name
+    when the scenario has several.
+
+    Faults (a non-finite measurement, a measured rate or position outside the description's
+    limits, a singular B*) raise :class:`ControllerFault` with the Rust message; a bad
+    scenario raises ``ValueError``. The object belongs to the thread that built it."""
+
+    def __init__(
+        self,
+        model: Model,
+        scenario: Union[PathLike, Mapping[str, Any]],
+        run: Optional[str] = None,
+        algorithm: Optional[str] = None,
+        control_rate: float = 1000.0,
+    ) -> None:
+        if not isinstance(model, Model):
+            raise ValueError(f"model: a loaded Model (mm.load), not {type(model).__name__}")
+        if isinstance(scenario, Mapping):
+            s = dict(scenario)
+            s.setdefault("robot", model._m.source())
+            if algorithm is not None:
+                s.pop("runs", None)
+                s["algorithms"] = [algorithm]
+            s.setdefault("simulation", {
+                "t_end": 1.0, "integrator": "rk4", "dt": 1.0 / control_rate,
+                "log_interval": 1.0 / control_rate, "control_rate": control_rate,
+            })
+            self._c = _native.NativeController(
+                model._m, os.getcwd(), text=_toml.dumps(s), run=run
+            )
+        elif isinstance(scenario, (str, bytes)) or hasattr(scenario, "__fspath__"):
+            if algorithm is not None:
+                raise ValueError("algorithm: give it in a dict scenario; a file names its runs")
+            self._c = _native.NativeController(
+                model._m, os.getcwd(), file=os.fsdecode(scenario), run=run
+            )
+        else:
+            raise ValueError(
+                f"scenario: a TOML file's path or a dict, not {type(scenario).__name__}"
+            )
+        self._out = np.zeros(self._c.command_len())
+        self._nq, self._nz = len(model.q_names), len(model.z_names)
+
+    @property
+    def algorithm(self) -> str:
+        """The controller's algorithm."""
+        return self._c.algorithm()
+
+    @property
+    def command_kind(self) -> str:
+        """``"torque"`` (u, one per ``Model.u_names``) or ``"velocity"`` (the kinematic law's
+        wheel and joint rates)."""
+        return self._c.command_kind()
+
+    def update(
+        self, t: float, q: ArrayLike, z: ArrayLike, out: Optional[np.ndarray] = None
+    ) -> np.ndarray:
+        """The command at time ``t`` (s) for the measured ``q`` (N) and ``z`` (NZ): between
+        two updates the adaptive state advances by the time elapsed with the rates held from
+        the previous one, as a sampled controller does. Written into ``out`` when given (a
+        float64 array of the command's length); else into a new array."""
+        q = _array("q", q)
+        z = _array("z", z)
+        if q.ndim != 1 or z.ndim != 1:
+            raise ValueError("q and z: one state (1-D arrays)")
+        if out is None:
+            out = np.empty_like(self._out)
+        elif not (isinstance(out, np.ndarray) and out.dtype == np.float64
+                  and out.flags.c_contiguous and out.flags.writeable):
+            raise ValueError("out: a writeable C-contiguous float64 array")
+        self._c.update(float(t), q, z, out)
+        return out
+
+    def record(self, t: float, q: ArrayLike, z: ArrayLike) -> None:
+        """Records the last update's sample (its command, errors, e_z, K, V, a_hat) at the
+        measured ``q`` and ``z`` for :func:`write_logs`, which writes the runs as
+        ``mm simulate`` does. V and the powers are against the description's parameters."""
+        self._c.record(float(t), _array("q", q), _array("z", z))
+
+    def state(self) -> Dict[str, Any]:
+        """The adaptive state: ``t`` (of the last update, None before the first), ``k`` (K),
+        ``a_hat``, ``k_dot``, ``a_hat_dot`` (the rates held from the last update) and ``norm``
+        (the normalized step's column norms), as arrays."""
+        return self._c.state()
+
+    def restore(self, state: Mapping[str, Any]) -> None:
+        """Restores a state ``state()`` returned (lengths and values checked)."""
+        try:
+            args = [state["t"]] + [_array(k, state[k]) for k in
+                                   ("k", "a_hat", "k_dot", "a_hat_dot", "norm")]
+        except KeyError as e:
+            raise ValueError(f"state: missing {e}") from None
+        self._c.restore(*args)
+
+    def reset_clock(self) -> None:
+        """Forgets the time of the last update: after a pause, the next update integrates
+        nothing."""
+        self._c.reset_clock()
+
+
+def write_logs(
+    controllers: Sequence[Controller], output: PathLike, wall_seconds: float = 0.0
+) -> Dict[str, Any]:
+    """Writes the runs the controllers recorded (:meth:`Controller.record`; one scenario's
+    runs on one model) into ``output`` as ``mm simulate`` writes them: ``<run>.csv`` with the
+    same columns, the figures and ``summary.json``, whose content it returns."""
+    natives = [c._c for c in controllers]
+    return json.loads(_native.write_outputs(natives, os.fspath(output), float(wall_seconds)))
 
 
 def _result(native: Any) -> Dict[str, Any]:

@@ -1,0 +1,267 @@
+#!/usr/bin/env python3
+"""A scenario's controllers against MuJoCo: the robot exported by `Model.to_mjcf()` (the
+platform a free body on wheels in contact with a ground plane), MuJoCo stepping it, and the
+project's controllers (`mm.Controller`) sampled at the scenario's control rate on what MuJoCo
+measures. The same scenario also runs in `mm simulate` (the project's own plant), and the two
+are compared.
+
+    pip install ./mm-python mujoco
+    python examples/python/mujoco_circle.py scenarios/tiago_circle.toml [--t-end 20] [-o DIR]
+    python examples/python/mujoco_circle.py robots/omni_3_0.json     # via `mm scenario init`
+
+What is measured, at each control sample:
+- q: the platform's root frame (x, y from MuJoCo's free joint, theta the yaw of its
+  quaternion, unwrapped), the wheel angles and the joint positions (MuJoCo's hinges and slides);
+- z: the drive wheels' joint rates (as encoders measure them, whether or not the wheel slips)
+  and the joint rates.
+
+The command is held over the sample period (several MuJoCo steps). A torque command drives
+MuJoCo's motors; the kinematic law's rate command drives velocity actuators (kv = 100/s times
+each joint's entry of Q* at the start). Where the scenario turns the description's limits off,
+the motors' control ranges are off too. A scenario under continuous timing is run sampled, at
+1 kHz unless `--rate` says otherwise, in both plants.
+
+Written to DIR (default target/mujoco/<scenario>): `mujoco/` (each run's CSV log with the
+columns of `mm simulate`, the figures, summary.json), `model/` (the same scenario in
+`mm simulate`), and `comparison.json`: per run the largest errors over the last 10 % in both
+plants, the peak |u| in both, and the slip (the largest speed, along the ground, of a wheel's
+or roller's material point at its contact with the ground, over the run; casters slide by
+design and are not counted).
+"""
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import mujoco
+import numpy as np
+
+import mobile_manipulators as mm
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+try:
+    import tomllib
+except ImportError:  # Python < 3.11
+    import tomli as tomllib
+
+
+def scenario_of(path, rate, t_end):
+    """The scenario as a dict, paths absolute, sampled at its control rate (or `rate`)."""
+    if not path.endswith(".toml"):
+        mm_bin = os.environ.get("MM_BIN") or shutil.which("mm")
+        if mm_bin is None:
+            sys.exit("a robot description needs `mm scenario init`: put `mm` on PATH or set "
+                     "MM_BIN, or give a scenario file")
+        out = os.path.join(tempfile.mkdtemp(prefix="mm-mujoco-"), "scenario.toml")
+        subprocess.run([mm_bin, "scenario", "init", path, "-o", out], check=True)
+        path = out
+    with open(path, "rb") as f:
+        s = tomllib.load(f)
+    here = os.path.dirname(os.path.abspath(path))
+    s["robot"] = os.path.normpath(os.path.join(here, s["robot"]))
+    sim = s["simulation"]
+    if sim.get("timing") == "continuous":
+        sim.pop("timing")
+        for k in ("rtol", "atol", "max_step"):
+            sim.pop(k, None)
+    sim["control_rate"] = rate or sim.get("control_rate", 1000.0)
+    sim["integrator"] = "rk4"
+    sim["dt"] = 1.0 / sim["control_rate"]
+    if t_end is not None:
+        sim["t_end"] = t_end
+        for r in s.get("runs", []):
+            r.pop("t_end", None)
+    return s, os.path.splitext(os.path.basename(path))[0]
+
+
+def run_names(s):
+    if "runs" in s:
+        return [r["name"] for r in s["runs"]]
+    return list(s["algorithms"])
+
+
+def run_t_end(s, name):
+    for r in s.get("runs", []):
+        if r["name"] == name and "t_end" in r:
+            return r["t_end"]
+    return s["simulation"]["t_end"]
+
+
+class Plant:
+    """The exported model in MuJoCo, with the maps between MuJoCo's state and the model's q, z."""
+
+    def __init__(self, model, s, velocity, timestep):
+        xml = model.to_mjcf(timestep=timestep)
+        if velocity:
+            xml = self.velocity_actuators(model, s, xml)
+        self.mj = mujoco.MjModel.from_xml_string(xml)
+        if not s["simulation"].get("limits", True):
+            self.mj.actuator_ctrllimited[:] = 0
+        self.d = mujoco.MjData(self.mj)
+        joint = lambda n: mujoco.mj_name2id(self.mj, mujoco.mjtObj.mjOBJ_JOINT, n)
+        self.mobile = model.q_names[:3] == ["x", "y", "theta"]
+        rest = model.q_names[3:] if self.mobile else model.q_names
+        self.q_adr = [self.mj.jnt_qposadr[joint(n)] for n in rest]
+        self.z_adr = [self.mj.jnt_dofadr[joint(n)] for n in model.z_names]
+        self.qd_adr = [self.mj.jnt_dofadr[joint(n)] for n in rest]
+        self.ground = mujoco.mj_name2id(self.mj, mujoco.mjtObj.mjOBJ_GEOM, "ground")
+        self.theta = 0.0
+        self.jacp = np.zeros((3, self.mj.nv))
+
+    @staticmethod
+    def velocity_actuators(model, s, xml):
+        """Motors replaced by velocity actuators, kv = 100/s times the joint's Q* entry."""
+        q0, z0 = initial_state(model, s)
+        e = model.eval(q0, z0, z0, z0)
+        diag = dict(zip(model.z_names, np.diag(e["Q_star"])))
+        wheel = max((diag[n] for n in model.z_names if n in model.u_names[:3]), default=1.0)
+        for n in model.u_names:
+            kv = float(100.0 * diag.get(n, wheel))
+            start = xml.index(f'<motor name="{n}" ')
+            end = xml.index("/>", start) + 2
+            xml = xml[:start] + f'<velocity name="{n}" joint="{n}" kv="{kv!r}"/>' + xml[end:]
+        return xml
+
+    def start(self, model, s):
+        q0, z0 = initial_state(model, s)
+        d = self.d
+        d.qpos[:] = self.mj.qpos0
+        d.qvel[:] = 0.0
+        qdot = model.eval(q0, z0, z0, z0)["G"] @ z0
+        if self.mobile:
+            x, y, th = q0[:3]
+            d.qpos[0:2] = (x, y)
+            d.qpos[3:7] = (math.cos(th / 2), 0.0, 0.0, math.sin(th / 2))
+            d.qvel[0:2] = qdot[0:2]
+            d.qvel[5] = qdot[2]
+            self.theta = th
+        off = 3 if self.mobile else 0
+        d.qpos[self.q_adr] = q0[off:]
+        d.qvel[self.qd_adr] = qdot[off:]
+        mujoco.mj_forward(self.mj, d)
+
+    def measure(self):
+        d = self.d
+        parts = []
+        if self.mobile:
+            w, x, y, z = d.qpos[3:7]
+            yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+            self.theta += (yaw - self.theta + math.pi) % (2 * math.pi) - math.pi
+            parts.append([d.qpos[0], d.qpos[1], self.theta])
+        parts.append(d.qpos[self.q_adr])
+        return np.concatenate(parts), d.qvel[self.z_adr].copy()
+
+    def slip(self):
+        """The largest ground-plane speed of a wheel's or roller's material point at its
+        contact (casters, condim 1, excepted)."""
+        m, d, worst = self.mj, self.d, 0.0
+        for c in d.contact[: d.ncon]:
+            other = c.geom2 if c.geom1 == self.ground else c.geom1
+            if m.geom_condim[other] == 1:
+                continue
+            mujoco.mj_jac(m, d, self.jacp, None, c.pos, m.geom_bodyid[other])
+            v = self.jacp @ d.qvel
+            worst = max(worst, math.hypot(v[0], v[1]))
+        return worst
+
+
+def initial_state(model, s):
+    ini = s["initial"]
+    q = np.zeros(len(model.q_names))
+    z = np.zeros(len(model.z_names))
+    mobile = model.q_names[:3] == ["x", "y", "theta"]
+    if mobile:
+        q[:3] = ini["root_pose"]
+    # q is (pose, wheel angles, arm joints): the arm's entries come last.
+    if ini["arm"]:
+        q[-len(ini["arm"]):] = ini["arm"]
+    eta = ini.get("eta", [])
+    z[: len(eta)] = eta
+    return q, z
+
+
+def run_one(model, s, name, timestep):
+    ctl = mm.Controller(model, s, run=name)
+    plant = Plant(model, s, ctl.command_kind == "velocity", timestep)
+    rate = s["simulation"]["control_rate"]
+    substeps = max(1, int(round(1.0 / (rate * timestep))))
+    steps = int(round(run_t_end(s, name) * rate))
+    every = max(1, int(round(s["simulation"]["log_interval"] * rate)))
+    plant.start(model, s)
+    u = np.zeros(len(model.u_names))
+    slip = 0.0
+    for k in range(steps + 1):
+        t = k / rate
+        q, z = plant.measure()
+        ctl.update(t, q, z, out=u)
+        if k % every == 0 or k == steps:
+            ctl.record(t, q, z)
+        slip = max(slip, plant.slip())
+        if k == steps:
+            break
+        plant.d.ctrl[:] = u
+        for _ in range(substeps):
+            mujoco.mj_step(plant.mj, plant.d)
+    return ctl, slip
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenario", help="a scenario (.toml) or a robot description")
+    ap.add_argument("-o", "--output", help="output directory")
+    ap.add_argument("--t-end", type=float, help="simulated time of every run, s")
+    ap.add_argument("--rate", type=float, help="control rate, Hz (default: the scenario's)")
+    ap.add_argument("--timestep", type=float, default=1e-3, help="MuJoCo's time step, s")
+    ap.add_argument("--runs", nargs="*", help="the runs to do (default: all)")
+    args = ap.parse_args()
+    s, stem = scenario_of(args.scenario, args.rate, args.t_end)
+    out = args.output or os.path.join(REPO, "target", "mujoco", stem)
+    names = args.runs or run_names(s)
+    if "runs" in s:
+        s["runs"] = [r for r in s["runs"] if r["name"] in names]
+    else:
+        s["algorithms"] = [a for a in s["algorithms"] if a in names]
+    model = mm.load(s["robot"])
+    start = time.perf_counter()
+    done = [run_one(model, s, n, args.timestep) for n in names]
+    wall = time.perf_counter() - start
+    ours = mm.write_logs([c for c, _ in done], os.path.join(out, "mujoco"), wall)
+    theirs = mm.simulate({**s, "output": os.path.join(out, "model")})["summary"]
+    rows = {}
+    for (ctl, slip), name in zip(done, names):
+        a, b = ours["algorithms"][name], theirs["algorithms"][name]
+        ea, eb = a["max_abs_error_last_10pct"], b["max_abs_error_last_10pct"]
+        rows[name] = {
+            "algorithm": ctl.algorithm,
+            "platform_mujoco": max(ea["x"], ea["y"], ea["theta"]) if model.q_names[0] == "x" else 0.0,
+            "platform_model": max(eb["x"], eb["y"], eb["theta"]) if model.q_names[0] == "x" else 0.0,
+            "arm_mujoco": max(ea["arm"], default=0.0),
+            "arm_model": max(eb["arm"], default=0.0),
+            "peak_u_mujoco": max(a["max_abs_torque"]),
+            "peak_u_model": max(b["max_abs_torque"]),
+            "slip": slip,
+            "t_end": a["t_end"],
+        }
+    result = {"scenario": stem, "robot": model.name, "timestep": args.timestep,
+              "control_rate": s["simulation"]["control_rate"], "runs": rows}
+    with open(os.path.join(out, "comparison.json"), "w") as f:
+        json.dump(result, f, indent=1)
+    print(f"{stem}: MuJoCo time step {args.timestep} s, control at "
+          f"{s['simulation']['control_rate']:g} Hz; largest |error| over the last 10 %")
+    print(f"{'run':<22} {'platform MuJoCo':>15} {'model':>9} {'arm MuJoCo':>11} {'model':>9} "
+          f"{'max|u| MuJoCo':>13} {'model':>9} {'slip m/s':>9}")
+    for n, r in rows.items():
+        print(f"{n:<22} {r['platform_mujoco']:>15.2e} {r['platform_model']:>9.2e} "
+              f"{r['arm_mujoco']:>11.2e} {r['arm_model']:>9.2e} {r['peak_u_mujoco']:>13.3f} "
+              f"{r['peak_u_model']:>9.3f} {r['slip']:>9.2e}")
+    print(f"outputs in {out}")
+
+
+if __name__ == "__main__":
+    main()
