@@ -16,7 +16,7 @@ What is measured, at each control sample:
   and the joint rates.
 
 The command is held over the sample period (several MuJoCo steps). A torque command drives
-MuJoCo's motors; the kinematic law's rate command drives velocity actuators (kv = 100/s times
+MuJoCo's motors; the kinematic law's rate command drives velocity actuators (kv = 1000/s times
 each joint's entry of Q* at the start). Where the scenario turns the description's limits off,
 the motors' control ranges are off too. A scenario under continuous timing is run sampled, at
 1 kHz unless `--rate` says otherwise, in both plants.
@@ -45,6 +45,12 @@ import numpy as np
 import mobile_manipulators as mm
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+# A platform tilted further than this (rad) has tipped over: the run stops.
+TIP_OVER = 0.5
+
+# The velocity actuators' gain per unit of each joint's Q* entry, 1/s.
+KV_RATE = 1000.0
+
 try:
     import tomllib
 except ImportError:  # Python < 3.11
@@ -116,13 +122,13 @@ class Plant:
 
     @staticmethod
     def velocity_actuators(model, s, xml):
-        """Motors replaced by velocity actuators, kv = 100/s times the joint's Q* entry."""
+        """Motors replaced by velocity actuators, kv = KV_RATE times the joint's Q* entry."""
         q0, z0 = initial_state(model, s)
         e = model.eval(q0, z0, z0, z0)
         diag = dict(zip(model.z_names, np.diag(e["Q_star"])))
         wheel = max((diag[n] for n in model.z_names if n in model.u_names[:3]), default=1.0)
         for n in model.u_names:
-            kv = float(100.0 * diag.get(n, wheel))
+            kv = float(KV_RATE * diag.get(n, wheel))
             start = xml.index(f'<motor name="{n}" ')
             end = xml.index("/>", start) + 2
             xml = xml[:start] + f'<velocity name="{n}" joint="{n}" kv="{kv!r}"/>' + xml[end:]
@@ -156,6 +162,13 @@ class Plant:
             parts.append([d.qpos[0], d.qpos[1], self.theta])
         parts.append(d.qpos[self.q_adr])
         return np.concatenate(parts), d.qvel[self.z_adr].copy()
+
+    def tilt(self):
+        """The angle between the platform's z axis and the vertical, rad."""
+        if not self.mobile:
+            return 0.0
+        w, x, y, z = self.d.qpos[3:7]
+        return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
 
     def slip(self):
         """The largest ground-plane speed of a wheel's or roller's material point at its
@@ -195,20 +208,100 @@ def run_one(model, s, name, timestep):
     every = max(1, int(round(s["simulation"]["log_interval"] * rate)))
     plant.start(model, s)
     u = np.zeros(len(model.u_names))
-    slip = 0.0
+    slip, slip_tail = 0.0, 0.0
+    status = "ran"
     for k in range(steps + 1):
         t = k / rate
         q, z = plant.measure()
-        ctl.update(t, q, z, out=u)
+        if plant.tilt() > TIP_OVER:
+            status = f"tipped over at t = {t:.3f} s"
+            break
+        try:
+            ctl.update(t, q, z, out=u)
+        except mm.ControllerFault as e:
+            status = f"fault at t = {t:.3f} s: {e}"
+            break
         if k % every == 0 or k == steps:
-            ctl.record(t, q, z)
-        slip = max(slip, plant.slip())
+            try:
+                ctl.record(t, q, z)
+            except mm.ControllerFault as e:
+                status = f"fault at t = {t:.3f} s: {e}"
+                break
+        v = plant.slip()
+        slip = max(slip, v)
+        if k >= 0.9 * steps:
+            slip_tail = max(slip_tail, v)
         if k == steps:
             break
         plant.d.ctrl[:] = u
         for _ in range(substeps):
             mujoco.mj_step(plant.mj, plant.d)
-    return ctl, slip
+        if plant.d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+            status = f"MuJoCo diverged at t = {t:.3f} s"
+            break
+    return ctl, (slip, slip_tail), status
+
+
+def table(results):
+    """The comparison of several scenarios' results (comparison.json), as a Markdown table."""
+    lines = ["| scenario | run | platform, MuJoCo | platform, model | arm, MuJoCo | arm, model "
+             "| peak \\|u\\|, MuJoCo | peak \\|u\\|, model | slip, run [m/s] "
+             "| slip, last 10 % [m/s] | MuJoCo run |",
+             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+    for res in results:
+        for name, r in res["runs"].items():
+            ran = r["status"] == "ran"
+            mj = (lambda v: f"{v:.1e}") if ran else (lambda v: "-")
+            lines.append(
+                f"| {res['scenario']} | {name} | {mj(r['platform_mujoco'])} | "
+                f"{r['platform_model']:.1e} | {mj(r['arm_mujoco'])} | {r['arm_model']:.1e} | "
+                f"{r['peak_u_mujoco']:.1f} | {r['peak_u_model']:.1f} | {r['slip']:.2g} | "
+                f"{r['slip_last_10pct']:.2g} | {r['status']} |".replace(
+                    f"| {r['slip_last_10pct']:.2g} | {r['status']}",
+                    f"| {r['slip_last_10pct']:.2g} | {r['status']}" if ran
+                    else f"| - | {r['status']}"))
+    return "\n".join(lines) + "\n"
+
+
+def compare(scenario, out, t_end=None, rate=None, timestep=1e-3, runs=None):
+    """Runs a scenario's runs (or those named) against MuJoCo and in `mm simulate`, writes both
+    into `out` with comparison.json, and returns the comparison."""
+    s, stem = scenario_of(scenario, rate, t_end)
+    names = runs or run_names(s)
+    if "runs" in s:
+        s["runs"] = [r for r in s["runs"] if r["name"] in names]
+    else:
+        s["algorithms"] = [a for a in s["algorithms"] if a in names]
+    model = mm.load(s["robot"])
+    start = time.perf_counter()
+    done = [run_one(model, s, n, timestep) for n in names]
+    wall = time.perf_counter() - start
+    ours = mm.write_logs([c for c, _, _ in done], os.path.join(out, "mujoco"), wall)
+    theirs = mm.simulate({**s, "output": os.path.join(out, "model")})["summary"]
+    mobile = model.q_names[:3] == ["x", "y", "theta"]
+    rows = {}
+    for (ctl, (slip, slip_tail), status), name in zip(done, names):
+        a, b = ours["algorithms"][name], theirs["algorithms"][name]
+        ea, eb = a["max_abs_error_last_10pct"], b["max_abs_error_last_10pct"]
+        rows[name] = {
+            "algorithm": ctl.algorithm,
+            "platform_mujoco": max(ea["x"], ea["y"], ea["theta"]) if mobile else 0.0,
+            "platform_model": max(eb["x"], eb["y"], eb["theta"]) if mobile else 0.0,
+            "arm_mujoco": max(ea["arm"], default=0.0),
+            "arm_model": max(eb["arm"], default=0.0),
+            "peak_u_mujoco": max(a["max_abs_torque"]),
+            "peak_u_model": max(b["max_abs_torque"]),
+            "slip": slip,
+            "slip_last_10pct": slip_tail,
+            "t_end": a["t_end"],
+            "status": status,
+        }
+    result = {"scenario": stem, "robot": model.name, "timestep": timestep,
+              "control_rate": s["simulation"]["control_rate"], "runs": rows}
+    with open(os.path.join(out, "comparison.json"), "w") as f:
+        json.dump(result, f, indent=1)
+        f.write("\n")
+    return result
 
 
 def main():
@@ -219,47 +312,28 @@ def main():
     ap.add_argument("--rate", type=float, help="control rate, Hz (default: the scenario's)")
     ap.add_argument("--timestep", type=float, default=1e-3, help="MuJoCo's time step, s")
     ap.add_argument("--runs", nargs="*", help="the runs to do (default: all)")
+    ap.add_argument("--table", nargs="*", metavar="JSON",
+                    help="print the Markdown table of these comparison.json files and stop")
     args = ap.parse_args()
-    s, stem = scenario_of(args.scenario, args.rate, args.t_end)
+    if args.table is not None:
+        results = []
+        for f in [args.scenario] + args.table:
+            with open(f) as fh:
+                results.append(json.load(fh))
+        print(table(results), end="")
+        return
+    stem = os.path.splitext(os.path.basename(args.scenario))[0]
     out = args.output or os.path.join(REPO, "target", "mujoco", stem)
-    names = args.runs or run_names(s)
-    if "runs" in s:
-        s["runs"] = [r for r in s["runs"] if r["name"] in names]
-    else:
-        s["algorithms"] = [a for a in s["algorithms"] if a in names]
-    model = mm.load(s["robot"])
-    start = time.perf_counter()
-    done = [run_one(model, s, n, args.timestep) for n in names]
-    wall = time.perf_counter() - start
-    ours = mm.write_logs([c for c, _ in done], os.path.join(out, "mujoco"), wall)
-    theirs = mm.simulate({**s, "output": os.path.join(out, "model")})["summary"]
-    rows = {}
-    for (ctl, slip), name in zip(done, names):
-        a, b = ours["algorithms"][name], theirs["algorithms"][name]
-        ea, eb = a["max_abs_error_last_10pct"], b["max_abs_error_last_10pct"]
-        rows[name] = {
-            "algorithm": ctl.algorithm,
-            "platform_mujoco": max(ea["x"], ea["y"], ea["theta"]) if model.q_names[0] == "x" else 0.0,
-            "platform_model": max(eb["x"], eb["y"], eb["theta"]) if model.q_names[0] == "x" else 0.0,
-            "arm_mujoco": max(ea["arm"], default=0.0),
-            "arm_model": max(eb["arm"], default=0.0),
-            "peak_u_mujoco": max(a["max_abs_torque"]),
-            "peak_u_model": max(b["max_abs_torque"]),
-            "slip": slip,
-            "t_end": a["t_end"],
-        }
-    result = {"scenario": stem, "robot": model.name, "timestep": args.timestep,
-              "control_rate": s["simulation"]["control_rate"], "runs": rows}
-    with open(os.path.join(out, "comparison.json"), "w") as f:
-        json.dump(result, f, indent=1)
-    print(f"{stem}: MuJoCo time step {args.timestep} s, control at "
-          f"{s['simulation']['control_rate']:g} Hz; largest |error| over the last 10 %")
+    result = compare(args.scenario, out, args.t_end, args.rate, args.timestep, args.runs)
+    print(f"{result['scenario']}: MuJoCo time step {args.timestep} s, control at "
+          f"{result['control_rate']:g} Hz; largest |error| over the last 10 %")
     print(f"{'run':<22} {'platform MuJoCo':>15} {'model':>9} {'arm MuJoCo':>11} {'model':>9} "
-          f"{'max|u| MuJoCo':>13} {'model':>9} {'slip m/s':>9}")
-    for n, r in rows.items():
+          f"{'max|u| MuJoCo':>13} {'model':>9} {'slip m/s':>9} {'(last 10 %)':>11}")
+    for n, r in result["runs"].items():
         print(f"{n:<22} {r['platform_mujoco']:>15.2e} {r['platform_model']:>9.2e} "
               f"{r['arm_mujoco']:>11.2e} {r['arm_model']:>9.2e} {r['peak_u_mujoco']:>13.3f} "
-              f"{r['peak_u_model']:>9.3f} {r['slip']:>9.2e}")
+              f"{r['peak_u_model']:>9.3f} {r['slip']:>9.2e} {r['slip_last_10pct']:>11.2e}"
+              + ("" if r["status"] == "ran" else f"  {r['status']}"))
     print(f"outputs in {out}")
 
 

@@ -12,8 +12,12 @@
 //!   model's own coordinates: slides `x`, `y` and a hinge `theta`, so that MuJoCo's `qpos` starts
 //!   with the model's (x, y, theta) and its mass matrix can be compared with the model's.
 //!   A fixed base is welded to the world.
-//! - **Drive wheels** are hinges carrying a collision cylinder of the model's wheel radius,
-//!   centred where the model puts the wheel's centre, with sliding friction 1.
+//! - **Drive wheels** are hinges. The tyre is seen as a cylinder of the model's wheel radius
+//!   and the description's width, and touches the ground as a sphere of the same radius at the
+//!   wheel's centre (where the model puts it), with sliding friction 1: the contact is the one
+//!   point under the centre. (MuJoCo's cylinder-plane contact puts two points at the tyre's
+//!   edges; its soft friction between them then resists turning in place so much that TIAGo,
+//!   4 cm wide tyres, does not turn at 1 N m a wheel.)
 //! - **Wheels with rollers** (omni, Swedish, mecanum): the hub is a hinge; around it sit
 //!   [`ROLLERS`] passive rollers, each a hinge about the roller axis of its place on the rim
 //!   (the model's axis d = cos(gamma) n + sin(gamma) a, turned about the wheel axis), carrying a
@@ -25,10 +29,12 @@
 //!   the rollers are bodies and not an anisotropic friction.)
 //! - **Passive casters** are merged into the platform, as in the model (which has no caster
 //!   dynamics). Each caster wheel gets a frictionless collision sphere (`condim = 1`, with a
-//!   priority over the ground's `condim = 3`) reaching
-//!   the ground under it, so that it carries weight and never resists the platform's motion. A
-//!   caster wheel is a leaf link merged into the platform below a joint locked as a caster or
-//!   named `caster*`; its sphere is centred on its collision cylinder, or on its origin.
+//!   priority over the ground's `condim = 3`) reaching the ground under it, so that it never
+//!   resists the platform's motion. Its contact is soft (`solref = "0.1 1"`, five times the
+//!   default time constant): the drive wheels carry most of the weight, as sprung drive wheels
+//!   do, instead of leaving it to the casters and slipping. A caster wheel is a leaf link
+//!   merged into the platform below a joint locked as a caster or named `caster*`; its sphere is
+//!   centred on its collision cylinder, or on its origin.
 //! - **The manipulator**'s joints are hinges and slides with the description's position limits;
 //!   every actuated joint (the model's u) has a motor of gear 1 whose control range is the
 //!   description's effort limit where it gives one. The friction terms the model enables map to
@@ -353,7 +359,7 @@ impl Writer<'_> {
         self.line(
             1,
             &format!(
-                "<option timestep=\"{}\" gravity=\"0 0 {}\" integrator=\"implicitfast\" cone=\"elliptic\" impratio=\"10\"/>",
+                "<option timestep=\"{}\" gravity=\"0 0 {}\" integrator=\"implicitfast\" cone=\"elliptic\" impratio=\"10\" noslip_iterations=\"5\"/>",
                 num(opts.timestep),
                 num(-GRAVITY)
             ),
@@ -372,8 +378,8 @@ impl Writer<'_> {
         self.line(2, "<default class=\"caster\">");
         self.line(
             3,
-            // (priority: the caster's condim holds against the ground's, which is 3.)
-            "<geom contype=\"1\" conaffinity=\"0\" group=\"3\" condim=\"1\" priority=\"1\" rgba=\"0.3 0.3 0.3 1\"/>",
+            // (priority: the caster's condim and solref hold against the ground's.)
+            "<geom contype=\"1\" conaffinity=\"0\" group=\"3\" condim=\"1\" priority=\"1\" solref=\"0.1 1\" rgba=\"0.3 0.3 0.3 1\"/>",
         );
         self.line(2, "</default>");
         self.line(1, "</default>");
@@ -540,19 +546,30 @@ impl Writer<'_> {
         (centre, j.axis, rot)
     }
 
+    /// A drive wheel's tyre: a cylinder of the wheel's radius and width to see, and a sphere of
+    /// the same radius at the wheel's centre to touch the ground with, so that the contact is
+    /// the one point under the centre where the model puts it.
     fn wheel_cylinder(&mut self, depth: usize, k: usize) {
         let (centre, axis, _) = self.wheel_in_body(k);
         let r = self.mech.platform.radius;
         let half = self.wheel_half_width(k);
+        let name = esc(&format!("{}_tyre", self.mech.platform.wheels[k]));
         self.line(
             depth,
             &format!(
-                "<geom name=\"{}\" class=\"contact\" type=\"cylinder\" size=\"{} {}\" pos=\"{}\" zaxis=\"{}\" mass=\"0\"/>",
-                esc(&format!("{}_tyre", self.mech.platform.wheels[k])),
+                "<geom name=\"{name}_visual\" type=\"cylinder\" size=\"{} {}\" pos=\"{}\" zaxis=\"{}\" mass=\"0\"/>",
                 num(r),
                 num(half),
                 vec3(&centre),
                 vec3(&axis)
+            ),
+        );
+        self.line(
+            depth,
+            &format!(
+                "<geom name=\"{name}\" class=\"contact\" type=\"sphere\" size=\"{}\" pos=\"{}\" mass=\"0\"/>",
+                num(r),
+                vec3(&centre)
             ),
         );
     }

@@ -140,3 +140,24 @@ def test_faults_and_bad_settings(tmp_path):
         ctl.restore(st)
     with pytest.raises(ValueError, match="scenario: a TOML file's path or a dict"):
         mm.Controller(model, 3)
+
+
+def test_the_overhead_tables_are_the_benchmark_file():
+    """The guide's and the README's controller-overhead tables are what
+    mm-python/bench/controller_overhead.py wrote (rerun it with --json to refresh them)."""
+    import importlib.util
+    import json
+    from conftest import REPO
+
+    spec = importlib.util.spec_from_file_location(
+        "controller_overhead", os.path.join(REPO, "mm-python", "bench", "controller_overhead.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    with open(os.path.join(REPO, "mm-python", "bench", "controller_overhead.json")) as f:
+        expected = bench.table(json.load(f))
+    for page in ("docs/guide/python.md", "README.md"):
+        with open(os.path.join(REPO, page)) as f:
+            text = f.read()
+        marker = "<!-- results:python-controller -->\n"
+        start = text.index(marker) + len(marker)
+        assert text[start:text.index("<!-- /results:python-controller -->")] == expected, page

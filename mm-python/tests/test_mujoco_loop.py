@@ -1,0 +1,65 @@
+"""The controllers against MuJoCo (examples/python/mujoco_circle.py): a short run of the
+adaptive law on rtr_2_0 and on TIAGo, sampled at 1 kHz on what MuJoCo measures, tracks as in
+`mm simulate` (the project's own plant) and writes the same log columns; the guide's and the
+README's comparison tables are the comparison files in docs/mujoco/."""
+
+import csv
+import importlib.util
+import os
+
+import pytest
+
+from conftest import REPO
+
+SCENARIOS = ["circle", "rtr_slow_circle", "tiago_circle", "omni_circle", "mecanum_circle"]
+
+
+def example():
+    spec = importlib.util.spec_from_file_location(
+        "mujoco_circle", os.path.join(REPO, "examples", "python", "mujoco_circle.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def header(path):
+    with open(path) as f:
+        return next(csv.reader(f))
+
+
+@pytest.mark.parametrize("scenario", ["rtr_slow_circle", "tiago_circle"])
+def test_a_short_run_in_mujoco_tracks_as_in_the_model(scenario, tmp_path):
+    """5 s of the adaptive law (the transient: both plants still far from the path): MuJoCo's
+    largest platform error over the last 10 % within 25 % of the model's, its arm error at most
+    twice the model's (on rtr_2_0 it is half of it)."""
+    mc = example()
+    r = mc.compare(os.path.join(REPO, "scenarios", f"{scenario}.toml"), str(tmp_path),
+                   t_end=5.0, runs=["adaptive"])["runs"]["adaptive"]
+    assert r["status"] == "ran", r
+    assert abs(r["platform_mujoco"] - r["platform_model"]) <= 0.25 * r["platform_model"], r
+    assert r["arm_mujoco"] <= 2.0 * r["arm_model"], r
+    assert r["slip"] < 1.0, r
+    ours = header(tmp_path / "mujoco" / "adaptive.csv")
+    assert ours == header(tmp_path / "model" / "adaptive.csv")
+    assert {"t", "x", "e_x", "e_z:wheel_right_joint", "V"} <= set(ours)
+    assert (tmp_path / "mujoco" / "summary.json").exists()
+    assert (tmp_path / "mujoco" / "fig3_e_y.png").exists()
+
+
+def test_the_comparison_tables_are_the_comparison_files():
+    """docs/guide/mujoco.md and the README show what the example wrote into docs/mujoco/
+    (rerun it on each scenario and copy comparison.json there to refresh them)."""
+    mc = example()
+    results = []
+    for s in SCENARIOS:
+        with open(os.path.join(REPO, "docs", "mujoco", f"{s}.json")) as f:
+            import json
+            results.append(json.load(f))
+    expected = mc.table(results)
+    for page in [os.path.join(REPO, "docs", "guide", "mujoco.md"),
+                 os.path.join(REPO, "README.md")]:
+        with open(page) as f:
+            text = f.read()
+        start = text.index("<!-- results:mujoco -->\n") + len("<!-- results:mujoco -->\n")
+        end = text.index("<!-- /results:mujoco -->")
+        assert text[start:end] == expected, page
