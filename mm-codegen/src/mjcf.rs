@@ -44,8 +44,8 @@
 //!   and only with the ground; every body has a visual box at its mass centre.
 //!
 //! MuJoCo's settings are written into the file: the time step given, the `implicitfast`
-//! integrator, elliptic friction cones with `impratio = 10` (which makes rolling contacts slip
-//! less).
+//! integrator, elliptic friction cones with `impratio = 10` and five no-slip iterations (which
+//! make rolling contacts slip less).
 
 use crate::actuation::Term;
 use crate::description::{Description, JointKind};
