@@ -64,8 +64,10 @@ pub const DEFAULT_CUTOFF: f64 = 10.0;
 pub struct Request<'a> {
     /// The robot description.
     pub robot: &'a Path,
-    /// The data file.
+    /// The data file (or, with [`Request::data_text`], the name its errors give the data).
     pub data: &'a Path,
+    /// The data's CSV text, read instead of the file `data` (the Python package's data frames).
+    pub data_text: Option<&'a str>,
     /// The method.
     pub method: Method,
     /// The low-pass cut-off, Hz.
@@ -107,7 +109,7 @@ pub fn run(req: &Request<'_>) -> crate::Result<Identified> {
         evaluated = model.evaluator();
         &evaluated
     };
-    let data = read_csv(req.data, m)?;
+    let data = request_data(req, m)?;
     if let Some(other) = &other {
         let other = other.evaluator();
         return validate(m, &other, data, req.cutoff, req.data);
@@ -123,6 +125,14 @@ pub fn run(req: &Request<'_>) -> crate::Result<Identified> {
     Ok(r)
 }
 
+/// The request's data: its text, or its file.
+fn request_data(req: &Request<'_>, m: &dyn RobotModel) -> crate::Result<Data> {
+    match req.data_text {
+        Some(text) => parse_csv(text, req.data, m),
+        None => read_csv(req.data, m),
+    }
+}
+
 /// `-o`, after writing: the written description loads (a description the loader would refuse
 /// is an error here, not later), and where a body needed a margin, its torque RMSE on the same
 /// data ([`Identified::rmse_written`]: the margins' effect on the fit).
@@ -135,7 +145,7 @@ fn read_back(
     let written = mm_codegen::load_model(out)
         .map_err(|e| format!("the written description does not load back: {e}"))?;
     if !r.margins.is_empty() {
-        let data = read_csv(req.data, m)?;
+        let data = request_data(req, m)?;
         let v = validate(m, &written.evaluator(), data, req.cutoff, req.data)?;
         r.rmse_written = Some(v.rmse_identified);
     }

@@ -142,6 +142,7 @@ fn run(cli: Cli) -> Result<String, String> {
                 &mm_tool::identify::Request {
                     robot: &robot,
                     data: &data,
+                    data_text: None,
                     method,
                     cutoff,
                     output: output.as_deref(),

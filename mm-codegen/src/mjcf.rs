@@ -77,7 +77,7 @@ pub enum BaseJoint {
     Held,
 }
 
-/// Options of [`write`].
+/// Options of [`write()`].
 #[derive(Clone, Copy, Debug)]
 pub struct MjcfOptions {
     /// The platform's joint to the world.

@@ -273,6 +273,55 @@ impl NativeModel {
         self.inspect_json.clone()
     }
 
+    /// `mm identify --json` on data given as CSV text (`origin` names it in errors): the
+    /// fit's JSON text, or with `validate`, the check of that identified description.
+    #[pyo3(signature = (text, origin, method="ols", cutoff=None, friction=None, output=None, validate=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn identify(
+        &self,
+        py: Python<'_>,
+        text: &str,
+        origin: PathBuf,
+        method: &str,
+        cutoff: Option<f64>,
+        friction: Option<&str>,
+        output: Option<PathBuf>,
+        validate: Option<PathBuf>,
+    ) -> PyResult<String> {
+        use mm_tool::identify::{Method, Request};
+        let method = match method {
+            "ols" => Method::Ols,
+            "wls" => Method::Wls,
+            "consistent" => Method::Consistent,
+            m => {
+                return Err(value_error(format!(
+                    "method: unknown method '{m}' (ols, wls, consistent)"
+                )))
+            }
+        };
+        let friction = friction
+            .map(mm_codegen::actuation::Terms::parse_list)
+            .transpose()
+            .map_err(|e| value_error(format!("friction: {e}")))?;
+        py.detach(|| {
+            let r = mm_tool::identify::run(&Request {
+                robot: &self.path,
+                data: &origin,
+                data_text: Some(text),
+                method,
+                cutoff,
+                output: output.as_deref(),
+                validate: validate.as_deref(),
+                friction,
+            })
+            .map_err(value_error)?;
+            if let Some(e) = &r.write_error {
+                return Err(value_error(e));
+            }
+            serde_json::to_string(&r).map_err(value_error)
+        })
+    }
+
     /// The robot as a MuJoCo model (MJCF text) and the export's warnings: the platform on a
     /// free joint, or held by the model's x, y, theta (`held`).
     #[pyo3(signature = (held=false, timestep=1e-3))]

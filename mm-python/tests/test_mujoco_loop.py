@@ -63,3 +63,21 @@ def test_the_comparison_tables_are_the_comparison_files():
         start = text.index("<!-- results:mujoco -->\n") + len("<!-- results:mujoco -->\n")
         end = text.index("<!-- /results:mujoco -->")
         assert text[start:end] == expected, page
+
+
+def test_the_identification_table_is_its_file():
+    """docs/guide/mujoco.md's identification table is what examples/python/mujoco_identify.py
+    wrote into docs/mujoco/identify_tiago.json."""
+    import json
+    import sys
+
+    sys.path.insert(0, os.path.join(REPO, "examples", "python"))
+    import mujoco_identify
+
+    with open(os.path.join(REPO, "docs", "mujoco", "identify_tiago.json")) as f:
+        expected = mujoco_identify.table(json.load(f))
+    with open(os.path.join(REPO, "docs", "guide", "mujoco.md")) as f:
+        text = f.read()
+    marker = "<!-- results:mujoco-identify -->\n"
+    start = text.index(marker) + len(marker)
+    assert text[start:text.index("<!-- /results:mujoco-identify -->")] == expected

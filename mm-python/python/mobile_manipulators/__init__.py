@@ -170,6 +170,33 @@ class Model:
         parameters, base parameters, the Property 2 check, operation counts and timings."""
         return json.loads(self._m.inspect_json())
 
+    def identify(
+        self,
+        data: Any,
+        method: str = "ols",
+        friction: Optional[Union[str, Sequence[str]]] = None,
+        cutoff: Optional[float] = None,
+        output: Optional[PathLike] = None,
+    ) -> Dict[str, Any]:
+        """``mm identify --json`` on measured data: a pandas DataFrame or a dict of arrays
+        with the CSV's column names (``t``, ``q:<joint>``, ``qd:<joint>``, ``qdd:<joint>``,
+        ``tau:<joint>``; docs/guide/identification.md). ``method`` is ``ols``, ``wls`` or
+        ``consistent``; ``friction`` the terms to identify with the inertial parameters
+        (``"viscous,coulomb"`` or a list; ``"none"``); ``output`` writes the identified
+        description as ``-o`` does. Returns the same fields and numbers as the command line.
+        Errors raise ``ValueError`` with the command line's message."""
+        return json.loads(self._m.identify(
+            _csv_text(data), "data", method, cutoff, _terms(friction),
+            None if output is None else os.fspath(output), None))
+
+    def validate(
+        self, data: Any, identified: PathLike, cutoff: Optional[float] = None
+    ) -> Dict[str, Any]:
+        """``mm identify --validate``: the torque RMSE of an identified description (one
+        ``identify(..., output=...)`` wrote) on ``data``, against the description's."""
+        return json.loads(self._m.identify(
+            _csv_text(data), "data", "ols", cutoff, None, None, os.fspath(identified)))
+
     def to_mjcf(self, held: bool = False, timestep: float = 1e-3) -> str:
         """The robot as a MuJoCo model (MJCF text), what ``mm export ROBOT --mjcf`` writes: the
         model's bodies and inertias, the platform on a free joint named ``root`` (or, with
@@ -256,6 +283,37 @@ def load(
                 f"(got {type(drive_wheels).__name__})"
             )
     return Model(_native.load(os.fspath(path), wheels, params))
+
+
+def _csv_text(data: Any) -> str:
+    """Measured data (a DataFrame or a dict of equal-length arrays) as CSV text, every number
+    written so that it reads back as the same float64."""
+    if hasattr(data, "columns") and hasattr(data, "__getitem__"):
+        names = [str(c) for c in data.columns]
+        cols = [np.asarray(data[c], dtype=float) for c in data.columns]
+    elif isinstance(data, Mapping):
+        names = [str(k) for k in data]
+        cols = [_array(k, v) for k, v in data.items()]
+    else:
+        raise ValueError(
+            f"data: a pandas DataFrame or a dict of arrays by column name, not {type(data).__name__}"
+        )
+    if not cols:
+        raise ValueError("data: no columns")
+    lengths = {c.shape for c in cols}
+    if len(lengths) != 1 or cols[0].ndim != 1:
+        raise ValueError("data: every column a 1-D array of the same length "
+                         f"(got shapes {sorted(lengths)})")
+    rows = np.column_stack(cols)
+    lines = [",".join(names)]
+    lines.extend(",".join(repr(float(v)) for v in row) for row in rows)
+    return "\n".join(lines) + "\n"
+
+
+def _terms(friction: Optional[Union[str, Sequence[str]]]) -> Optional[str]:
+    if friction is None or isinstance(friction, str):
+        return friction
+    return ",".join(friction)
 
 
 class Controller:

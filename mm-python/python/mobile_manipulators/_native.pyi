@@ -31,6 +31,16 @@ class NativeModel:
     def param_values_of(self, params: str) -> np.ndarray: ...
     def source(self) -> str: ...
     def inspect_json(self) -> str: ...
+    def identify(
+        self,
+        text: str,
+        origin: str,
+        method: str = ...,
+        cutoff: Optional[float] = ...,
+        friction: Optional[str] = ...,
+        output: Optional[str] = ...,
+        validate: Optional[str] = ...,
+    ) -> str: ...
     def to_mjcf(self, held: bool = ..., timestep: float = ...) -> Tuple[str, List[str]]: ...
     def eval(
         self,
