@@ -109,8 +109,14 @@ class Plant:
         self.mj = mujoco.MjModel.from_xml_string(xml)
         if not s["simulation"].get("limits", True):
             self.mj.actuator_ctrllimited[:] = 0
+            self.mj.actuator_forcelimited[:] = 0
         self.d = mujoco.MjData(self.mj)
-        joint = lambda n: mujoco.mj_name2id(self.mj, mujoco.mjtObj.mjOBJ_JOINT, n)
+        def joint(n):
+            i = mujoco.mj_name2id(self.mj, mujoco.mjtObj.mjOBJ_JOINT, n)
+            if i < 0:
+                raise ValueError(f"joint '{n}' is not in the exported MuJoCo model")
+            return i
+
         self.mobile = model.q_names[:3] == ["x", "y", "theta"]
         rest = model.q_names[3:] if self.mobile else model.q_names
         self.q_adr = [self.mj.jnt_qposadr[joint(n)] for n in rest]
@@ -122,16 +128,25 @@ class Plant:
 
     @staticmethod
     def velocity_actuators(model, s, xml):
-        """Motors replaced by velocity actuators, kv = KV_RATE times the joint's Q* entry."""
+        """Motors replaced by velocity actuators, kv = KV_RATE times the joint's Q* entry (for
+        a wheel whose rate is not in z, the largest wheel entry), within the motor's effort
+        limit as a force range."""
         q0, z0 = initial_state(model, s)
         e = model.eval(q0, z0, z0, z0)
         diag = dict(zip(model.z_names, np.diag(e["Q_star"])))
-        wheel = max((diag[n] for n in model.z_names if n in model.u_names[:3]), default=1.0)
+        wheels = model.inspect()["drive_wheels"] or []
+        wheel = max((diag[n] for n in wheels if n in diag), default=1.0)
         for n in model.u_names:
             kv = float(KV_RATE * diag.get(n, wheel))
             start = xml.index(f'<motor name="{n}" ')
             end = xml.index("/>", start) + 2
-            xml = xml[:start] + f'<velocity name="{n}" joint="{n}" kv="{kv!r}"/>' + xml[end:]
+            motor = xml[start:end]
+            limit = ""
+            if 'ctrlrange="' in motor:
+                lo_hi = motor.split('ctrlrange="')[1].split('"')[0]
+                limit = f' forcerange="{lo_hi}"'
+            xml = (xml[:start] + f'<velocity name="{n}" joint="{n}" kv="{kv!r}"{limit}/>'
+                   + xml[end:])
         return xml
 
     def start(self, model, s):
@@ -199,11 +214,36 @@ def initial_state(model, s):
     return q, z
 
 
+def substeps_of(rate, timestep):
+    """MuJoCo steps per control period: the period must be a whole number of time steps, so
+    that the plant's clock and the controller's agree."""
+    n = round(1.0 / (rate * timestep))
+    if n < 1 or abs(n * rate * timestep - 1.0) > 1e-9:
+        raise ValueError(f"the control period 1/{rate:g} s is not a whole number of MuJoCo "
+                         f"time steps of {timestep:g} s")
+    return n
+
+
+BAD = [mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+       mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADCTRL]
+
+
+def step(plant, u, substeps):
+    """Holds `u` over one control period; False when MuJoCo went unstable (it then resets
+    the state or zeroes the controls and carries on, which must not pass as a run)."""
+    if not np.all(np.isfinite(u)):
+        return False
+    plant.d.ctrl[:] = u
+    for _ in range(substeps):
+        mujoco.mj_step(plant.mj, plant.d)
+    return all(plant.d.warning[w].number == 0 for w in BAD)
+
+
 def run_one(model, s, name, timestep):
     ctl = mm.Controller(model, s, run=name)
     plant = Plant(model, s, ctl.command_kind == "velocity", timestep)
     rate = s["simulation"]["control_rate"]
-    substeps = max(1, int(round(1.0 / (rate * timestep))))
+    substeps = substeps_of(rate, timestep)
     steps = int(round(run_t_end(s, name) * rate))
     every = max(1, int(round(s["simulation"]["log_interval"] * rate)))
     plant.start(model, s)
@@ -223,7 +263,7 @@ def run_one(model, s, name, timestep):
             break
         if k % every == 0 or k == steps:
             try:
-                ctl.record(t, q, z)
+                ctl.record()
             except mm.ControllerFault as e:
                 status = f"fault at t = {t:.3f} s: {e}"
                 break
@@ -233,10 +273,7 @@ def run_one(model, s, name, timestep):
             slip_tail = max(slip_tail, v)
         if k == steps:
             break
-        plant.d.ctrl[:] = u
-        for _ in range(substeps):
-            mujoco.mj_step(plant.mj, plant.d)
-        if plant.d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+        if not step(plant, u, substeps):
             status = f"MuJoCo diverged at t = {t:.3f} s"
             break
     return ctl, (slip, slip_tail), status
@@ -252,14 +289,11 @@ def table(results):
         for name, r in res["runs"].items():
             ran = r["status"] == "ran"
             mj = (lambda v: f"{v:.1e}") if ran else (lambda v: "-")
-            lines.append(
-                f"| {res['scenario']} | {name} | {mj(r['platform_mujoco'])} | "
-                f"{r['platform_model']:.1e} | {mj(r['arm_mujoco'])} | {r['arm_model']:.1e} | "
-                f"{r['peak_u_mujoco']:.1f} | {r['peak_u_model']:.1f} | {r['slip']:.2g} | "
-                f"{r['slip_last_10pct']:.2g} | {r['status']} |".replace(
-                    f"| {r['slip_last_10pct']:.2g} | {r['status']}",
-                    f"| {r['slip_last_10pct']:.2g} | {r['status']}" if ran
-                    else f"| - | {r['status']}"))
+            cells = [res["scenario"], name, mj(r["platform_mujoco"]),
+                     f"{r['platform_model']:.1e}", mj(r["arm_mujoco"]), f"{r['arm_model']:.1e}",
+                     f"{r['peak_u_mujoco']:.1f}", f"{r['peak_u_model']:.1f}", f"{r['slip']:.2g}",
+                     f"{r['slip_last_10pct']:.2g}" if ran else "-", r["status"]]
+            lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -29,11 +29,11 @@ import mobile_manipulators as mm
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import mujoco_circle as mc  # noqa: E402
 
-import mujoco  # noqa: E402
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 ROBOT = os.path.join(REPO, "robots", "tiago_no_hand.urdf")
 JOINTS = [f"arm_{i}_joint" for i in range(1, 8)]
+TIMESTEP = 1e-3
 
 
 def mm_bin():
@@ -73,9 +73,10 @@ def scenario(out, t_end):
 def measure(model, s):
     """The MuJoCo run's samples as identification data (column name -> array)."""
     ctl = mm.Controller(model, s)
-    plant = mc.Plant(model, s, False, 1e-3)
+    plant = mc.Plant(model, s, False, TIMESTEP)
     plant.start(model, s)
     rate = s["simulation"]["control_rate"]
+    substeps = mc.substeps_of(rate, TIMESTEP)
     steps = int(round(s["simulation"]["t_end"] * rate))
     t, qs, zs, us = [], [], [], []
     u = np.zeros(len(model.u_names))
@@ -86,8 +87,8 @@ def measure(model, s):
         qs.append(q)
         zs.append(z)
         us.append(u.copy())
-        plant.d.ctrl[:] = u
-        mujoco.mj_step(plant.mj, plant.d)
+        if plant.tilt() > mc.TIP_OVER or not mc.step(plant, u, substeps):
+            sys.exit(f"the MuJoCo run failed at t = {k / rate:.3f} s (tipped over or diverged)")
     qs, zs, us = np.array(qs), np.array(zs), np.array(us)
     data = {"t": np.array(t)}
     data.update({f"q:{n}": qs[:, i] for i, n in enumerate(model.q_names)})

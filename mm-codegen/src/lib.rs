@@ -192,8 +192,8 @@ pub fn description_files(path: &Path) -> Vec<std::path::PathBuf> {
     files
 }
 
-/// Loads a description with the macro's overrides and derives its model.
-pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Model> {
+/// Loads a description with the macro's overrides (the drive wheels, the friction terms).
+fn description_with_options(path: &Path, options: &GenerateOptions) -> Result<Description> {
     let mut desc = load_description(path)?;
     if let Some(w) = &options.drive_wheels {
         desc.options.drive_wheels = Some(w.clone());
@@ -201,6 +201,12 @@ pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Mode
     if let Some(t) = options.friction {
         desc.options.actuation.terms = t;
     }
+    Ok(desc)
+}
+
+/// Loads a description with the macro's overrides and derives its model.
+pub fn model_with_options(path: &Path, options: &GenerateOptions) -> Result<Model> {
+    let desc = description_with_options(path, options)?;
     let model = Model::build_with(mechanism::build(&desc)?, options.strategy);
     let p2 = &model.property2;
     if !p2.holds {
@@ -223,13 +229,7 @@ pub fn mjcf_with_options(
     options: &GenerateOptions,
     mjcf_options: &mjcf::MjcfOptions,
 ) -> Result<mjcf::Mjcf> {
-    let mut desc = load_description(path)?;
-    if let Some(w) = &options.drive_wheels {
-        desc.options.drive_wheels = Some(w.clone());
-    }
-    if let Some(t) = options.friction {
-        desc.options.actuation.terms = t;
-    }
+    let desc = description_with_options(path, options)?;
     let mech = mechanism::build(&desc)?;
     mjcf::write(&desc, &mech, mjcf_options)
 }

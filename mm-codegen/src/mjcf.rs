@@ -23,7 +23,7 @@
 //!   (the model's axis d = cos(gamma) n + sin(gamma) a, turned about the wheel axis), carrying a
 //!   collision sphere of radius [`ROLLER_RADIUS`] r whose outside reaches the wheel radius. A
 //!   sphere turning about d leaves the contact free across d and holds it along d, which is the
-//!   model's rolling condition; the spheres' envelope is round to 1.4 % of r. The rollers carry
+//!   model's rolling condition; the spheres' envelope is round to 1.3 % of r ([`envelope_dip`]). The rollers carry
 //!   1 % of the wheel's mass, taken out of the hub, so that the hub and its rollers at rest have
 //!   the wheel's mass properties exactly. (MuJoCo's sliding friction is isotropic, which is why
 //!   the rollers are bodies and not an anisotropic friction.)
@@ -53,7 +53,7 @@ use crate::dynamics::{origin_inertia, GRAVITY};
 use crate::error::{Element, Error, Result};
 use crate::mechanism::{axis_angle, Body, Frame, LockReason, Mechanism, Motion};
 use crate::PlatformKind;
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::fmt::Write;
 
@@ -62,6 +62,13 @@ pub const ROLLERS: usize = 16;
 
 /// A roller sphere's radius, as a fraction of the wheel radius.
 pub const ROLLER_RADIUS: f64 = 0.3;
+
+/// How far the rollers' envelope dips inside the wheel radius between two rollers, as a
+/// fraction of r: 1 - ((1 - rho) cos(pi / n) + rho) for n spheres of radius rho r.
+pub fn envelope_dip() -> f64 {
+    let rho = ROLLER_RADIUS;
+    1.0 - ((1.0 - rho) * (std::f64::consts::PI / ROLLERS as f64).cos() + rho)
+}
 
 /// The rollers' share of their wheel's mass.
 const ROLLER_MASS_SHARE: f64 = 0.01;
@@ -84,6 +91,24 @@ pub struct MjcfOptions {
     pub base: BaseJoint,
     /// MuJoCo's time step, s.
     pub timestep: f64,
+}
+
+impl MjcfOptions {
+    /// The options, the platform `held` or free; `timestep` (s) must be finite and > 0 (the
+    /// error is the value and the rule, for the caller to prefix with its argument's name).
+    pub fn new(held: bool, timestep: f64) -> std::result::Result<MjcfOptions, String> {
+        if !(timestep.is_finite() && timestep > 0.0) {
+            return Err(format!("{timestep}: must be finite and > 0 (seconds)"));
+        }
+        Ok(MjcfOptions {
+            base: if held {
+                BaseJoint::Held
+            } else {
+                BaseJoint::Free
+            },
+            timestep,
+        })
+    }
 }
 
 impl Default for MjcfOptions {
@@ -120,7 +145,7 @@ fn vec3(v: &Vector3<f64>) -> String {
 
 /// A rotation as MJCF's `quat` (w x y z).
 fn quat(r: &Matrix3<f64>) -> String {
-    let q = UnitQuaternion::from_matrix(r);
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
     let q = q.quaternion();
     format!("{} {} {} {}", num(q.w), num(q.i), num(q.j), num(q.k))
 }
@@ -612,6 +637,16 @@ impl Writer<'_> {
         let hub = places
             .iter()
             .fold(*wheel, |m, (c, _)| m.less_sphere(mr, rs, c));
+        // The rollers take 1 % of the mass, so the hub stays a body MuJoCo takes (positive
+        // definite, within the triangle inequality) unless the wheel was at its limit.
+        let p = hub.ic.symmetric_eigenvalues();
+        let tri = p[0] + p[1] >= p[2] && p[1] + p[2] >= p[0] && p[0] + p[2] >= p[1];
+        if !(hub.m > 0.0 && p.min() > 0.0 && tri) {
+            self.warnings.push(format!(
+                "wheel '{}': its hub without the rollers has principal inertias {:.3e}, {:.3e}, {:.3e}, which MuJoCo may refuse",
+                plat.wheels[k], p[0], p[1], p[2]
+            ));
+        }
         self.mass_and_visual(depth, &hub);
         let wname = plat.wheels[k].clone();
         for (i, (c, d)) in places.iter().enumerate() {
@@ -690,6 +725,24 @@ mod tests {
                 if x == 0.0 { 0 } else { x.to_bits() },
                 "{x}"
             );
+        }
+    }
+
+    #[test]
+    fn the_rollers_envelope_dips_by_1_3_percent_of_the_radius() {
+        // 16 spheres of 0.3 r on a circle of 0.7 r: between two, the surface is at
+        // 0.7 r cos(pi / 16) + 0.3 r from the axis.
+        let dip = envelope_dip();
+        assert!((dip - (1.0 - (0.7 * (std::f64::consts::PI / 16.0).cos() + 0.3))).abs() < 1e-15);
+        assert!((0.013..0.014).contains(&dip), "{dip}");
+    }
+
+    #[test]
+    fn the_timestep_is_checked() {
+        assert!(MjcfOptions::new(true, 1e-3).is_ok());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = MjcfOptions::new(false, bad).unwrap_err();
+            assert!(e.ends_with("must be finite and > 0 (seconds)"), "{e}");
         }
     }
 

@@ -119,8 +119,16 @@ pub struct NativeController {
     nz: usize,
     /// The run's name (the scenario's), for the log.
     run: String,
-    /// The last command (for `record`).
+    /// The last update: its time, measurement and command (for `record`), allocated once.
+    last: Option<f64>,
+    last_q: Vec<f64>,
+    last_z: Vec<f64>,
     last_u: Vec<f64>,
+    /// |e_z|^2 of the last update, and the sum of (t_k+1 - t_k) |e_z(t_k)|^2 over the updates
+    /// (what `mm simulate` logs as the integral of |e_z|^2 under sampled timing).
+    last_e_z2: f64,
+    e_z_integral: f64,
+    updates: usize,
     /// The recorded samples.
     samples: Vec<mm_runtime::control::Sample>,
 }
@@ -195,7 +203,13 @@ impl NativeController {
             nq,
             nz,
             run,
+            last: None,
+            last_q: vec![0.0; d.n],
+            last_z: vec![0.0; d.nz],
             last_u: vec![0.0; d.nu],
+            last_e_z2: 0.0,
+            e_z_integral: 0.0,
+            updates: 0,
             samples: Vec::new(),
         })
     }
@@ -206,8 +220,8 @@ impl NativeController {
     }
 
     /// What the command drives: "torque" (u) or "velocity" (eta and the joint rates).
-    fn command_kind(&mut self) -> &'static str {
-        self.cell.with_dependent_mut(|_, c| match c.kind() {
+    fn command_kind(&self) -> &'static str {
+        self.cell.with_dependent(|_, c| match c.kind() {
             CommandKind::Torque => "torque",
             CommandKind::Velocity => "velocity",
         })
@@ -231,47 +245,53 @@ impl NativeController {
                 self.nz
             )));
         }
-        let mut out = out.readwrite();
+        let mut out = out
+            .try_readwrite()
+            .map_err(|_| value_error("out: an array of its own, not q or z, and writeable"))?;
         let out = out.as_slice_mut()?;
-        let last_u = &mut self.last_u;
-        self.cell.with_dependent_mut(|_, c| {
+        if out.len() != self.last_u.len() {
+            return Err(value_error(format!(
+                "out has {} entries, the command {}",
+                out.len(),
+                self.last_u.len()
+            )));
+        }
+        let e_z2 = self.cell.with_dependent_mut(|_, c| {
             let cmd = c
                 .update(t, &Measurement { q, z })
                 .map_err(|e| ControllerFault::new_err(e.to_string()))?;
-            let v = cmd.values();
-            if out.len() != v.len() {
-                return Err(value_error(format!(
-                    "out has {} entries, the command {}",
-                    out.len(),
-                    v.len()
-                )));
-            }
-            out.copy_from_slice(v);
-            last_u.copy_from_slice(v);
-            Ok(())
-        })
+            out.copy_from_slice(cmd.values());
+            let e = c.report().e_z;
+            Ok::<f64, PyErr>(e.iter().map(|v| v * v).sum())
+        })?;
+        if let Some(t0) = self.last {
+            self.e_z_integral += (t - t0) * self.last_e_z2;
+        }
+        self.last = Some(t);
+        self.last_e_z2 = e_z2;
+        self.updates += 1;
+        self.last_q.copy_from_slice(q);
+        self.last_z.copy_from_slice(z);
+        self.last_u.copy_from_slice(out);
+        Ok(())
     }
 
-    /// Records the last update's sample at the measured (q, z) for the log `write_outputs`
-    /// writes: the columns of `mm simulate`'s CSV (errors, e_z, u, K, V, a_hat, ...), V and the
-    /// powers against the description's parameters.
-    fn record(
-        &mut self,
-        t: f64,
-        q: PyReadonlyArray1<'_, f64>,
-        z: PyReadonlyArray1<'_, f64>,
-    ) -> PyResult<()> {
-        let (q, z) = (q.as_slice()?, z.as_slice()?);
-        let u = &self.last_u;
+    /// Records the last update's sample for the log `write_outputs` writes: the columns of
+    /// `mm simulate`'s CSV (errors, e_z, u, K, V, a_hat, ...) at the update's measurement, V and
+    /// the powers against the description's parameters.
+    fn record(&mut self) -> PyResult<()> {
+        let Some(t) = self.last else {
+            return Err(value_error(
+                "record() before any update(): nothing to record",
+            ));
+        };
+        let (q, z, u) = (&self.last_q, &self.last_z, &self.last_u);
         let sample = self.cell.with_dependent_mut(|o, c| {
             let truth = mm_runtime::sim::TrueParams {
                 standard: &o.a_true,
                 in_set: &o.a_true_set,
             };
-            match &*o.model {
-                Backend::Compiled(m) => mm_runtime::sim::sample_of(m, truth, &**c, t, q, z, u),
-                Backend::Evaluated(m) => mm_runtime::sim::sample_of(&**m, truth, &**c, t, q, z, u),
-            }
+            mm_runtime::sim::sample_of(o.model.robot(), truth, &**c, t, q, z, u)
         });
         self.samples
             .push(sample.map_err(|e| ControllerFault::new_err(e.to_string()))?);
@@ -353,19 +373,16 @@ impl NativeController {
     /// Forgets the time of the last update (after a pause: the next update integrates nothing).
     fn reset_clock(&mut self) {
         self.cell.with_dependent_mut(|_, c| c.reset_clock());
+        self.last = None;
     }
 }
 
 /// A recorded run's log, as `mm simulate` makes it.
-fn run_log_of<M: RobotModel>(m: &M, c: &mut NativeController) -> mm_runtime::sim::RunLog {
-    let controller = c.cell.with_dependent_mut(|_, ctl| ctl.name().to_string());
+fn run_log_of(c: &NativeController) -> mm_runtime::sim::RunLog {
+    let controller = c.cell.with_dependent(|_, ctl| ctl.name().to_string());
     let o = c.cell.borrow_owner();
+    let m = o.model.robot();
     let owned = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
-    let e_z_integral = c
-        .samples
-        .windows(2)
-        .map(|w| (w[1].t - w[0].t) * w[0].e_z.iter().map(|e| e * e).sum::<f64>())
-        .sum();
     mm_runtime::sim::RunLog {
         name: c.run.clone(),
         controller,
@@ -375,37 +392,51 @@ fn run_log_of<M: RobotModel>(m: &M, c: &mut NativeController) -> mm_runtime::sim
         u_names: owned(m.u_names()),
         param_names: owned(m.param_names(o.gains.params)),
         samples: c.samples.clone(),
-        final_state: c.samples.last().map(|s| s.q.clone()).unwrap_or_default(),
-        steps: c.samples.len(),
+        final_state: c.last_q.clone(),
+        steps: c.updates,
         checkpoint: None,
-        e_z_integral,
+        e_z_integral: c.e_z_integral,
     }
 }
 
 /// Writes the recorded runs of `controllers` (one scenario's, on one model) into `dir`, as
 /// `mm simulate` writes its runs: a CSV log per run, the figures and `summary.json` (whose
-/// JSON text it returns); `wall` is the wall time to report.
+/// JSON text it returns); `wall` is the wall time to report. The figures take the first
+/// controller's scenario.
 #[pyfunction]
 pub fn write_outputs(
-    mut controllers: Vec<PyRefMut<'_, NativeController>>,
+    controllers: Vec<PyRef<'_, NativeController>>,
     dir: PathBuf,
     wall: f64,
 ) -> PyResult<String> {
     let Some(first) = controllers.first() else {
-        return Err(value_error("write_outputs: no controller"));
+        return Err(value_error("write_logs: no controller"));
     };
     let model = first.cell.borrow_owner().model.clone();
     let study = first.cell.borrow_owner().study.clone();
+    let mut names = std::collections::BTreeSet::new();
     let mut logs = Vec::new();
-    for c in controllers.iter_mut() {
-        if c.samples.is_empty() {
-            return Err(value_error(format!("run '{}': no recorded sample", c.run)));
+    for c in controllers.iter() {
+        if !Arc::ptr_eq(&c.cell.borrow_owner().model, &model) {
+            return Err(value_error(format!(
+                "write_logs: run '{}' is on another model than run '{}': give the runs of one model",
+                c.run,
+                logs.first().map_or("", |l: &mm_runtime::sim::RunLog| l.name.as_str())
+            )));
         }
-        let c: &mut NativeController = c;
-        logs.push(match &*model {
-            Backend::Compiled(m) => run_log_of(m, c),
-            Backend::Evaluated(m) => run_log_of(&**m, c),
-        });
+        if !names.insert(c.run.clone()) {
+            return Err(value_error(format!(
+                "write_logs: two runs are named '{}' (their logs would overwrite each other)",
+                c.run
+            )));
+        }
+        if c.samples.is_empty() {
+            return Err(value_error(format!(
+                "write_logs: run '{}' has no recorded sample (Controller.record)",
+                c.run
+            )));
+        }
+        logs.push(run_log_of(c));
     }
     let summary = match &*model {
         Backend::Compiled(m) => mm_runtime::study::write_outputs(m, &study, &logs, &dir, wall),

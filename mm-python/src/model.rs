@@ -116,7 +116,8 @@ pub fn load(
             compiled,
             set,
             inspect_json,
-            path,
+            // Kept absolute: `to_mjcf` and `identify` read it again, perhaps after a chdir.
+            path: std::fs::canonicalize(&path).unwrap_or(path),
             options: kept,
         })
     })
@@ -289,6 +290,11 @@ impl NativeModel {
         validate: Option<PathBuf>,
     ) -> PyResult<String> {
         use mm_tool::identify::{Method, Request};
+        if self.options.drive_wheels.is_some() {
+            return Err(value_error(
+                "identify: the model was loaded with drive_wheels; identification takes the description's drive wheels (load it without drive_wheels)",
+            ));
+        }
         let method = match method {
             "ols" => Method::Ols,
             "wls" => Method::Wls,
@@ -331,15 +337,8 @@ impl NativeModel {
         held: bool,
         timestep: f64,
     ) -> PyResult<(String, Vec<String>)> {
-        use mm_codegen::mjcf::{BaseJoint, MjcfOptions};
-        let opts = MjcfOptions {
-            base: if held {
-                BaseJoint::Held
-            } else {
-                BaseJoint::Free
-            },
-            timestep,
-        };
+        let opts = mm_codegen::mjcf::MjcfOptions::new(held, timestep)
+            .map_err(|e| value_error(format!("timestep: {e}")))?;
         py.detach(|| {
             mm_codegen::mjcf_with_options(&self.path, &self.options, &opts)
                 .map(|m| (m.xml, m.warnings))

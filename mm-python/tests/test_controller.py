@@ -161,3 +161,29 @@ def test_the_overhead_tables_are_the_benchmark_file():
         marker = "<!-- results:python-controller -->\n"
         start = text.index(marker) + len(marker)
         assert text[start:text.index("<!-- /results:python-controller -->")] == expected, page
+
+
+def test_recording_and_writing_logs_refuse_what_cannot_be(tmp_path):
+    model = mm.load(robot("rtr_2_0.urdf"))
+    s = scenario("rtr_2_0.urdf", 0.2, tmp_path, ["adaptive"])
+    ctl = mm.Controller(model, s)
+    with pytest.raises(ValueError, match=r"record\(\) before any update\(\)"):
+        ctl.record()
+    q = np.array([1.0, -6.5, 0.2, 0.0, 0.0, 1.2, 0.8, 1.2])
+    with pytest.raises(ValueError, match=r"out: a writeable C-contiguous float64 array of shape \(5,\)"):
+        ctl.update(0.0, q, np.zeros(5), out=np.empty(4))
+    assert ctl.state()["t"] is None, "a refused call leaves the controller as it was"
+    ctl.update(0.0, q, np.zeros(5))
+    ctl.record()
+    twin = mm.Controller(model, s)
+    twin.update(0.0, q, np.zeros(5))
+    twin.record()
+    with pytest.raises(ValueError, match="two runs are named 'adaptive'"):
+        mm.write_logs([ctl, twin], tmp_path / "logs")
+    summary = mm.write_logs([ctl], tmp_path / "logs")
+    assert list(summary["algorithms"]) == ["adaptive"]
+    with pytest.raises(ValueError, match="control_rate: the scenario's simulation table"):
+        mm.Controller(model, s, control_rate=250.0)
+    with pytest.raises(ValueError, match="give them in a dict scenario"):
+        mm.Controller(model, os.path.join(os.path.dirname(robot("x")), "..", "scenarios",
+                                          "circle.toml"), run="adaptive", control_rate=250.0)

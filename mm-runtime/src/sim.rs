@@ -573,7 +573,7 @@ pub struct TrueParams<'a> {
 /// The sample a log records for a controller's last evaluation (command `u_cmd`) at the
 /// measured state (q, z), on a plant of parameters `truth`: what `mm simulate` logs, for a loop
 /// that runs elsewhere (a physics engine, a robot). Non-finite values are a fault.
-pub fn sample_of<M: RobotModel>(
+pub fn sample_of<M: RobotModel + ?Sized>(
     model: &M,
     truth: TrueParams<'_>,
     ctl: &dyn Controller,

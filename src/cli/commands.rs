@@ -33,18 +33,11 @@ pub(crate) fn export(
     held: bool,
     timestep: f64,
 ) -> Result<String, String> {
-    use mm_codegen::mjcf::{BaseJoint, MjcfOptions};
     if !mjcf {
         return Err("mm export: name the format to write (--mjcf: a MuJoCo model)".into());
     }
-    let opts = MjcfOptions {
-        base: if held {
-            BaseJoint::Held
-        } else {
-            BaseJoint::Free
-        },
-        timestep,
-    };
+    let opts = mm_codegen::mjcf::MjcfOptions::new(held, timestep)
+        .map_err(|e| format!("--timestep: {e}"))?;
     let m = mm_codegen::mjcf_with_options(robot, &Default::default(), &opts)
         .map_err(|e| e.to_string())?;
     for w in &m.warnings {

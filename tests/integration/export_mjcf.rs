@@ -138,7 +138,7 @@ fn bad_arguments_are_one_line_errors() {
                 "-o",
                 o,
             ],
-            "timestep: -1: must be finite and > 0 (seconds)",
+            "--timestep: -1: must be finite and > 0 (seconds)",
         ),
         (
             &[
@@ -149,7 +149,7 @@ fn bad_arguments_are_one_line_errors() {
                 "-o",
                 o,
             ],
-            "timestep: NaN: must be finite and > 0 (seconds)",
+            "--timestep: NaN: must be finite and > 0 (seconds)",
         ),
         (
             &[

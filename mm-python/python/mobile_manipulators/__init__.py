@@ -21,7 +21,9 @@ Every error (a bad description, a wrong shape, a non-finite value, a bad scenari
 
 from __future__ import annotations
 
+import io
 import json
+import math
 import warnings
 import os
 import shutil
@@ -304,10 +306,14 @@ def _csv_text(data: Any) -> str:
     if len(lengths) != 1 or cols[0].ndim != 1:
         raise ValueError("data: every column a 1-D array of the same length "
                          f"(got shapes {sorted(lengths)})")
-    rows = np.column_stack(cols)
-    lines = [",".join(names)]
-    lines.extend(",".join(repr(float(v)) for v in row) for row in rows)
-    return "\n".join(lines) + "\n"
+    bad = [n for n in names if "," in n or "\n" in n]
+    if bad:
+        raise ValueError(f"data: column name {bad[0]!r} has a comma or a line break")
+    buf = io.StringIO()
+    buf.write(",".join(names) + "\n")
+    # %.17g: 17 significant digits, which read back as the same float64.
+    np.savetxt(buf, np.column_stack(cols), fmt="%.17g", delimiter=",")
+    return buf.getvalue()
 
 
 def _terms(friction: Optional[Union[str, Sequence[str]]]) -> Optional[str]:
@@ -341,26 +347,35 @@ class Controller:
         scenario: Union[PathLike, Mapping[str, Any]],
         run: Optional[str] = None,
         algorithm: Optional[str] = None,
-        control_rate: float = 1000.0,
+        control_rate: Optional[float] = None,
     ) -> None:
         if not isinstance(model, Model):
             raise ValueError(f"model: a loaded Model (mm.load), not {type(model).__name__}")
         if isinstance(scenario, Mapping):
             s = dict(scenario)
-            s.setdefault("robot", model._m.source())
+            s.setdefault("robot", os.fspath(model._m.source()))
             if algorithm is not None:
                 s.pop("runs", None)
                 s["algorithms"] = [algorithm]
-            s.setdefault("simulation", {
-                "t_end": 1.0, "integrator": "rk4", "dt": 1.0 / control_rate,
-                "log_interval": 1.0 / control_rate, "control_rate": control_rate,
-            })
+            if "simulation" in s:
+                if control_rate is not None:
+                    raise ValueError("control_rate: the scenario's simulation table gives the "
+                                     "rate (simulation.control_rate)")
+            else:
+                rate = 1000.0 if control_rate is None else float(control_rate)
+                if not (math.isfinite(rate) and rate > 0):
+                    raise ValueError(f"control_rate: {rate}: must be finite and > 0 (Hz)")
+                s["simulation"] = {
+                    "t_end": 1.0, "integrator": "rk4", "dt": 1.0 / rate,
+                    "log_interval": 1.0 / rate, "control_rate": rate,
+                }
             self._c = _native.NativeController(
                 model._m, os.getcwd(), text=_toml.dumps(s), run=run
             )
         elif isinstance(scenario, (str, bytes)) or hasattr(scenario, "__fspath__"):
-            if algorithm is not None:
-                raise ValueError("algorithm: give it in a dict scenario; a file names its runs")
+            if algorithm is not None or control_rate is not None:
+                raise ValueError("algorithm, control_rate: give them in a dict scenario; a file "
+                                 "names its runs and its rate")
             self._c = _native.NativeController(
                 model._m, os.getcwd(), file=os.fsdecode(scenario), run=run
             )
@@ -369,7 +384,6 @@ class Controller:
                 f"scenario: a TOML file's path or a dict, not {type(scenario).__name__}"
             )
         self._out = np.zeros(self._c.command_len())
-        self._nq, self._nz = len(model.q_names), len(model.z_names)
 
     @property
     def algorithm(self) -> str:
@@ -396,16 +410,18 @@ class Controller:
         if out is None:
             out = np.empty_like(self._out)
         elif not (isinstance(out, np.ndarray) and out.dtype == np.float64
-                  and out.flags.c_contiguous and out.flags.writeable):
-            raise ValueError("out: a writeable C-contiguous float64 array")
+                  and out.flags.c_contiguous and out.flags.writeable
+                  and out.shape == self._out.shape):
+            raise ValueError(f"out: a writeable C-contiguous float64 array of shape "
+                             f"{self._out.shape}")
         self._c.update(float(t), q, z, out)
         return out
 
-    def record(self, t: float, q: ArrayLike, z: ArrayLike) -> None:
-        """Records the last update's sample (its command, errors, e_z, K, V, a_hat) at the
-        measured ``q`` and ``z`` for :func:`write_logs`, which writes the runs as
-        ``mm simulate`` does. V and the powers are against the description's parameters."""
-        self._c.record(float(t), _array("q", q), _array("z", z))
+    def record(self) -> None:
+        """Records the last update's sample (its time, measurement, command, errors, e_z, K,
+        V, a_hat) for :func:`write_logs`, which writes the runs as ``mm simulate`` does. V and
+        the powers are against the description's parameters."""
+        self._c.record()
 
     def state(self) -> Dict[str, Any]:
         """The adaptive state: ``t`` (of the last update, None before the first), ``k`` (K),
