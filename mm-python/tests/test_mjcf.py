@@ -14,8 +14,10 @@ import pytest
 import mobile_manipulators as mm
 from conftest import robot
 
+# (rtr_2_0_friction.json enables every friction and actuator term: its armature is in both
+# mass matrices.)
 ROBOTS = ["rtr_2_0.urdf", "tiago_no_hand.urdf", "omni_3_0.json", "mecanum_4_0.json",
-          "rtr_parked.json"]
+          "rtr_parked.json", "rtr_2_0_friction.json"]
 
 
 def mujoco_model(model, held):
@@ -120,3 +122,23 @@ def test_the_command_line_writes_the_same_model(mm_bin, tmp_path):
     bad = subprocess.run([mm_bin, "export", robot("tiago_no_hand.urdf"), "--mjcf",
                           "--timestep=-1", "-o", str(out)], capture_output=True, text=True)
     assert bad.returncode == 2 and "timestep" in bad.stderr and "-1" in bad.stderr
+
+
+def test_friction_and_actuator_terms_map_to_mujocos_joint_attributes():
+    """The enabled terms of rtr_2_0_friction.json: f_v is MuJoCo's damping, f_c its
+    frictionloss, I_a its armature, joint by joint; the offset f_o, which MuJoCo has no
+    attribute for, is left out with a warning naming the joint."""
+    model = mm.load(robot("rtr_2_0_friction.json"))
+    with pytest.warns(UserWarning, match="the constant offset f_o = .* has no MuJoCo counterpart"):
+        xml = model.to_mjcf()
+    mj = mujoco.MjModel.from_xml_string(xml)
+    values = dict(zip(model.standard_param_names, model.standard_param_values))
+    fields = {"fv": mj.dof_damping, "fc": mj.dof_frictionloss, "Ia": mj.dof_armature}
+    checked = 0
+    for name, value in values.items():
+        joint, _, term = name.rpartition(".")
+        if term in fields:
+            dof = mj.jnt_dofadr[mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, joint)]
+            assert fields[term][dof] == value, (name, fields[term][dof], value)
+            checked += 1
+    assert checked >= 3 * len(model.u_names), checked
