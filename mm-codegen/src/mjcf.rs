@@ -27,14 +27,16 @@
 //!   1 % of the wheel's mass, taken out of the hub, so that the hub and its rollers at rest have
 //!   the wheel's mass properties exactly. (MuJoCo's sliding friction is isotropic, which is why
 //!   the rollers are bodies and not an anisotropic friction.)
-//! - **Passive casters** are merged into the platform, as in the model (which has no caster
-//!   dynamics). Each caster wheel gets a frictionless collision sphere (`condim = 1`, with a
-//!   priority over the ground's `condim = 3`) reaching the ground under it, so that it never
-//!   resists the platform's motion. Its contact is soft (`solref = "0.1 1"`, five times the
-//!   default time constant): the drive wheels carry most of the weight, as sprung drive wheels
-//!   do, instead of leaving it to the casters and slipping. A caster wheel is a leaf link
-//!   merged into the platform below a joint locked as a caster or named `caster*`; its sphere is
-//!   centred on its collision cylinder, or on its origin.
+//! - **Passive casters** on joints the generator locks (rtr_2_0's swivel and wheel) are bodies
+//!   on passive hinges with their own mass properties, taken out of the platform's, and a
+//!   frictional contact sphere on the caster wheel (module `casters`). Casters the description
+//!   fixes (leaf links below fixed joints named `caster*`, as TIAGo's) stay merged, as in the
+//!   model, each with a frictionless collision sphere (`condim = 1`, with a priority over the
+//!   ground's `condim = 3`) reaching the ground under it, so that it never resists the
+//!   platform's motion. That contact is soft (`solref = "0.1 1"`, five times the default time
+//!   constant): the drive wheels carry most of the weight, as sprung drive wheels do, instead
+//!   of leaving it to the casters and slipping. Its sphere is centred on the link's collision
+//!   cylinder, or on its origin.
 //! - **The manipulator**'s joints are hinges and slides with the description's position limits;
 //!   every actuated joint (the model's u) has a motor of gear 1 whose control range is the
 //!   description's effort limit where it gives one. The friction terms the model enables map to
@@ -47,9 +49,15 @@
 //! integrator, elliptic friction cones with `impratio = 10` and five no-slip iterations (which
 //! make rolling contacts slip less).
 
+mod casters;
+mod mass;
+mod wheels;
+
+use mass::Mass;
+
 use crate::actuation::Term;
 use crate::description::{Description, JointKind};
-use crate::dynamics::{origin_inertia, GRAVITY};
+use crate::dynamics::GRAVITY;
 use crate::error::{Element, Error, Result};
 use crate::mechanism::{axis_angle, Body, Frame, LockReason, Mechanism, Motion};
 use crate::PlatformKind;
@@ -158,65 +166,6 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Mass properties: mass, mass centre, inertia about the mass centre (all in one frame).
-#[derive(Clone, Copy, Debug)]
-struct Mass {
-    m: f64,
-    c: Vector3<f64>,
-    ic: Matrix3<f64>,
-}
-
-impl Mass {
-    /// From the standard parameters (inertia about the frame origin).
-    fn of(p: &[f64]) -> Mass {
-        let m = p[0];
-        let c = if m > 0.0 {
-            Vector3::new(p[1], p[2], p[3]) / m
-        } else {
-            Vector3::zeros()
-        };
-        let ic = origin_inertia(p) - steiner(m, &c);
-        Mass { m, c, ic }
-    }
-
-    /// Inertia about the frame origin.
-    fn origin(&self) -> Matrix3<f64> {
-        self.ic + steiner(self.m, &self.c)
-    }
-
-    /// `self` less a solid sphere of mass `m` and radius `r` centred at `c`.
-    fn less_sphere(&self, m: f64, r: f64, c: &Vector3<f64>) -> Mass {
-        let mt = self.m - m;
-        let io = self.origin() - Matrix3::identity() * (0.4 * m * r * r) - steiner(m, c);
-        let ct = (self.c * self.m - c * m) / mt;
-        Mass {
-            m: mt,
-            c: ct,
-            ic: io - steiner(mt, &ct),
-        }
-    }
-
-    fn inertial(&self) -> String {
-        let i = &self.ic;
-        format!(
-            "<inertial pos=\"{}\" mass=\"{}\" fullinertia=\"{} {} {} {} {} {}\"/>",
-            vec3(&self.c),
-            num(self.m),
-            num(i[(0, 0)]),
-            num(i[(1, 1)]),
-            num(i[(2, 2)]),
-            num(i[(0, 1)]),
-            num(i[(0, 2)]),
-            num(i[(1, 2)])
-        )
-    }
-}
-
-/// The parallel-axis term m (|c|^2 I - c c^T).
-fn steiner(m: f64, c: &Vector3<f64>) -> Matrix3<f64> {
-    (Matrix3::identity() * c.dot(c) - c * c.transpose()) * m
-}
-
 /// The frame of every link of the description in the root frame, at zero joint values
 /// (locked joints at their values).
 fn link_frames(desc: &Description, mech: &Mechanism) -> HashMap<String, Frame> {
@@ -258,34 +207,31 @@ fn link_frames(desc: &Description, mech: &Mechanism) -> HashMap<String, Frame> {
     frames
 }
 
-/// The caster wheels merged into the platform: leaf links below a joint locked as a caster or
-/// named `caster*`, with their frames in the root frame.
+/// The caster wheels fixed to the platform: leaf links of the platform below a fixed joint named
+/// `caster*` (casters the description does not let turn, such as TIAGo's), with their frames in
+/// the root frame. (Casters on joints the generator locked are bodies of their own:
+/// `casters::jointed`.)
 fn caster_wheels(desc: &Description, mech: &Mechanism) -> Vec<(String, Frame, Option<f64>)> {
     let frames = link_frames(desc, mech);
-    let platform = &mech.bodies[0];
-    let caster_joints: Vec<&str> = mech
+    let locked: Vec<&str> = mech
         .locked
         .iter()
         .filter(|l| l.reason == LockReason::Caster)
         .map(|l| l.joint.as_str())
         .collect();
-    let parent_joint: HashMap<&str, &crate::description::Joint> =
-        desc.joints.iter().map(|j| (j.child.as_str(), j)).collect();
+    let named: Vec<&str> = desc
+        .joints
+        .iter()
+        .filter(|j| j.name.starts_with("caster"))
+        .map(|j| j.name.as_str())
+        .collect();
     let has_child = |l: &str| desc.joints.iter().any(|j| j.parent == l);
-    let below_caster = |link: &str| {
-        let mut l = link;
-        while let Some(j) = parent_joint.get(l) {
-            if caster_joints.contains(&j.name.as_str()) || j.name.starts_with("caster") {
-                return true;
-            }
-            l = j.parent.as_str();
-        }
-        false
-    };
-    platform
+    mech.bodies[0]
         .links
         .iter()
-        .filter(|l| !has_child(l) && below_caster(l))
+        .filter(|l| {
+            !has_child(l) && casters::below(desc, l, &named) && !casters::below(desc, l, &locked)
+        })
         .filter_map(|l| {
             let link = desc.links.iter().find(|k| &k.name == l)?;
             let f = *frames.get(l)?;
@@ -435,9 +381,15 @@ impl Writer<'_> {
                 }
             }
         }
-        let mass = Mass::of(&self.mech.bodies[0].params);
+        let frames = link_frames(self.desc, self.mech);
+        let jointed = casters::jointed(self.desc, self.mech, &frames, ground, 3);
+        let mass = Mass::of(&self.mech.bodies[0].params).less(&jointed.mass);
         self.mass_and_visual(3, &mass);
-        self.casters(ground);
+        self.casters(ground, !jointed.lines.is_empty());
+        for (depth, text) in &jointed.lines {
+            self.line(*depth, text);
+        }
+        self.warnings.extend(jointed.warnings);
         for c in self.children[0].clone() {
             self.body(c, 3)?;
         }
@@ -459,12 +411,13 @@ impl Writer<'_> {
         );
     }
 
-    fn casters(&mut self, ground: f64) {
+    /// The casters fixed to the platform (named `caster*`): frictionless soft spheres.
+    fn casters(&mut self, ground: f64, jointed: bool) {
         if self.mech.platform.kind == PlatformKind::Fixed {
             return;
         }
         let casters = caster_wheels(self.desc, self.mech);
-        if casters.is_empty() && self.mech.platform.kind == PlatformKind::Differential {
+        if casters.is_empty() && !jointed && self.mech.platform.kind == PlatformKind::Differential {
             self.warnings.push(format!(
                 "the platform has no caster wheel (a leaf link below a caster joint): '{}' rests on its two drive wheels alone and can tip in MuJoCo",
                 self.mech.name
@@ -555,133 +508,6 @@ impl Writer<'_> {
         Ok(())
     }
 
-    /// Wheel `k`'s centre and axis in its body frame, and its frame in the root frame.
-    fn wheel_in_body(&self, k: usize) -> (Vector3<f64>, Vector3<f64>, Matrix3<f64>) {
-        let plat = &self.mech.platform;
-        let b = self
-            .mech
-            .bodies
-            .iter()
-            .find(|b| b.joint.as_ref().is_some_and(|j| j.name == plat.wheels[k]))
-            .expect("every wheel carries a body");
-        let j = b.joint.as_ref().expect("a wheel body has its joint");
-        // Wheels hang on the platform body, whose frame is the root frame.
-        let rot = j.origin.rot;
-        let centre = rot.transpose() * (plat.centres[k] - j.origin.pos);
-        (centre, j.axis, rot)
-    }
-
-    /// A drive wheel's tyre: a cylinder of the wheel's radius and width to see, and a sphere of
-    /// the same radius at the wheel's centre to touch the ground with, so that the contact is
-    /// the one point under the centre where the model puts it.
-    fn wheel_cylinder(&mut self, depth: usize, k: usize) {
-        let (centre, axis, _) = self.wheel_in_body(k);
-        let r = self.mech.platform.radius;
-        let half = self.wheel_half_width(k);
-        let name = esc(&format!("{}_tyre", self.mech.platform.wheels[k]));
-        self.line(
-            depth,
-            &format!(
-                "<geom name=\"{name}_visual\" type=\"cylinder\" size=\"{} {}\" pos=\"{}\" zaxis=\"{}\" mass=\"0\"/>",
-                num(r),
-                num(half),
-                vec3(&centre),
-                vec3(&axis)
-            ),
-        );
-        self.line(
-            depth,
-            &format!(
-                "<geom name=\"{name}\" class=\"contact\" type=\"sphere\" size=\"{}\" pos=\"{}\" mass=\"0\"/>",
-                num(r),
-                vec3(&centre)
-            ),
-        );
-    }
-
-    /// Half the width of wheel `k`: its collision cylinder's, else a fifth of the radius.
-    fn wheel_half_width(&self, k: usize) -> f64 {
-        let joint = &self.mech.platform.wheels[k];
-        self.desc
-            .joints
-            .iter()
-            .find(|j| &j.name == joint)
-            .and_then(|j| self.desc.links.iter().find(|l| l.name == j.child))
-            .and_then(|l| l.cylinders.first())
-            .map(|c| c.length / 2.0)
-            .filter(|h| *h > 0.0)
-            .unwrap_or(self.mech.platform.radius / 5.0)
-    }
-
-    /// A wheel with rollers: the hub's mass properties less the rollers', then the rollers.
-    fn rollers(&mut self, depth: usize, k: usize, wheel: &Mass) {
-        let plat = &self.mech.platform;
-        let (centre, axis, rot) = self.wheel_in_body(k);
-        let (r, gamma) = (plat.radius, plat.roller_angles[k]);
-        let rs = ROLLER_RADIUS * r;
-        let mr = ROLLER_MASS_SHARE * wheel.m / ROLLERS as f64;
-        // The bottom roller's place and axis in the body frame: down, and d = cos g n + sin g a
-        // with n = a x e_z (both from the root frame).
-        let down = rot.transpose() * -Vector3::z();
-        let n = rot.transpose() * (rot * axis).cross(&Vector3::z()).normalize();
-        let d = n * gamma.cos() + axis * gamma.sin();
-        let places: Vec<(Vector3<f64>, Vector3<f64>)> = (0..ROLLERS)
-            .map(|i| {
-                let turn = axis_angle(
-                    &axis,
-                    2.0 * std::f64::consts::PI * i as f64 / ROLLERS as f64,
-                );
-                (centre + turn * down * (r - rs), turn * d)
-            })
-            .collect();
-        let hub = places
-            .iter()
-            .fold(*wheel, |m, (c, _)| m.less_sphere(mr, rs, c));
-        // The rollers take 1 % of the mass, so the hub stays a body MuJoCo takes (positive
-        // definite, within the triangle inequality) unless the wheel was at its limit.
-        let p = hub.ic.symmetric_eigenvalues();
-        let tri = p[0] + p[1] >= p[2] && p[1] + p[2] >= p[0] && p[0] + p[2] >= p[1];
-        if !(hub.m > 0.0 && p.min() > 0.0 && tri) {
-            self.warnings.push(format!(
-                "wheel '{}': its hub without the rollers has principal inertias {:.3e}, {:.3e}, {:.3e}, which MuJoCo may refuse",
-                plat.wheels[k], p[0], p[1], p[2]
-            ));
-        }
-        self.mass_and_visual(depth, &hub);
-        let wname = plat.wheels[k].clone();
-        for (i, (c, d)) in places.iter().enumerate() {
-            let name = esc(&format!("{wname}_roller_{i}"));
-            self.line(
-                depth,
-                &format!("<body name=\"{name}\" pos=\"{}\">", vec3(c)),
-            );
-            self.line(
-                depth + 1,
-                &format!(
-                    "<joint name=\"{name}\" type=\"hinge\" axis=\"{}\"/>",
-                    vec3(d)
-                ),
-            );
-            let inertia = 0.4 * mr * rs * rs;
-            self.line(
-                depth + 1,
-                &format!(
-                    "<inertial pos=\"0 0 0\" mass=\"{}\" diaginertia=\"{i} {i} {i}\"/>",
-                    num(mr),
-                    i = num(inertia)
-                ),
-            );
-            self.line(
-                depth + 1,
-                &format!(
-                    "<geom class=\"contact\" type=\"sphere\" size=\"{}\" mass=\"0\"/>",
-                    num(rs)
-                ),
-            );
-            self.line(depth, "</body>");
-        }
-    }
-
     fn actuators(&mut self) {
         self.line(1, "<actuator>");
         let u_names = self.mech.u_names();
@@ -704,6 +530,7 @@ impl Writer<'_> {
 
 #[cfg(test)]
 mod tests {
+    use super::mass::steiner;
     use super::*;
 
     #[test]

@@ -70,14 +70,24 @@ fn every_robot_exports_with_its_joints_bodies_and_mass() {
             "{robot}"
         );
         assert!(!held.contains("<freejoint"), "{robot}");
-        // One body per mechanism body, and the rollers of wheels with rollers.
+        // One body per mechanism body, the rollers of wheels with rollers, the casters.
         let rollers = if mech.platform.kind == mm_codegen::PlatformKind::Omnidirectional {
             mech.platform.wheels.len() * mm_codegen::mjcf::ROLLERS
         } else {
             0
         };
+        // Casters on joints the generator locked are bodies of their own, one per joint.
+        let casters = mech
+            .locked
+            .iter()
+            .filter(|l| l.reason == mm_codegen::mechanism::LockReason::Caster)
+            .count();
         let bodies = attributes(&held, "body", "name");
-        assert_eq!(bodies.len(), mech.bodies.len() + rollers, "{robot}");
+        assert_eq!(
+            bodies.len(),
+            mech.bodies.len() + rollers + casters,
+            "{robot}"
+        );
         // The inertial elements carry the whole mass, to round-off.
         let total: f64 = mech.bodies.iter().map(|b| b.params[0]).sum();
         let written: f64 = attributes(&held, "inertial", "mass")

@@ -18,6 +18,7 @@ mod platform;
 
 pub(crate) use platform::gbar;
 pub use platform::{pose_names, CENTRE_TOLERANCE};
+pub(crate) use validate::tensor as validate_tensor;
 mod tree;
 mod validate;
 

@@ -20,7 +20,7 @@ pub(super) fn check_finite(path: &Path, element: &Element, what: &str, xs: &[f64
     Ok(())
 }
 
-pub(super) fn tensor(i: &[f64; 6]) -> Matrix3<f64> {
+pub(crate) fn tensor(i: &[f64; 6]) -> Matrix3<f64> {
     Matrix3::new(i[0], i[1], i[2], i[1], i[3], i[4], i[2], i[4], i[5])
 }
 
