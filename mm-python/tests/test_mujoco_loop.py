@@ -31,7 +31,7 @@ def header(path):
 def test_a_short_run_in_mujoco_tracks_as_in_the_model(scenario, tmp_path):
     """5 s of the adaptive law (the transient: both plants still far from the path): MuJoCo's
     largest platform error over the last 10 % within 25 % of the model's, its arm error at most
-    twice the model's (on rtr_2_0 it is half of it)."""
+    twice the model's (on rtr_2_0 it is lower)."""
     mc = example()
     r = mc.compare(os.path.join(REPO, "scenarios", f"{scenario}.toml"), str(tmp_path),
                    t_end=5.0, runs=["adaptive"])["runs"]["adaptive"]
