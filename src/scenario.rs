@@ -69,7 +69,6 @@
 use mm_codegen::error::one_line;
 use mm_runtime::control::Algorithm;
 use mm_runtime::integrate::Integrator;
-use mm_runtime::kinematic::LltGains;
 use mm_runtime::sim::SimOptions;
 use mm_runtime::study::{CircleStudy, RunSpec};
 use mm_runtime::trajectory::{Circle, ConstantArm, FigureEight, Line, SineArm, Waypoints};
@@ -294,18 +293,10 @@ fn prepare(
             )))
         }
     };
-    let k = &s.kinematic;
     let study = CircleStudy {
         root_pose0: s.initial.root_pose.clone(),
         arm0: s.initial.arm.clone(),
-        llt: LltGains {
-            k0: k.k0,
-            k1: k.k1,
-            eps: k.eps,
-            gamma: k.gamma,
-            t0: k.t0,
-            delta: k.delta,
-        },
+        llt: s.kinematic,
         lambda: s.dynamic.lambda,
         // A fixed base has no wheel entries; on a mobile one the controllers refuse K(0) = 0.
         k0_wheels: s.dynamic.k0_wheels.unwrap_or(0.0),

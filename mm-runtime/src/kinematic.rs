@@ -23,8 +23,15 @@ use crate::real::Real;
 use crate::trajectory::DesiredPlatform;
 use crate::PlatformGeometry;
 
-/// Gains of the Lee-Lee-Teng law.
+/// Gains of the Lee-Lee-Teng law. With the `serde` feature they read from a table whose
+/// missing keys take the defaults and whose unknown keys are refused (a scenario's
+/// `[kinematic]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Deserialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct LltGains {
     /// k0 > 0.
     pub k0: f64,

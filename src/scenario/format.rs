@@ -24,9 +24,9 @@ pub struct Scenario {
     pub arm: ArmSpec,
     /// Initial state.
     pub initial: InitialSpec,
-    /// Kinematic gains.
+    /// Kinematic gains (Lee-Lee-Teng; a missing key takes the law's default).
     #[serde(default)]
-    pub kinematic: KinematicSpec,
+    pub kinematic: LltGains,
     /// Dynamic gains.
     pub dynamic: DynamicSpec,
     /// Run options.
@@ -169,38 +169,6 @@ pub struct InitialSpec {
     /// Initial wheel rates, one per wheel (absent: at rest).
     #[serde(default)]
     pub eta: Vec<f64>,
-}
-
-/// Lee-Lee-Teng gains (defaults: k0 = k1 = 2, eps = 0.2, gamma = 0, t0 = 0, delta = 1e-6).
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields, default)]
-pub struct KinematicSpec {
-    /// k0.
-    pub k0: f64,
-    /// k1.
-    pub k1: f64,
-    /// eps.
-    pub eps: f64,
-    /// gamma.
-    pub gamma: f64,
-    /// t0.
-    pub t0: f64,
-    /// delta.
-    pub delta: f64,
-}
-
-impl Default for KinematicSpec {
-    fn default() -> Self {
-        let g = LltGains::default();
-        KinematicSpec {
-            k0: g.k0,
-            k1: g.k1,
-            eps: g.eps,
-            gamma: g.gamma,
-            t0: g.t0,
-            delta: g.delta,
-        }
-    }
 }
 
 /// Dynamic gains.
