@@ -105,9 +105,7 @@ impl MjcfOptions {
     /// The options, the platform `held` or free; `timestep` (s) must be finite and > 0 (the
     /// error is the value and the rule, for the caller to prefix with its argument's name).
     pub fn new(held: bool, timestep: f64) -> std::result::Result<MjcfOptions, String> {
-        if !(timestep.is_finite() && timestep > 0.0) {
-            return Err(format!("{timestep}: must be finite and > 0 (seconds)"));
-        }
+        check_timestep(timestep)?;
         Ok(MjcfOptions {
             base: if held {
                 BaseJoint::Held
@@ -116,6 +114,15 @@ impl MjcfOptions {
             },
             timestep,
         })
+    }
+}
+
+/// A MuJoCo time step must be finite and > 0 (s).
+fn check_timestep(timestep: f64) -> std::result::Result<(), String> {
+    if timestep.is_finite() && timestep > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{timestep}: must be finite and > 0 (seconds)"))
     }
 }
 
@@ -248,13 +255,8 @@ fn caster_wheels(desc: &Description, mech: &Mechanism) -> Vec<(String, Frame, Op
 /// The mechanism as MJCF, with what it approximated or left out.
 pub fn write(desc: &Description, mech: &Mechanism, opts: &MjcfOptions) -> Result<Mjcf> {
     let path = mech.source.as_path();
-    if !(opts.timestep.is_finite() && opts.timestep > 0.0) {
-        return Err(Error::invalid(
-            path,
-            Element::Field("timestep".into()),
-            format!("{}: must be finite and > 0 (seconds)", opts.timestep),
-        ));
-    }
+    check_timestep(opts.timestep)
+        .map_err(|e| Error::invalid(path, Element::Field("timestep".into()), e))?;
     for b in &mech.bodies {
         let eig = Mass::of(&b.params).ic.symmetric_eigenvalues();
         if b.params[0] <= 0.0 || eig.min() <= 0.0 {
