@@ -239,7 +239,10 @@ def step(plant, u, substeps):
     return all(plant.d.warning[w].number == 0 for w in BAD)
 
 
-def run_one(model, s, name, timestep):
+def run_one(model, s, name, timestep, on_sample=None):
+    """Run `name` of scenario `s` against MuJoCo: the controller, its slip figures (over the
+    run, over its last 10 %) and how the run ended. `on_sample(t, q, z, u)` sees every
+    sample's measurement and command."""
     ctl = mm.Controller(model, s, run=name)
     plant = Plant(model, s, ctl.command_kind == "velocity", timestep)
     rate = s["simulation"]["control_rate"]
@@ -261,6 +264,8 @@ def run_one(model, s, name, timestep):
         except mm.ControllerFault as e:
             status = f"fault at t = {t:.3f} s: {e}"
             break
+        if on_sample is not None:
+            on_sample(t, q, z, u)
         if k % every == 0 or k == steps:
             try:
                 ctl.record()

@@ -72,23 +72,17 @@ def scenario(out, t_end):
 
 def measure(model, s):
     """The MuJoCo run's samples as identification data (column name -> array)."""
-    ctl = mm.Controller(model, s)
-    plant = mc.Plant(model, s, False, TIMESTEP)
-    plant.start(model, s)
-    rate = s["simulation"]["control_rate"]
-    substeps = mc.substeps_of(rate, TIMESTEP)
-    steps = int(round(s["simulation"]["t_end"] * rate))
     t, qs, zs, us = [], [], [], []
-    u = np.zeros(len(model.u_names))
-    for k in range(steps + 1):
-        q, z = plant.measure()
-        ctl.update(k / rate, q, z, out=u)
-        t.append(k / rate)
+
+    def keep(tk, q, z, u):
+        t.append(tk)
         qs.append(q)
         zs.append(z)
         us.append(u.copy())
-        if plant.tilt() > mc.TIP_OVER or not mc.step(plant, u, substeps):
-            sys.exit(f"the MuJoCo run failed at t = {k / rate:.3f} s (tipped over or diverged)")
+
+    _, _, status = mc.run_one(model, s, "adaptive", TIMESTEP, on_sample=keep)
+    if status != "ran":
+        sys.exit(f"the MuJoCo run failed: {status}")
     qs, zs, us = np.array(qs), np.array(zs), np.array(us)
     data = {"t": np.array(t)}
     data.update({f"q:{n}": qs[:, i] for i, n in enumerate(model.q_names)})
