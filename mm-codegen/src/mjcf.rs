@@ -218,8 +218,11 @@ fn link_frames(desc: &Description, mech: &Mechanism) -> HashMap<String, Frame> {
 /// `caster*` (casters the description does not let turn, such as TIAGo's), with their frames in
 /// the root frame. (Casters on joints the generator locked are bodies of their own:
 /// `casters::jointed`.)
-fn caster_wheels(desc: &Description, mech: &Mechanism) -> Vec<(String, Frame, Option<f64>)> {
-    let frames = link_frames(desc, mech);
+fn caster_wheels(
+    desc: &Description,
+    mech: &Mechanism,
+    frames: &HashMap<String, Frame>,
+) -> Vec<(String, Frame, Option<f64>)> {
     let locked: Vec<&str> = mech
         .locked
         .iter()
@@ -387,7 +390,7 @@ impl Writer<'_> {
         let jointed = casters::jointed(self.desc, self.mech, &frames, ground, 3);
         let mass = Mass::of(&self.mech.bodies[0].params).less(&jointed.mass);
         self.mass_and_visual(3, &mass);
-        self.casters(ground, !jointed.lines.is_empty());
+        self.casters(ground, !jointed.lines.is_empty(), &frames);
         for (depth, text) in &jointed.lines {
             self.line(*depth, text);
         }
@@ -414,11 +417,11 @@ impl Writer<'_> {
     }
 
     /// The casters fixed to the platform (named `caster*`): frictionless soft spheres.
-    fn casters(&mut self, ground: f64, jointed: bool) {
+    fn casters(&mut self, ground: f64, jointed: bool, frames: &HashMap<String, Frame>) {
         if self.mech.platform.kind == PlatformKind::Fixed {
             return;
         }
-        let casters = caster_wheels(self.desc, self.mech);
+        let casters = caster_wheels(self.desc, self.mech, frames);
         if casters.is_empty() && !jointed && self.mech.platform.kind == PlatformKind::Differential {
             self.warnings.push(format!(
                 "the platform has no caster wheel (a leaf link below a caster joint): '{}' rests on its two drive wheels alone and can tip in MuJoCo",
