@@ -13,11 +13,12 @@
 //!   with the model's (x, y, theta) and its mass matrix can be compared with the model's.
 //!   A fixed base is welded to the world.
 //! - **Drive wheels** are hinges. The tyre is seen as a cylinder of the model's wheel radius
-//!   and the description's width, and touches the ground as a sphere of the same radius at the
-//!   wheel's centre (where the model puts it), with sliding friction 1: the contact is the one
-//!   point under the centre. (MuJoCo's cylinder-plane contact puts two points at the tyre's
-//!   edges; its soft friction between them then resists turning in place so much that TIAGo,
-//!   4 cm wide tyres, does not turn at 1 N m a wheel.)
+//!   and the description's width, and touches the ground through a collision cylinder of the
+//!   same radius about the wheel axis, centred where the model puts the wheel, with sliding
+//!   friction 1 and a half-width of [`CONTACT_HALF_WIDTH`] r: its two contact points with the
+//!   plane (MuJoCo puts them at the cylinder's edges) then lie under the centre. (At the tyre's
+//!   own width, MuJoCo's soft friction between the two edge points resists turning in place so
+//!   much that TIAGo, 4 cm wide tyres, does not turn at 1 N m a wheel.)
 //! - **Wheels with rollers** (omni, Swedish, mecanum): the hub is a hinge; around it sit
 //!   [`ROLLERS`] passive rollers, each a hinge about the roller axis of its place on the rim
 //!   (the model's axis d = cos(gamma) n + sin(gamma) a, turned about the wheel axis), carrying a
@@ -29,7 +30,8 @@
 //!   the rollers are bodies and not an anisotropic friction.)
 //! - **Passive casters** on joints the generator locks (rtr_2_0's swivel and wheel) are bodies
 //!   on passive hinges with their own mass properties, taken out of the platform's, and a
-//!   frictional contact sphere on the caster wheel (module `casters`). Casters the description
+//!   frictional contact on the caster wheel: a collision cylinder of its collision cylinder's
+//!   radius and axis, [`CONTACT_HALF_WIDTH`] of that radius wide each side (module `casters`). Casters the description
 //!   fixes (leaf links below fixed joints named `caster*`, as TIAGo's) stay merged, as in the
 //!   model, each with a frictionless collision sphere (`condim = 1`, with a priority over the
 //!   ground's `condim = 3`) reaching the ground under it, so that it never resists the
@@ -67,6 +69,11 @@ use std::fmt::Write;
 
 /// Rollers around each wheel with rollers.
 pub const ROLLERS: usize = 16;
+
+/// Half the width of a rolling contact's collision cylinder (a drive wheel's tyre, a caster
+/// wheel), as a fraction of its radius: narrow, so that the two points of MuJoCo's
+/// cylinder-plane contact lie together under the wheel's centre and do not resist turning.
+pub const CONTACT_HALF_WIDTH: f64 = 0.002;
 
 /// A roller sphere's radius, as a fraction of the wheel radius.
 pub const ROLLER_RADIUS: f64 = 0.3;

@@ -106,14 +106,33 @@ def test_state_restore_and_reset_clock(tmp_path):
     assert np.array_equal(before["a_hat"], after["a_hat"])
 
 
-def test_the_kinematic_law_commands_rates(tmp_path):
-    model = mm.load(robot("rtr_2_0.urdf"))
-    s = scenario("rtr_2_0.urdf", 0.2, tmp_path, ["adaptive"])
-    ctl = mm.Controller(model, s, algorithm="kinematic")
-    assert ctl.command_kind == "velocity"
-    q = np.array([1.0, -6.5, 0.2, 0.0, 0.0, 1.2, 0.8, 1.2])
-    u = ctl.update(0.0, q, np.zeros(5))
-    assert u.shape == (len(model.u_names),) and np.all(np.isfinite(u))
+@pytest.mark.parametrize("robot_file,t_end", [
+    ("rtr_2_0.urdf", 0.5), ("tiago_no_hand.urdf", 0.1), ("omni_3_0.json", 0.2),
+    ("mecanum_4_0.json", 0.2),
+])
+def test_the_kinematic_laws_rates_are_the_simulators_to_the_last_bit(robot_file, t_end,
+                                                                     tmp_path):
+    """Under a rate command `mm simulate` moves the plant with the commanded z (its measured.csv
+    logs them as the rates), so the replayed command's entry for each joint of z equals the
+    logged rate of that joint, bit for bit. On mecanum_4_0 u has a wheel more than z (the
+    fourth wheel's rate is B*'s row of the others)."""
+    s = scenario("rtr_2_0.urdf" if robot_file.endswith(".json") else robot_file, t_end,
+                 tmp_path, ["kinematic"])
+    if robot_file.endswith(".json"):
+        s["robot"] = robot(robot_file)
+        s["initial"] = {"root_pose": [0.0, -6.0, 0.0], "arm": [1.2, 0.8, 1.2]}
+    mm.simulate(s)
+    model = mm.load(robot(robot_file))
+    t, q, z, _ = measured(os.path.join(tmp_path, "kinematic.measured.csv"))
+    ctl = mm.Controller(model, s)
+    assert ctl.algorithm == "kinematic" and ctl.command_kind == "velocity"
+    of_z = [model.u_names.index(n) for n in model.z_names]
+    assert len(t) == int(round(t_end * RATE)) + 1
+    for k in range(len(t)):
+        u = ctl.update(t[k], q[k], z[k])
+        assert u.shape == (len(model.u_names),)
+        assert np.array_equal(u[of_z], z[k]), (robot_file, t[k], u[of_z] - z[k])
+        assert np.all(np.isfinite(u))
 
 
 def test_faults_and_bad_settings(tmp_path):

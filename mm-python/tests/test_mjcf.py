@@ -94,6 +94,34 @@ def test_the_free_platform_stands_on_its_wheels(name):
     assert data.ncon >= 3, f"{name}: {data.ncon} contacts at rest"
 
 
+@pytest.mark.parametrize("name", ["rtr_2_0.urdf", "tiago_no_hand.urdf"])
+def test_the_rolling_contacts_lie_under_the_wheels_centres(name):
+    """Each drive wheel's and caster wheel's collision geometry is a cylinder of its radius
+    about its axis, so narrow (mjcf::CONTACT_HALF_WIDTH, 0.2 % of the radius each side) that
+    MuJoCo's contact points with the plane (two, at the cylinder's edges) lie under the wheel's
+    centre within 0.3 % of its radius: one point of contact as the model has it, without the
+    scrub between the edges of a full-width tyre that resists turning in place."""
+    model = mm.load(robot(name))
+    mj = mujoco_model(model, held=False)
+    data = mujoco.MjData(mj)
+    mujoco.mj_forward(mj, data)
+    rolling = {}
+    for i in range(data.ncon):
+        c = data.contact[i]
+        g = c.geom[1] if mj.geom_bodyid[c.geom[0]] == 0 else c.geom[0]
+        if mj.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            rolling.setdefault(g, []).append(c.pos.copy())
+    expected = 2 + (1 if name == "rtr_2_0.urdf" else 0)
+    assert len(rolling) == expected, [mj.geom(g).name for g in rolling]
+    for g, points in rolling.items():
+        r = mj.geom_size[g][0]
+        assert mj.geom_size[g][1] <= 0.002 * r * (1 + 1e-12), mj.geom(g).name
+        under = data.geom_xpos[g] - np.array([0.0, 0.0, r])
+        for p in points:
+            off = np.hypot(*(p - under)[:2])
+            assert off <= 3e-3 * r, (mj.geom(g).name, off / r)
+
+
 def arm_joints(model):
     """The manipulator's joints: q after the pose and the wheels."""
     wheels = set(model.inspect()["drive_wheels"] or [])

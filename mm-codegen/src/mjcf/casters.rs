@@ -1,12 +1,13 @@
 //! Passive casters as MuJoCo bodies: the links below each joint the generator locked as a
 //! caster (a continuous joint on the platform that is not a drive wheel) become bodies on
 //! passive hinges, named as in the description, with their own mass properties, which leave the
-//! platform's. The caster wheel touches the ground as a sphere of its collision cylinder's
-//! radius (or reaching the ground from its origin), with friction, so that it rolls and swivels
-//! as a caster does. The joints are at their lock value (0) in MuJoCo's initial state, where the
+//! platform's. The caster wheel touches the ground through its collision cylinder (its radius
+//! and axis, narrowed to [`CONTACT_HALF_WIDTH`] of the radius each side) or, where the
+//! description gives none, a sphere reaching the ground from its origin, with friction, so that
+//! it rolls and swivels as a caster does. The joints are at their lock value (0) in MuJoCo's initial state, where the
 //! hub-and-caster composite is the model's platform.
 
-use super::{esc, num, quat, vec3, Mass};
+use super::{esc, num, quat, vec3, Mass, CONTACT_HALF_WIDTH};
 use crate::description::{Description, JointKind};
 use crate::mechanism::{Frame, LockReason, Mechanism};
 use nalgebra::Vector3;
@@ -153,17 +154,20 @@ impl Ctx<'_> {
         self.line(depth, "</body>".into());
     }
 
-    /// The contact of a caster's leaf link `l` (at `f` in its body): a sphere of its collision
-    /// cylinder's radius at the cylinder's centre, or reaching the ground from its origin.
+    /// The contact of a caster's leaf link `l` (at `f` in its body): a narrow cylinder of its
+    /// collision cylinder's radius and axis, or a sphere reaching the ground from its origin.
     fn contact(&mut self, depth: usize, l: &str, f: &Frame) {
         let Some(link) = self.desc.links.iter().find(|k| k.name == l) else {
             return;
         };
-        let (at, radius) = match link.cylinders.first() {
-            Some(c) => (f.then(&Frame::from_pose(&c.origin)).pos, c.radius),
+        let (at, radius, axis) = match link.cylinders.first() {
+            Some(c) => {
+                let cf = f.then(&Frame::from_pose(&c.origin));
+                (cf.pos, c.radius, Some(cf.rot * Vector3::z()))
+            }
             None => {
                 let h = self.frames.get(l).map_or(0.0, |r| r.pos.z - self.ground);
-                (f.pos, h)
+                (f.pos, h, None)
             }
         };
         if radius.is_nan() || radius <= 0.0 {
@@ -172,13 +176,25 @@ impl Ctx<'_> {
             ));
             return;
         }
+        let shape = match axis {
+            Some(a) => format!(
+                "type=\"cylinder\" size=\"{} {}\" pos=\"{}\" zaxis=\"{}\"",
+                num(radius),
+                num(CONTACT_HALF_WIDTH * radius),
+                vec3(&at),
+                vec3(&a)
+            ),
+            None => format!(
+                "type=\"sphere\" size=\"{}\" pos=\"{}\"",
+                num(radius),
+                vec3(&at)
+            ),
+        };
         self.line(
             depth,
             format!(
-                "<geom name=\"{}\" class=\"contact\" type=\"sphere\" size=\"{}\" pos=\"{}\" mass=\"0\"/>",
-                esc(l),
-                num(radius),
-                vec3(&at)
+                "<geom name=\"{}\" class=\"contact\" {shape} mass=\"0\"/>",
+                esc(l)
             ),
         );
     }

@@ -1,7 +1,9 @@
 //! The wheels' geometry in MuJoCo: a drive wheel's tyre, and a wheel with rollers (its hub
 //! and its passive rollers).
 
-use super::{esc, num, vec3, Mass, Writer, ROLLERS, ROLLER_MASS_SHARE, ROLLER_RADIUS};
+use super::{
+    esc, num, vec3, Mass, Writer, CONTACT_HALF_WIDTH, ROLLERS, ROLLER_MASS_SHARE, ROLLER_RADIUS,
+};
 use crate::mechanism::axis_angle;
 use nalgebra::{Matrix3, Vector3};
 
@@ -22,9 +24,10 @@ impl Writer<'_> {
         (centre, j.axis, rot)
     }
 
-    /// A drive wheel's tyre: a cylinder of the wheel's radius and width to see, and a sphere of
-    /// the same radius at the wheel's centre to touch the ground with, so that the contact is
-    /// the one point under the centre where the model puts it.
+    /// A drive wheel's tyre: a cylinder of the wheel's radius and width to see, and a narrow
+    /// one of the same radius at the wheel's centre to touch the ground with
+    /// ([`CONTACT_HALF_WIDTH`]), so that the contact is under the centre where the model puts
+    /// it.
     pub(super) fn wheel_cylinder(&mut self, depth: usize, k: usize) {
         let (centre, axis, _) = self.wheel_in_body(k);
         let r = self.mech.platform.radius;
@@ -43,9 +46,11 @@ impl Writer<'_> {
         self.line(
             depth,
             &format!(
-                "<geom name=\"{name}\" class=\"contact\" type=\"sphere\" size=\"{}\" pos=\"{}\" mass=\"0\"/>",
+                "<geom name=\"{name}\" class=\"contact\" type=\"cylinder\" size=\"{} {}\" pos=\"{}\" zaxis=\"{}\" mass=\"0\"/>",
                 num(r),
-                vec3(&centre)
+                num(CONTACT_HALF_WIDTH * r),
+                vec3(&centre),
+                vec3(&axis)
             ),
         );
     }
