@@ -148,13 +148,16 @@ fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
 /// `K^-1/2 Y Gamma^-1/2`), into `norm` (P) for Y (NZ x P, row-major).
 fn column_norms(y: &[f64], k: &[f64], gamma: &[f64], norm: &mut [f64]) {
     let p = gamma.len();
-    for (j, s) in norm.iter_mut().enumerate() {
-        let c: f64 = k
-            .iter()
-            .enumerate()
-            .map(|(i, ki)| y[i * p + j] * y[i * p + j] / ki)
-            .sum();
-        *s = libm::sqrt(c / gamma[j]);
+    norm.fill(0.0);
+    // Row by row (Y_k is row-major), each row weighted by 1 / K_i.
+    for (i, ki) in k.iter().enumerate() {
+        let inv = 1.0 / ki;
+        for (s, y) in norm.iter_mut().zip(&y[i * p..(i + 1) * p]) {
+            *s += y * y * inv;
+        }
+    }
+    for (s, g) in norm.iter_mut().zip(gamma) {
+        *s = libm::sqrt(*s / g);
     }
 }
 
@@ -186,25 +189,46 @@ pub const STEP_BUDGET: f64 = 0.9;
 
 /// The normalized step's threshold mu over a period h for the column norms s (what
 /// [`crate::controller::Report::norm`] holds): the steps are `h / n_j` with
-/// `n_j = max(1, s_j / mu)`, and mu the largest value (to 2^-40 of the largest s_j, from below)
-/// with `h sum_j min(s_j^2, mu s_j) <= STEP_BUDGET`; infinite (every n_j = 1, the explicit step)
-/// when `h sum_j s_j^2` is within the budget already.
+/// `n_j = max(1, s_j / mu)`, and mu the largest value with
+/// `load(mu) = h sum_j min(s_j^2, mu s_j) <= STEP_BUDGET`; infinite (every n_j = 1, the
+/// explicit step) when `h sum_j s_j^2` is within the budget already.
+///
+/// load is concave, increasing and piecewise linear in mu, with load(0) = 0, so Newton's method
+/// from mu = 0 with the slope to the right, `h sum_{s_j > mu} s_j`, stays within the budget at
+/// every iterate and reaches the root's piece after at most as many steps as there are pieces
+/// (usually two or three; each step is one pass over s); an iterate that rounding carries past
+/// the budget is not taken.
 pub fn step_threshold(s: &[f64], h: f64) -> f64 {
     let load = |mu: f64| h * s.iter().map(|sj| (sj * sj).min(mu * sj)).sum::<f64>();
-    let top = s.iter().copied().fold(0.0, f64::max);
-    if load(top) <= STEP_BUDGET {
+    if load(f64::INFINITY) <= STEP_BUDGET {
         return f64::INFINITY;
     }
-    let (mut lo, mut hi) = (0.0, top);
-    for _ in 0..40 {
-        let mid = 0.5 * (lo + hi);
-        if load(mid) > STEP_BUDGET {
-            hi = mid;
-        } else {
-            lo = mid;
+    let mut mu = 0.0;
+    for _ in 0..s.len() + 2 {
+        // On mu's piece load = h (mu S + R), S the sum of the s_j above mu, R the sum of the
+        // squares of the others: the piece's root is the Newton step.
+        let (mut above, mut rest) = (0.0, 0.0);
+        for &sj in s {
+            if sj > mu {
+                above += sj;
+            } else {
+                rest += sj * sj;
+            }
         }
+        let mut next = (STEP_BUDGET / h - rest) / above;
+        // Rounding may carry the root a few ulps past the budget.
+        for _ in 0..8 {
+            if load(next) <= STEP_BUDGET {
+                break;
+            }
+            next *= 1.0 - f64::EPSILON * 4.0;
+        }
+        if !(next > mu && load(next) <= STEP_BUDGET) {
+            break;
+        }
+        mu = next;
     }
-    lo
+    mu
 }
 
 /// Checks that every entry of a gain is positive and finite.
@@ -742,6 +766,56 @@ where
             "frozen"
         } else {
             "adapting"
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{step_threshold, STEP_BUDGET};
+
+    fn load(s: &[f64], h: f64, mu: f64) -> f64 {
+        h * s.iter().map(|sj| (sj * sj).min(mu * sj)).sum::<f64>()
+    }
+
+    /// The threshold is within the budget and the largest such value (to round-off): 1e-12
+    /// more, relatively, exceeds the budget. Checked on column norms spread over twelve orders of
+    /// magnitude, with ties, zeros and one dominant column, against the load itself.
+    #[test]
+    fn the_threshold_is_the_largest_mu_within_the_budget() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..2000 {
+            let n = 1 + case % 90;
+            let mut s: Vec<f64> = (0..n).map(|_| 10f64.powf(12.0 * next() - 6.0)).collect();
+            if case % 3 == 0 {
+                s[0] = 0.0;
+            }
+            if case % 5 == 0 && n > 2 {
+                s[1] = s[2];
+            }
+            let h = 10f64.powf(-4.0 + 2.0 * next());
+            let mu = step_threshold(&s, h);
+            if load(&s, h, f64::INFINITY) <= STEP_BUDGET {
+                assert!(mu.is_infinite());
+                continue;
+            }
+            assert!(mu > 0.0 && mu.is_finite(), "case {case}: {mu}");
+            assert!(
+                load(&s, h, mu) <= STEP_BUDGET,
+                "case {case}: over the budget"
+            );
+            assert!(
+                load(&s, h, mu * (1.0 + 1e-12)) > STEP_BUDGET,
+                "case {case}: mu {mu} is not the largest: load {} n {} h {h}",
+                load(&s, h, mu),
+                s.len()
+            );
         }
     }
 }
