@@ -4374,6 +4374,517 @@ impl Rtr20 {
         out[3] = t10271;
         out[4] = t10268;
     }
+    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own.
+    #[inline]
+    pub fn y_k_base(
+        zd_dot: &::mm_runtime::nalgebra::SVector<f64, 5>,
+        zd: &::mm_runtime::nalgebra::SVector<f64, 5>,
+        e_z: &::mm_runtime::nalgebra::SVector<f64, 5>,
+        z: &::mm_runtime::nalgebra::SVector<f64, 5>,
+        q: &::mm_runtime::nalgebra::SVector<f64, 8>,
+    ) -> ::mm_runtime::nalgebra::SMatrix<f64, 5, 27> {
+        let mut out = [0.0_f64; 135];
+        Self::y_k_base_into(
+            &zd_dot.data.0[0],
+            &zd.data.0[0],
+            &e_z.data.0[0],
+            &z.data.0[0],
+            &q.data.0[0],
+            &mut out,
+        );
+        <::mm_runtime::nalgebra::SMatrix<f64, 5, 27>>::from_row_slice(&out)
+    }
+    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own. Row-major output.
+    pub fn y_k_base_into(
+        zd_dot: &[f64; 5],
+        zd: &[f64; 5],
+        e_z: &[f64; 5],
+        z: &[f64; 5],
+        q: &[f64; 8],
+        out: &mut [f64; 135],
+    ) {
+        use ::mm_runtime::math::*;
+        let (t10, t9) = sin_cos(q[3]);
+        let (t19, t18) = sin_cos(q[4]);
+        let (t31, t30) = sin_cos(q[5]);
+        let (t53, t52) = sin_cos(q[7]);
+        let t75: f64 = t9 * t9;
+        let t77: f64 = t10 * t10;
+        let t114: f64 = t18 * t18;
+        let t116: f64 = t19 * t19;
+        let t179: f64 = t52 * t52;
+        let t181: f64 = t53 * t53;
+        let t277: f64 = z[0] - z[1];
+        let t929: f64 = t52 * z[3];
+        let t3059: f64 = t10 * zd_dot[0];
+        let t3063: f64 = t9 * zd_dot[0];
+        let t3144: f64 = t19 * zd_dot[1];
+        let t3148: f64 = t18 * zd_dot[1];
+        let t3241: f64 = zd_dot[0] - zd_dot[1];
+        let t3263: f64 = zd_dot[0] - zd_dot[1] + zd_dot[2];
+        let t3407: f64 = -zd_dot[0] + zd_dot[1];
+        let t3429: f64 = -zd_dot[0] + zd_dot[1] - zd_dot[2];
+        let t3484: f64 = zd_dot[3] + 9.81_f64;
+        let t4692: f64 = z[0] + z[1];
+        let t4693: f64 = -0.3_f64 * z[0] + 0.3_f64 * z[1];
+        let t4694: f64 = -z[0] + z[1];
+        let t4704: f64 = -0.5_f64 * z[0] + 0.5_f64 * z[1];
+        let t4705: f64 = t30 * t4692;
+        let t4706: f64 = t31 * t4704;
+        let t4707: f64 = t4705 + t4706;
+        let t4708: f64 = t31 * t4692;
+        let t4710: f64 = t30 * t4704;
+        let t4711: f64 = -t4708 + t4710;
+        let t4718: f64 = z[0] - z[1] + z[2];
+        let t4724: f64 = 0.4_f64 * z[0] - 0.4_f64 * z[1] + 0.4_f64 * z[2] - t4708
+            + t4710;
+        let t4731: f64 = t53 * t4707;
+        let t4732: f64 = t929 + t4731;
+        let t6635: f64 = -t929 - t4731;
+        let t6879: f64 = zd[0] - zd[1];
+        let t6880: f64 = zd[0] + zd[1];
+        let t6881: f64 = -0.3_f64 * zd[0] + 0.3_f64 * zd[1];
+        let t6884: f64 = zd_dot[0] + zd_dot[1];
+        let t6886: f64 = -zd[0] + zd[1];
+        let t6898: f64 = t10 * t3241;
+        let t6900: f64 = t9 * t3241;
+        let t6904: f64 = t9 * z[0] * t6879;
+        let t6906: f64 = t10 * z[0] * t6879;
+        let t6924: f64 = t19 * t3241;
+        let t6926: f64 = t18 * t3241;
+        let t6930: f64 = t18 * z[1] * t6879;
+        let t6932: f64 = t19 * z[1] * t6879;
+        let t6943: f64 = -0.5_f64 * zd[0] + 0.5_f64 * zd[1];
+        let t6944: f64 = t30 * t6880;
+        let t6945: f64 = t31 * t6943;
+        let t6946: f64 = t6944 + t6945;
+        let t6947: f64 = t31 * t6880;
+        let t6949: f64 = t30 * t6943;
+        let t6950: f64 = -t6947 + t6949;
+        let t6953: f64 = -0.5_f64 * zd_dot[0] + 0.5_f64 * zd_dot[1];
+        let t6954: f64 = t30 * t6884;
+        let t6955: f64 = t31 * t6953;
+        let t6957: f64 = t31 * t6884;
+        let t6959: f64 = t30 * t6953;
+        let t6961: f64 = zd[0] - zd[1] + zd[2];
+        let t6962: f64 = z[2] * t6950;
+        let t6963: f64 = z[2] * t6946;
+        let t6965: f64 = t6954 + t6955 + t6962;
+        let t6969: f64 = 0.4_f64 * zd[0] - 0.4_f64 * zd[1] + 0.4_f64 * zd[2] - t6947
+            + t6949;
+        let t6973: f64 = t52 * t6946;
+        let t6974: f64 = t53 * zd[3];
+        let t6976: f64 = t6973 - t6974;
+        let t6977: f64 = t53 * t6946;
+        let t6978: f64 = t52 * zd[3];
+        let t6979: f64 = t6977 + t6978;
+        let t6983: f64 = t53 * t3263;
+        let t6984: f64 = -t6983;
+        let t6985: f64 = t52 * t3263;
+        let t6986: f64 = t52 * t6965;
+        let t6987: f64 = t53 * t3484;
+        let t6990: f64 = t53 * t6965;
+        let t6991: f64 = t52 * t3484;
+        let t6993: f64 = t52 * z[4] * t6961;
+        let t6995: f64 = t53 * z[4] * t6961;
+        let t7004: f64 = t277 * t6881;
+        let t7006: f64 = t277 * t6880;
+        let t7007: f64 = t4693 * t6879;
+        let t7027: f64 = 1.09_f64 * zd_dot[0] + 0.91_f64 * zd_dot[1] - t7004
+            - 0.3_f64 * t7006;
+        let t7028: f64 = 0.91_f64 * zd_dot[0] + 1.09_f64 * zd_dot[1] - t7004
+            + 0.3_f64 * t7006;
+        let t7030: f64 = t277 * t6879;
+        let t7033: f64 = -0.6_f64 * zd_dot[0] + 0.6_f64 * zd_dot[1] + t7006 - t7030;
+        let t7034: f64 = 0.6_f64 * zd_dot[0] - 0.6_f64 * zd_dot[1] - t7006 - t7030;
+        let t7037: f64 = t4693 * t6886;
+        let t7039: f64 = t277 * t6886;
+        let t7040: f64 = t4694 * t6881;
+        let t7042: f64 = t4694 * t6879;
+        let t7048: f64 = -2.0_f64 * zd_dot[0] + 0.5_f64 * t7004 - 0.5_f64 * t7007
+            - 0.5_f64 * t7037 - 0.15_f64 * t7039 - 0.5_f64 * t7040 - 0.15_f64 * t7042;
+        let t7049: f64 = 2.0_f64 * zd_dot[1] - 0.5_f64 * t7004 + 0.5_f64 * t7007
+            + 0.5_f64 * t7037 + 0.15_f64 * t7039 + 0.5_f64 * t7040 + 0.15_f64 * t7042;
+        let t7061: f64 = t9 * t277 * zd[0];
+        let t7063: f64 = t9 * t10 * t277 * t6879;
+        let t7065: f64 = t10 * t277 * zd[0];
+        let t7068: f64 = t75 * t277 * zd[0];
+        let t7070: f64 = t77 * t277 * zd[0];
+        let t7072: f64 = 2.0_f64 * t7068 + 2.0_f64 * t7070;
+        let t7083: f64 = -t6898 - 0.5_f64 * t6904 - 0.5_f64 * t7061;
+        let t7120: f64 = z[0] * zd[0];
+        let t7122: f64 = t75 * t277 * t6879;
+        let t7123: f64 = -t7120 - t7122;
+        let t7133: f64 = t6900 - t6906 - t7065;
+        let t7134: f64 = -zd_dot[0] - t7063;
+        let t7135: f64 = t9 * t7123;
+        let t7136: f64 = t10 * t7134;
+        let t7143: f64 = t9 * t7072;
+        let t7154: f64 = -t7143;
+        let t7159: f64 = t77 * t277 * t6879;
+        let t7190: f64 = -t7120 - t7159;
+        let t7196: f64 = -2.0_f64 * t7068 - 2.0_f64 * t7070;
+        let t7197: f64 = zd_dot[0] - t7063;
+        let t7199: f64 = t9 * t7197;
+        let t7200: f64 = t10 * t7190;
+        let t7207: f64 = t10 * t7196;
+        let t7220: f64 = 0.5_f64 * t6906 + 0.5_f64 * t7065;
+        let t7224: f64 = t10 * t7083;
+        let t7226: f64 = t9 * t7220;
+        let t7228: f64 = t7224 - t7226;
+        let t7229: f64 = -t7120 + t7159;
+        let t7232: f64 = zd_dot[0] + t7063;
+        let t7236: f64 = t10 * t7232;
+        let t7238: f64 = t9 * t7229;
+        let t7240: f64 = t7236 - t7238;
+        let t7253: f64 = -t6898 - t6904 - t7061;
+        let t7257: f64 = t10 * t7133;
+        let t7259: f64 = t9 * t7253;
+        let t7261: f64 = t7257 - t7259;
+        let t7262: f64 = t7120 - t7122;
+        let t7266: f64 = t10 * t7262;
+        let t7269: f64 = -t7199 + t7266;
+        let t7278: f64 = t18 * t277 * zd[1];
+        let t7280: f64 = t18 * t19 * t277 * t6879;
+        let t7282: f64 = t19 * t277 * zd[1];
+        let t7285: f64 = t114 * t277 * zd[1];
+        let t7287: f64 = t116 * t277 * zd[1];
+        let t7289: f64 = 2.0_f64 * t7285 + 2.0_f64 * t7287;
+        let t7300: f64 = -t6924 - 0.5_f64 * t6930 - 0.5_f64 * t7278;
+        let t7333: f64 = z[1] * zd[1];
+        let t7335: f64 = t114 * t277 * t6879;
+        let t7336: f64 = -t7333 - t7335;
+        let t7346: f64 = t6926 - t6932 - t7282;
+        let t7347: f64 = -zd_dot[1] - t7280;
+        let t7348: f64 = t18 * t7336;
+        let t7349: f64 = t19 * t7347;
+        let t7356: f64 = t18 * t7289;
+        let t7369: f64 = t116 * t277 * t6879;
+        let t7398: f64 = -t7333 - t7369;
+        let t7404: f64 = -2.0_f64 * t7285 - 2.0_f64 * t7287;
+        let t7405: f64 = zd_dot[1] - t7280;
+        let t7407: f64 = t18 * t7405;
+        let t7408: f64 = t19 * t7398;
+        let t7415: f64 = t19 * t7404;
+        let t7416: f64 = -t7415;
+        let t7426: f64 = 0.5_f64 * t6932 + 0.5_f64 * t7282;
+        let t7430: f64 = t19 * t7300;
+        let t7432: f64 = t18 * t7426;
+        let t7433: f64 = -t7430 + t7432;
+        let t7435: f64 = -t7333 + t7369;
+        let t7438: f64 = zd_dot[1] + t7280;
+        let t7442: f64 = t19 * t7438;
+        let t7444: f64 = t18 * t7435;
+        let t7445: f64 = -t7442 + t7444;
+        let t7459: f64 = -t6924 - t6930 - t7278;
+        let t7463: f64 = t19 * t7346;
+        let t7465: f64 = t18 * t7459;
+        let t7466: f64 = -t7463 + t7465;
+        let t7468: f64 = t7333 - t7335;
+        let t7472: f64 = t19 * t7468;
+        let t7474: f64 = t7407 - t7472;
+        let t7484: f64 = t4718 * t6950;
+        let t7486: f64 = t4718 * t6946;
+        let t7487: f64 = t4711 * t6961;
+        let t7505: f64 = t6954 + t6955 + t6962 - t7484;
+        let t7506: f64 = -t6957 + t6959 - t6963 + t7486;
+        let t7507: f64 = t30 * t7505;
+        let t7508: f64 = t31 * t7506;
+        let t7511: f64 = t31 * t7505;
+        let t7512: f64 = t30 * t7506;
+        let t7520: f64 = t7507 - t7508 - 0.5_f64 * t7511 - 0.5_f64 * t7512;
+        let t7521: f64 = t7507 - t7508 + 0.5_f64 * t7511 + 0.5_f64 * t7512;
+        let t7522: f64 = -zd[0] + zd[1] - zd[2];
+        let t7523: f64 = -z[0] + z[1] - z[2];
+        let t7527: f64 = t30 * t4718 * t6961;
+        let t7529: f64 = t31 * t3263;
+        let t7532: f64 = t31 * t4718 * t6961;
+        let t7534: f64 = t30 * t3263;
+        let t7545: f64 = -t6957 + t6959 - t6963 + t7486 - t7527 - t7529 + 0.5_f64 * t7532
+            - 0.5_f64 * t7534;
+        let t7546: f64 = t6957 - t6959 + t6963 - t7486 - t7527 - t7529 - 0.5_f64 * t7532
+            + 0.5_f64 * t7534;
+        let t7549: f64 = t4711 * t7522;
+        let t7551: f64 = t4718 * t7522;
+        let t7552: f64 = t6950 * t7523;
+        let t7554: f64 = t6961 * t7523;
+        let t7558: f64 = 0.5_f64 * t7551 + 0.5_f64 * t7554;
+        let t7559: f64 = -t6954 - t6955 - t6962 + 0.5_f64 * t7484 - 0.5_f64 * t7487
+            - 0.5_f64 * t7549 - 0.5_f64 * t7552;
+        let t7560: f64 = t30 * t3429;
+        let t7561: f64 = t31 * t7558;
+        let t7564: f64 = t31 * t3429;
+        let t7565: f64 = t30 * t7558;
+        let t7575: f64 = -t6954 - t6955 - t6962 + 0.5_f64 * t7484 - 0.5_f64 * t7487
+            - 0.5_f64 * t7549 - 0.5_f64 * t7552 + t7560 - t7561 - 0.5_f64 * t7564
+            - 0.5_f64 * t7565;
+        let t7576: f64 = t6954 + t6955 + t6962 - 0.5_f64 * t7484 + 0.5_f64 * t7487
+            + 0.5_f64 * t7549 + 0.5_f64 * t7552 + t7560 - t7561 + 0.5_f64 * t7564
+            + 0.5_f64 * t7565;
+        let t7676: f64 = t52 * zd[4] * t4718;
+        let t7678: f64 = t52 * t53 * t4718 * t6961;
+        let t7679: f64 = -t7678;
+        let t7680: f64 = t53 * zd[4] * t4718;
+        let t7683: f64 = t52 * t4718 * t6969;
+        let t7685: f64 = t52 * t4718 * t6976;
+        let t7686: f64 = t53 * t4718 * t6979;
+        let t7689: f64 = t53 * t4718 * t6969;
+        let t7692: f64 = t52 * t4724 * t6961;
+        let t7695: f64 = t53 * t4732 * t6961;
+        let t7711: f64 = -t6983 - 0.5_f64 * t6993 - 0.5_f64 * t7676;
+        let t7787: f64 = -t6977 - t6978;
+        let t7791: f64 = z[4] * t6969;
+        let t7792: f64 = t52 * t4718 * t7787;
+        let t7794: f64 = t53 * t4718 * t7787;
+        let t7796: f64 = zd[4] * t4724;
+        let t7798: f64 = t52 * t4732 * t6961;
+        let t7804: f64 = z[4] * zd[4];
+        let t7806: f64 = t179 * t4718 * t6961;
+        let t7807: f64 = -t7804 - t7806;
+        let t7808: f64 = t52 * t6635 * t6961;
+        let t7810: f64 = t53 * t6635 * t6961;
+        let t7813: f64 = t52 * t4718 * t6979;
+        let t7825: f64 = -0.5_f64 * t7792 - 0.5_f64 * t7798 - 0.5_f64 * t7808
+            - 0.5_f64 * t7813;
+        let t7828: f64 = -0.5_f64 * t6995 - 0.5_f64 * t7680;
+        let t7829: f64 = -t6990 - t6991 + t7689;
+        let t7830: f64 = 0.4_f64 * zd_dot[0] - 0.4_f64 * zd_dot[1] + 0.4_f64 * zd_dot[2]
+            - t6957 + t6959 - t6963 + t7685 + 0.5_f64 * t7686 - 0.5_f64 * t7695
+            - 0.5_f64 * t7794 - 0.5_f64 * t7810;
+        let t7831: f64 = t6985 - t6995 - t7680;
+        let t7832: f64 = -zd_dot[4] - t7678;
+        let t7833: f64 = t52 * t7807;
+        let t7834: f64 = t53 * t7832;
+        let t7835: f64 = t7833 + t7834;
+        let t7836: f64 = t53 * t7807;
+        let t7838: f64 = t52 * t7832;
+        let t7839: f64 = -t7836 + t7838;
+        let t7843: f64 = t53 * t7825;
+        let t7845: f64 = t52 * t7830;
+        let t7851: f64 = 0.4_f64 * t6985 - 0.4_f64 * t6995 - 0.4_f64 * t7680 - t7843
+            + t7845;
+        let t7862: f64 = t30 * t7835;
+        let t7863: f64 = t31 * t7831;
+        let t7866: f64 = t31 * t7835;
+        let t7867: f64 = t30 * t7831;
+        let t7885: f64 = 0.4_f64 * t6985 - 0.4_f64 * t6995 - 0.4_f64 * t7680 - t7843
+            + t7845 + t7862 - t7863 - 0.5_f64 * t7866 - 0.5_f64 * t7867;
+        let t7886: f64 = -0.4_f64 * t6985 + 0.4_f64 * t6995 + 0.4_f64 * t7680 + t7843
+            - t7845 + t7862 - t7863 + 0.5_f64 * t7866 + 0.5_f64 * t7867;
+        let t7904: f64 = t181 * t4718 * t6961;
+        let t7982: f64 = -0.4_f64 * zd[0] + 0.4_f64 * zd[1] - 0.4_f64 * zd[2] + t6947
+            - t6949;
+        let t7983: f64 = -0.4_f64 * z[0] + 0.4_f64 * z[1] - 0.4_f64 * z[2] + t4708
+            - t4710;
+        let t7985: f64 = t52 * t4718 * t7982;
+        let t7986: f64 = z[4] * t7982;
+        let t7993: f64 = -t7804 - t7904;
+        let t7995: f64 = t52 * t6961 * t7983;
+        let t7996: f64 = zd[4] * t7983;
+        let t8008: f64 = -0.5_f64 * t7791 - 0.5_f64 * t7796 - 0.5_f64 * t7986
+            - 0.5_f64 * t7996;
+        let t8009: f64 = -0.4_f64 * zd_dot[0] + 0.4_f64 * zd_dot[1] - 0.4_f64 * zd_dot[2]
+            + t6957 - t6959 + t6963 - t7685 - t7686;
+        let t8010: f64 = t6986 - t6987 - 0.5_f64 * t7683 + 0.5_f64 * t7692
+            + 0.5_f64 * t7985 + 0.5_f64 * t7995;
+        let t8011: f64 = zd_dot[4] - t7678;
+        let t8012: f64 = t6983 + t6993 + t7676;
+        let t8013: f64 = t52 * t8011;
+        let t8014: f64 = t53 * t7993;
+        let t8015: f64 = t8013 + t8014;
+        let t8016: f64 = t53 * t8011;
+        let t8018: f64 = t52 * t7993;
+        let t8019: f64 = -t8016 + t8018;
+        let t8023: f64 = t53 * t8009;
+        let t8025: f64 = t52 * t8008;
+        let t8031: f64 = 0.4_f64 * t6983 + 0.4_f64 * t6993 + 0.4_f64 * t7676 - t8023
+            + t8025;
+        let t8042: f64 = t30 * t8015;
+        let t8043: f64 = t31 * t8012;
+        let t8046: f64 = t31 * t8015;
+        let t8047: f64 = t30 * t8012;
+        let t8065: f64 = 0.4_f64 * t6983 + 0.4_f64 * t6993 + 0.4_f64 * t7676 - t8023
+            + t8025 + t8042 - t8043 - 0.5_f64 * t8046 - 0.5_f64 * t8047;
+        let t8066: f64 = -0.4_f64 * t6983 - 0.4_f64 * t6993 - 0.4_f64 * t7676 + t8023
+            - t8025 + t8042 - t8043 + 0.5_f64 * t8046 + 0.5_f64 * t8047;
+        let t8068: f64 = 0.5_f64 * t6995 + 0.5_f64 * t7680;
+        let t8072: f64 = t53 * t7711;
+        let t8074: f64 = t52 * t8068;
+        let t8075: f64 = -t8072 + t8074;
+        let t8083: f64 = t8072 - t8074;
+        let t8084: f64 = -t7804 + t7904;
+        let t8087: f64 = zd_dot[4] + t7678;
+        let t8091: f64 = t53 * t8087;
+        let t8093: f64 = t52 * t8084;
+        let t8094: f64 = -t8091 + t8093;
+        let t8102: f64 = t8091 - t8093;
+        let t8104: f64 = -0.5_f64 * t6993 - 0.5_f64 * t7676;
+        let t8108: f64 = t53 * t8104;
+        let t8110: f64 = t52 * t7828;
+        let t8111: f64 = -t8108 + t8110;
+        let t8119: f64 = t8108 - t8110;
+        let t8120: f64 = t7806 - t7904;
+        let t8122: f64 = -t6983 - t6993 - t7676;
+        let t8126: f64 = t53 * t7831;
+        let t8128: f64 = t52 * t8122;
+        let t8129: f64 = -t8126 + t8128;
+        let t8137: f64 = t8126 - t8128;
+        let t8138: f64 = t7804 - t7806;
+        let t8142: f64 = t53 * t8138;
+        let t8144: f64 = t8013 - t8142;
+        let t8152: f64 = -t8013 + t8142;
+        let t8166: f64 = -9.81_f64 * t9 - 2.0_f64 * t3059 + 2.0_f64 * t7135
+            + 2.0_f64 * t7136 + t7143;
+        let t8167: f64 = -9.81_f64 * t10 + 2.0_f64 * t3063 + 2.0_f64 * t7199
+            + 2.0_f64 * t7200 - t7207;
+        let t8168: f64 = -t7063 - t7224 + t7226;
+        let t8169: f64 = -t6898 - t7236 + t7238;
+        let t8171: f64 = t7122 - t7159 - t7257 + t7259;
+        let t8172: f64 = t6900 + t7199 - t7266;
+        let t8174: f64 = -9.81_f64 * t18 - 2.0_f64 * t3144 + 2.0_f64 * t7348
+            + 2.0_f64 * t7349 - t7356;
+        let t8175: f64 = -9.81_f64 * t19 + 2.0_f64 * t3148 + 2.0_f64 * t7407
+            + 2.0_f64 * t7408 + t7415;
+        let t8176: f64 = -t7280 + t7430 - t7432;
+        let t8177: f64 = -t6924 + t7442 - t7444;
+        let t8179: f64 = t7335 - t7369 + t7463 - t7465;
+        let t8180: f64 = t6926 - t7407 + t7472;
+        out[0] = t7027;
+        out[1] = t7033;
+        out[2] = t7048;
+        out[3] = t3241;
+        out[4] = t8166;
+        out[5] = t8167;
+        out[6] = t8168;
+        out[7] = t8169;
+        out[8] = t8171;
+        out[9] = t8172;
+        out[10] = t7356;
+        out[11] = t7416;
+        out[12] = t7433;
+        out[13] = t7445;
+        out[14] = t7466;
+        out[15] = t7474;
+        out[16] = t7545;
+        out[17] = t7575;
+        out[18] = t3263;
+        out[19] = t7520;
+        out[20] = t7885;
+        out[21] = t8065;
+        out[22] = t8075;
+        out[23] = t8094;
+        out[24] = t8111;
+        out[25] = t8129;
+        out[26] = t8144;
+        out[27] = t7028;
+        out[28] = t7034;
+        out[29] = t7049;
+        out[30] = t3407;
+        out[31] = t7154;
+        out[32] = t7207;
+        out[33] = t7228;
+        out[34] = t7240;
+        out[35] = t7261;
+        out[36] = t7269;
+        out[37] = t8174;
+        out[38] = t8175;
+        out[39] = t8176;
+        out[40] = t8177;
+        out[41] = t8179;
+        out[42] = t8180;
+        out[43] = t7546;
+        out[44] = t7576;
+        out[45] = t3429;
+        out[46] = t7521;
+        out[47] = t7886;
+        out[48] = t8066;
+        out[49] = t8083;
+        out[50] = t8102;
+        out[51] = t8119;
+        out[52] = t8137;
+        out[53] = t8152;
+        out[54] = 0.0_f64;
+        out[55] = 0.0_f64;
+        out[56] = 0.0_f64;
+        out[57] = 0.0_f64;
+        out[58] = 0.0_f64;
+        out[59] = 0.0_f64;
+        out[60] = 0.0_f64;
+        out[61] = 0.0_f64;
+        out[62] = 0.0_f64;
+        out[63] = 0.0_f64;
+        out[64] = 0.0_f64;
+        out[65] = 0.0_f64;
+        out[66] = 0.0_f64;
+        out[67] = 0.0_f64;
+        out[68] = 0.0_f64;
+        out[69] = 0.0_f64;
+        out[70] = t7506;
+        out[71] = t7559;
+        out[72] = t3263;
+        out[73] = 0.0_f64;
+        out[74] = t7851;
+        out[75] = t8031;
+        out[76] = t8075;
+        out[77] = t8094;
+        out[78] = t8111;
+        out[79] = t8129;
+        out[80] = t8144;
+        out[81] = 0.0_f64;
+        out[82] = 0.0_f64;
+        out[83] = 0.0_f64;
+        out[84] = 0.0_f64;
+        out[85] = 0.0_f64;
+        out[86] = 0.0_f64;
+        out[87] = 0.0_f64;
+        out[88] = 0.0_f64;
+        out[89] = 0.0_f64;
+        out[90] = 0.0_f64;
+        out[91] = 0.0_f64;
+        out[92] = 0.0_f64;
+        out[93] = 0.0_f64;
+        out[94] = 0.0_f64;
+        out[95] = 0.0_f64;
+        out[96] = 0.0_f64;
+        out[97] = 0.0_f64;
+        out[98] = 0.0_f64;
+        out[99] = 0.0_f64;
+        out[100] = t3484;
+        out[101] = t7839;
+        out[102] = t8019;
+        out[103] = 0.0_f64;
+        out[104] = 0.0_f64;
+        out[105] = 0.0_f64;
+        out[106] = 0.0_f64;
+        out[107] = 0.0_f64;
+        out[108] = 0.0_f64;
+        out[109] = 0.0_f64;
+        out[110] = 0.0_f64;
+        out[111] = 0.0_f64;
+        out[112] = 0.0_f64;
+        out[113] = 0.0_f64;
+        out[114] = 0.0_f64;
+        out[115] = 0.0_f64;
+        out[116] = 0.0_f64;
+        out[117] = 0.0_f64;
+        out[118] = 0.0_f64;
+        out[119] = 0.0_f64;
+        out[120] = 0.0_f64;
+        out[121] = 0.0_f64;
+        out[122] = 0.0_f64;
+        out[123] = 0.0_f64;
+        out[124] = 0.0_f64;
+        out[125] = 0.0_f64;
+        out[126] = 0.0_f64;
+        out[127] = 0.0_f64;
+        out[128] = t7829;
+        out[129] = t8010;
+        out[130] = t7679;
+        out[131] = t6984;
+        out[132] = zd_dot[4];
+        out[133] = t8120;
+        out[134] = t6985;
+    }
     /// Every model term of one adaptive control step in one evaluation, the regressor in the standard parameters: Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), F*(q, z, a), B*(q) and Y_k(zd_dot, zd, e_z, z, q) (model (6)-(7), section 2.2). Equal to the separate functions; faster, because trigonometry and subexpressions shared by the quantities are computed once.
     #[inline]
     pub fn step_terms(
@@ -7287,43 +7798,6 @@ impl Rtr20 {
         out.b_star.data.0[2][4] = out.b_star.data.0[4][2];
         out.b_star.data.0[3][4] = out.b_star.data.0[4][3];
         out.b_star.data.0[4][4] = 1.0_f64;
-    }
-    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a (the columns [`Self::BASE_COLUMNS`] of Y_k).
-    #[inline]
-    pub fn y_k_base(
-        zd_dot: &::mm_runtime::nalgebra::SVector<f64, 5>,
-        zd: &::mm_runtime::nalgebra::SVector<f64, 5>,
-        e_z: &::mm_runtime::nalgebra::SVector<f64, 5>,
-        z: &::mm_runtime::nalgebra::SVector<f64, 5>,
-        q: &::mm_runtime::nalgebra::SVector<f64, 8>,
-    ) -> ::mm_runtime::nalgebra::SMatrix<f64, 5, 27> {
-        let mut out = [0.0_f64; 135];
-        Self::y_k_base_into(
-            &zd_dot.data.0[0],
-            &zd.data.0[0],
-            &e_z.data.0[0],
-            &z.data.0[0],
-            &q.data.0[0],
-            &mut out,
-        );
-        <::mm_runtime::nalgebra::SMatrix<f64, 5, 27>>::from_row_slice(&out)
-    }
-    /// Y_k in the base parameters, row-major (see [`Self::y_k_base`]).
-    pub fn y_k_base_into(
-        zd_dot: &[f64; 5],
-        zd: &[f64; 5],
-        e_z: &[f64; 5],
-        z: &[f64; 5],
-        q: &[f64; 8],
-        out: &mut [f64; 135],
-    ) {
-        let mut full = [0.0_f64; 300];
-        Self::y_k_into(zd_dot, zd, e_z, z, q, &mut full);
-        for r in 0..5 {
-            for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {
-                out[r * 27 + j] = full[r * 60 + c];
-            }
-        }
     }
     /// Every model term of one adaptive control step with the regressor in the base parameters
     /// (`a` holds the standard parameters of Q*, C*, D*): [`Self::step_terms`] with Y_k's columns

@@ -3495,6 +3495,393 @@ impl Toy20 {
         out[2] = t8560;
         out[3] = t8557;
     }
+    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own.
+    #[inline]
+    pub fn y_k_base(
+        zd_dot: &::mm_runtime::nalgebra::SVector<f64, 4>,
+        zd: &::mm_runtime::nalgebra::SVector<f64, 4>,
+        e_z: &::mm_runtime::nalgebra::SVector<f64, 4>,
+        z: &::mm_runtime::nalgebra::SVector<f64, 4>,
+        q: &::mm_runtime::nalgebra::SVector<f64, 7>,
+    ) -> ::mm_runtime::nalgebra::SMatrix<f64, 4, 26> {
+        let mut out = [0.0_f64; 104];
+        Self::y_k_base_into(
+            &zd_dot.data.0[0],
+            &zd.data.0[0],
+            &e_z.data.0[0],
+            &z.data.0[0],
+            &q.data.0[0],
+            &mut out,
+        );
+        <::mm_runtime::nalgebra::SMatrix<f64, 4, 26>>::from_row_slice(&out)
+    }
+    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own. Row-major output.
+    pub fn y_k_base_into(
+        zd_dot: &[f64; 4],
+        zd: &[f64; 4],
+        e_z: &[f64; 4],
+        z: &[f64; 4],
+        q: &[f64; 7],
+        out: &mut [f64; 104],
+    ) {
+        use ::mm_runtime::math::*;
+        let (t9, t8) = sin_cos(q[3]);
+        let (t21, t20) = sin_cos(q[4]);
+        let (t32, t31) = sin_cos(q[5]);
+        let (t48, t47) = sin_cos(q[6]);
+        let t66: f64 = t8 * t8;
+        let t68: f64 = t9 * t9;
+        let t105: f64 = t20 * t20;
+        let t107: f64 = t21 * t21;
+        let t153: f64 = t47 * t47;
+        let t155: f64 = t48 * t48;
+        let t206: f64 = 0.25_f64 * z[0] - 0.25_f64 * z[1];
+        let t2275: f64 = t9 * zd_dot[0];
+        let t2279: f64 = t8 * zd_dot[0];
+        let t2362: f64 = t21 * zd_dot[1];
+        let t2366: f64 = t20 * zd_dot[1];
+        let t2457: f64 = 0.0625_f64 * zd_dot[0] - 0.0625_f64 * zd_dot[1];
+        let t2479: f64 = 0.0625_f64 * zd_dot[0] - 0.0625_f64 * zd_dot[1]
+            + 0.25_f64 * zd_dot[2];
+        let t2603: f64 = -0.0625_f64 * zd_dot[0] + 0.0625_f64 * zd_dot[1];
+        let t2625: f64 = -0.0625_f64 * zd_dot[0] + 0.0625_f64 * zd_dot[1]
+            - 0.25_f64 * zd_dot[2];
+        let t2685: f64 = 0.25_f64 * zd_dot[0] - 0.25_f64 * zd_dot[1] + zd_dot[2];
+        let t3709: f64 = 0.05_f64 * z[0] + 0.05_f64 * z[1];
+        let t3727: f64 = 0.25_f64 * z[0] - 0.25_f64 * z[1] + z[2];
+        let t5633: f64 = 0.25_f64 * zd[0] - 0.25_f64 * zd[1];
+        let t5634: f64 = 0.05_f64 * zd[0] + 0.05_f64 * zd[1];
+        let t5637: f64 = 0.25_f64 * zd_dot[0] - 0.25_f64 * zd_dot[1];
+        let t5638: f64 = 0.05_f64 * zd_dot[0] + 0.05_f64 * zd_dot[1];
+        let t5650: f64 = t9 * t5637;
+        let t5652: f64 = t8 * t5637;
+        let t5657: f64 = t8 * z[0] * t5633;
+        let t5659: f64 = t9 * z[0] * t5633;
+        let t5679: f64 = t21 * t5637;
+        let t5681: f64 = t20 * t5637;
+        let t5686: f64 = t20 * z[1] * t5633;
+        let t5688: f64 = t21 * z[1] * t5633;
+        let t5700: f64 = t31 * t5638;
+        let t5701: f64 = t32 * t5638;
+        let t5703: f64 = 0.25_f64 * zd[0] - 0.25_f64 * zd[1] + zd[2];
+        let t5704: f64 = t32 * z[2] * t5634;
+        let t5706: f64 = t31 * z[2] * t5634;
+        let t5708: f64 = t5700 - t5704;
+        let t5715: f64 = t48 * t2685;
+        let t5716: f64 = -t5715;
+        let t5717: f64 = t47 * t2685;
+        let t5718: f64 = t47 * t5708;
+        let t5720: f64 = t48 * t5708;
+        let t5722: f64 = t47 * z[3] * t5703;
+        let t5724: f64 = t48 * z[3] * t5703;
+        let t5733: f64 = t206 * t5634;
+        let t5740: f64 = 0.0025000000000000005_f64 * zd_dot[0]
+            + 0.0025000000000000005_f64 * zd_dot[1];
+        let t5745: f64 = t206 * t5633;
+        let t5748: f64 = 0.25_f64 * t5733 - 0.05_f64 * t5745;
+        let t5749: f64 = -0.25_f64 * t5733 - 0.05_f64 * t5745;
+        let t5757: f64 = -0.025_f64 * zd_dot[0];
+        let t5758: f64 = 0.025_f64 * zd_dot[1];
+        let t5764: f64 = t8 * t206 * zd[0];
+        let t5766: f64 = t8 * t9 * t206 * t5633;
+        let t5768: f64 = t9 * t206 * zd[0];
+        let t5771: f64 = t66 * t206 * zd[0];
+        let t5773: f64 = t68 * t206 * zd[0];
+        let t5775: f64 = 0.1_f64 * t5771 + 0.1_f64 * t5773;
+        let t5786: f64 = -t5650 - 0.5_f64 * t5657 - 0.5_f64 * t5764;
+        let t5821: f64 = z[0] * zd[0];
+        let t5823: f64 = t66 * t206 * t5633;
+        let t5824: f64 = -t5821 - t5823;
+        let t5834: f64 = t5652 - t5659 - t5768;
+        let t5835: f64 = -zd_dot[0] - t5766;
+        let t5836: f64 = t8 * t5824;
+        let t5837: f64 = t9 * t5835;
+        let t5844: f64 = t8 * t5775;
+        let t5851: f64 = -0.25_f64 * t5844;
+        let t5856: f64 = t68 * t206 * t5633;
+        let t5886: f64 = -t5821 - t5856;
+        let t5892: f64 = -0.1_f64 * t5771 - 0.1_f64 * t5773;
+        let t5893: f64 = zd_dot[0] - t5766;
+        let t5895: f64 = t8 * t5893;
+        let t5896: f64 = t9 * t5886;
+        let t5903: f64 = t9 * t5892;
+        let t5911: f64 = 0.25_f64 * t5903;
+        let t5913: f64 = 0.5_f64 * t5659 + 0.5_f64 * t5768;
+        let t5917: f64 = t9 * t5786;
+        let t5919: f64 = t8 * t5913;
+        let t5922: f64 = 0.25_f64 * t5917 - 0.25_f64 * t5919;
+        let t5923: f64 = -t5821 + t5856;
+        let t5926: f64 = zd_dot[0] + t5766;
+        let t5930: f64 = t9 * t5926;
+        let t5932: f64 = t8 * t5923;
+        let t5935: f64 = 0.25_f64 * t5930 - 0.25_f64 * t5932;
+        let t5949: f64 = -t5650 - t5657 - t5764;
+        let t5953: f64 = t9 * t5834;
+        let t5955: f64 = t8 * t5949;
+        let t5958: f64 = 0.25_f64 * t5953 - 0.25_f64 * t5955;
+        let t5959: f64 = t5821 - t5823;
+        let t5963: f64 = t9 * t5959;
+        let t5967: f64 = -0.25_f64 * t5895 + 0.25_f64 * t5963;
+        let t5977: f64 = t20 * t206 * zd[1];
+        let t5979: f64 = t20 * t21 * t206 * t5633;
+        let t5981: f64 = t21 * t206 * zd[1];
+        let t5984: f64 = t105 * t206 * zd[1];
+        let t5986: f64 = t107 * t206 * zd[1];
+        let t5988: f64 = 0.1_f64 * t5984 + 0.1_f64 * t5986;
+        let t5999: f64 = -t5679 - 0.5_f64 * t5686 - 0.5_f64 * t5977;
+        let t6034: f64 = z[1] * zd[1];
+        let t6036: f64 = t105 * t206 * t5633;
+        let t6037: f64 = -t6034 - t6036;
+        let t6047: f64 = t5681 - t5688 - t5981;
+        let t6048: f64 = -zd_dot[1] - t5979;
+        let t6049: f64 = t20 * t6037;
+        let t6050: f64 = t21 * t6048;
+        let t6057: f64 = t20 * t5988;
+        let t6063: f64 = 0.25_f64 * t6057;
+        let t6069: f64 = t107 * t206 * t5633;
+        let t6099: f64 = -t6034 - t6069;
+        let t6105: f64 = -0.1_f64 * t5984 - 0.1_f64 * t5986;
+        let t6106: f64 = zd_dot[1] - t5979;
+        let t6108: f64 = t20 * t6106;
+        let t6109: f64 = t21 * t6099;
+        let t6116: f64 = t21 * t6105;
+        let t6123: f64 = -0.25_f64 * t6116;
+        let t6126: f64 = 0.5_f64 * t5688 + 0.5_f64 * t5981;
+        let t6130: f64 = t21 * t5999;
+        let t6132: f64 = t20 * t6126;
+        let t6134: f64 = -0.25_f64 * t6130 + 0.25_f64 * t6132;
+        let t6136: f64 = -t6034 + t6069;
+        let t6139: f64 = zd_dot[1] + t5979;
+        let t6143: f64 = t21 * t6139;
+        let t6145: f64 = t20 * t6136;
+        let t6147: f64 = -0.25_f64 * t6143 + 0.25_f64 * t6145;
+        let t6162: f64 = -t5679 - t5686 - t5977;
+        let t6166: f64 = t21 * t6047;
+        let t6168: f64 = t20 * t6162;
+        let t6170: f64 = -0.25_f64 * t6166 + 0.25_f64 * t6168;
+        let t6172: f64 = t6034 - t6036;
+        let t6176: f64 = t21 * t6172;
+        let t6179: f64 = 0.25_f64 * t6108 - 0.25_f64 * t6176;
+        let t6190: f64 = t32 * t3727 * t5634;
+        let t6192: f64 = t31 * t3727 * t5634;
+        let t6193: f64 = t32 * t3709 * t5703;
+        let t6210: f64 = -t5701 - t5706 + t6192;
+        let t6222: f64 = -0.25_f64 * zd_dot[0] + 0.25_f64 * zd_dot[1] - zd_dot[2];
+        let t6223: f64 = -0.25_f64 * zd[0] + 0.25_f64 * zd[1] - zd[2];
+        let t6224: f64 = -0.25_f64 * z[0] + 0.25_f64 * z[1] - z[2];
+        let t6228: f64 = t31 * t3727 * t5703;
+        let t6230: f64 = t32 * t2685;
+        let t6244: f64 = -0.25_f64 * t5701 - 0.25_f64 * t5706 + 0.25_f64 * t6192
+            - 0.05_f64 * t6228 - 0.05_f64 * t6230;
+        let t6245: f64 = 0.25_f64 * t5701 + 0.25_f64 * t5706 - 0.25_f64 * t6192
+            - 0.05_f64 * t6228 - 0.05_f64 * t6230;
+        let t6248: f64 = t32 * t3709 * t6223;
+        let t6250: f64 = t3727 * t6223;
+        let t6251: f64 = t32 * t5634 * t6224;
+        let t6253: f64 = t5703 * t6224;
+        let t6257: f64 = 0.5_f64 * t6250 + 0.5_f64 * t6253;
+        let t6258: f64 = -t5700 + t5704 - 0.5_f64 * t6190 + 0.5_f64 * t6193
+            + 0.5_f64 * t6248 + 0.5_f64 * t6251;
+        let t6259: f64 = t31 * t6222;
+        let t6260: f64 = t32 * t6257;
+        let t6272: f64 = -0.25_f64 * t5700 + 0.25_f64 * t5704 - 0.125_f64 * t6190
+            + 0.125_f64 * t6193 + 0.125_f64 * t6248 + 0.125_f64 * t6251
+            + 0.05_f64 * t6259 - 0.05_f64 * t6260;
+        let t6273: f64 = 0.25_f64 * t5700 - 0.25_f64 * t5704 + 0.125_f64 * t6190
+            - 0.125_f64 * t6193 - 0.125_f64 * t6248 - 0.125_f64 * t6251
+            + 0.05_f64 * t6259 - 0.05_f64 * t6260;
+        let t6286: f64 = t47 * zd[3] * t3727;
+        let t6288: f64 = t47 * t48 * t3727 * t5703;
+        let t6289: f64 = -t6288;
+        let t6290: f64 = t48 * zd[3] * t3727;
+        let t6293: f64 = t32 * t47 * t3727 * t5634;
+        let t6296: f64 = t31 * t153 * t3727 * t5634;
+        let t6297: f64 = t31 * t155 * t3727 * t5634;
+        let t6300: f64 = t32 * t48 * t3727 * t5634;
+        let t6321: f64 = -t5715 - 0.5_f64 * t5722 - 0.5_f64 * t6286;
+        let t6341: f64 = -9.81_f64 * t48 + t5718 + t6293;
+        let t6342: f64 = -t5701 - t5706 + t6296 + t6297;
+        let t6394: f64 = z[3] * zd[3];
+        let t6396: f64 = t153 * t3727 * t5703;
+        let t6397: f64 = -t6394 - t6396;
+        let t6412: f64 = -0.5_f64 * t5724 - 0.5_f64 * t6290;
+        let t6413: f64 = -9.81_f64 * t47 - t5720 - t6300;
+        let t6414: f64 = t5717 - t5724 - t6290;
+        let t6415: f64 = -zd_dot[3] - t6288;
+        let t6416: f64 = t47 * t6397;
+        let t6417: f64 = t48 * t6415;
+        let t6418: f64 = t6416 + t6417;
+        let t6424: f64 = t47 * t6342;
+        let t6430: f64 = t31 * t6418;
+        let t6431: f64 = t32 * t6414;
+        let t6449: f64 = 0.25_f64 * t6424 + 0.05_f64 * t6430 - 0.05_f64 * t6431;
+        let t6450: f64 = -0.25_f64 * t6424 + 0.05_f64 * t6430 - 0.05_f64 * t6431;
+        let t6458: f64 = t155 * t3727 * t5703;
+        let t6516: f64 = -t6394 - t6458;
+        let t6526: f64 = t5701 + t5706 - t6296 - t6297;
+        let t6527: f64 = zd_dot[3] - t6288;
+        let t6528: f64 = t5715 + t5722 + t6286;
+        let t6529: f64 = t47 * t6527;
+        let t6530: f64 = t48 * t6516;
+        let t6531: f64 = t6529 + t6530;
+        let t6537: f64 = t48 * t6526;
+        let t6538: f64 = -t6537;
+        let t6544: f64 = t31 * t6531;
+        let t6545: f64 = t32 * t6528;
+        let t6563: f64 = -0.25_f64 * t6537 + 0.05_f64 * t6544 - 0.05_f64 * t6545;
+        let t6564: f64 = 0.25_f64 * t6537 + 0.05_f64 * t6544 - 0.05_f64 * t6545;
+        let t6566: f64 = 0.5_f64 * t5724 + 0.5_f64 * t6290;
+        let t6570: f64 = t48 * t6321;
+        let t6572: f64 = t47 * t6566;
+        let t6573: f64 = -t6570 + t6572;
+        let t6581: f64 = -0.25_f64 * t6570 + 0.25_f64 * t6572;
+        let t6582: f64 = 0.25_f64 * t6570 - 0.25_f64 * t6572;
+        let t6583: f64 = -t6394 + t6458;
+        let t6586: f64 = zd_dot[3] + t6288;
+        let t6590: f64 = t48 * t6586;
+        let t6592: f64 = t47 * t6583;
+        let t6593: f64 = -t6590 + t6592;
+        let t6601: f64 = -0.25_f64 * t6590 + 0.25_f64 * t6592;
+        let t6602: f64 = 0.25_f64 * t6590 - 0.25_f64 * t6592;
+        let t6604: f64 = -0.5_f64 * t5722 - 0.5_f64 * t6286;
+        let t6608: f64 = t48 * t6604;
+        let t6610: f64 = t47 * t6412;
+        let t6611: f64 = -t6608 + t6610;
+        let t6619: f64 = -0.25_f64 * t6608 + 0.25_f64 * t6610;
+        let t6620: f64 = 0.25_f64 * t6608 - 0.25_f64 * t6610;
+        let t6621: f64 = t6396 - t6458;
+        let t6623: f64 = -t5715 - t5722 - t6286;
+        let t6627: f64 = t48 * t6414;
+        let t6629: f64 = t47 * t6623;
+        let t6630: f64 = -t6627 + t6629;
+        let t6638: f64 = -0.25_f64 * t6627 + 0.25_f64 * t6629;
+        let t6639: f64 = 0.25_f64 * t6627 - 0.25_f64 * t6629;
+        let t6640: f64 = t6394 - t6396;
+        let t6644: f64 = t48 * t6640;
+        let t6646: f64 = t6529 - t6644;
+        let t6654: f64 = 0.25_f64 * t6529 - 0.25_f64 * t6644;
+        let t6655: f64 = -0.25_f64 * t6529 + 0.25_f64 * t6644;
+        let t6670: f64 = -9.81_f64 * t8 - 0.1_f64 * t2275 + 0.1_f64 * t5836
+            + 0.1_f64 * t5837 + 0.25_f64 * t5844;
+        let t6671: f64 = -9.81_f64 * t9 + 0.1_f64 * t2279 + 0.1_f64 * t5895
+            + 0.1_f64 * t5896 - 0.25_f64 * t5903;
+        let t6672: f64 = -t5766 - 0.25_f64 * t5917 + 0.25_f64 * t5919;
+        let t6673: f64 = -t5650 - 0.25_f64 * t5930 + 0.25_f64 * t5932;
+        let t6675: f64 = t5823 - t5856 - 0.25_f64 * t5953 + 0.25_f64 * t5955;
+        let t6676: f64 = t5652 + 0.25_f64 * t5895 - 0.25_f64 * t5963;
+        let t6678: f64 = -9.81_f64 * t20 - 0.1_f64 * t2362 + 0.1_f64 * t6049
+            + 0.1_f64 * t6050 - 0.25_f64 * t6057;
+        let t6679: f64 = -9.81_f64 * t21 + 0.1_f64 * t2366 + 0.1_f64 * t6108
+            + 0.1_f64 * t6109 + 0.25_f64 * t6116;
+        let t6680: f64 = -t5979 + 0.25_f64 * t6130 - 0.25_f64 * t6132;
+        let t6681: f64 = -t5679 + 0.25_f64 * t6143 - 0.25_f64 * t6145;
+        let t6683: f64 = t6036 - t6069 + 0.25_f64 * t6166 - 0.25_f64 * t6168;
+        let t6684: f64 = t5681 - 0.25_f64 * t6108 + 0.25_f64 * t6176;
+        out[0] = t5740;
+        out[1] = t5748;
+        out[2] = t5757;
+        out[3] = t2457;
+        out[4] = t6670;
+        out[5] = t6671;
+        out[6] = t6672;
+        out[7] = t6673;
+        out[8] = t6675;
+        out[9] = t6676;
+        out[10] = t6063;
+        out[11] = t6123;
+        out[12] = t6134;
+        out[13] = t6147;
+        out[14] = t6170;
+        out[15] = t6179;
+        out[16] = t6244;
+        out[17] = t6272;
+        out[18] = t2479;
+        out[19] = t6449;
+        out[20] = t6563;
+        out[21] = t6581;
+        out[22] = t6601;
+        out[23] = t6619;
+        out[24] = t6638;
+        out[25] = t6654;
+        out[26] = t5740;
+        out[27] = t5749;
+        out[28] = t5758;
+        out[29] = t2603;
+        out[30] = t5851;
+        out[31] = t5911;
+        out[32] = t5922;
+        out[33] = t5935;
+        out[34] = t5958;
+        out[35] = t5967;
+        out[36] = t6678;
+        out[37] = t6679;
+        out[38] = t6680;
+        out[39] = t6681;
+        out[40] = t6683;
+        out[41] = t6684;
+        out[42] = t6245;
+        out[43] = t6273;
+        out[44] = t2625;
+        out[45] = t6450;
+        out[46] = t6564;
+        out[47] = t6582;
+        out[48] = t6602;
+        out[49] = t6620;
+        out[50] = t6639;
+        out[51] = t6655;
+        out[52] = 0.0_f64;
+        out[53] = 0.0_f64;
+        out[54] = 0.0_f64;
+        out[55] = 0.0_f64;
+        out[56] = 0.0_f64;
+        out[57] = 0.0_f64;
+        out[58] = 0.0_f64;
+        out[59] = 0.0_f64;
+        out[60] = 0.0_f64;
+        out[61] = 0.0_f64;
+        out[62] = 0.0_f64;
+        out[63] = 0.0_f64;
+        out[64] = 0.0_f64;
+        out[65] = 0.0_f64;
+        out[66] = 0.0_f64;
+        out[67] = 0.0_f64;
+        out[68] = t6210;
+        out[69] = t6258;
+        out[70] = t2685;
+        out[71] = t6424;
+        out[72] = t6538;
+        out[73] = t6573;
+        out[74] = t6593;
+        out[75] = t6611;
+        out[76] = t6630;
+        out[77] = t6646;
+        out[78] = 0.0_f64;
+        out[79] = 0.0_f64;
+        out[80] = 0.0_f64;
+        out[81] = 0.0_f64;
+        out[82] = 0.0_f64;
+        out[83] = 0.0_f64;
+        out[84] = 0.0_f64;
+        out[85] = 0.0_f64;
+        out[86] = 0.0_f64;
+        out[87] = 0.0_f64;
+        out[88] = 0.0_f64;
+        out[89] = 0.0_f64;
+        out[90] = 0.0_f64;
+        out[91] = 0.0_f64;
+        out[92] = 0.0_f64;
+        out[93] = 0.0_f64;
+        out[94] = 0.0_f64;
+        out[95] = 0.0_f64;
+        out[96] = 0.0_f64;
+        out[97] = t6413;
+        out[98] = t6341;
+        out[99] = t6289;
+        out[100] = t5716;
+        out[101] = zd_dot[3];
+        out[102] = t6621;
+        out[103] = t5717;
+    }
     /// Every model term of one adaptive control step in one evaluation, the regressor in the standard parameters: Gbar(q), Q*(q, a), C*(q, z, a), D*(q, a), F*(q, z, a), B*(q) and Y_k(zd_dot, zd, e_z, z, q) (model (6)-(7), section 2.2). Equal to the separate functions; faster, because trigonometry and subexpressions shared by the quantities are computed once.
     #[inline]
     pub fn step_terms(
@@ -5820,43 +6207,6 @@ impl Toy20 {
         out.b_star.data.0[1][3] = out.b_star.data.0[3][1];
         out.b_star.data.0[2][3] = out.b_star.data.0[3][2];
         out.b_star.data.0[3][3] = 1.0_f64;
-    }
-    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a (the columns [`Self::BASE_COLUMNS`] of Y_k).
-    #[inline]
-    pub fn y_k_base(
-        zd_dot: &::mm_runtime::nalgebra::SVector<f64, 4>,
-        zd: &::mm_runtime::nalgebra::SVector<f64, 4>,
-        e_z: &::mm_runtime::nalgebra::SVector<f64, 4>,
-        z: &::mm_runtime::nalgebra::SVector<f64, 4>,
-        q: &::mm_runtime::nalgebra::SVector<f64, 7>,
-    ) -> ::mm_runtime::nalgebra::SMatrix<f64, 4, 26> {
-        let mut out = [0.0_f64; 104];
-        Self::y_k_base_into(
-            &zd_dot.data.0[0],
-            &zd.data.0[0],
-            &e_z.data.0[0],
-            &z.data.0[0],
-            &q.data.0[0],
-            &mut out,
-        );
-        <::mm_runtime::nalgebra::SMatrix<f64, 4, 26>>::from_row_slice(&out)
-    }
-    /// Y_k in the base parameters, row-major (see [`Self::y_k_base`]).
-    pub fn y_k_base_into(
-        zd_dot: &[f64; 4],
-        zd: &[f64; 4],
-        e_z: &[f64; 4],
-        z: &[f64; 4],
-        q: &[f64; 7],
-        out: &mut [f64; 104],
-    ) {
-        let mut full = [0.0_f64; 200];
-        Self::y_k_into(zd_dot, zd, e_z, z, q, &mut full);
-        for r in 0..4 {
-            for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {
-                out[r * 26 + j] = full[r * 50 + c];
-            }
-        }
     }
     /// Every model term of one adaptive control step with the regressor in the base parameters
     /// (`a` holds the standard parameters of Q*, C*, D*): [`Self::step_terms`] with Y_k's columns

@@ -340,13 +340,13 @@ fn readme_controller_update_table_matches_docs_csv() {
         let (med, over) = (get("median_ns"), get("over_1ms"));
         let (robot, step) = (r[col("robot")], r[col("step")]);
         // The update as it was (the explicit step) against its targets; the normalized step
-        // against the explicit one measured in the same run: within 1.5 times on rtr_2_0 and
-        // 2.5 times on TIAGo (the regressor Y_k it evaluates costs more there).
+        // (which forms Y_k) against the explicit one measured in the same run: within 1.5
+        // times on both robots.
         if step == "explicit" {
             let target = if robot == "rtr_2_0" { 2000.0 } else { 10000.0 };
             assert!(med <= target, "{robot}: median {med} ns above {target}");
         } else {
-            let limit = if robot == "rtr_2_0" { 1.5 } else { 2.5 };
+            let limit = 1.5;
             let ratio = med / median(robot, "explicit");
             assert!(
                 ratio <= limit,

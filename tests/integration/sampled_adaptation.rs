@@ -323,7 +323,9 @@ fn row(what: &str, rate: f64, step: &str, outcome: &Result<RunLog, String>) -> S
 ///   the explicit step diverges within 10 ms at 1 kHz and within 50 ms at 250 Hz; the
 ///   normalized one converges, at 1 kHz without the box (the platform below 3e-3, every arm
 ///   joint below 1e-3), at 250 Hz with it (both below 1e-2): the base's mass parameters adapt
-///   at Gamma = 1's slow pace.
+///   at Gamma = 1's slow pace. Theorem 1's law under continuous timing with the same gains
+///   ends within 15 % of the normalized step's platform error at both rates: the floor is the
+///   law's with Gamma = 1, not the sampled step's;
 #[test]
 fn tiago_sampled_at_1_khz_and_250_hz_the_readme_block() {
     let mut rows = Vec::new();
@@ -367,6 +369,25 @@ fn tiago_sampled_at_1_khz_and_250_hz_the_readme_block() {
             "{rate} Hz: platform {p:e}, arm {a:e}"
         );
         rows.push(row(what, rate, "normalized", &normalized));
+        // Theorem 1's law itself with the same gains, under continuous timing (Dormand-Prince,
+        // no step rule in the loop): the error is the normalized step's within 15 %, so that
+        // floor is the law's with Gamma = 1, not the step's.
+        let mut cont = study.clone();
+        cont.sim.control_rate = None;
+        cont.sim.integrator = Integrator::DormandPrince {
+            rtol: 1e-7,
+            atol: 1e-9,
+            max_step: 1.0 / rate,
+        };
+        let continuous = run_tiago(&prep, &cont, Algorithm::Adaptive);
+        let (pc, ac) = final_errors(continuous.as_ref().unwrap());
+        assert!(
+            (pc - p).abs() <= 0.15 * pc,
+            "{rate} Hz's gains: continuous {pc:e}, sampled {p:e}"
+        );
+        rows.push(format!(
+            "| {what}, continuous timing | (the gains of {rate}) | none | {pc:.1e} | {ac:.1e} |"
+        ));
     }
     // The natural law on the standard parameters with one scalar gain gamma = 1 (the rule's
     // K(0) and bound on K kept): within 1e-3 m or rad and 1e-2 rad, at both rates, without a box.

@@ -133,6 +133,13 @@ pub fn emit(model: &Model, opts: &EmitOptions) -> String {
     for sp in &specs {
         emit_spec(&mut out, &mut helpers, model, sp, opts);
     }
+    emit_spec(
+        &mut out,
+        &mut helpers,
+        model,
+        &quantities::base_columns(model, &specs),
+        opts,
+    );
     // The parts of the fused functions: a field of the runtime struct per quantity, named as
     // the quantity's function.
     let part = |q: Quantity| -> Spec {

@@ -97,6 +97,27 @@ pub(super) fn specs(model: &Model, gr: &Groups) -> Vec<Spec> {
         .collect()
 }
 
+/// Y_k in the base parameters as a quantity of its own, `y_k_base`: the columns
+/// `model.base.independent` of Y_k's spec, so that its body computes only what those columns
+/// need (Y_k's other columns are the base parameters' dependent ones).
+pub(super) fn base_columns(model: &Model, specs: &[Spec]) -> Spec {
+    let yk = specs
+        .iter()
+        .find(|s| s.name == Quantity::Yk.fn_name())
+        .expect("Y_k is emitted");
+    let cols = &model.base.independent;
+    Spec {
+        name: "y_k_base",
+        doc: "Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own.".to_string(),
+        inputs: yk.inputs.clone(),
+        rows: yk.rows,
+        cols: cols.len(),
+        ids: (0..yk.rows)
+            .flat_map(|r| cols.iter().map(move |&c| yk.ids[r * yk.cols + c]))
+            .collect(),
+    }
+}
+
 /// One quantity as `name(typed) -> Matrix` and `name_into(arrays, out)`.
 pub(super) fn emit_spec(
     out: &mut String,

@@ -80,8 +80,9 @@ pub(super) fn emit_fused(
     let _ = writeln!(out, "    }}");
 }
 
-/// The base-parameter variants, from the standard functions: Y_base = Y_std[:, BASE_COLUMNS],
-/// and Y_base a_base = Y_std a with a_base placed at BASE_COLUMNS.
+/// The base-parameter variants of the fused functions, from the standard ones: Y_base =
+/// Y_std[:, BASE_COLUMNS], and Y_base a_base = Y_std a with a_base placed at BASE_COLUMNS
+/// (`y_k_base` itself is emitted as a quantity: `quantities::base_columns`).
 pub(super) fn emit_base_variants(out: &mut String, model: &Model, rt: &str) {
     let l = model.layout();
     let (n, nz, nu, p) = (l.n_q, l.n_z, l.n_u, l.n_p);
@@ -89,24 +90,7 @@ pub(super) fn emit_base_variants(out: &mut String, model: &Model, rt: &str) {
     let v = |k| vec_ty(rt, k);
     let _ = writeln!(
         out,
-        r#"    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a (the columns [`Self::BASE_COLUMNS`] of Y_k).
-    #[inline]
-    pub fn y_k_base(zd_dot: &{vz}, zd: &{vz}, e_z: &{vz}, z: &{vz}, q: &{vq}) -> {rt}::nalgebra::SMatrix<f64, {nz}, {pb}> {{
-        let mut out = [0.0_f64; {nzpb}];
-        Self::y_k_base_into(&zd_dot.data.0[0], &zd.data.0[0], &e_z.data.0[0], &z.data.0[0], &q.data.0[0], &mut out);
-        <{rt}::nalgebra::SMatrix<f64, {nz}, {pb}>>::from_row_slice(&out)
-    }}
-    /// Y_k in the base parameters, row-major (see [`Self::y_k_base`]).
-    pub fn y_k_base_into(zd_dot: &[f64; {nz}], zd: &[f64; {nz}], e_z: &[f64; {nz}], z: &[f64; {nz}], q: &[f64; {n}], out: &mut [f64; {nzpb}]) {{
-        let mut full = [0.0_f64; {nzp}];
-        Self::y_k_into(zd_dot, zd, e_z, z, q, &mut full);
-        for r in 0..{nz} {{
-            for (j, &c) in Self::BASE_COLUMNS.iter().enumerate() {{
-                out[r * {pb} + j] = full[r * {p} + c];
-            }}
-        }}
-    }}
-    /// Every model term of one adaptive control step with the regressor in the base parameters
+        r#"    /// Every model term of one adaptive control step with the regressor in the base parameters
     /// (`a` holds the standard parameters of Q*, C*, D*): [`Self::step_terms`] with Y_k's columns
     /// [`Self::BASE_COLUMNS`].
     #[inline]
@@ -155,8 +139,6 @@ pub(super) fn emit_base_variants(out: &mut String, model: &Model, rt: &str) {
         vq = v(n),
         vp = v(p),
         vpb = v(pb),
-        nzpb = nz * pb,
         nu = nu,
-        nzp = nz * p,
     );
 }

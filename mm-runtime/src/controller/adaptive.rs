@@ -144,6 +144,19 @@ fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
     }
 }
 
+/// `y_a = Y a` (NZ) and `y_t_e = Y^T e` (P) for Y (NZ x P, row-major).
+fn products(y: &[f64], a: &[f64], e: &[f64], y_a: &mut [f64], y_t_e: &mut [f64]) {
+    let p = a.len();
+    y_t_e.fill(0.0);
+    for (i, (ya, ei)) in y_a.iter_mut().zip(e).enumerate() {
+        let row = &y[i * p..(i + 1) * p];
+        *ya = row.iter().zip(a).map(|(yij, aj)| yij * aj).sum();
+        for (g, yij) in y_t_e.iter_mut().zip(row) {
+            *g += yij * ei;
+        }
+    }
+}
+
 /// The column norms `s_j = sqrt(c_j)`, `c_j = sum_i Y_ij^2 / (K_i Gamma_j)` (column j of
 /// `K^-1/2 Y Gamma^-1/2`), into `norm` (P) for Y (NZ x P, row-major).
 fn column_norms(y: &[f64], k: &[f64], gamma: &[f64], norm: &mut [f64]) {
@@ -568,19 +581,32 @@ where
             Some(meas.z),
             &mut w.r,
         )?;
-        // Y_k a_hat - K e_z and Y_k^T e_z, without forming Y_k.
-        self.model.control_terms(
-            self.cfg.params,
-            meas.q,
-            meas.z,
-            w.r.zd,
-            w.r.zd_dot,
-            w.r.e_z,
-            w.a_hat,
-            w.tau,
-            w.y_t_e,
-            w.b_star,
-        );
+        // Only sampled (an `advance` has run): continuous timing integrates the rates.
+        let sampled = self.t_last.is_some();
+        let normalized = sampled && self.cfg.adapt && self.cfg.step == SampledStep::Normalized;
+        let (zd, zd_dot, e_z) = (&*w.r.zd, &*w.r.zd_dot, &*w.r.e_z);
+        if normalized {
+            // The normalized step needs Y_k itself (its columns' norms in K and Gamma): formed
+            // once, it gives Y_k a_hat and Y_k^T e_z as two products.
+            self.model
+                .y_k(self.cfg.params, zd_dot, zd, e_z, meas.z, meas.q, w.y);
+            self.model.b_star(meas.q, w.b_star);
+            products(w.y, w.a_hat, e_z, w.tau, w.y_t_e);
+        } else {
+            // Y_k a_hat and Y_k^T e_z without forming Y_k.
+            self.model.control_terms(
+                self.cfg.params,
+                meas.q,
+                meas.z,
+                zd,
+                zd_dot,
+                e_z,
+                w.a_hat,
+                w.tau,
+                w.y_t_e,
+                w.b_star,
+            );
+        }
         for ((tau, k), e) in w.tau.iter_mut().zip(w.k.iter()).zip(w.r.e_z.iter()) {
             *tau -= k * e;
         }
@@ -588,17 +614,8 @@ where
         let limits = &self.cfg.limits;
         let saturated = limits.allocate(t, w.b_star, dims, w.tau, w.alloc, &mut self.cmd)?;
         Self::rates(&self.cfg, &mut w, saturated, self.bodies);
-        // The normalized step needs Y_k itself (its columns' norms in K and Gamma).
         w.norm.fill(0.0);
-        // Only sampled (an `advance` has run): continuous timing integrates the rates.
-        let sampled = self.t_last.is_some();
-        if sampled
-            && self.cfg.step == SampledStep::Normalized
-            && w.a_hat_dot.iter().any(|r| *r != 0.0)
-        {
-            let (zd, zd_dot, e_z) = (&*w.r.zd, &*w.r.zd_dot, &*w.r.e_z);
-            self.model
-                .y_k(self.cfg.params, zd_dot, zd, e_z, meas.z, meas.q, w.y);
+        if normalized && w.a_hat_dot.iter().any(|r| *r != 0.0) {
             column_norms(w.y, w.k, self.cfg.gamma, w.norm);
             if let Some(gamma) = self.cfg.natural {
                 natural_norms(w.y, w.k, w.a_hat, gamma, self.bodies, w.norm);
