@@ -185,18 +185,18 @@ class Plant:
         w, x, y, z = self.d.qpos[3:7]
         return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
 
-    def slip(self):
-        """The largest ground-plane speed of a wheel's or roller's material point at its
-        contact (casters, condim 1, excepted)."""
-        m, d, worst = self.mj, self.d, 0.0
+    def contact_slips(self):
+        """(geom id, ground-plane speed of the material point at the contact) for each
+        contact of a wheel or roller with the ground (casters, condim 1, excepted)."""
+        m, d, out = self.mj, self.d, []
         for c in d.contact[: d.ncon]:
             other = c.geom2 if c.geom1 == self.ground else c.geom1
             if m.geom_condim[other] == 1:
                 continue
             mujoco.mj_jac(m, d, self.jacp, None, c.pos, m.geom_bodyid[other])
             v = self.jacp @ d.qvel
-            worst = max(worst, math.hypot(v[0], v[1]))
-        return worst
+            out.append((int(other), math.hypot(v[0], v[1])))
+        return out
 
 
 def initial_state(model, s):
@@ -239,10 +239,11 @@ def step(plant, u, substeps):
     return all(plant.d.warning[w].number == 0 for w in BAD)
 
 
-def run_one(model, s, name, timestep, on_sample=None):
+def run_one(model, s, name, timestep, on_sample=None, on_contacts=None):
     """Run `name` of scenario `s` against MuJoCo: the controller, its slip figures (over the
     run, over its last 10 %) and how the run ended. `on_sample(t, q, z, u)` sees every
-    sample's measurement and command."""
+    sample's measurement and command, `on_contacts(k, slips)` every sample's rolling contacts
+    (`Plant.contact_slips`)."""
     ctl = mm.Controller(model, s, run=name)
     plant = Plant(model, s, ctl.command_kind == "velocity", timestep)
     rate = s["simulation"]["control_rate"]
@@ -272,7 +273,10 @@ def run_one(model, s, name, timestep, on_sample=None):
             except mm.ControllerFault as e:
                 status = f"fault at t = {t:.3f} s: {e}"
                 break
-        v = plant.slip()
+        slips = plant.contact_slips()
+        if on_contacts is not None:
+            on_contacts(k, slips)
+        v = max((sp for _, sp in slips), default=0.0)
         slip = max(slip, v)
         if k >= 0.9 * steps:
             slip_tail = max(slip_tail, v)

@@ -81,3 +81,41 @@ def test_the_identification_table_is_its_file():
     marker = "<!-- results:mujoco-identify -->\n"
     start = text.index(marker) + len(marker)
     assert text[start:text.index("<!-- /results:mujoco-identify -->")] == expected
+
+
+def slip_example():
+    spec = importlib.util.spec_from_file_location(
+        "mujoco_slip", os.path.join(REPO, "examples", "python", "mujoco_slip.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_mecanum_slip_is_the_rollers_touchdown():
+    """5 s of mecanum_circle's adaptive run: the largest slips are those of roller contacts
+    under 3 ms old (the next roller touching down), and the contacts 30 ms old or more slip at
+    most a fifth as fast, over the run and over its last 10 %."""
+    ms = slip_example()
+    status, samples, rows = ms.contact_ages(
+        os.path.join(REPO, "scenarios", "mecanum_circle.toml"), "adaptive", 5.0)
+    assert status == "ran"
+    for first in (0, int(0.9 * samples)):
+        classes = {lo: top for lo, _, _, _, top in ms.by_age(rows, 1000.0, first)}
+        young = max(classes[0], classes[1])
+        assert classes[30] <= 0.2 * young, classes
+        assert young == max(classes.values()), classes
+
+
+def test_the_slip_table_is_its_file():
+    """docs/guide/mujoco.md's slip table is what examples/python/mujoco_slip.py wrote into
+    docs/mujoco/slip_mecanum.json."""
+    import json
+
+    ms = slip_example()
+    with open(os.path.join(REPO, "docs", "mujoco", "slip_mecanum.json")) as f:
+        expected = ms.table(json.load(f))
+    with open(os.path.join(REPO, "docs", "guide", "mujoco.md")) as f:
+        text = f.read()
+    marker = "<!-- results:mujoco-slip -->\n"
+    start = text.index(marker) + len(marker)
+    assert text[start:text.index("<!-- /results:mujoco-slip -->")] == expected
