@@ -22,6 +22,15 @@ def example():
     return module
 
 
+def block(page, name):
+    """The text of the results block `name` on `page` (a path under the repository)."""
+    with open(os.path.join(REPO, page)) as f:
+        text = f.read()
+    marker = f"<!-- results:{name} -->\n"
+    start = text.index(marker) + len(marker)
+    return text[start:text.index(f"<!-- /results:{name} -->")]
+
+
 def header(path):
     with open(path) as f:
         return next(csv.reader(f))
@@ -56,13 +65,8 @@ def test_the_comparison_tables_are_the_comparison_files():
             import json
             results.append(json.load(f))
     expected = mc.table(results)
-    for page in [os.path.join(REPO, "docs", "guide", "mujoco.md"),
-                 os.path.join(REPO, "README.md")]:
-        with open(page) as f:
-            text = f.read()
-        start = text.index("<!-- results:mujoco -->\n") + len("<!-- results:mujoco -->\n")
-        end = text.index("<!-- /results:mujoco -->")
-        assert text[start:end] == expected, page
+    for page in ["docs/guide/mujoco.md", "README.md"]:
+        assert block(page, "mujoco") == expected, page
 
 
 def test_the_identification_table_is_its_file():
@@ -76,11 +80,7 @@ def test_the_identification_table_is_its_file():
 
     with open(os.path.join(REPO, "docs", "mujoco", "identify_tiago.json")) as f:
         expected = mujoco_identify.table(json.load(f))
-    with open(os.path.join(REPO, "docs", "guide", "mujoco.md")) as f:
-        text = f.read()
-    marker = "<!-- results:mujoco-identify -->\n"
-    start = text.index(marker) + len(marker)
-    assert text[start:text.index("<!-- /results:mujoco-identify -->")] == expected
+    assert block("docs/guide/mujoco.md", "mujoco-identify") == expected
 
 
 def slip_example():
@@ -114,8 +114,4 @@ def test_the_slip_table_is_its_file():
     ms = slip_example()
     with open(os.path.join(REPO, "docs", "mujoco", "slip_mecanum.json")) as f:
         expected = ms.table(json.load(f))
-    with open(os.path.join(REPO, "docs", "guide", "mujoco.md")) as f:
-        text = f.read()
-    marker = "<!-- results:mujoco-slip -->\n"
-    start = text.index(marker) + len(marker)
-    assert text[start:text.index("<!-- /results:mujoco-slip -->")] == expected
+    assert block("docs/guide/mujoco.md", "mujoco-slip") == expected
