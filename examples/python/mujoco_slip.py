@@ -32,30 +32,35 @@ AGES = [(0, 1), (1, 3), (3, 10), (10, 30), (30, None)]
 
 
 def contact_ages(scenario, run="adaptive", t_end=None, timestep=1e-3):
-    """Runs `run` of `scenario` in MuJoCo; returns its status, the number of samples and, per
-    contact sample, (sample index, age in samples, slip in m/s)."""
+    """Runs `run` of `scenario` in MuJoCo; returns its status, its number of control samples
+    and, per rolling contact and sample, (sample index, ms since the contact began, slip in
+    m/s). A geometry touching the ground at several points (a tyre's cylinder touches at its
+    two edges) counts once per sample, with its fastest point."""
     s, _ = mc.scenario_of(scenario, None, t_end)
     model = mm.load(s["robot"])
+    rate = s["simulation"]["control_rate"]
     began, rows = {}, []
 
     def on_contacts(k, slips):
-        touching = {g for g, _ in slips}
-        for g in list(began):
-            if g not in touching:
-                del began[g]
+        fastest = {}
         for g, v in slips:
+            fastest[g] = max(v, fastest.get(g, 0.0))
+        for g in list(began):
+            if g not in fastest:
+                del began[g]
+        for g, v in fastest.items():
             began.setdefault(g, k)
-            rows.append((k, k - began[g], v))
+            rows.append((k, (k - began[g]) * 1000.0 / rate, v))
 
     _, _, status = mc.run_one(model, s, run, timestep, on_contacts=on_contacts)
-    samples = max((r[0] for r in rows), default=0) + 1
+    samples = int(round(mc.run_t_end(s, run) * rate)) + 1
     return status, samples, np.array(rows).reshape(-1, 3)
 
 
-def by_age(rows, rate, first=0):
+def by_age(rows, first=0):
     """Per age class: (lo, hi, count, median slip, largest slip) over samples >= first."""
     rows = rows[rows[:, 0] >= first]
-    ms = rows[:, 1] * 1000.0 / rate
+    ms = rows[:, 1]
     out = []
     for lo, hi in AGES:
         m = (ms >= lo) & (ms < (hi if hi is not None else np.inf))
@@ -86,11 +91,9 @@ def main():
     ap.add_argument("--t-end", type=float)
     ap.add_argument("--json", help="write the classes to this file")
     args = ap.parse_args()
-    s, _ = mc.scenario_of(args.scenario, None, args.t_end)
-    rate = s["simulation"]["control_rate"]
     status, samples, rows = contact_ages(args.scenario, args.run, args.t_end)
     result = {"scenario": args.scenario, "run": args.run, "status": status,
-              "last_10pct": by_age(rows, rate, int(0.9 * samples)), "run_all": by_age(rows, rate)}
+              "last_10pct": by_age(rows, int(0.9 * samples)), "run_all": by_age(rows)}
     print(f"{args.scenario} {args.run}: {status}")
     for what in ("last_10pct", "run_all"):
         print(f"{what}: ms since touchdown, contact samples, median slip, largest slip [m/s]")

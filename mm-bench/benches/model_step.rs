@@ -12,7 +12,8 @@
 //!
 //! Per robot (group `<robot>`):
 //! - `control_terms`: the product forms of a step, Y_k a_hat, Y_k^T e_z and B* (what the
-//!   adaptive controller calls), and `control_terms_base` in the base parameters;
+//!   adaptive controller calls under continuous timing and with the explicit sampled step),
+//!   and `control_terms_base` in the base parameters;
 //! - `step_terms`: every matrix of a step, Gbar, Q*, C*, D*, B* and Y_k (standard parameters),
 //!   and `step_terms_base`;
 //! - `plant_terms`: the reduced forward dynamics (what the simulator calls);

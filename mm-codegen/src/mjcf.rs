@@ -24,15 +24,16 @@
 //!   (the model's axis d = cos(gamma) n + sin(gamma) a, turned about the wheel axis), carrying a
 //!   collision sphere of radius [`ROLLER_RADIUS`] r whose outside reaches the wheel radius. A
 //!   sphere turning about d leaves the contact free across d and holds it along d, which is the
-//!   model's rolling condition; the spheres' envelope is round to 1.3 % of r ([`envelope_dip`]). The rollers carry
-//!   1 % of the wheel's mass, taken out of the hub, so that the hub and its rollers at rest have
-//!   the wheel's mass properties exactly. (MuJoCo's sliding friction is isotropic, which is why
+//!   model's rolling condition; the spheres' envelope is round to 1.3 % of r
+//!   ([`envelope_dip`]). The rollers carry 1 % of the wheel's mass, taken out of the hub, so
+//!   that the hub and its rollers at rest have the wheel's mass properties exactly. (MuJoCo's sliding friction is isotropic, which is why
 //!   the rollers are bodies and not an anisotropic friction.)
 //! - **Passive casters** on joints the generator locks (rtr_2_0's swivel and wheel) are bodies
 //!   on passive hinges with their own mass properties, taken out of the platform's, and a
 //!   frictional contact on the caster wheel: a collision cylinder of its collision cylinder's
-//!   radius and axis, [`CONTACT_HALF_WIDTH`] of that radius wide each side (module `casters`). Casters the description
-//!   fixes (leaf links below fixed joints named `caster*`, as TIAGo's) stay merged, as in the
+//!   radius and axis, [`CONTACT_HALF_WIDTH`] of that radius wide each side (module
+//!   `casters`). Casters the description fixes (leaf links below fixed joints named
+//!   `caster*`, as TIAGo's) stay merged, as in the
 //!   model, each with a frictionless collision sphere (`condim = 1`, with a priority over the
 //!   ground's `condim = 3`) reaching the ground under it, so that it never resists the
 //!   platform's motion. That contact is soft (`solref = "0.1 1"`, five times the default time

@@ -14,9 +14,10 @@ from conftest import REPO
 SCENARIOS = ["circle", "rtr_slow_circle", "tiago_circle", "omni_circle", "mecanum_circle"]
 
 
-def example():
+def example(name="mujoco_circle"):
+    """examples/python/<name>.py as a module."""
     spec = importlib.util.spec_from_file_location(
-        "mujoco_circle", os.path.join(REPO, "examples", "python", "mujoco_circle.py"))
+        name, os.path.join(REPO, "examples", "python", f"{name}.py"))
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -83,24 +84,16 @@ def test_the_identification_table_is_its_file():
     assert block("docs/guide/mujoco.md", "mujoco-identify") == expected
 
 
-def slip_example():
-    spec = importlib.util.spec_from_file_location(
-        "mujoco_slip", os.path.join(REPO, "examples", "python", "mujoco_slip.py"))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_mecanum_slip_is_the_rollers_touchdown():
     """5 s of mecanum_circle's adaptive run: the largest slips are those of roller contacts
     under 3 ms old (the next roller touching down), and the contacts 30 ms old or more slip at
     most a fifth as fast, over the run and over its last 10 %."""
-    ms = slip_example()
+    ms = example("mujoco_slip")
     status, samples, rows = ms.contact_ages(
         os.path.join(REPO, "scenarios", "mecanum_circle.toml"), "adaptive", 5.0)
     assert status == "ran"
     for first in (0, int(0.9 * samples)):
-        classes = {lo: top for lo, _, _, _, top in ms.by_age(rows, 1000.0, first)}
+        classes = {lo: top for lo, _, _, _, top in ms.by_age(rows, first)}
         young = max(classes[0], classes[1])
         assert classes[30] <= 0.2 * young, classes
         assert young == max(classes.values()), classes
@@ -111,7 +104,7 @@ def test_the_slip_table_is_its_file():
     docs/mujoco/slip_mecanum.json."""
     import json
 
-    ms = slip_example()
+    ms = example("mujoco_slip")
     with open(os.path.join(REPO, "docs", "mujoco", "slip_mecanum.json")) as f:
         expected = ms.table(json.load(f))
     assert block("docs/guide/mujoco.md", "mujoco-slip") == expected

@@ -413,7 +413,9 @@ pub trait RobotModel {
     /// C_k(q, z, a), (m+p) x (m+p): dQ*/dt = (C* + C_k) + (C* + C_k)^T.
     fn c_k(&self, q: &[f64], z: &[f64], a: &[f64], out: &mut [f64]);
     /// Y_k(zd_dot, zd, e_z, z, q), (m+p) x P in the given parameter set:
-    /// `Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z`.
+    /// `Y_k a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z`. It must agree with
+    /// [`RobotModel::control_terms`] (`Y_k a` its `y_a`, `Y_k^T e_z` its `y_t_e`, to
+    /// round-off): the adaptive law's normalized sampled step takes its command from Y_k.
     #[allow(clippy::too_many_arguments)]
     fn y_k(
         &self,

@@ -180,3 +180,40 @@ fn bad_arguments_are_one_line_errors() {
         assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
     }
 }
+
+/// rtr_2_0's tyres (radius 2 m) and its caster wheel (0.5 m) touch the ground through narrow
+/// collision cylinders of their radius about their axles, 0.2 % of the radius wide each side
+/// (`mjcf::CONTACT_HALF_WIDTH`); the tyres' full width is only seen.
+#[test]
+fn rolling_contacts_are_narrow_cylinders_of_the_wheels_radius() {
+    let dir = scratch("export_mjcf_contacts");
+    let (xml, _) = export("robots/rtr_2_0.urdf", &[], &dir.join("rtr.xml"));
+    let contacts: Vec<&str> = xml
+        .lines()
+        .filter(|l| l.contains("<geom ") && l.contains("class=\"contact\""))
+        .collect();
+    assert_eq!(contacts.len(), 3, "{contacts:?}");
+    for (name, r) in [
+        ("wheel_right_joint_tyre", 2.0),
+        ("wheel_left_joint_tyre", 2.0),
+        ("caster_wheel", 0.5),
+    ] {
+        let line = contacts
+            .iter()
+            .find(|l| l.contains(&format!("name=\"{name}\"")))
+            .unwrap_or_else(|| panic!("no contact {name}"));
+        assert_eq!(attributes(line, "geom", "type"), ["cylinder"], "{line}");
+        let size: Vec<f64> = attributes(line, "geom", "size")[0]
+            .split(' ')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert_eq!(size[0], r, "{line}");
+        assert!((size[1] - 0.002 * r).abs() <= 1e-15, "{line}");
+        // The axle is horizontal: the cylinder's axis has no z component.
+        let axis: Vec<f64> = attributes(line, "geom", "zaxis")[0]
+            .split(' ')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert!(axis[2].abs() < 1e-12 && (axis[0].hypot(axis[1]) - 1.0).abs() < 1e-12);
+    }
+}

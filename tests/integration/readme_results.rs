@@ -317,6 +317,9 @@ fn readme_speed_table_matches_docs_scaling_csv() {
 /// The control-loop page's controller-update table is docs/controller_update.csv's (written by `MM_BENCH_RECORD=1
 /// cargo bench -p mm-bench --bench controller_update`), and the recorded medians meet the
 /// targets: rtr_2_0 at most 2 µs, TIAGo at most 10 µs, nothing over the 1 ms budget.
+/// The largest ratio of the normalized step's median update time to the explicit one's.
+const NORMALIZED_OVER_EXPLICIT: f64 = 1.5;
+
 #[test]
 fn readme_controller_update_table_matches_docs_csv() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -346,10 +349,9 @@ fn readme_controller_update_table_matches_docs_csv() {
             let target = if robot == "rtr_2_0" { 2000.0 } else { 10000.0 };
             assert!(med <= target, "{robot}: median {med} ns above {target}");
         } else {
-            let limit = 1.5;
             let ratio = med / median(robot, "explicit");
             assert!(
-                ratio <= limit,
+                ratio <= NORMALIZED_OVER_EXPLICIT,
                 "{robot}: normalized {ratio} times the explicit"
             );
         }

@@ -18,8 +18,9 @@ use mm_runtime::{Dims, Layout, ParamSet, PlatformGeometry, PlatformKind, RobotMo
 
 /// One coordinate with a known inertia m and one unknown load parameter a whose regressor is
 /// the constant y: `m zdot = u - y a`. The regressor is frozen by construction, so the sampled
-/// loop is the linear map of docs/controller.md exactly (up to Lambda's small in-period motion
-/// of the reference): `Y_k a_hat = m zd_dot + y a_hat`.
+/// loop is the linear map of docs/controller.md exactly: `Y_k a_hat = y a_hat` (the known
+/// inertia's feed-forward m zd_dot is left out of the law; the reference moves only by
+/// Lambda's small in-period motion, and `control_terms` and `y_k` agree, as the trait requires).
 struct OneCoordinate {
     m: f64,
     y: f64,
@@ -109,14 +110,14 @@ impl RobotModel for OneCoordinate {
         _: &[f64],
         _: &[f64],
         _: &[f64],
-        zd_dot: &[f64],
+        _: &[f64],
         e_z: &[f64],
         a: &[f64],
         y_a: &mut [f64],
         y_t_e: &mut [f64],
         b_star: &mut [f64],
     ) {
-        y_a[0] = self.m * zd_dot[0] + self.y * a[0];
+        y_a[0] = self.y * a[0];
         y_t_e[0] = self.y * e_z[0];
         b_star[0] = 1.0;
     }
@@ -324,8 +325,8 @@ fn row(what: &str, rate: f64, step: &str, outcome: &Result<RunLog, String>) -> S
 ///   normalized one converges, at 1 kHz without the box (the platform below 3e-3, every arm
 ///   joint below 1e-3), at 250 Hz with it (both below 1e-2): the base's mass parameters adapt
 ///   at Gamma = 1's slow pace. Theorem 1's law under continuous timing with the same gains
-///   ends within 15 % of the normalized step's platform error at both rates: the floor is the
-///   law's with Gamma = 1, not the sampled step's;
+///   ends with a platform error from which the normalized step's differs by at most 15 % of
+///   it, at both rates: the floor is the law's with Gamma = 1, not the sampled step's.
 #[test]
 fn tiago_sampled_at_1_khz_and_250_hz_the_readme_block() {
     let mut rows = Vec::new();

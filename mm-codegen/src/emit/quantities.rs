@@ -108,7 +108,11 @@ pub(super) fn base_columns(model: &Model, specs: &[Spec]) -> Spec {
     let cols = &model.base.independent;
     Spec {
         name: "y_k_base",
-        doc: "Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own.".to_string(),
+        doc: concat!(
+            "Y_k in the base parameters: the columns [`Self::BASE_COLUMNS`] of ",
+            "Y_k(zd_dot, zd, e_z, z, q), computed on their own.",
+        )
+        .to_string(),
         inputs: yk.inputs.clone(),
         rows: yk.rows,
         cols: cols.len(),

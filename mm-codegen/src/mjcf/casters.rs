@@ -4,8 +4,8 @@
 //! platform's. The caster wheel touches the ground through its collision cylinder (its radius
 //! and axis, narrowed to [`CONTACT_HALF_WIDTH`] of the radius each side) or, where the
 //! description gives none, a sphere reaching the ground from its origin, with friction, so that
-//! it rolls and swivels as a caster does. The joints are at their lock value (0) in MuJoCo's initial state, where the
-//! hub-and-caster composite is the model's platform.
+//! it rolls and swivels as a caster does. The joints are at their lock value (0) in MuJoCo's
+//! initial state, where the hub-and-caster composite is the model's platform.
 
 use super::{esc, num, quat, vec3, Mass, CONTACT_HALF_WIDTH};
 use crate::description::{Description, JointKind};
@@ -156,6 +156,8 @@ impl Ctx<'_> {
 
     /// The contact of a caster's leaf link `l` (at `f` in its body): a narrow cylinder of its
     /// collision cylinder's radius and axis, or a sphere reaching the ground from its origin.
+    /// A cylinder whose axis is not horizontal at the lock value (it would stand on its face,
+    /// not roll) gets a sphere of its radius at its centre instead, with a warning.
     fn contact(&mut self, depth: usize, l: &str, f: &Frame) {
         let Some(link) = self.desc.links.iter().find(|k| k.name == l) else {
             return;
@@ -163,7 +165,17 @@ impl Ctx<'_> {
         let (at, radius, axis) = match link.cylinders.first() {
             Some(c) => {
                 let cf = f.then(&Frame::from_pose(&c.origin));
-                (cf.pos, c.radius, Some(cf.rot * Vector3::z()))
+                let in_root = self
+                    .frames
+                    .get(l)
+                    .map(|r| r.rot * Frame::from_pose(&c.origin).rot * Vector3::z());
+                let level = in_root.is_some_and(|a| a.z.abs() <= 1e-6);
+                if !level {
+                    self.out.warnings.push(format!(
+                        "caster link '{l}': its collision cylinder's axis is not horizontal, so it touches the ground as a sphere of its radius"
+                    ));
+                }
+                (cf.pos, c.radius, level.then(|| cf.rot * Vector3::z()))
             }
             None => {
                 let h = self.frames.get(l).map_or(0.0, |r| r.pos.z - self.ground);

@@ -145,7 +145,7 @@ fn parts(ws: &mut [f64], d: Dims, p: usize) -> Parts<'_> {
 }
 
 /// `y_a = Y a` (NZ) and `y_t_e = Y^T e` (P) for Y (NZ x P, row-major).
-fn products(y: &[f64], a: &[f64], e: &[f64], y_a: &mut [f64], y_t_e: &mut [f64]) {
+fn regressor_products(y: &[f64], a: &[f64], e: &[f64], y_a: &mut [f64], y_t_e: &mut [f64]) {
     let p = a.len();
     y_t_e.fill(0.0);
     for (i, (ya, ei)) in y_a.iter_mut().zip(e).enumerate() {
@@ -206,14 +206,15 @@ pub const STEP_BUDGET: f64 = 0.9;
 /// `load(mu) = h sum_j min(s_j^2, mu s_j) <= STEP_BUDGET`; infinite (every n_j = 1, the
 /// explicit step) when `h sum_j s_j^2` is within the budget already.
 ///
-/// load is concave, increasing and piecewise linear in mu, with load(0) = 0, so Newton's method
-/// from mu = 0 with the slope to the right, `h sum_{s_j > mu} s_j`, stays within the budget at
-/// every iterate and reaches the root's piece after at most as many steps as there are pieces
-/// (usually two or three; each step is one pass over s); an iterate that rounding carries past
-/// the budget is not taken.
+/// load is concave, non-decreasing and piecewise linear in mu, with load(0) = 0, so Newton's
+/// method from mu = 0 with the slope to the right, `h sum_{s_j > mu} s_j`, stays within the
+/// budget at every iterate and reaches the root's piece after at most as many steps as there
+/// are pieces (P + 1; usually two or three steps, each two passes over s). Where rounding
+/// carries a step's root past the budget, the largest value within it between the last iterate
+/// and that root is found by bisection.
 pub fn step_threshold(s: &[f64], h: f64) -> f64 {
     let load = |mu: f64| h * s.iter().map(|sj| (sj * sj).min(mu * sj)).sum::<f64>();
-    if load(f64::INFINITY) <= STEP_BUDGET {
+    if h * s.iter().map(|sj| sj * sj).sum::<f64>() <= STEP_BUDGET {
         return f64::INFINITY;
     }
     let mut mu = 0.0;
@@ -228,16 +229,25 @@ pub fn step_threshold(s: &[f64], h: f64) -> f64 {
                 rest += sj * sj;
             }
         }
-        let mut next = (STEP_BUDGET / h - rest) / above;
-        // Rounding may carry the root a few ulps past the budget.
-        for _ in 0..8 {
-            if load(next) <= STEP_BUDGET {
-                break;
-            }
-            next *= 1.0 - f64::EPSILON * 4.0;
-        }
-        if !(next > mu && load(next) <= STEP_BUDGET) {
+        let next = (STEP_BUDGET / h - rest) / above;
+        if !(next > mu) {
             break;
+        }
+        if load(next) > STEP_BUDGET {
+            // Rounding: the root is a few ulps below `next`, above `mu`.
+            let (mut lo, mut hi) = (mu, next);
+            for _ in 0..64 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if load(mid) > STEP_BUDGET {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            return lo;
         }
         mu = next;
     }
@@ -591,7 +601,7 @@ where
             self.model
                 .y_k(self.cfg.params, zd_dot, zd, e_z, meas.z, meas.q, w.y);
             self.model.b_star(meas.q, w.b_star);
-            products(w.y, w.a_hat, e_z, w.tau, w.y_t_e);
+            regressor_products(w.y, w.a_hat, e_z, w.tau, w.y_t_e);
         } else {
             // Y_k a_hat and Y_k^T e_z without forming Y_k.
             self.model.control_terms(
@@ -607,7 +617,7 @@ where
                 w.b_star,
             );
         }
-        for ((tau, k), e) in w.tau.iter_mut().zip(w.k.iter()).zip(w.r.e_z.iter()) {
+        for ((tau, k), e) in w.tau.iter_mut().zip(w.k.iter()).zip(e_z) {
             *tau -= k * e;
         }
         let dims = (d.nz, d.nu);

@@ -183,7 +183,9 @@ pub struct Report<'a> {
     pub params: ParamSet,
     /// The column norms s_j = sqrt(c_j) of the normalized sampled step
     /// ([`SampledStep::Normalized`]), one per parameter, from which the next period's steps
-    /// `h / n_j` follow (empty, or zeros, for the explicit step and the other controllers).
+    /// `h / n_j` follow (empty, or zeros, for the explicit step and the other controllers,
+    /// under continuous timing, and while the rates are frozen). With the natural law each
+    /// body's value is in its first entry, the other nine zero.
     pub norm: &'a [f64],
     /// The natural law's gamma and its bodies (the first `10 bodies` parameters move on their
     /// pseudo-inertias, [`natural`]); `None` for Theorem 1's law and the other controllers.
