@@ -10,7 +10,6 @@ use crate::control::{Algorithm, Sample};
 use crate::error::OutputError;
 use crate::plot::{Figure, Panel, Series};
 use crate::sim::RunLog;
-use crate::study::{series, CircleStudy};
 use crate::{ParamSet, PlatformKind, RobotModel};
 use std::path::Path;
 
@@ -39,7 +38,7 @@ fn paper_runs(logs: &[RunLog]) -> Vec<&RunLog> {
 /// only the arm's, the parameters', V's and the gains' figures).
 pub fn write_figures<M: RobotModel>(
     model: &M,
-    study: &CircleStudy,
+    params: ParamSet,
     logs: &[RunLog],
     out: &Path,
 ) -> Result<(), OutputError> {
@@ -54,7 +53,7 @@ pub fn write_figures<M: RobotModel>(
         ] {
             let data: Vec<Vec<(f64, f64)>> = runs
                 .iter()
-                .map(|l| series(l, |s| s.platform_error[idx]))
+                .map(|l| l.series(|s| s.platform_error[idx]))
                 .collect();
             let labels: Vec<String> = runs.iter().map(|l| paper_label(l, kind)).collect();
             error_figure(
@@ -73,7 +72,7 @@ pub fn write_figures<M: RobotModel>(
         .collect();
     if let Some(ad) = adaptive.first() {
         arm_figure(model, ad, &out.join("fig5_arm_errors.png"))?;
-        parameter_figure(model, study.params, ad, &out.join("parameters.png"))?;
+        parameter_figure(model, params, ad, &out.join("parameters.png"))?;
         lyapunov_figure(&adaptive, &out.join("lyapunov.png"))?;
         gain_figure(model, &adaptive, &out.join("gains.png"))?;
     }
@@ -147,7 +146,7 @@ fn arm_figure<M: RobotModel>(model: &M, ad: &RunLog, path: &Path) -> Result<(), 
     let names = model.q_names();
     let np = d.layout.arm;
     let first = d.layout.arm_q().start;
-    let data: Vec<Vec<(f64, f64)>> = (0..np).map(|i| series(ad, |s| s.arm_error[i])).collect();
+    let data: Vec<Vec<(f64, f64)>> = (0..np).map(|i| ad.series(|s| s.arm_error[i])).collect();
     let mut panels: Vec<Panel> = (0..np)
         .map(|i| {
             let end = data[i].last().map_or(TRANSIENT_SECONDS, |p| p.0);
@@ -194,7 +193,7 @@ fn gain_figure<M: RobotModel>(
         .map(|l| {
             let k0 = &l.samples[0].k;
             (0..k0.len())
-                .map(|i| series(l, |s| s.k[i] / k0[i]))
+                .map(|i| l.series(|s| s.k[i] / k0[i]))
                 .collect()
         })
         .collect();
@@ -247,7 +246,7 @@ fn parameter_figure<M: RobotModel>(
     let ratio: Vec<bool> = a.iter().map(|x| x.abs() > 1e-9 * scale).collect();
     let data: Vec<Vec<(f64, f64)>> = (0..na)
         .map(|i| {
-            series(ad, |s: &Sample| {
+            ad.series(|s: &Sample| {
                 if ratio[i] {
                     s.a_hat[i] / a[i]
                 } else {
@@ -277,7 +276,7 @@ pub const LYAPUNOV_SECONDS: f64 = 40.0;
 /// samples in the title, and V(t) itself on linear axes over the transient. V is in J when
 /// each Gamma_j is in J per squared unit of its parameter.
 fn lyapunov_figure(runs: &[&RunLog], path: &Path) -> Result<(), OutputError> {
-    let v: Vec<Vec<(f64, f64)>> = runs.iter().map(|l| series(l, |s| s.v)).collect();
+    let v: Vec<Vec<(f64, f64)>> = runs.iter().map(|l| l.series(|s| s.v)).collect();
     let rise = v
         .iter()
         .flat_map(|d| d.windows(2).map(|w| w[1].1 - w[0].1))

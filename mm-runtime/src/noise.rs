@@ -7,7 +7,7 @@ use crate::error::{OutputError, SimError};
 use crate::integrate::Integrator;
 use crate::plot::{Figure, Panel, Series};
 use crate::sim::{RunLog, SimOptions};
-use crate::study::{run_algorithm, series, CircleStudy};
+use crate::study::{run_algorithm, CircleStudy};
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::{ParamSet, RobotModel};
 use serde::Serialize;
@@ -226,11 +226,11 @@ pub fn min_pseudo_inertia<M: RobotModel + ?Sized>(model: &M, set: ParamSet, log:
 /// Plots K_1(t), K_3(t) and the platform error of every variant of the noise study.
 pub fn plot_noise_study(results: &[(NoiseResult, RunLog)], out: &Path) -> Result<(), OutputError> {
     std::fs::create_dir_all(out).map_err(|e| OutputError::file(out, e))?;
-    let k1: Vec<Vec<(f64, f64)>> = results.iter().map(|(_, l)| series(l, |s| s.k[0])).collect();
-    let k3: Vec<Vec<(f64, f64)>> = results.iter().map(|(_, l)| series(l, |s| s.k[2])).collect();
+    let k1: Vec<Vec<(f64, f64)>> = results.iter().map(|(_, l)| l.series(|s| s.k[0])).collect();
+    let k3: Vec<Vec<(f64, f64)>> = results.iter().map(|(_, l)| l.series(|s| s.k[2])).collect();
     let ey: Vec<Vec<(f64, f64)>> = results
         .iter()
-        .map(|(_, l)| series(l, |s| s.platform_error[0].hypot(s.platform_error[1])))
+        .map(|(_, l)| l.series(|s| s.platform_error[0].hypot(s.platform_error[1])))
         .collect();
     fn panel<'a>(
         results: &[(NoiseResult, RunLog)],

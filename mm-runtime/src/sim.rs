@@ -198,6 +198,13 @@ pub struct RunLog {
     pub e_z_integral: f64,
 }
 
+impl RunLog {
+    /// (t, f(sample)) at every logged sample: one curve of a figure.
+    pub fn series(&self, f: impl Fn(&Sample) -> f64) -> Vec<(f64, f64)> {
+        self.samples.iter().map(|s| (s.t, f(s))).collect()
+    }
+}
+
 /// A small deterministic Gaussian generator (SplitMix64 + Box-Muller): the measurement noise
 /// of the simulator and of synthetic measured data.
 pub struct Gaussian(u64);

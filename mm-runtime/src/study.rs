@@ -431,11 +431,6 @@ pub fn run_spec<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
     Ok(log)
 }
 
-/// The (t, f(sample)) series of a run.
-pub fn series(log: &RunLog, f: impl Fn(&crate::control::Sample) -> f64) -> Vec<(f64, f64)> {
-    log.samples.iter().map(|s| (s.t, f(s))).collect()
-}
-
 /// Runs the study's runs, writes logs, figures and `summary.json` into `out`, and returns the
 /// summary.
 pub fn run_study<M: RobotModel, T: PlatformTrajectory, A: ArmTrajectory>(
@@ -528,7 +523,7 @@ pub fn write_outputs<M: RobotModel>(
         let p = out.join(format!("{}.csv", log.name));
         write_csv(log, &p).map_err(|e| OutputError::file(&p, e))?;
     }
-    crate::figures::write_figures(model, study, logs, out)?;
+    crate::figures::write_figures(model, study.params, logs, out)?;
     let json =
         serde_json::to_string_pretty(&summary).map_err(|e| OutputError::Encode(e.to_string()))?;
     std::fs::write(out.join("summary.json"), json).map_err(|e| OutputError::file(out, e))?;

@@ -230,7 +230,8 @@ pub fn step_threshold(s: &[f64], h: f64) -> f64 {
             }
         }
         let next = (STEP_BUDGET / h - rest) / above;
-        if !(next > mu) {
+        // NaN (no column above mu) or no progress: mu is the root.
+        if next.is_nan() || next <= mu {
             break;
         }
         if load(next) > STEP_BUDGET {
