@@ -28,9 +28,10 @@
 pub use mm_runtime::{Dims, ParamSet, RobotModel};
 
 use mm_runtime::controller::{
-    Adaptive, AdaptiveConfig, Controller, Fault, KinematicLayer, Limits, Measurement,
-    RobustOptions, SampledStep,
+    Adaptive, AdaptiveConfig, Controller, KinematicLayer, Limits, Measurement, RobustOptions,
+    SampledStep,
 };
+use mm_runtime::fault::Fault;
 use mm_runtime::kinematic::LltGains;
 use mm_runtime::nalgebra::SMatrix;
 use mm_runtime::trajectory::{Circle, ConstantArm};

@@ -18,7 +18,7 @@
 //! over dual numbers, so d(eta_r)/dt along the measured motion is one forward-mode evaluation.
 //! theta_e is never wrapped.
 
-use crate::controller::Fault;
+use crate::fault::Fault;
 use crate::real::Real;
 use crate::trajectory::DesiredPlatform;
 use crate::PlatformGeometry;

@@ -14,6 +14,7 @@
 #[cfg(feature = "std")]
 pub mod ablation;
 pub mod controller;
+pub mod fault;
 pub mod kinematic;
 pub mod math;
 pub mod model;

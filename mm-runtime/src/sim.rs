@@ -14,8 +14,9 @@
 //! A velocity command (the kinematic controller) drives q directly: `qdot = Gbar(q) z_cmd`.
 
 use crate::control::{Noise, Sample};
-use crate::controller::{CommandKind, Controller, Fault, Measurement, Snapshot};
+use crate::controller::{CommandKind, Controller, Measurement, Snapshot};
 use crate::error::SimError;
+use crate::fault::Fault;
 use crate::integrate::{dormand_prince, rk4_step, Integrator, Ode, StepControl};
 use crate::{ParamSet, RobotModel};
 

@@ -31,7 +31,7 @@ pub(super) enum Feedforward {
 
 impl Feedforward {
     fn new(g: &PlatformGeometry) -> Result<Feedforward, String> {
-        let platform = |e: mm_runtime::controller::Fault| format!("the robot's platform: {e}");
+        let platform = |e: mm_runtime::fault::Fault| format!("the robot's platform: {e}");
         match g.kind {
             PlatformKind::Differential => Ok(Feedforward::Differential(
                 Unicycle::new(g).map_err(platform)?,

@@ -5,8 +5,9 @@
 use crate::support::{adaptive, allocations, mm, rtr_scenario, scratch, Rtr20, Tiago};
 use mm_runtime::control::{Algorithm, DynamicGains, Robust};
 use mm_runtime::controller::{
-    AntiWindup, Controller, ControllerSpec, Fault, Limits, Measurement, Snapshot,
+    AntiWindup, Controller, ControllerSpec, Limits, Measurement, Snapshot,
 };
+use mm_runtime::fault::Fault;
 use mm_runtime::integrate::Integrator;
 use mm_runtime::sim::{simulate, Plant, RunLog, SimOptions};
 use mm_runtime::study::{run_algorithm, CircleStudy};

@@ -75,7 +75,7 @@ pub fn adaptive<'a, M, T, A>(
     llt: mm_runtime::kinematic::LltGains,
     gains: &'a mm_runtime::control::DynamicGains,
     a_hat0: &'a [f64],
-) -> Result<Box<dyn mm_runtime::controller::Controller + 'a>, mm_runtime::controller::Fault>
+) -> Result<Box<dyn mm_runtime::controller::Controller + 'a>, mm_runtime::fault::Fault>
 where
     M: mm_runtime::RobotModel,
     T: mm_runtime::trajectory::PlatformTrajectory,

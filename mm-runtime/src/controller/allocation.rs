@@ -23,7 +23,7 @@
 //! scratch is the controller's workspace ([`scratch_len`]).
 
 use super::linalg::{lu_solve, solve_b_star, MAX_B_STAR_CONDITION};
-use super::Fault;
+use crate::fault::Fault;
 
 /// How the allocation met the effort limits.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

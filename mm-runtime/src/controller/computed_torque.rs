@@ -9,8 +9,9 @@ use super::limits::Limits;
 use super::workspace::Carver;
 use super::{
     check_finite, check_len, check_measurement, check_setup, check_workspace, Command, CommandKind,
-    Controller, ControllerState, Fault, Measurement, Report,
+    Controller, ControllerState, Measurement, Report,
 };
+use crate::fault::Fault;
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::{Dims, ParamSet, RobotModel};
 

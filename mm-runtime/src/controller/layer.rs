@@ -4,7 +4,7 @@
 //! platform and from the holonomic pose-tracking law on a (3,0) one; a fixed base has none.
 
 use super::linalg::mat_vec;
-use super::Fault;
+use crate::fault::Fault;
 use crate::kinematic::{lee_lee_teng, Holonomic, LltGains, Unicycle};
 use crate::real::Dual64;
 use crate::trajectory::{

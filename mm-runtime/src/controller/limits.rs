@@ -1,7 +1,8 @@
 //! Actuator limits: torque saturation with anti-windup, and faults for position and velocity
 //! limits.
 
-use super::{Allocation, Command, Fault};
+use super::{Allocation, Command};
+use crate::fault::Fault;
 use crate::RobotModel;
 
 /// What the adaptation does while a command is saturated.

@@ -69,7 +69,7 @@ pub(crate) fn solve_b_star(
     (nz, nu): (usize, usize),
     tau: &mut [f64],
     u: &mut [f64],
-) -> Result<(), super::Fault> {
+) -> Result<(), crate::fault::Fault> {
     let ratio = if nu == nz {
         lu.copy_from_slice(&b_star[..nz * nz]);
         u[..nz].copy_from_slice(tau);
@@ -97,7 +97,7 @@ pub(crate) fn solve_b_star(
         ratio
     };
     if ratio > MAX_B_STAR_CONDITION {
-        return Err(super::Fault::SingularInput { t, ratio });
+        return Err(crate::fault::Fault::SingularInput { t, ratio });
     }
     Ok(())
 }

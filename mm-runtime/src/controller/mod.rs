@@ -28,7 +28,6 @@
 mod adaptive;
 mod allocation;
 mod computed_torque;
-mod fault;
 mod layer;
 mod limits;
 mod linalg;
@@ -46,7 +45,6 @@ pub use adaptive::{
 };
 pub use allocation::Allocation;
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
-pub use fault::Fault;
 pub use layer::{KinematicLayer, MIN_ALPHA, NONHOLONOMIC_TOLERANCE};
 pub use limits::{AntiWindup, Limits};
 pub use linalg::MAX_B_STAR_CONDITION;
@@ -56,6 +54,7 @@ pub use registry::{Algorithm, ControllerSpec};
 pub use snapshot::{Snapshot, SnapshotError, SNAPSHOT_FORMAT};
 pub use velocity::{KinematicOnly, KinematicOnlyConfig};
 
+use crate::fault::Fault;
 use crate::ParamSet;
 
 /// The largest command (one entry per actuated joint: the wheels and the manipulator joints) a

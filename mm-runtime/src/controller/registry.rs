@@ -4,11 +4,12 @@
 //! controller through the [`Controller`] trait.
 
 use super::{
-    Adaptive, AdaptiveConfig, ComputedTorque, ComputedTorqueConfig, Controller, Fault,
-    KinematicLayer, KinematicOnly, KinematicOnlyConfig, Limits, SampledStep,
+    Adaptive, AdaptiveConfig, ComputedTorque, ComputedTorqueConfig, Controller, KinematicLayer,
+    KinematicOnly, KinematicOnlyConfig, Limits, SampledStep,
 };
 use crate::control::{DynamicGains, Robust};
 use crate::error::UnknownAlgorithm;
+use crate::fault::Fault;
 use crate::kinematic::LltGains;
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::RobotModel;

@@ -2,7 +2,8 @@
 //! with serde (the `serde` feature), refused when it belongs to another robot, controller or
 //! parameter set.
 
-use super::{Controller, ControllerState, Fault};
+use super::{Controller, ControllerState};
+use crate::fault::Fault;
 use crate::{ParamSet, RobotModel};
 
 /// The format version written into every snapshot.

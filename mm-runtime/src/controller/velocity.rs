@@ -10,8 +10,9 @@ use super::limits::Limits;
 use super::workspace::Carver;
 use super::{
     check_measurement, check_setup, check_workspace, Command, CommandKind, Controller,
-    ControllerState, Fault, Measurement, Report,
+    ControllerState, Measurement, Report,
 };
+use crate::fault::Fault;
 use crate::trajectory::{ArmTrajectory, PlatformTrajectory};
 use crate::{Dims, ParamSet, RobotModel};
 
