@@ -19,7 +19,7 @@
 use crate::identify::{identify, parse_csv, Method};
 use crate::scenario::MeasuredSpec;
 use crate::simulate::measured_csv;
-use mm_runtime::control::Algorithm;
+use mm_runtime::controller::Algorithm;
 use mm_runtime::integrate::Integrator;
 use mm_runtime::sim::{RunControl, RunLog, SimOptions};
 use mm_runtime::study::{run_spec, CircleStudy, RunSpec};

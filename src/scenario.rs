@@ -67,7 +67,7 @@
 //! ```
 
 use mm_codegen::error::one_line;
-use mm_runtime::control::Algorithm;
+use mm_runtime::controller::Algorithm;
 use mm_runtime::integrate::Integrator;
 use mm_runtime::sim::SimOptions;
 use mm_runtime::study::{CircleStudy, RunSpec};

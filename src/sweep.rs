@@ -33,7 +33,7 @@
 //! the failed runs' messages and two error norms a run).
 
 use crate::scenario::Prepared;
-use mm_runtime::control::Algorithm;
+use mm_runtime::controller::Algorithm;
 use mm_runtime::study::CircleStudy;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //! (`dK_i/dt = e_z,i^2`), sampled at 1 kHz. `cargo run --example ablation` writes the table and
 //! `target/ablation/ablation.png`; a test checks the README's block.
 
-use crate::control::Algorithm;
+use crate::controller::Algorithm;
 use crate::error::{OutputError, SimError};
 use crate::integrate::Integrator;
 use crate::plot::{Figure, Panel, Series};

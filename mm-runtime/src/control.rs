@@ -4,10 +4,7 @@
 //! the corrections to the printed paper in docs/paper-corrections.md), and are built by name in
 //! [`crate::controller::registry`].
 
-pub use crate::controller::registry::Algorithm;
 use crate::controller::RobustOptions;
-pub use crate::controller::MAX_B_STAR_CONDITION;
-pub use crate::controller::{MIN_ALPHA, NONHOLONOMIC_TOLERANCE};
 use crate::{ActuatorParam, ParamSet};
 
 /// Gains and initial estimates of the dynamic layer.

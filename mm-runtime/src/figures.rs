@@ -6,7 +6,8 @@
 //! paper, and the whole run as |error| on a log scale, where convergence to 1e-4 and below can
 //! be seen.
 
-use crate::control::{Algorithm, Sample};
+use crate::control::Sample;
+use crate::controller::Algorithm;
 use crate::error::OutputError;
 use crate::plot::{Figure, Panel, Series};
 use crate::sim::RunLog;

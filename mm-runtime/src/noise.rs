@@ -2,7 +2,8 @@
 //! and an unmodelled disturbance, with and without its opt-in robust modifications
 //! ([`Robust`]).
 
-use crate::control::{physical_bounds, Algorithm, Robust};
+use crate::control::{physical_bounds, Robust};
+use crate::controller::Algorithm;
 use crate::error::{OutputError, SimError};
 use crate::integrate::Integrator;
 use crate::plot::{Figure, Panel, Series};

@@ -1,7 +1,8 @@
 //! Logs and summaries of simulation runs: CSV files and the summary JSON of a study (figures
 //! are in [`crate::plot`]).
 
-use crate::control::{Algorithm, Sample};
+use crate::control::Sample;
+use crate::controller::Algorithm;
 use crate::sim::RunLog;
 use serde::Serialize;
 use std::io::Write;

@@ -175,7 +175,7 @@ pub struct RunLog {
     /// The controller's name ([`Controller::name`]).
     pub controller: String,
     /// The registered algorithm of that name; `None` for a controller of the user's own.
-    pub algorithm: Option<crate::control::Algorithm>,
+    pub algorithm: Option<crate::controller::Algorithm>,
     /// Names of q (the `q:<name>` columns of the CSV log).
     pub q_names: Vec<String>,
     /// Names of z (the `z:<name>` columns, and those of e_z and K).
@@ -770,7 +770,7 @@ pub fn simulate_with<M: RobotModel>(
     let mut log = RunLog {
         name: lp.ctl.name().to_string(),
         controller: lp.ctl.name().to_string(),
-        algorithm: crate::control::Algorithm::from_name(lp.ctl.name()).ok(),
+        algorithm: crate::controller::Algorithm::from_name(lp.ctl.name()).ok(),
         q_names: model.q_names().iter().map(|s| s.to_string()).collect(),
         z_names: model.z_names().iter().map(|s| s.to_string()).collect(),
         u_names: model.u_names().iter().map(|s| s.to_string()).collect(),

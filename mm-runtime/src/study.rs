@@ -5,8 +5,9 @@
 //! The paper gives no masses, gains or initial state; [`CircleStudy::paper`] fixes them here,
 //! in one place.
 
-use crate::control::{Algorithm, DynamicGains, Noise, Robust};
+use crate::control::{DynamicGains, Noise, Robust};
 use crate::controller::registry::ControllerSpec;
+use crate::controller::Algorithm;
 use crate::controller::{Controller, Limits};
 use crate::error::{OutputError, SimError, StudyError};
 use crate::integrate::Integrator;

@@ -4,7 +4,8 @@
 use super::{algorithm, draw, run_seed, Plan, RunRecord, Shard};
 use crate::scenario::Prepared;
 use mm_codegen::error::one_line;
-use mm_runtime::control::{Algorithm, Noise};
+use mm_runtime::control::Noise;
+use mm_runtime::controller::Algorithm;
 use mm_runtime::study::run_algorithm;
 use mm_runtime::trajectory::{ArmTrajectory, PlatformTrajectory};
 use mm_runtime::RobotModel;

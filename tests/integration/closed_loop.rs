@@ -1,7 +1,8 @@
 //! Closed-loop behaviour of the paper's controllers on the generated rtr_2_0 model.
 
 use crate::support::{adaptive, Rtr20};
-use mm_runtime::control::{Algorithm, DynamicGains};
+use mm_runtime::control::DynamicGains;
+use mm_runtime::controller::Algorithm;
 use mm_runtime::integrate::Integrator;
 use mm_runtime::sim::{simulate, Plant, SimOptions};
 use mm_runtime::study::{run_algorithm, CircleStudy};

@@ -3,7 +3,8 @@
 //! anti-windup, limit faults, and a run stopped, snapshotted and resumed in another process.
 
 use crate::support::{adaptive, allocations, mm, rtr_scenario, scratch, Rtr20, Tiago};
-use mm_runtime::control::{Algorithm, DynamicGains, Robust};
+use mm_runtime::control::{DynamicGains, Robust};
+use mm_runtime::controller::Algorithm;
 use mm_runtime::controller::{
     AntiWindup, Controller, ControllerSpec, Limits, Measurement, Snapshot,
 };

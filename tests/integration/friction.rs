@@ -9,7 +9,7 @@
 use crate::identify::{assert_recovered, rtr_csv_of};
 use crate::support::{mm, scratch, Rtr20, RtrFriction};
 use mm_codegen::Evaluator;
-use mm_runtime::control::Algorithm;
+use mm_runtime::controller::Algorithm;
 use mm_runtime::integrate::Integrator;
 use mm_runtime::sim::{RunControl, SimOptions};
 use mm_runtime::study::{run_spec, CircleStudy, RunSpec};

@@ -3,7 +3,8 @@
 //! bounded and converged with flat memory.
 
 use crate::support::{adaptive, peak_heap_growth, Rtr20};
-use mm_runtime::control::{Algorithm, DynamicGains};
+use mm_runtime::control::DynamicGains;
+use mm_runtime::controller::Algorithm;
 use mm_runtime::integrate::Integrator;
 use mm_runtime::kinematic::{lee_lee_teng, LltGains};
 use mm_runtime::real::Dual64;
