@@ -11,22 +11,10 @@
 use crate::actuation::Term;
 use crate::dynamics::Layout;
 use crate::eval::Tape;
-use crate::model::{Evaluation, FormTapes, Model};
+use crate::model::{Evaluation, Form, FormTapes, Model};
 use crate::Quantity;
 use mm_runtime::{ActuatorParam, ActuatorTerm, Dims, ParamSet, PlatformGeometry, RobotModel};
 use num_dual::DualNum;
-
-/// Which forms of the quantities of [`Quantity::FORMS`] an evaluator computes (Gbar, B* and C_k
-/// have one form).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Form {
-    /// The forms the emitted code computes (the strategy's choice per quantity).
-    Emitted,
-    /// Every quantity in closed form (the derivation's expressions).
-    Closed,
-    /// Every quantity by the recursion (when Property 2 lets it apply: C_k = 0).
-    Recursive,
-}
 
 /// The runtime's name of a generator's friction term.
 pub fn actuator_term(t: Term) -> ActuatorTerm {
@@ -118,6 +106,18 @@ pub struct Evaluator {
     all: Tape,
     // Y_k a, Y_k^T e_z (standard parameters) and B* in one tape.
     control: Tape,
+}
+
+impl Model {
+    /// The evaluator of the emitted forms: what the emitted code computes, at run time.
+    pub fn evaluator(&self) -> Evaluator {
+        Evaluator::new(self, Form::Emitted).expect("the emitted forms always exist")
+    }
+
+    /// The evaluator of the closed forms (the derivation's expressions for every quantity).
+    pub fn closed_evaluator(&self) -> Evaluator {
+        Evaluator::new(self, Form::Closed).expect("the closed forms always exist")
+    }
 }
 
 impl Evaluator {

@@ -1,10 +1,10 @@
 //! The complete generated model of a mobile manipulator: its symbolic quantities, the Property 2
-//! verdict, the standard and base parameters, and an evaluator.
+//! verdict, the standard and base parameters (its evaluators, `Model::evaluator`, are in the
+//! evaluator module).
 
 use crate::base_params::{base_parameters, BaseParams};
 use crate::dynamics::{derive, regressor, Layout, Symbolic, PARAM_SUFFIXES};
 use crate::eval::Tape;
-use crate::evaluator::{Evaluator, Form};
 use crate::expr::{Graph, Id, OpCount};
 use crate::linear::Lin;
 use crate::mechanism::Mechanism;
@@ -174,6 +174,18 @@ pub struct FusedOps {
     pub emitted: OpCount,
 }
 
+/// Which forms of the quantities of [`Quantity::FORMS`] an evaluator computes (Gbar, B* and C_k
+/// have one form).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Form {
+    /// The forms the emitted code computes (the strategy's choice per quantity).
+    Emitted,
+    /// Every quantity in closed form (the derivation's expressions).
+    Closed,
+    /// Every quantity by the recursion (when Property 2 lets it apply: C_k = 0).
+    Recursive,
+}
+
 /// Tapes of a model's quantities ([`Quantity::ALL`]) in one [`Form`], with Gbar, B* and C_k as
 /// emitted, each evaluated over the full input vector `[q, z, zd, zd_dot, e_z, a, u]`
 /// ([`Layout::len_all`]).
@@ -250,16 +262,6 @@ impl Model {
             .flat_map(|&q| self.quantity_in(forms, q).iter().copied())
             .collect();
         Some(Tape::new(&self.graph, &roots))
-    }
-
-    /// The evaluator of the emitted forms: what the emitted code computes, at run time.
-    pub fn evaluator(&self) -> Evaluator {
-        Evaluator::new(self, Form::Emitted).expect("the emitted forms always exist")
-    }
-
-    /// The evaluator of the closed forms (the derivation's expressions for every quantity).
-    pub fn closed_evaluator(&self) -> Evaluator {
-        Evaluator::new(self, Form::Closed).expect("the closed forms always exist")
     }
 
     /// Derives the model of a mechanism, choosing each quantity's form by operation count.
