@@ -46,6 +46,7 @@ pub(crate) mod linear;
 pub mod mechanism;
 pub mod mjcf;
 pub mod model;
+pub(crate) mod params;
 pub mod quantity;
 pub(crate) mod recursive;
 pub mod report;
@@ -55,7 +56,7 @@ pub(crate) mod urdf;
 
 pub use base_params::{pivoted_qr, BaseParams};
 pub use description::{Description, PlatformKind};
-pub use dynamics::{origin_inertia, standard_params, Layout, GRAVITY, PARAM_SUFFIXES};
+pub use dynamics::{Layout, GRAVITY};
 pub use error::{Element, Error, Result};
 pub use eval::Tape;
 pub use evaluator::Evaluator;
@@ -63,6 +64,7 @@ pub use expr::{coulomb_value, OpCount};
 pub use mechanism::Mechanism;
 pub use model::Form;
 pub use model::{Model, ParamSet};
+pub use params::{origin_inertia, standard_params, PARAM_SUFFIXES};
 pub use quantity::Quantity;
 pub use strategy::{Choice, Strategy};
 

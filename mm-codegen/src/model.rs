@@ -3,11 +3,12 @@
 //! evaluator module).
 
 use crate::base_params::{base_parameters, BaseParams};
-use crate::dynamics::{derive, regressor, Layout, Symbolic, PARAM_SUFFIXES};
+use crate::dynamics::{derive, regressor, Layout, Symbolic};
 use crate::eval::Tape;
 use crate::expr::{Graph, Id, OpCount};
 use crate::linear::Lin;
 use crate::mechanism::Mechanism;
+use crate::params::PARAM_SUFFIXES;
 use crate::quantity::Quantity;
 use crate::strategy::{choose, closed_forms, recursive_forms, Choice, Forms, Strategy};
 use nalgebra::{DMatrix, DVector};

@@ -50,7 +50,7 @@ impl MassAcc {
     }
 
     fn params(&self) -> [f64; 10] {
-        crate::dynamics::standard_params(self.m, self.mc.into(), &self.io)
+        crate::params::standard_params(self.m, self.mc.into(), &self.io)
     }
 
     /// Inertia about the mass centre.

@@ -2,8 +2,8 @@
 //! `inertial` writes them, and the sums and differences the export takes of them.
 
 use super::{num, vec3};
-use crate::dynamics::origin_inertia;
 use crate::mechanism::Frame;
+use crate::params::origin_inertia;
 use nalgebra::{Matrix3, Vector3};
 
 /// Mass properties: mass, mass centre, inertia about the mass centre (all in one frame).
