@@ -13,7 +13,8 @@
 //!   `B* = Gbar^T B`.
 //! - Property 2: `C_k = (dQ*/dt - C* - C*^T) / 2` (docs/paper-corrections.md section 4:
 //!   identically zero for this factorization; the generator checks it and says so).
-//! - Friction and actuator terms (when enabled, [`crate::actuation`]): the armature on Q*, and
+//! - Friction and actuator terms (when enabled, [`crate::actuation`], their forms in
+//!   [`crate::friction`]): the armature on Q*, and
 //!   the reduced friction F*(z) on the left-hand side of model (6).
 //! - The regressor: `Y_k(zd_dot, zd, e_z, z, q) a = Q* zd_dot + C* zd + D* + F*(zd) - C_k e_z`.
 
@@ -186,7 +187,7 @@ pub fn derive(g: &mut Graph, mech: &Mechanism) -> Symbolic {
             gb[mech.q_of_u(c) * nz + r]
         })
         .collect();
-    let act = crate::actuation::forms(
+    let act = crate::friction::forms(
         g,
         &b_star,
         &actuators,

@@ -39,6 +39,7 @@ pub mod error;
 pub(crate) mod eval;
 pub mod evaluator;
 pub(crate) mod expr;
+pub(crate) mod friction;
 pub mod json;
 pub mod json_write;
 pub(crate) mod kinematics;

@@ -4374,7 +4374,7 @@ impl Rtr20 {
         out[3] = t10271;
         out[4] = t10268;
     }
-    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own.
+    /// Y_k in the base parameters: the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own.
     #[inline]
     pub fn y_k_base(
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 5>,
@@ -4394,7 +4394,7 @@ impl Rtr20 {
         );
         <::mm_runtime::nalgebra::SMatrix<f64, 5, 27>>::from_row_slice(&out)
     }
-    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own. Row-major output.
+    /// Y_k in the base parameters: the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own. Row-major output.
     pub fn y_k_base_into(
         zd_dot: &[f64; 5],
         zd: &[f64; 5],

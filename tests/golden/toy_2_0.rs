@@ -3495,7 +3495,7 @@ impl Toy20 {
         out[2] = t8560;
         out[3] = t8557;
     }
-    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own.
+    /// Y_k in the base parameters: the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own.
     #[inline]
     pub fn y_k_base(
         zd_dot: &::mm_runtime::nalgebra::SVector<f64, 4>,
@@ -3515,7 +3515,7 @@ impl Toy20 {
         );
         <::mm_runtime::nalgebra::SMatrix<f64, 4, 26>>::from_row_slice(&out)
     }
-    /// Y_k in the base parameters: Y_k_base (K a) = Y_k a, the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own. Row-major output.
+    /// Y_k in the base parameters: the columns [`Self::BASE_COLUMNS`] of Y_k(zd_dot, zd, e_z, z, q), computed on their own. Row-major output.
     pub fn y_k_base_into(
         zd_dot: &[f64; 4],
         zd: &[f64; 4],
