@@ -9,8 +9,8 @@
 //! compilation step, and over any dual-number scalar ([`Evaluator::eval`]).
 
 use crate::actuation::Term;
-use crate::dynamics::Layout;
 use crate::eval::Tape;
+use crate::inputs::Layout;
 use crate::model::{Evaluation, Form, FormTapes, Model};
 use crate::Quantity;
 use mm_runtime::{ActuatorParam, ActuatorTerm, Dims, ParamSet, PlatformGeometry, RobotModel};

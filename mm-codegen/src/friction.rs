@@ -3,8 +3,8 @@
 //! friction F*(z) at the measured and at the reference rates, in the model's input symbols.
 
 use crate::actuation::{ActuatorParam, Term};
-use crate::dynamics::Layout;
 use crate::expr::{Graph, Id};
+use crate::inputs::Layout;
 use crate::linear::{Lin, LinAcc};
 
 /// The symbolic actuator contributions, parameter `first + k` for the k-th actuator parameter.

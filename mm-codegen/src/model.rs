@@ -3,13 +3,15 @@
 //! evaluator module).
 
 use crate::base_params::{base_parameters, BaseParams};
-use crate::dynamics::{derive, regressor, Layout, Symbolic};
+use crate::dynamics::{derive, regressor, Symbolic};
 use crate::eval::Tape;
 use crate::expr::{Graph, Id, OpCount};
+use crate::inputs::Layout;
 use crate::linear::Lin;
 use crate::mechanism::Mechanism;
 use crate::params::PARAM_SUFFIXES;
 use crate::quantity::Quantity;
+use crate::sampling::{random_inputs, SplitMix};
 use crate::strategy::{choose, closed_forms, recursive_forms, Choice, Forms, Strategy};
 use nalgebra::{DMatrix, DVector};
 use num_dual::DualNum;
@@ -96,31 +98,6 @@ pub struct Model {
     pub choices: Vec<Choice>,
     /// Generation times.
     pub timings: Timings,
-}
-
-/// A small deterministic generator (SplitMix64) for the generator's own sampling.
-pub struct SplitMix(u64);
-
-impl SplitMix {
-    /// A generator with a seed.
-    pub fn new(seed: u64) -> Self {
-        SplitMix(seed)
-    }
-
-    /// A uniform number in [0, 1).
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// A uniform number in [lo, hi).
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
 }
 
 /// Evaluated model quantities at one state; matrices are row-major.
@@ -484,28 +461,6 @@ impl Model {
             .map(|q| (q, g.ops(self.quantity(q))))
             .collect()
     }
-}
-
-/// Random inputs `[q, z, zd, zd_dot, e_z]`: joints inside their limits, velocities in [-1, 1].
-pub fn random_inputs(mech: &Mechanism, layout: Layout, rng: &mut SplitMix) -> Vec<f64> {
-    let mut v = Vec::with_capacity(layout.len());
-    // x and y, then theta (the platform body) and the joints; a fixed base has no pose.
-    let fixed = mech.pose_len() == 0;
-    if !fixed {
-        v.push(rng.uniform(-2.0, 2.0));
-        v.push(rng.uniform(-2.0, 2.0));
-    }
-    for b in &mech.bodies[usize::from(fixed)..] {
-        let (lo, hi) = match b.joint.as_ref().and_then(|j| j.limits) {
-            Some([lo, hi]) if lo.is_finite() && hi.is_finite() && hi > lo => (lo, hi),
-            _ => (-std::f64::consts::PI, std::f64::consts::PI),
-        };
-        v.push(rng.uniform(lo, hi));
-    }
-    while v.len() < layout.len() {
-        v.push(rng.uniform(-1.0, 1.0));
-    }
-    v
 }
 
 /// Evaluates parameter-linear quantities (`sum_j a_j E_j` per entry) at inputs, for any

@@ -2,7 +2,7 @@
 //! their names (as `mm eval` and the Python package key them), the emitted function names and
 //! documentation, their inputs and their shapes.
 
-use crate::dynamics::Layout;
+use crate::inputs::Layout;
 
 /// One quantity of the reduced model (6)-(7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

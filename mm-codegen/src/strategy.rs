@@ -7,8 +7,9 @@
 //! operations of each (shared subexpressions once within a quantity) and keeps the cheaper one,
 //! unless a [`Strategy`] forces one.
 
-use crate::dynamics::{Layout, Symbolic};
+use crate::dynamics::Symbolic;
 use crate::expr::{Graph, Id, OpCount};
+use crate::inputs::Layout;
 use crate::linear::Lin;
 use crate::mechanism::Mechanism;
 use crate::quantity::Quantity;
@@ -319,7 +320,7 @@ pub fn choose(
 mod tests {
     use super::*;
     use crate::eval::Tape;
-    use crate::model::{random_inputs, SplitMix};
+    use crate::sampling::{random_inputs, SplitMix};
 
     /// Every recursive form equals the closed form to 1e-12 relative at random states,
     /// parameter vectors and torques.

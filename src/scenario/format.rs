@@ -33,7 +33,7 @@ pub struct Scenario {
     pub simulation: SimulationSpec,
     /// Monte Carlo settings of `mm sweep` (see [`crate::sweep`]).
     #[serde(default)]
-    pub sweep: Option<crate::sweep::SweepSpec>,
+    pub sweep: Option<crate::sweep::spec::SweepSpec>,
     /// Synthetic measured data written beside each run's log.
     #[serde(default)]
     pub measured: Option<MeasuredSpec>,

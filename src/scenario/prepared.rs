@@ -83,7 +83,7 @@ pub struct Prepared {
     /// Arm trajectory.
     pub arm: AnyArm,
     /// The `[sweep]` table, if any.
-    pub sweep: Option<crate::sweep::SweepSpec>,
+    pub sweep: Option<crate::sweep::spec::SweepSpec>,
     /// The `[measured]` table, if any.
     pub measured: Option<MeasuredSpec>,
     /// The gain rule, when `gains = "model"` (applied by [`Prepared::study_for`]).

@@ -2,7 +2,7 @@
 //! states and random parameter vectors, for rtr_2_0 and a public 15-coordinate robot.
 
 use crate::support::{root, Mecanum40, Omni30, Rtr20, RtrFriction, Tiago};
-use mm_codegen::model::{random_inputs, SplitMix};
+use mm_codegen::sampling::{random_inputs, SplitMix};
 use mm_codegen::{load_model, ParamSet};
 use mm_runtime::RobotModel;
 

@@ -5,7 +5,8 @@
 //! the URDF must give the same model too, and its `inertials` and `platform.wheel_radius`
 //! overrides must change exactly what they name.
 
-use mm_codegen::model::{Evaluation, SplitMix};
+use mm_codegen::model::Evaluation;
+use mm_codegen::sampling::SplitMix;
 use mm_codegen::{load_model, mechanism, parse_description, Model, ParamSet};
 use std::path::{Path, PathBuf};
 
