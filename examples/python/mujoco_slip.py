@@ -76,8 +76,10 @@ def table(result):
              "| largest slip [m/s] | contact samples, run | median slip [m/s] "
              "| largest slip [m/s] |",
              "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for tail, whole in zip(result["last_10pct"], result["run_all"]):
+    whole_by_lo = {c[0]: c for c in result["run_all"]}
+    for tail in result["last_10pct"]:
         lo, hi = tail[0], tail[1]
+        whole = whole_by_lo[lo]
         span = f"{lo} to {hi}" if hi is not None else f"{lo} and more"
         lines.append(f"| {span} | {tail[2]} | {tail[3]:.4f} | {tail[4]:.3f} | {whole[2]} "
                      f"| {whole[3]:.4f} | {whole[4]:.3f} |")

@@ -134,18 +134,7 @@ fn physical_params(unit: &[f64]) -> Vec<f64> {
             .into_inner();
             let ic = r * d * r.transpose();
             let io = ic + (Matrix3::identity() * c.dot(&c) - c * c.transpose()) * m;
-            [
-                m,
-                m * c.x,
-                m * c.y,
-                m * c.z,
-                io[(0, 0)],
-                io[(0, 1)],
-                io[(1, 1)],
-                io[(0, 2)],
-                io[(1, 2)],
-                io[(2, 2)],
-            ]
+            mm_codegen::standard_params(m, (c * m).into(), &io)
         })
         .collect()
 }

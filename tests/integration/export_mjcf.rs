@@ -17,6 +17,14 @@ fn attributes(xml: &str, tag: &str, attr: &str) -> Vec<String> {
         .collect()
 }
 
+/// The numbers of attribute `attr` of the one `geom` element on `line`.
+fn numbers(line: &str, attr: &str) -> Vec<f64> {
+    attributes(line, "geom", attr)[0]
+        .split(' ')
+        .map(|v| v.parse().expect("a number"))
+        .collect()
+}
+
 fn export(robot: &str, extra: &[&str], out: &std::path::Path) -> (String, String) {
     let o = out.to_str().expect("a UTF-8 path");
     let mut args = vec!["export", robot, "--mjcf", "-o", o];
@@ -203,17 +211,11 @@ fn rolling_contacts_are_narrow_cylinders_of_the_wheels_radius() {
             .find(|l| l.contains(&format!("name=\"{name}\"")))
             .unwrap_or_else(|| panic!("no contact {name}"));
         assert_eq!(attributes(line, "geom", "type"), ["cylinder"], "{line}");
-        let size: Vec<f64> = attributes(line, "geom", "size")[0]
-            .split(' ')
-            .map(|v| v.parse().unwrap())
-            .collect();
+        let size = numbers(line, "size");
         assert_eq!(size[0], r, "{line}");
         assert!((size[1] - 0.002 * r).abs() <= 1e-15, "{line}");
         // The axle is horizontal: the cylinder's axis has no z component.
-        let axis: Vec<f64> = attributes(line, "geom", "zaxis")[0]
-            .split(' ')
-            .map(|v| v.parse().unwrap())
-            .collect();
+        let axis = numbers(line, "zaxis");
         assert!(axis[2].abs() < 1e-12 && (axis[0].hypot(axis[1]) - 1.0).abs() < 1e-12);
     }
 }

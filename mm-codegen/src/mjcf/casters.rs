@@ -164,11 +164,12 @@ impl Ctx<'_> {
         };
         let (at, radius, axis) = match link.cylinders.first() {
             Some(c) => {
-                let cf = f.then(&Frame::from_pose(&c.origin));
+                let origin = Frame::from_pose(&c.origin);
+                let cf = f.then(&origin);
                 let in_root = self
                     .frames
                     .get(l)
-                    .map(|r| r.rot * Frame::from_pose(&c.origin).rot * Vector3::z());
+                    .map(|r| r.rot * origin.rot * Vector3::z());
                 let level = in_root.is_some_and(|a| a.z.abs() <= 1e-6);
                 if !level {
                     self.out.warnings.push(format!(

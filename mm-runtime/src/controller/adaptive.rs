@@ -812,13 +812,8 @@ mod tests {
     /// magnitude, with ties, zeros and one dominant column, against the load itself.
     #[test]
     fn the_threshold_is_the_largest_mu_within_the_budget() {
-        let mut seed = 7u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::sim::Gaussian::new(7);
+        let mut next = || rng.uniform();
         for case in 0..2000 {
             let n = 1 + case % 90;
             let mut s: Vec<f64> = (0..n).map(|_| 10f64.powf(12.0 * next() - 6.0)).collect();
